@@ -1,0 +1,139 @@
+#!/usr/bin/env python3
+"""Solve a PDDL domain/problem pair with a named unified-planning engine.
+
+Usage:
+    plan.py --domain D.pddl --problem P.pddl --engine NAME [--timeout S]
+
+Prints exactly one JSON object on stdout and exits 0 once it has been
+printed.  Everything else (planner logs, library warnings, native output)
+goes to stderr.  Shapes:
+
+    {"status": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
+     "plan_text": "...", "actions": [{"name": "move", "parameters": [...]}, ...],
+     "seconds": 1.23}
+    {"status": "unsolvable", "engine": NAME, "planner_status": "...", "reason": "..."}
+    {"status": "error", "reason": "..."}
+    {"status": "missing_dependency", "reason": "No module named ..."}
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+
+def _protect_stdout():
+    """Keep a private handle on the real stdout and point fd 1 at stderr.
+
+    Child processes (java) and native libraries writing to fd 1 then end up
+    on stderr, so the single JSON line is the only thing on stdout.
+    """
+    sys.stdout.flush()
+    real_fd = os.dup(1)
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    return os.fdopen(real_fd, "w", encoding="utf-8")
+
+
+_OUT = _protect_stdout()
+
+
+def emit(obj):
+    _OUT.write(json.dumps(obj) + "\n")
+    _OUT.flush()
+    sys.exit(0)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        emit({"status": "error", "reason": "bad arguments: " + message})
+
+
+def _log_text(result, limit=4000):
+    parts = []
+    for msg in getattr(result, "log_messages", None) or []:
+        text = (getattr(msg, "message", "") or "").strip()
+        if text:
+            parts.append(text)
+    text = "\n".join(parts)
+    if len(text) > limit:
+        text = "..." + text[-limit:]
+    return text
+
+
+def _param_str(p):
+    try:
+        if p.is_object_exp():
+            return p.object().name
+    except AttributeError:
+        pass
+    return str(p)
+
+
+def main():
+    parser = _Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--domain", required=True)
+    parser.add_argument("--problem", required=True)
+    parser.add_argument("--engine", required=True)
+    parser.add_argument("--timeout", type=float, default=None)
+    args = parser.parse_args()
+
+    try:
+        import unified_planning  # noqa: F401
+        import up_enhsp  # noqa: F401
+        from unified_planning.io import PDDLReader
+        from unified_planning.shortcuts import OneshotPlanner, get_environment
+        from unified_planning.engines import PlanGenerationResultStatus as St
+    except ImportError as e:
+        emit({"status": "missing_dependency", "reason": str(e)})
+
+    engine = args.engine
+    try:
+        env = get_environment()
+        env.credits_stream = None
+        reader = PDDLReader(env)
+        problem = reader.parse_problem(args.domain, args.problem)
+    except Exception as e:  # parse errors, missing files
+        emit({"status": "error", "engine": engine,
+              "reason": f"PDDL parse failed: {type(e).__name__}: {e}"})
+
+    try:
+        with OneshotPlanner(name=engine) as planner:
+            t0 = time.perf_counter()
+            result = planner.solve(problem, timeout=args.timeout)
+            seconds = time.perf_counter() - t0
+    except Exception as e:  # unknown engine, unsupported problem kind, java missing
+        reason = f"{type(e).__name__}: {e}"
+        try:
+            known = list(env.factory.engines)
+            if engine not in known:
+                reason = (f"unknown engine {engine!r} (installed: "
+                          + ", ".join(n for n in known if "enhsp" in n) + ")")
+        except Exception:
+            pass
+        emit({"status": "error", "engine": engine, "reason": reason})
+
+    status = result.status
+    if status in (St.SOLVED_SATISFICING, St.SOLVED_OPTIMALLY) and result.plan is not None:
+        plan = result.plan
+        actions = [{"name": ai.action.name,
+                    "parameters": [_param_str(p) for p in ai.actual_parameters]}
+                   for ai in plan.actions]
+        emit({"status": "solved", "engine": engine, "planner_status": status.name,
+              "plan_text": str(plan), "actions": actions, "seconds": seconds})
+
+    log = _log_text(result)
+    reason = status.name + (": " + log if log else "")
+    emit({"status": "unsolvable", "engine": engine, "planner_status": status.name,
+          "reason": reason, "seconds": seconds})
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except SystemExit:
+        raise
+    except BaseException as e:  # last resort: still one JSON object
+        emit({"status": "error", "reason": f"{type(e).__name__}: {e}"})

@@ -1,0 +1,146 @@
+//! The built-in exact checker: one backward pass over an agent's actions.
+//!
+//! From action i of an agent, let (P_i, E_i) be the probability of reaching Final and the expected cost
+//! to Final or Fail. A move of distance d gives (P_{i+1}, d + E_{i+1}). A task with success p, cost c
+//! and at most n attempts succeeds with q = 1 - (1-p)^n; it makes 1 + (1-p) + ... + (1-p)^(n-1)
+//! attempts on average and, with probability (1-p)^n, one more costed give-up step, so
+//! (P_i, E_i) = (q P_{i+1}, c (sum_{k<n} (1-p)^k + (1-p)^n) + q E_{i+1}). The mission composes agents
+//! exactly: P is the product and E the sum (the agents share nothing).
+
+use super::{Checker, Measure, Query, Scope};
+use crate::error::Result;
+use crate::model::{AgentModel, RetryModel, StepKind};
+
+/// Probability of success and expected cost of one task with `n` attempts at most.
+pub fn task_measure(p: f64, cost: f64, n: u32) -> (f64, f64) {
+    let f = 1.0 - p;
+    let mut fail = 1.0; // (1-p)^k
+    let mut attempts = 0.0;
+    for _ in 0..n {
+        attempts += fail;
+        fail *= f;
+    }
+    (1.0 - fail, cost * (attempts + fail))
+}
+
+/// P and E of one agent's chain for its own bounds (indexed like `agent.genes`).
+pub fn agent_measure(agent: &AgentModel, bounds: &[u32]) -> (f64, f64) {
+    let first = agent.genes.start;
+    let (mut p, mut e) = (1.0, 0.0);
+    for step in agent.steps.iter().rev() {
+        match &step.kind {
+            StepKind::Move { distance, .. } => e += distance,
+            StepKind::Task { probability, cost, gene, .. } => {
+                let (q, c) = task_measure(*probability, *cost, bounds[gene - first]);
+                p *= q;
+                e = c + q * e;
+            }
+        }
+    }
+    (p, e)
+}
+
+/// The size of one agent's DTMC as Storm builds it from model.pm: the action counter, one
+/// failed-attempts counter per task (kept after the task ends), Final and Fail absorbing with a self-loop.
+pub fn agent_size(agent: &AgentModel, bounds: &[u32]) -> AgentSize {
+    let first = agent.genes.start;
+    // `live` counts the distinct counter valuations with which the agent reaches the current action.
+    let (mut live, mut states, mut transitions, mut fails) = (1u64, 0u64, 0u64, 0u64);
+    for step in &agent.steps {
+        match &step.kind {
+            StepKind::Move { .. } => {
+                states += live;
+                transitions += live;
+            }
+            // A certain task never fails: one state, one transition.
+            StepKind::Task { probability, .. } if *probability >= 1.0 => {
+                states += live;
+                transitions += live;
+            }
+            StepKind::Task { gene, .. } => {
+                let n = bounds[gene - first] as u64;
+                // x = 0..n-1 attempt with two branches; x = n gives up.
+                states += live * (n + 1);
+                transitions += live * (2 * n + 1);
+                fails += live;
+                live *= n;
+            }
+        }
+    }
+    let absorbing = live + fails;
+    AgentSize { states: states + absorbing, transitions: transitions + absorbing, absorbing }
+}
+
+/// The interleaving product's size without building it: states multiply; a product state has the
+/// moves of each live agent plus one merged self-loop when some agent has stopped.
+pub fn product_size(sizes: &[AgentSize]) -> (u128, u128) {
+    let states: u128 = sizes.iter().map(|s| s.states as u128).product();
+    let live: u128 = sizes.iter().map(|s| (s.states - s.absorbing) as u128).product();
+    let moves: u128 = sizes
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let others: u128 = sizes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.states as u128).product();
+            (s.transitions - s.absorbing) as u128 * others
+        })
+        .sum();
+    (states, moves + (states - live))
+}
+
+/// The size of one agent's chain, with its absorbing (Final or Fail) states counted apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AgentSize {
+    pub states: u64,
+    pub transitions: u64,
+    pub absorbing: u64,
+}
+
+/// The built-in checker (stateless; sizes are computed, not built).
+#[derive(Debug, Default)]
+pub struct NativeChecker;
+
+impl Checker for NativeChecker {
+    fn name(&self) -> &'static str {
+        "native"
+    }
+
+    fn check(&mut self, model: &RetryModel, queries: &[Query]) -> Result<Vec<Measure>> {
+        Ok(queries.iter().map(|q| measure(model, q)).collect())
+    }
+
+    fn versions(&mut self) -> Result<serde_json::Value> {
+        Ok(serde_json::json!({ "native": env!("CARGO_PKG_VERSION") }))
+    }
+}
+
+fn measure(model: &RetryModel, query: &Query) -> Measure {
+    match query.scope {
+        Scope::Agent(i) => {
+            let agent = &model.agents[i];
+            let (probability, expected_cost) = agent_measure(agent, &query.attempts);
+            let size = agent_size(agent, &query.attempts);
+            Measure { probability, expected_cost, states: size.states, transitions: size.transitions }
+        }
+        Scope::Mission => {
+            let (mut probability, mut expected_cost) = (1.0, 0.0);
+            let mut sizes = Vec::new();
+            for agent in &model.agents {
+                let bounds = &query.attempts[agent.genes.clone()];
+                let (p, e) = agent_measure(agent, bounds);
+                probability *= p;
+                expected_cost += e;
+                sizes.push(agent_size(agent, bounds));
+            }
+            let (states, transitions) = product_size(&sizes);
+            Measure {
+                probability,
+                expected_cost,
+                states: u64::try_from(states).unwrap_or(u64::MAX),
+                transitions: u64::try_from(transitions).unwrap_or(u64::MAX),
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

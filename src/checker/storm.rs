@@ -1,0 +1,234 @@
+//! Storm through stormpy: long-lived worker subprocesses speaking JSON lines (scripts/storm_worker.py).
+//!
+//! Each worker parses a program once ("load") and then only defines the bound constants, builds and
+//! checks ("check"). Queries are spread over the workers and run concurrently under tokio. A failed or
+//! timed-out check is retried once on a fresh worker; a second failure is an error, never a value.
+
+use super::{Checker, Measure, Query, Scope};
+use crate::error::{Error, Result};
+use crate::model::RetryModel;
+use crate::model::prism::{Dialect, STORM_PROPERTIES, render};
+use crate::python::{self, Driver};
+use serde_json::{Value, json};
+use std::collections::{HashMap, HashSet};
+use std::process::Stdio;
+use std::time::Duration;
+use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader, Lines};
+use tokio::process::{Child, ChildStdin, ChildStdout, Command};
+
+struct Worker {
+    child: Child,
+    stdin: ChildStdin,
+    stdout: Lines<BufReader<ChildStdout>>,
+    next_id: u64,
+    /// Program keys already loaded in this worker.
+    loaded: HashSet<String>,
+}
+
+impl Worker {
+    async fn start() -> Result<Worker> {
+        let python = python::interpreter();
+        let script = python::driver(Driver::StormWorker)?;
+        let mut child = Command::new(&python)
+            .arg(&script)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .kill_on_drop(true)
+            .spawn()
+            .map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
+        let stdin = child.stdin.take().expect("piped stdin");
+        let stdout = BufReader::new(child.stdout.take().expect("piped stdout")).lines();
+        Ok(Worker { child, stdin, stdout, next_id: 0, loaded: HashSet::new() })
+    }
+
+    /// Sends one request and waits for its answer.
+    async fn call(&mut self, mut request: Value, timeout: Duration) -> Result<Value> {
+        self.next_id += 1;
+        let id = self.next_id;
+        request["id"] = json!(id);
+        let line = format!("{request}\n");
+        let exchange = async {
+            self.stdin.write_all(line.as_bytes()).await.map_err(|e| Error::Checker(format!("worker stdin: {e}")))?;
+            self.stdin.flush().await.map_err(|e| Error::Checker(format!("worker stdin: {e}")))?;
+            let answer = self
+                .stdout
+                .next_line()
+                .await
+                .map_err(|e| Error::Checker(format!("worker stdout: {e}")))?
+                .ok_or_else(|| Error::Checker("the Storm worker exited".into()))?;
+            serde_json::from_str::<Value>(&answer).map_err(|e| Error::Checker(format!("worker answered {answer:?}: {e}")))
+        };
+        let answer = tokio::time::timeout(timeout, exchange)
+            .await
+            .map_err(|_| Error::Timeout { what: "a Storm check".into(), seconds: timeout.as_secs_f64() })??;
+        if answer["id"] != json!(id) {
+            return Err(Error::Checker(format!("worker answered request {} for {id}", answer["id"])));
+        }
+        if answer["ok"] != json!(true) {
+            let message = answer["error"].as_str().unwrap_or("unknown error").to_string();
+            if message.starts_with("missing dependency") {
+                return Err(python::missing(message));
+            }
+            return Err(Error::Checker(message));
+        }
+        Ok(answer)
+    }
+
+    async fn ensure_loaded(&mut self, key: &str, program: &str, timeout: Duration) -> Result<()> {
+        if self.loaded.contains(key) {
+            return Ok(());
+        }
+        self.call(json!({"op": "load", "key": key, "program": program, "properties": STORM_PROPERTIES}), timeout)
+            .await?;
+        self.loaded.insert(key.to_string());
+        Ok(())
+    }
+
+    async fn check(&mut self, job: &Job, timeout: Duration) -> Result<Measure> {
+        self.ensure_loaded(&job.key, &job.program, timeout).await?;
+        let answer = self.call(json!({"op": "check", "key": job.key, "constants": job.constants}), timeout).await?;
+        let value = |i: usize| {
+            answer["values"][i].as_f64().ok_or_else(|| Error::Checker(format!("no value {i} in {answer}")))
+        };
+        let measure = Measure {
+            probability: value(0)?,
+            expected_cost: value(1)?,
+            states: answer["states"].as_u64().unwrap_or(0),
+            transitions: answer["transitions"].as_u64().unwrap_or(0),
+        };
+        if !(0.0..=1.0 + 1e-12).contains(&measure.probability) || !measure.expected_cost.is_finite() {
+            return Err(Error::Checker(format!("implausible result {answer}")));
+        }
+        Ok(measure)
+    }
+}
+
+/// One check to run: which program, and the constants that instantiate it.
+struct Job {
+    key: String,
+    program: std::sync::Arc<String>,
+    constants: serde_json::Map<String, Value>,
+}
+
+pub struct StormChecker {
+    runtime: tokio::runtime::Runtime,
+    workers: Vec<Option<Worker>>,
+    timeout: Duration,
+    /// Rendered programs by scope, for the model they were rendered from.
+    programs: HashMap<Scope, (String, std::sync::Arc<String>)>,
+}
+
+impl StormChecker {
+    /// A checker with `workers` worker processes (started lazily) and a timeout per check.
+    pub fn new(workers: usize, timeout: Duration) -> Result<StormChecker> {
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .worker_threads(workers.max(1))
+            .enable_all()
+            .build()
+            .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
+        Ok(StormChecker { runtime, workers: (0..workers.max(1)).map(|_| None).collect(), timeout, programs: HashMap::new() })
+    }
+
+    fn job(&mut self, model: &RetryModel, query: &Query) -> Result<Job> {
+        let agents = match query.scope {
+            Scope::Agent(i) => vec![i],
+            Scope::Mission => crate::model::prism::all_agents(model),
+        };
+        let program = render(model, &agents, Dialect::Prism, None)?;
+        // The key changes with the program text, so a changed model (adaptation) is loaded afresh.
+        let key = format!("{:?}-{:016x}", query.scope, fingerprint(&program));
+        let entry = self.programs.entry(query.scope).or_insert_with(|| (String::new(), Default::default()));
+        if entry.0 != key {
+            *entry = (key.clone(), std::sync::Arc::new(program));
+        }
+        let genes: Vec<usize> = agents.iter().flat_map(|&i| model.agents[i].genes.clone()).collect();
+        let constants = genes.iter().zip(&query.attempts).map(|(&g, &n)| (model.genes[g].name(), json!(n))).collect();
+        Ok(Job { key, program: entry.1.clone(), constants })
+    }
+}
+
+fn fingerprint(text: &str) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    text.hash(&mut h);
+    h.finish()
+}
+
+/// Runs one worker's share of jobs; on a failure, restarts the worker and retries that job once.
+async fn run_share(slot: &mut Option<Worker>, jobs: Vec<(usize, Job)>, timeout: Duration) -> Result<Vec<(usize, Measure)>> {
+    let mut out = Vec::with_capacity(jobs.len());
+    for (i, job) in jobs {
+        let mut tries = 0;
+        loop {
+            if slot.is_none() {
+                *slot = Some(Worker::start().await?);
+            }
+            let worker = slot.as_mut().expect("worker started");
+            match worker.check(&job, timeout).await {
+                Ok(m) => {
+                    out.push((i, m));
+                    break;
+                }
+                Err(e @ Error::Environment { .. }) => return Err(e),
+                Err(e) => {
+                    *slot = None; // a fresh worker for the retry
+                    tries += 1;
+                    if tries > 1 {
+                        return Err(e);
+                    }
+                    eprintln!("warning: Storm check failed ({e}); retrying on a fresh worker");
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+impl Checker for StormChecker {
+    fn name(&self) -> &'static str {
+        "storm"
+    }
+
+    fn check(&mut self, model: &RetryModel, queries: &[Query]) -> Result<Vec<Measure>> {
+        let n = self.workers.len();
+        let mut shares: Vec<Vec<(usize, Job)>> = (0..n).map(|_| Vec::new()).collect();
+        for (i, q) in queries.iter().enumerate() {
+            let job = self.job(model, q)?;
+            shares[i % n].push((i, job));
+        }
+        let timeout = self.timeout;
+        let workers = &mut self.workers;
+        let results = self.runtime.block_on(async {
+            let tasks = workers.iter_mut().zip(shares).map(|(slot, jobs)| run_share(slot, jobs, timeout));
+            futures::future::join_all(tasks).await
+        });
+        let mut measures = vec![None; queries.len()];
+        for share in results {
+            for (i, m) in share? {
+                measures[i] = Some(m);
+            }
+        }
+        Ok(measures.into_iter().map(|m| m.expect("every query answered")).collect())
+    }
+
+    fn versions(&mut self) -> Result<Value> {
+        let timeout = self.timeout;
+        let slot = &mut self.workers[0];
+        self.runtime.block_on(async {
+            if slot.is_none() {
+                *slot = Some(Worker::start().await?);
+            }
+            let answer = slot.as_mut().expect("worker started").call(json!({"op": "version"}), timeout).await?;
+            Ok(json!({"stormpy": answer["stormpy"], "storm": answer["storm"]}))
+        })
+    }
+}
+
+impl Drop for StormChecker {
+    fn drop(&mut self) {
+        for w in self.workers.iter_mut().flatten() {
+            let _ = w.child.start_kill();
+        }
+    }
+}

@@ -1,0 +1,16 @@
+//! orchestrate: hybrid task planning for human-robot missions with verified probabilistic guarantees.
+//!
+//! Data flows one way through typed stages (see ARCHITECTURE in the README):
+//! spec (S0) -> pddl (S1) -> planner (S2) -> plan -> model (S3) -> search with a checker (S4) -> report.
+
+pub mod checker;
+pub mod error;
+pub mod model;
+pub mod pddl;
+pub mod plan;
+pub mod python;
+pub mod search;
+pub mod spec;
+pub mod template;
+
+pub use error::{Error, Result};

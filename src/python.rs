@@ -1,0 +1,63 @@
+//! The Python environment that runs the planner and Storm drivers.
+//!
+//! The drivers are compiled into the binary and written to a private temporary folder on first use, so
+//! an installed `orchestrate` needs only the interpreter: `ORCHESTRATE_PYTHON` if set, else the
+//! project's `.venv` (made by scripts/setup.sh) next to the binary's build folder or the source tree.
+
+use crate::error::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const PLAN_DRIVER: &str = include_str!("../scripts/plan.py");
+const STORM_WORKER: &str = include_str!("../scripts/storm_worker.py");
+
+/// The command a user runs to install what is missing.
+pub const SETUP_COMMAND: &str = "bash scripts/setup.sh";
+
+pub fn interpreter() -> PathBuf {
+    if let Some(p) = std::env::var_os("ORCHESTRATE_PYTHON") {
+        return PathBuf::from(p);
+    }
+    let mut candidates = Vec::new();
+    if let Ok(exe) = std::env::current_exe() {
+        // target/{debug,release}/orchestrate -> the repository root is two folders up.
+        for up in exe.ancestors().skip(1).take(4) {
+            candidates.push(up.join(".venv/bin/python"));
+        }
+    }
+    candidates.push(Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python"));
+    candidates.into_iter().find(|p| p.exists()).unwrap_or_else(|| PathBuf::from("python3"))
+}
+
+pub enum Driver {
+    Plan,
+    StormWorker,
+}
+
+/// The path of a driver script, written once per process.
+pub fn driver(which: Driver) -> Result<PathBuf> {
+    static DIR: OnceLock<std::result::Result<tempfile::TempDir, String>> = OnceLock::new();
+    let dir = DIR
+        .get_or_init(|| {
+            let dir = tempfile::Builder::new().prefix("orchestrate-py").tempdir().map_err(|e| e.to_string())?;
+            for (name, text) in [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER)] {
+                std::fs::write(dir.path().join(name), text).map_err(|e| e.to_string())?;
+            }
+            Ok(dir)
+        })
+        .as_ref()
+        .map_err(|e| Error::Internal(format!("cannot write the Python drivers: {e}")))?;
+    let name = match which {
+        Driver::Plan => "plan.py",
+        Driver::StormWorker => "storm_worker.py",
+    };
+    Ok(dir.path().join(name))
+}
+
+/// The error for an interpreter or package that cannot be started or imported.
+pub fn missing(what: impl std::fmt::Display) -> Error {
+    Error::Environment {
+        message: format!("the Python environment is not ready: {what} (interpreter {})", interpreter().display()),
+        fix: SETUP_COMMAND.to_string(),
+    }
+}

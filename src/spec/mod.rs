@@ -1,0 +1,479 @@
+//! S0: the mission spec as the paper publishes it, and its validation into a [`Mission`].
+//!
+//! The published format repeats the key "_comment", pads ids with spaces and carries informative-only
+//! fields (coordinates, descriptions, durations, agent types); all of that is accepted. Every rule
+//! violation names its place in the input, e.g. `agents[2].tasks[0].probability_of_success`.
+
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
+use std::path::Path as FsPath;
+
+/// The JSON document as written by a user (after trimming ids). Unknown keys are ignored.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Spec {
+    pub locations: Vec<LocationSpec>,
+    pub paths: Vec<PathSpec>,
+    pub tasks: Vec<TaskTypeSpec>,
+    pub agents: Vec<AgentSpec>,
+    pub constraints: ConstraintsSpec,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct LocationSpec {
+    pub id: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coordinates: Option<Coordinates>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+pub struct Coordinates {
+    pub x: f64,
+    pub y: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PathSpec {
+    pub start_location: String,
+    pub end_location: String,
+    pub distance: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path_description: Option<String>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TaskTypeSpec {
+    pub id: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
+    pub instances: Vec<TaskInstanceSpec>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct TaskInstanceSpec {
+    pub id: String,
+    pub location: String,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct AgentSpec {
+    pub id: String,
+    #[serde(rename = "type", default)]
+    pub kind: String,
+    pub initial_location: String,
+    pub tasks: Vec<CapabilitySpec>,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct CapabilitySpec {
+    #[serde(rename = "type")]
+    pub task_type: String,
+    pub probability_of_success: f64,
+    pub cost: f64,
+    pub number_of_retries: u32,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ConstraintsSpec {
+    pub mission_probability_of_success: f64,
+    pub min_assignment_probability: f64,
+}
+
+/// A validated mission: ids trimmed and resolved, every rule of S0 checked.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Mission {
+    pub name: String,
+    pub locations: Vec<String>,
+    pub paths: Vec<Path>,
+    pub tasks: Vec<Task>,
+    pub agents: Vec<Agent>,
+    pub requirements: Requirements,
+}
+
+/// A bidirectional path; a move along it costs `distance`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Path {
+    pub from: String,
+    pub to: String,
+    pub distance: f64,
+}
+
+/// A task instance (the paper's t in T), of a task type, at a location.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Task {
+    pub id: String,
+    pub task_type: String,
+    pub location: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Agent {
+    pub id: String,
+    pub kind: String,
+    pub location: String,
+    pub capabilities: Vec<Capability>,
+}
+
+/// PSuccess, CostT and Retry of one agent for one task type. `max_attempts` is the spec's
+/// number_of_retries read as the largest number of attempts (see ARCHITECTURE: attempts, not retries).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Capability {
+    pub task_type: String,
+    pub probability_of_success: f64,
+    pub cost: f64,
+    pub max_attempts: u32,
+}
+
+/// p_succ (C6) and gamma (C4).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Requirements {
+    pub mission_probability_of_success: f64,
+    pub min_assignment_probability: f64,
+}
+
+impl Mission {
+    /// Reads and validates a spec file; the mission is named after the file stem.
+    pub fn load(path: &FsPath) -> Result<Mission> {
+        let text = crate::error::read_to_string(path)?;
+        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mission").to_string();
+        Mission::parse(&name, &text)
+    }
+
+    pub fn parse(name: &str, text: &str) -> Result<Mission> {
+        let spec = Spec::parse(text)?;
+        Mission::from_spec(name, &spec)
+    }
+
+    pub fn from_spec(name: &str, spec: &Spec) -> Result<Mission> {
+        validate(name, spec)
+    }
+
+    pub fn agent(&self, id: &str) -> Option<&Agent> {
+        self.agents.iter().find(|a| a.id == id)
+    }
+
+    pub fn task(&self, id: &str) -> Option<&Task> {
+        self.tasks.iter().find(|t| t.id == id)
+    }
+
+    /// The agent's capability for a task instance, if it has one for the task's type.
+    pub fn capability(&self, agent: &str, task: &str) -> Option<&Capability> {
+        let task = self.task(task)?;
+        self.agent(agent)?.capabilities.iter().find(|c| c.task_type == task.task_type)
+    }
+
+    /// The distance of the path between two locations, in either direction.
+    pub fn distance(&self, from: &str, to: &str) -> Option<f64> {
+        self.paths
+            .iter()
+            .find(|p| (p.from == from && p.to == to) || (p.from == to && p.to == from))
+            .map(|p| p.distance)
+    }
+
+    /// Whether the agent may be allocated the task under the mission's gamma (C4).
+    pub fn can_allocate(&self, agent: &str, task: &str) -> bool {
+        self.capability(agent, task).is_some_and(|c| {
+            c.probability_of_success >= self.requirements.min_assignment_probability
+        })
+    }
+
+    /// Writes the mission back in the spec format, so that a derived mission (A3) can be planned again.
+    pub fn to_spec(&self) -> Spec {
+        let mut types: BTreeMap<&str, Vec<TaskInstanceSpec>> = BTreeMap::new();
+        for a in &self.agents {
+            for c in &a.capabilities {
+                types.entry(&c.task_type).or_default();
+            }
+        }
+        for t in &self.tasks {
+            types
+                .entry(&t.task_type)
+                .or_default()
+                .push(TaskInstanceSpec { id: t.id.clone(), location: t.location.clone() });
+        }
+        Spec {
+            locations: self
+                .locations
+                .iter()
+                .map(|id| LocationSpec { id: id.clone(), description: None, coordinates: None })
+                .collect(),
+            paths: self
+                .paths
+                .iter()
+                .map(|p| PathSpec {
+                    start_location: p.from.clone(),
+                    end_location: p.to.clone(),
+                    distance: p.distance,
+                    path_description: None,
+                })
+                .collect(),
+            tasks: types
+                .into_iter()
+                .map(|(id, instances)| TaskTypeSpec {
+                    id: id.to_string(),
+                    description: None,
+                    duration: None,
+                    instances,
+                })
+                .collect(),
+            agents: self
+                .agents
+                .iter()
+                .map(|a| AgentSpec {
+                    id: a.id.clone(),
+                    kind: a.kind.clone(),
+                    initial_location: a.location.clone(),
+                    tasks: a
+                        .capabilities
+                        .iter()
+                        .map(|c| CapabilitySpec {
+                            task_type: c.task_type.clone(),
+                            probability_of_success: c.probability_of_success,
+                            cost: c.cost,
+                            number_of_retries: c.max_attempts,
+                        })
+                        .collect(),
+                })
+                .collect(),
+            constraints: ConstraintsSpec {
+                mission_probability_of_success: self.requirements.mission_probability_of_success,
+                min_assignment_probability: self.requirements.min_assignment_probability,
+            },
+        }
+    }
+}
+
+impl Spec {
+    /// Parses the JSON text; a syntax error names its line and column, a type error its path.
+    pub fn parse(text: &str) -> Result<Spec> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let mut spec: Spec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let inner = e.inner();
+            if inner.is_syntax() || inner.is_eof() {
+                Error::invalid(
+                    format!("line {} column {}", inner.line(), inner.column()),
+                    format!("malformed JSON: {inner}"),
+                )
+            } else {
+                let place = e.path().to_string();
+                let place = if place == "." { "spec".to_string() } else { place };
+                Error::invalid(place, strip_position(&inner.to_string()))
+            }
+        })?;
+        de.end().map_err(|e| {
+            Error::invalid(
+                format!("line {} column {}", e.line(), e.column()),
+                format!("malformed JSON: {e}"),
+            )
+        })?;
+        spec.trim_ids();
+        Ok(spec)
+    }
+
+    fn trim_ids(&mut self) {
+        let trim = |s: &mut String| *s = s.trim().to_string();
+        self.locations.iter_mut().for_each(|l| trim(&mut l.id));
+        for p in &mut self.paths {
+            trim(&mut p.start_location);
+            trim(&mut p.end_location);
+        }
+        for t in &mut self.tasks {
+            trim(&mut t.id);
+            for i in &mut t.instances {
+                trim(&mut i.id);
+                trim(&mut i.location);
+            }
+        }
+        for a in &mut self.agents {
+            trim(&mut a.id);
+            trim(&mut a.initial_location);
+            a.tasks.iter_mut().for_each(|c| trim(&mut c.task_type));
+        }
+    }
+}
+
+/// serde_json appends " at line L column C" to data errors; the path already says where.
+fn strip_position(message: &str) -> String {
+    match message.rfind(" at line ") {
+        Some(i) => message[..i].to_string(),
+        None => message.to_string(),
+    }
+}
+
+/// Checks that ids are unique, returning the place of the first repeat.
+fn check_unique<'a>(ids: impl Iterator<Item = (String, &'a str)>) -> Result<()> {
+    let mut seen = HashMap::new();
+    for (place, id) in ids {
+        if id.is_empty() {
+            return Err(Error::invalid(place, "id is empty"));
+        }
+        if let Some(first) = seen.insert(id, place.clone()) {
+            return Err(Error::invalid(place, format!("duplicate id \"{id}\" (first at {first})")));
+        }
+    }
+    Ok(())
+}
+
+fn check_fraction(place: String, value: f64, closed_at_zero: bool) -> Result<()> {
+    let ok = value.is_finite() && value <= 1.0 && (value > 0.0 || (closed_at_zero && value == 0.0));
+    if ok {
+        Ok(())
+    } else if closed_at_zero {
+        Err(Error::invalid(place, format!("{value} is not in [0, 1]")))
+    } else {
+        Err(Error::invalid(place, format!("{value} is not in (0, 1]")))
+    }
+}
+
+fn check_non_negative(place: String, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(place, format!("{value} is negative or not finite")))
+    }
+}
+
+fn validate(name: &str, spec: &Spec) -> Result<Mission> {
+    check_unique(spec.locations.iter().enumerate().map(|(i, l)| (format!("locations[{i}].id"), l.id.as_str())))?;
+    check_unique(spec.tasks.iter().enumerate().map(|(i, t)| (format!("tasks[{i}].id"), t.id.as_str())))?;
+    check_unique(spec.tasks.iter().enumerate().flat_map(|(i, t)| {
+        t.instances.iter().enumerate().map(move |(j, x)| (format!("tasks[{i}].instances[{j}].id"), x.id.as_str()))
+    }))?;
+    check_unique(spec.agents.iter().enumerate().map(|(i, a)| (format!("agents[{i}].id"), a.id.as_str())))?;
+
+    let locations: BTreeSet<&str> = spec.locations.iter().map(|l| l.id.as_str()).collect();
+    let known_location = |place: String, id: &str| -> Result<()> {
+        if locations.contains(id) {
+            Ok(())
+        } else {
+            Err(Error::invalid(place, format!("unknown location \"{id}\"")))
+        }
+    };
+
+    let mut paths = Vec::new();
+    for (i, p) in spec.paths.iter().enumerate() {
+        known_location(format!("paths[{i}].start_location"), &p.start_location)?;
+        known_location(format!("paths[{i}].end_location"), &p.end_location)?;
+        check_non_negative(format!("paths[{i}].distance"), p.distance)?;
+        if p.start_location == p.end_location {
+            return Err(Error::invalid(format!("paths[{i}]"), "a path must join two different locations"));
+        }
+        paths.push(Path { from: p.start_location.clone(), to: p.end_location.clone(), distance: p.distance });
+    }
+
+    let mut tasks = Vec::new();
+    for (i, t) in spec.tasks.iter().enumerate() {
+        for (j, x) in t.instances.iter().enumerate() {
+            known_location(format!("tasks[{i}].instances[{j}].location"), &x.location)?;
+            tasks.push(Task { id: x.id.clone(), task_type: t.id.clone(), location: x.location.clone() });
+        }
+    }
+    if tasks.is_empty() {
+        return Err(Error::invalid("tasks", "the mission has no task instance"));
+    }
+
+    let constraints = &spec.constraints;
+    check_fraction("constraints.mission_probability_of_success".into(), constraints.mission_probability_of_success, false)?;
+    check_fraction("constraints.min_assignment_probability".into(), constraints.min_assignment_probability, false)?;
+
+    if spec.agents.is_empty() {
+        return Err(Error::invalid("agents", "the mission has no agent"));
+    }
+    let task_types: BTreeSet<&str> = spec.tasks.iter().map(|t| t.id.as_str()).collect();
+    let mut agents = Vec::new();
+    for (i, a) in spec.agents.iter().enumerate() {
+        known_location(format!("agents[{i}].initial_location"), &a.initial_location)?;
+        check_unique(a.tasks.iter().enumerate().map(|(j, c)| (format!("agents[{i}].tasks[{j}].type"), c.task_type.as_str())))?;
+        let mut capabilities = Vec::new();
+        for (j, c) in a.tasks.iter().enumerate() {
+            let place = format!("agents[{i}].tasks[{j}]");
+            if !task_types.contains(c.task_type.as_str()) {
+                return Err(Error::invalid(format!("{place}.type"), format!("\"{}\" names no task type", c.task_type)));
+            }
+            check_fraction(format!("{place}.probability_of_success"), c.probability_of_success, true)?;
+            check_non_negative(format!("{place}.cost"), c.cost)?;
+            if c.number_of_retries < 1 {
+                return Err(Error::invalid(format!("{place}.number_of_retries"), "0 is less than 1 (it bounds the attempts)"));
+            }
+            capabilities.push(Capability {
+                task_type: c.task_type.clone(),
+                probability_of_success: c.probability_of_success,
+                cost: c.cost,
+                max_attempts: c.number_of_retries,
+            });
+        }
+        agents.push(Agent { id: a.id.clone(), kind: a.kind.clone(), location: a.initial_location.clone(), capabilities });
+    }
+
+    let mission = Mission {
+        name: name.to_string(),
+        locations: spec.locations.iter().map(|l| l.id.clone()).collect(),
+        paths,
+        tasks,
+        agents,
+        requirements: Requirements {
+            mission_probability_of_success: constraints.mission_probability_of_success,
+            min_assignment_probability: constraints.min_assignment_probability,
+        },
+    };
+    check_allocatable(spec, &mission)?;
+    Ok(mission)
+}
+
+/// Every task instance needs an agent with PSuccess >= gamma that can reach its location.
+fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
+    let reachable: HashMap<&str, BTreeSet<String>> = mission
+        .agents
+        .iter()
+        .map(|a| (a.id.as_str(), reachable_from(mission, &a.location)))
+        .collect();
+    let gamma = mission.requirements.min_assignment_probability;
+    for (i, t) in spec.tasks.iter().enumerate() {
+        for (j, x) in t.instances.iter().enumerate() {
+            let capable: Vec<&Agent> = mission.agents.iter().filter(|a| mission.can_allocate(&a.id, &x.id)).collect();
+            let place = format!("tasks[{i}].instances[{j}]");
+            if capable.is_empty() {
+                return Err(Error::invalid(
+                    place,
+                    format!("no agent can do \"{}\" (type {}) with probability_of_success >= {gamma}", x.id, t.id),
+                ));
+            }
+            if !capable.iter().any(|a| reachable[a.id.as_str()].contains(&x.location)) {
+                let names: Vec<&str> = capable.iter().map(|a| a.id.as_str()).collect();
+                return Err(Error::invalid(
+                    format!("{place}.location"),
+                    format!("\"{}\" is unreachable from every agent able to do \"{}\" ({})", x.location, x.id, names.join(", ")),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The locations reachable from `start` along the (symmetric) paths.
+pub fn reachable_from(mission: &Mission, start: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::from([start.to_string()]);
+    let mut queue = VecDeque::from([start.to_string()]);
+    while let Some(here) = queue.pop_front() {
+        for p in &mission.paths {
+            let next = if p.from == here {
+                &p.to
+            } else if p.to == here {
+                &p.from
+            } else {
+                continue;
+            };
+            if seen.insert(next.clone()) {
+                queue.push_back(next.clone());
+            }
+        }
+    }
+    seen
+}
+
+#[cfg(test)]
+mod tests;
