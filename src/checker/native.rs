@@ -95,6 +95,66 @@ pub struct AgentSize {
     pub absorbing: u64,
 }
 
+/// One agent's DTMC built state by state, as Storm builds it from model.pm (for checking the analytic
+/// sizes and the backward pass against an independent construction).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExplicitChain {
+    /// States as (action counter, failed attempts per task of the agent); state 0 is initial.
+    pub states: Vec<(usize, Vec<u32>)>,
+    /// (from, to, probability, cost) per transition.
+    pub transitions: Vec<(usize, usize, f64, f64)>,
+    /// The action counter values of Final and Fail.
+    pub final_counter: usize,
+}
+
+impl ExplicitChain {
+    pub fn build(agent: &AgentModel, bounds: &[u32]) -> ExplicitChain {
+        let first = agent.genes.start;
+        let fin = agent.final_state();
+        let tasks = agent.genes.len();
+        let mut index = std::collections::HashMap::new();
+        let mut chain = ExplicitChain { states: Vec::new(), transitions: Vec::new(), final_counter: fin };
+        let mut queue = std::collections::VecDeque::new();
+        let start = (0usize, vec![0u32; tasks]);
+        index.insert(start.clone(), 0usize);
+        chain.states.push(start.clone());
+        queue.push_back(start);
+        while let Some((c, x)) = queue.pop_front() {
+            let from = index[&(c, x.clone())];
+            let mut targets: Vec<((usize, Vec<u32>), f64, f64)> = Vec::new();
+            if c >= fin {
+                targets.push(((c, x.clone()), 1.0, 0.0));
+            } else {
+                match &agent.steps[c].kind {
+                    StepKind::Move { distance, .. } => targets.push(((c + 1, x.clone()), 1.0, *distance)),
+                    StepKind::Task { probability, cost, gene, .. } => {
+                        let k = gene - first;
+                        if x[k] < bounds[k] {
+                            targets.push(((c + 1, x.clone()), *probability, *cost));
+                            if *probability < 1.0 {
+                                let mut failed = x.clone();
+                                failed[k] += 1;
+                                targets.push(((c, failed), 1.0 - probability, *cost));
+                            }
+                        } else {
+                            targets.push(((fin + 1, x.clone()), 1.0, *cost));
+                        }
+                    }
+                }
+            }
+            for (state, p, cost) in targets {
+                let to = *index.entry(state.clone()).or_insert_with(|| {
+                    chain.states.push(state.clone());
+                    queue.push_back(state);
+                    chain.states.len() - 1
+                });
+                chain.transitions.push((from, to, p, cost));
+            }
+        }
+        chain
+    }
+}
+
 /// The built-in checker (stateless; sizes are computed, not built).
 #[derive(Debug, Default)]
 pub struct NativeChecker;

@@ -308,14 +308,20 @@ fn strip_position(message: &str) -> String {
 fn check_unique<'a>(ids: impl Iterator<Item = (String, &'a str)>) -> Result<()> {
     let mut seen = HashMap::new();
     for (place, id) in ids {
-        if id.is_empty() {
-            return Err(Error::invalid(place, "id is empty"));
+        if !is_identifier(id) {
+            return Err(Error::invalid(place, format!("\"{id}\" is not an identifier (a letter, then letters, digits or _)")));
         }
         if let Some(first) = seen.insert(id, place.clone()) {
             return Err(Error::invalid(place, format!("duplicate id \"{id}\" (first at {first})")));
         }
     }
     Ok(())
+}
+
+/// Ids become PDDL and PRISM names, so they must be identifiers in both languages.
+fn is_identifier(id: &str) -> bool {
+    let mut chars = id.chars();
+    chars.next().is_some_and(|c| c.is_ascii_alphabetic()) && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
 fn check_fraction(place: String, value: f64, closed_at_zero: bool) -> Result<()> {

@@ -1,0 +1,112 @@
+//! S2: solve the PDDL with a named unified-planning engine (ENHSP) in a Python subprocess.
+
+use crate::error::{Error, Result};
+use crate::pddl::Pddl;
+use crate::plan::{Action, Plan, Step};
+use crate::python::{self, Driver};
+use serde::Deserialize;
+use std::path::Path;
+use std::time::Duration;
+
+/// Engines the driver may be asked for, pinned by name (never discovered by problem kind).
+pub const ENGINES: [&str; 2] = ["enhsp-opt", "enhsp"];
+
+#[derive(Debug, Deserialize)]
+struct DriverAnswer {
+    status: String,
+    #[serde(default)]
+    engine: String,
+    #[serde(default)]
+    reason: String,
+    #[serde(default)]
+    actions: Vec<DriverAction>,
+}
+
+#[derive(Debug, Deserialize)]
+struct DriverAction {
+    name: String,
+    parameters: Vec<String>,
+}
+
+/// Writes the PDDL into `dir`, runs the engine with a timeout and parses its plan.
+pub fn solve(pddl: &Pddl, dir: &Path, engine: &str, timeout: Duration) -> Result<Plan> {
+    if !ENGINES.contains(&engine) {
+        return Err(Error::invalid("--planner", format!("unknown engine \"{engine}\" (known: {})", ENGINES.join(", "))));
+    }
+    let domain = dir.join("domain.pddl");
+    let problem = dir.join("problem.pddl");
+    crate::error::write(&domain, &pddl.domain)?;
+    crate::error::write(&problem, &pddl.problem)?;
+    let output = run_driver(&domain, &problem, engine, timeout)?;
+    parse_answer(&output, engine)
+}
+
+fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) -> Result<String> {
+    let python = python::interpreter();
+    let script = python::driver(Driver::Plan)?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
+    runtime.block_on(async {
+        let child = tokio::process::Command::new(&python)
+            .arg(&script)
+            .arg("--domain")
+            .arg(domain)
+            .arg("--problem")
+            .arg(problem)
+            .arg("--engine")
+            .arg(engine)
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .kill_on_drop(true)
+            .spawn()
+            .map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
+        let output = tokio::time::timeout(timeout, child.wait_with_output())
+            .await
+            .map_err(|_| Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })?
+            .map_err(|e| Error::Planner(format!("waiting for the planner: {e}")))?;
+        let stdout = String::from_utf8_lossy(&output.stdout).to_string();
+        if !output.status.success() && stdout.trim().is_empty() {
+            let stderr = String::from_utf8_lossy(&output.stderr);
+            return Err(Error::Planner(format!("the driver failed ({}): {}", output.status, stderr.trim())));
+        }
+        Ok(stdout)
+    })
+}
+
+/// Turns the driver's JSON into a Plan; an unsolvable problem, a missing package or a driver error
+/// each become their own error.
+pub fn parse_answer(stdout: &str, engine: &str) -> Result<Plan> {
+    let answer: DriverAnswer = serde_json::from_str(stdout.trim())
+        .map_err(|e| Error::Planner(format!("unreadable driver output ({e}): {}", stdout.trim())))?;
+    match answer.status.as_str() {
+        "solved" => {}
+        "unsolvable" => return Err(Error::Unsolvable { reason: answer.reason }),
+        "missing_dependency" => return Err(python::missing(answer.reason)),
+        _ => return Err(Error::Planner(answer.reason)),
+    }
+    let actions = answer
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(index, a)| parse_action(index, a))
+        .collect::<Result<Vec<_>>>()?;
+    let planner = if answer.engine.is_empty() { engine.to_string() } else { answer.engine };
+    Ok(Plan { planner, actions })
+}
+
+fn parse_action(index: usize, a: &DriverAction) -> Result<Action> {
+    let p = &a.parameters;
+    let bad = || Error::Planner(format!("unexpected action {}({})", a.name, p.join(", ")));
+    let step = match (a.name.to_ascii_lowercase().as_str(), p.len()) {
+        ("move" | "move_from_shared", 3) => Step::Move { from: p[1].clone(), to: p[2].clone() },
+        ("do_task", 3) => Step::Do { task: p[1].clone(), location: p[2].clone() },
+        _ => return Err(bad()),
+    };
+    Ok(Action { index, agent: p[0].clone(), step })
+}
+
+#[cfg(test)]
+mod tests;

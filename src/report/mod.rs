@@ -1,0 +1,189 @@
+//! Output files: pareto.json, the EvoChecker Front and Set files, run.json, and the stdout summary.
+
+use crate::checker::{CheckerKind, Composition};
+use crate::error::{Error, Result};
+use crate::model::RetryModel;
+use crate::search::{ParetoSet, SearchKind, Solution};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// pareto.json: the Pareto set of a run, with each solution's bounds by agent and task.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ParetoReport {
+    pub spec: String,
+    pub mission_probability_of_success: f64,
+    pub checker: CheckerKind,
+    pub composition: Composition,
+    pub search: SearchKind,
+    /// Index in `solutions` of the plan deployed by the selection policy (none if nothing is feasible).
+    pub deployed: Option<usize>,
+    pub solutions: Vec<ReportedSolution>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReportedSolution {
+    pub probability_of_success: f64,
+    pub expected_cost: f64,
+    pub feasible: bool,
+    /// Attempt vectors with exactly these values that the exact search merged into this one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub merged: Option<u64>,
+    pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
+}
+
+/// Which feasible plan to deploy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Preference {
+    /// Least expected cost; ties broken by higher probability.
+    #[default]
+    Cost,
+    /// Highest probability of success; ties broken by lower cost.
+    Probability,
+}
+
+impl Preference {
+    /// The index of the preferred feasible solution, if any.
+    pub fn select(self, solutions: &[Solution], p_succ: f64) -> Option<usize> {
+        solutions
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.feasible(p_succ))
+            .min_by(|(_, a), (_, b)| match self {
+                Preference::Cost => a
+                    .expected_cost
+                    .total_cmp(&b.expected_cost)
+                    .then(b.probability_of_success.total_cmp(&a.probability_of_success)),
+                Preference::Probability => b
+                    .probability_of_success
+                    .total_cmp(&a.probability_of_success)
+                    .then(a.expected_cost.total_cmp(&b.expected_cost)),
+            })
+            .map(|(i, _)| i)
+    }
+}
+
+/// The bounds of a vector keyed by agent and task.
+pub fn attempts_by_agent(model: &RetryModel, attempts: &[u32]) -> BTreeMap<String, BTreeMap<String, u32>> {
+    let mut out: BTreeMap<String, BTreeMap<String, u32>> = BTreeMap::new();
+    for a in &model.agents {
+        out.entry(a.agent.clone()).or_default();
+    }
+    for (g, &n) in model.genes.iter().zip(attempts) {
+        out.entry(g.agent.clone()).or_default().insert(g.task.clone(), n);
+    }
+    out
+}
+
+/// The vector of a solution read back from pareto.json, in the model's gene order.
+pub fn attempts_of(model: &RetryModel, solution: &ReportedSolution) -> Result<Vec<u32>> {
+    model
+        .genes
+        .iter()
+        .map(|g| {
+            solution.max_attempts.get(&g.agent).and_then(|m| m.get(&g.task)).copied().ok_or_else(|| {
+                Error::invalid(format!("pareto.json max_attempts.{}.{}", g.agent, g.task), "missing bound")
+            })
+        })
+        .collect()
+}
+
+impl ParetoReport {
+    pub fn new(
+        spec: &str,
+        model: &RetryModel,
+        set: &ParetoSet,
+        checker: CheckerKind,
+        composition: Composition,
+        search: SearchKind,
+        preference: Preference,
+    ) -> ParetoReport {
+        let p_succ = set.mission_probability_of_success;
+        let solutions = set
+            .solutions
+            .iter()
+            .enumerate()
+            .map(|(i, s)| ReportedSolution {
+                probability_of_success: s.probability_of_success,
+                expected_cost: s.expected_cost,
+                feasible: s.feasible(p_succ),
+                merged: set.merged.get(i).copied(),
+                max_attempts: attempts_by_agent(model, &s.attempts),
+            })
+            .collect();
+        ParetoReport {
+            spec: spec.to_string(),
+            mission_probability_of_success: p_succ,
+            checker,
+            composition,
+            search,
+            deployed: preference.select(&set.solutions, p_succ),
+            solutions,
+        }
+    }
+
+    pub fn load(path: &Path) -> Result<ParetoReport> {
+        let text = crate::error::read_to_string(path)?;
+        serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+    }
+}
+
+/// The EvoChecker Front file: one row of objective values per solution.
+pub fn evochecker_front(set: &ParetoSet) -> String {
+    let mut out = String::from("P=? [ F \"success\" ]\tR=? [ F \"done\" ]\n");
+    for s in &set.solutions {
+        out.push_str(&format!("{}\t{}\n", s.probability_of_success, s.expected_cost));
+    }
+    out
+}
+
+/// The EvoChecker Set file: the gene names, a blank line, then row i holds the bounds of front row i.
+pub fn evochecker_set(model: &RetryModel, set: &ParetoSet) -> String {
+    let names: Vec<String> = model.genes.iter().map(|g| g.name()).collect();
+    let mut out = format!("{}\n\n", names.join(" "));
+    for s in &set.solutions {
+        for n in &s.attempts {
+            out.push_str(&format!("{n} "));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// A short table for stdout: the feasible solutions (or, if none, the best infeasible ones).
+pub fn summary_table(report: &ParetoReport) -> String {
+    let mut out = format!(
+        "Pareto set for {} ({} solutions, {} feasible at P >= {}; checker {:?}, {:?}, search {:?})\n",
+        report.spec,
+        report.solutions.len(),
+        report.solutions.iter().filter(|s| s.feasible).count(),
+        report.mission_probability_of_success,
+        report.checker,
+        report.composition,
+        report.search,
+    );
+    out.push_str(&format!("{:>4}  {:>12}  {:>12}  {:>8}  max attempts\n", "#", "P[success]", "E[cost]", "feasible"));
+    for (i, s) in report.solutions.iter().enumerate() {
+        let bounds: Vec<String> = s
+            .max_attempts
+            .iter()
+            .map(|(agent, tasks)| {
+                let t: Vec<String> = tasks.iter().map(|(task, n)| format!("{task}={n}")).collect();
+                format!("{agent}[{}]", t.join(" "))
+            })
+            .collect();
+        let mark = if report.deployed == Some(i) { "*" } else { " " };
+        out.push_str(&format!(
+            "{mark}{i:>3}  {:>12.9}  {:>12.6}  {:>8}  {}\n",
+            s.probability_of_success,
+            s.expected_cost,
+            if s.feasible { "yes" } else { "no" },
+            bounds.join(" ")
+        ));
+    }
+    if let Some(d) = report.deployed {
+        out.push_str(&format!("* deployed: solution {d}\n"));
+    }
+    out
+}
