@@ -1,1 +1,105 @@
 use super::*;
+use crate::checker::native::agent_measure;
+use crate::plan::tests::{example3, vineyard};
+
+/// The authors' published front for the Example 3 plan: (P, E) rounded to 3 decimals, and the bounds
+/// in the order worker2: t1l4 t3l4 t1l7 t3l7 t3l9 t1l6b t1l6a, r1: t2l5 t2l8a t2l8b.
+const REFERENCE: [(f64, f64, [u32; 10]); 6] = [
+    (1.0, 38.178, [2, 2, 5, 2, 5, 3, 4, 7, 7, 3]),
+    (0.97, 37.741, [2, 1, 4, 1, 1, 5, 3, 2, 3, 2]),
+    (0.99, 37.949, [5, 1, 5, 2, 5, 3, 4, 7, 4, 8]),
+    (0.98, 37.811, [2, 1, 4, 1, 5, 3, 4, 7, 7, 3]),
+    (1.0, 38.178, [2, 2, 5, 2, 5, 1, 1, 7, 4, 8]),
+    (1.0, 38.178, [4, 2, 5, 2, 5, 3, 4, 7, 4, 8]),
+];
+
+fn evaluate(model: &RetryModel, attempts: &[u32]) -> (f64, f64) {
+    model.agents.iter().fold((1.0, 0.0), |(p, e), a| {
+        let (q, c) = agent_measure(a, &attempts[a.genes.clone()]);
+        (p * q, e + c)
+    })
+}
+
+#[test]
+fn genes_follow_the_published_set_order() {
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    let names: Vec<String> = model.genes.iter().map(|g| g.name()).collect();
+    assert_eq!(
+        names.join(" "),
+        "worker2_maxRetry_t1l4 worker2_maxRetry_t3l4 worker2_maxRetry_t1l7 worker2_maxRetry_t3l7 worker2_maxRetry_t3l9 \
+         worker2_maxRetry_t1l6b worker2_maxRetry_t1l6a r1_maxRetry_t2l5 r1_maxRetry_t2l8a r1_maxRetry_t2l8b"
+    );
+    assert_eq!(model.max_attempts(), vec![5, 5, 5, 5, 5, 5, 5, 10, 10, 10]);
+    assert_eq!(model.space_size(), 5u128.pow(7) * 1000);
+}
+
+#[test]
+fn the_published_front_is_reproduced_on_the_published_plan() {
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    for (p, e, attempts) in REFERENCE {
+        let (ours_p, ours_e) = evaluate(&model, &attempts);
+        assert!((ours_p - p).abs() <= 0.0005 + 1e-12, "{attempts:?}: P {ours_p} vs {p}");
+        assert!((ours_e - e).abs() <= 0.0005 + 1e-12, "{attempts:?}: E {ours_e} vs {e}");
+    }
+}
+
+#[test]
+fn closed_form_of_the_whole_mission() {
+    // Independent of the backward pass: every task succeeds w.p. q_i = 1-(1-p_i)^n_i; the agent pays
+    // for action i only if all its earlier tasks succeeded.
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    let attempts = [2, 2, 5, 2, 5, 3, 4, 7, 7, 3];
+    let mut p_total = 1.0;
+    let mut e_total = 0.0;
+    for a in &model.agents {
+        let mut reach = 1.0;
+        for s in &a.steps {
+            match &s.kind {
+                StepKind::Move { distance, .. } => e_total += reach * distance,
+                StepKind::Task { probability, cost, gene, .. } => {
+                    let n = attempts[*gene] as i32;
+                    let f = 1.0 - probability;
+                    let expected_attempts: f64 = (0..n).map(|k| f.powi(k)).sum();
+                    e_total += reach * cost * (expected_attempts + f.powi(n));
+                    reach *= 1.0 - f.powi(n);
+                }
+            }
+        }
+        p_total *= reach;
+    }
+    let (p, e) = evaluate(&model, &attempts);
+    assert!((p - p_total).abs() < 1e-12 && (e - e_total).abs() < 1e-12);
+}
+
+#[test]
+fn every_action_gets_its_own_label() {
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    let mut labels: Vec<&str> = model.agents.iter().flat_map(|a| a.steps.iter().map(|s| s.label.as_str())).collect();
+    let n = labels.len();
+    labels.sort();
+    labels.dedup();
+    assert_eq!(labels.len(), n);
+    assert_eq!(n, 18);
+}
+
+#[test]
+fn evochecker_model_and_properties_snapshots() {
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    insta::assert_snapshot!("vineyard_model_pm", prism::evochecker_model(&model).unwrap());
+    insta::assert_snapshot!("vineyard_model_props", prism::evochecker_properties(0.95).unwrap());
+}
+
+#[test]
+fn the_storm_instantiation_differs_only_in_the_bounds() {
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    let evo = prism::evochecker_model(&model).unwrap();
+    let storm = prism::render(&model, &prism::all_agents(&model), prism::Dialect::Prism, None).unwrap();
+    let strip = |s: &str| -> Vec<String> {
+        s.lines().filter(|l| !l.starts_with("evolve") && !l.starts_with("const int") && !l.starts_with("// ")).map(String::from).collect()
+    };
+    assert_eq!(strip(&evo), strip(&storm));
+    assert!(storm.contains("const int worker2_maxRetry_t1l4;"));
+    assert!(evo.contains("evolve int worker2_maxRetry_t1l4 [1..5];"));
+    let fixed = prism::render(&model, &[1], prism::Dialect::Prism, Some(&model.max_attempts())).unwrap();
+    assert!(fixed.contains("const int r1_maxRetry_t2l5 = 10;") && !fixed.contains("worker2"));
+}
