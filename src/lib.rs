@@ -7,6 +7,7 @@ pub mod checker;
 pub mod error;
 pub mod model;
 pub mod pddl;
+pub mod pipeline;
 pub mod plan;
 pub mod planner;
 pub mod python;

@@ -1,1 +1,129 @@
-fn main() {}
+//! The `orchestrate` command line: parses flags, calls the library, maps errors to exit codes.
+
+use clap::{Args, Parser, Subcommand};
+use orchestrate::checker::{CheckerKind, Composition};
+use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::report::{Preference, summary_table};
+use orchestrate::search::SearchKind;
+use orchestrate::search::nsga2::Nsga2Config;
+use orchestrate::{Error, Result};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(name = "orchestrate", version, about = "Hybrid task planning for human-robot missions with verified probabilistic guarantees")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// S0-S4: plan a mission and synthesise its Pareto set of verified retry policies.
+    Run {
+        #[arg(long)]
+        spec: PathBuf,
+        /// Output folder [default: out/<spec file stem>]
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Planner engine, pinned by name.
+        #[arg(long, default_value = "enhsp-opt")]
+        planner: String,
+        /// Seconds the planner may take.
+        #[arg(long, default_value_t = 300.0)]
+        planner_timeout: f64,
+        #[command(flatten)]
+        search: SearchArgs,
+    },
+    /// S3-S4 only, from the spec and plan of an earlier run (no planner call).
+    Synthesize {
+        /// The earlier run's output folder.
+        #[arg(long)]
+        run: PathBuf,
+        /// Output folder [default: <run>-<checker>-<search>]
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        search: SearchArgs,
+    },
+}
+
+#[derive(Args)]
+struct SearchArgs {
+    /// NSGA-II population size.
+    #[arg(long, default_value_t = 30)]
+    population: usize,
+    /// NSGA-II evaluation budget.
+    #[arg(long, default_value_t = 150)]
+    evaluations: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, value_enum, default_value_t = CheckerKind::Storm)]
+    checker: CheckerKind,
+    #[arg(long, value_enum, default_value_t = Composition::PerAgent)]
+    composition: Composition,
+    #[arg(long, value_enum, default_value_t = SearchKind::Nsga2)]
+    search: SearchKind,
+    /// Which feasible plan to deploy.
+    #[arg(long, value_enum, default_value_t = Preference::Cost)]
+    prefer: Preference,
+    /// Seconds one model-checker call may take.
+    #[arg(long, default_value_t = 120.0)]
+    checker_timeout: f64,
+    /// Print pareto.json on stdout instead of the summary table.
+    #[arg(long)]
+    json: bool,
+}
+
+impl SearchArgs {
+    fn config(&self) -> SearchConfig {
+        SearchConfig {
+            checker: self.checker,
+            composition: self.composition,
+            search: self.search,
+            nsga2: Nsga2Config { population: self.population, evaluations: self.evaluations, seed: self.seed },
+            preference: self.prefer,
+            checker_timeout: Duration::from_secs_f64(self.checker_timeout),
+            workers: 2,
+            progress: true,
+        }
+    }
+}
+
+fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
+    if json {
+        let text = serde_json::to_string_pretty(&outcome.report).map_err(|e| Error::Internal(e.to_string()))?;
+        println!("{text}");
+    } else {
+        print!("{}", summary_table(&outcome.report));
+        println!("files: {}", outcome.out.display());
+    }
+    Ok(())
+}
+
+fn execute(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run { spec, out, planner, planner_timeout, search } => {
+            let out = out.unwrap_or_else(|| pipeline::default_out(&spec));
+            let planner = PlannerConfig { engine: planner, timeout: Duration::from_secs_f64(planner_timeout) };
+            let outcome = pipeline::run(&spec, &out, &planner, &search.config())?;
+            print_outcome(&outcome, search.json)
+        }
+        Command::Synthesize { run, out, search } => {
+            let out = out.unwrap_or_else(|| {
+                let name = format!("{}-{:?}-{:?}", run.file_name().and_then(|n| n.to_str()).unwrap_or("run"), search.checker, search.search);
+                run.with_file_name(name.to_lowercase())
+            });
+            let outcome = pipeline::synthesize(&run, &out, &search.config())?;
+            print_outcome(&outcome, search.json)
+        }
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    if let Err(e) = execute(cli) {
+        eprintln!("error: {e}");
+        std::process::exit(e.exit_code());
+    }
+}

@@ -1,6 +1,8 @@
 //! The plan of S2: the planner's ordered actions, per-agent sequences, and a replay that checks a plan
 //! against the mission's constraints C1-C5.
 
+pub mod schedule;
+
 use crate::error::{Error, Result};
 use crate::spec::Mission;
 use serde::{Deserialize, Serialize};

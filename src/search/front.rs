@@ -1,1 +1,112 @@
-//! placeholder
+//! Pareto fronts for (max P, min E): the non-dominated filter every search's solutions go through, and
+//! the quality indicators (hypervolume, IGD) that compare a searched front with the exact one.
+//! Values must not be NaN (checkers never answer NaN).
+
+use super::Solution;
+use serde::{Deserialize, Serialize};
+use std::cmp::Ordering;
+
+/// Orders floats as `<` and `==` do (so as `Solution::dominates` does): -0.0 == 0.0.
+fn cmp(a: f64, b: f64) -> Ordering {
+    (a + 0.0).total_cmp(&(b + 0.0))
+}
+
+/// Keeps the items whose (P, E) no other item's dominates, ordered by decreasing P then increasing E.
+/// The sort is stable, so items with equal (P, E) all stay, adjacent and in input order. O(n log n).
+pub(super) fn pareto_sweep<T>(mut items: Vec<T>, value: impl Fn(&T) -> (f64, f64)) -> Vec<T> {
+    items.sort_by(|a, b| {
+        let ((p, e), (q, f)) = (value(a), value(b));
+        cmp(q, p).then(cmp(e, f))
+    });
+    // Every earlier item has a higher P, or the same P and no higher E: an item survives when its E is
+    // below all earlier ones, or it ties the last survivor exactly.
+    let mut least_e = f64::INFINITY;
+    let mut last: Option<(f64, f64)> = None;
+    items.retain(|x| {
+        let (p, e) = value(x);
+        let keep = e < least_e || last == Some((p, e));
+        if keep {
+            least_e = e;
+            last = Some((p, e));
+        }
+        keep
+    });
+    items
+}
+
+/// The solutions no other solution dominates, one per attempt vector (its first occurrence), ordered by
+/// decreasing P, increasing E, then attempt vector. Equal (P, E) with different vectors are all kept.
+pub fn non_dominated(solutions: &[Solution]) -> Vec<Solution> {
+    let mut distinct: Vec<&Solution> = solutions.iter().collect();
+    distinct.sort_by(|a, b| a.attempts.cmp(&b.attempts));
+    distinct.dedup_by(|later, earlier| later.attempts == earlier.attempts);
+    pareto_sweep(distinct, |s| (s.probability_of_success, s.expected_cost)).into_iter().cloned().collect()
+}
+
+/// The area of the (P, E) region that the points with P >= p_ref and E <= e_ref dominate, bounded by
+/// the reference point (p_ref, e_ref).
+pub fn hypervolume(points: &[(f64, f64)], p_ref: f64, e_ref: f64) -> f64 {
+    let mut inside: Vec<(f64, f64)> = points.iter().copied().filter(|&(p, e)| p >= p_ref && e <= e_ref).collect();
+    inside.sort_by(|a, b| cmp(b.0, a.0));
+    // Slabs between consecutive P values; each is covered from the least E at or above it to e_ref.
+    let mut area = 0.0;
+    let mut least_e = e_ref;
+    for (i, &(p, e)) in inside.iter().enumerate() {
+        least_e = least_e.min(e);
+        let below = inside.get(i + 1).map_or(p_ref, |next| next.0);
+        area += (p - below) * (e_ref - least_e);
+    }
+    area
+}
+
+/// Inverted generational distance: the mean, over the reference points, of the distance to the nearest
+/// front point, each objective divided by the reference front's range (1 where that range is zero).
+/// 0 for an empty reference, infinite for an empty front.
+pub fn igd(front: &[(f64, f64)], reference: &[(f64, f64)]) -> f64 {
+    if reference.is_empty() {
+        return 0.0;
+    }
+    let range = |objective: fn(&(f64, f64)) -> f64| {
+        let (lo, hi) = reference.iter().map(objective).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        if hi > lo { hi - lo } else { 1.0 }
+    };
+    let (p_range, e_range) = (range(|x| x.0), range(|x| x.1));
+    let nearest = |r: &(f64, f64)| front.iter().map(|f| ((f.0 - r.0) / p_range).hypot((f.1 - r.1) / e_range)).fold(f64::INFINITY, f64::min);
+    reference.iter().map(nearest).sum::<f64>() / reference.len() as f64
+}
+
+/// The hypervolume's reference cost: the largest E among the points with P >= p_succ, plus 1 (so the
+/// costliest feasible point still adds area). 1 when no point is feasible, as costs are non-negative.
+pub fn reference_cost(front: &[(f64, f64)], p_succ: f64) -> f64 {
+    front.iter().filter(|x| x.0 >= p_succ).map(|x| x.1).fold(0.0, f64::max) + 1.0
+}
+
+/// How close a searched front comes to the exact one (run.json).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FrontQuality {
+    /// Hypervolume from the reference point (p_succ, reference cost).
+    pub hypervolume: f64,
+    /// The exact front's hypervolume from the same reference point.
+    pub reference_hypervolume: Option<f64>,
+    /// hypervolume / reference_hypervolume, where the latter is positive.
+    pub hypervolume_ratio: Option<f64>,
+    /// IGD of the front from the exact front.
+    pub igd: Option<f64>,
+}
+
+/// The quality of `front`, against `exact` when given. Both hypervolumes share one reference cost,
+/// that of the two fronts together, so their ratio compares like with like.
+pub fn quality(front: &[Solution], exact: Option<&[Solution]>, p_succ: f64) -> FrontQuality {
+    let points = |s: &[Solution]| s.iter().map(|x| (x.probability_of_success, x.expected_cost)).collect::<Vec<_>>();
+    let searched = points(front);
+    let reference = exact.map(points);
+    let e_ref = reference.iter().fold(reference_cost(&searched, p_succ), |e, r| e.max(reference_cost(r, p_succ)));
+    let hv = hypervolume(&searched, p_succ, e_ref);
+    let reference_hv = reference.as_deref().map(|r| hypervolume(r, p_succ, e_ref));
+    FrontQuality {
+        hypervolume: hv,
+        reference_hypervolume: reference_hv,
+        hypervolume_ratio: reference_hv.filter(|&h| h > 0.0).map(|h| hv / h),
+        igd: reference.as_deref().map(|r| igd(&searched, r)),
+    }
+}

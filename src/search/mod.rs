@@ -160,17 +160,7 @@ impl ParetoSet {
     /// feasible first, then by decreasing P and increasing E. (Constrained domination steers the GA;
     /// the set keeps the whole front and marks feasibility, so nothing below p_succ passes as feasible.)
     pub fn from_solutions(solutions: &[Solution], p_succ: f64) -> ParetoSet {
-        let mut distinct: Vec<&Solution> = Vec::new();
-        for s in solutions {
-            if !distinct.iter().any(|d| d.attempts == s.attempts) {
-                distinct.push(s);
-            }
-        }
-        let mut kept: Vec<Solution> = distinct
-            .iter()
-            .filter(|s| !distinct.iter().any(|o| o.dominates(s)))
-            .map(|s| (*s).clone())
-            .collect();
+        let mut kept = front::non_dominated(solutions);
         sort_solutions(&mut kept, p_succ);
         ParetoSet { mission_probability_of_success: p_succ, solutions: kept, merged: Vec::new() }
     }

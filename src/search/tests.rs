@@ -1,1 +1,357 @@
+use super::exact::{ExactFront, exhaustive, pareto_front};
+use super::front::{hypervolume, igd, non_dominated, quality, reference_cost};
+use super::nsga2::{Nsga2Config, offspring, run, survivors};
 use super::*;
+use crate::checker::native::NativeChecker;
+use crate::model::{AgentModel, Gene, ModelStep, StepKind};
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn solution(attempts: &[u32], p: f64, e: f64) -> Solution {
+    Solution { attempts: attempts.to_vec(), probability_of_success: p, expected_cost: e }
+}
+
+/// A hand-built step: a move of some distance, or a task (p, cost, max attempts).
+#[derive(Debug, Clone)]
+enum S {
+    Move(f64),
+    Task(f64, f64, u32),
+}
+
+fn model(agents: &[Vec<S>]) -> RetryModel {
+    let mut genes = Vec::new();
+    let mut models = Vec::new();
+    for (a, steps) in agents.iter().enumerate() {
+        let agent = format!("r{a}");
+        let first = genes.len();
+        let steps = steps
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let kind = match *s {
+                    S::Move(distance) => StepKind::Move { from: format!("l{i}"), to: format!("l{}", i + 1), distance },
+                    S::Task(probability, cost, max_attempts) => {
+                        genes.push(Gene { agent: agent.clone(), task: format!("t{i}"), max_attempts });
+                        StepKind::Task { task: format!("t{i}"), probability, cost, gene: genes.len() - 1 }
+                    }
+                };
+                ModelStep { label: format!("{agent}_{i}"), action: i, kind }
+            })
+            .collect();
+        models.push(AgentModel { agent, steps, genes: first..genes.len() });
+    }
+    RetryModel { mission: "test".into(), agents: models, genes }
+}
+
+/// Three agents: moves between tasks, a certain task, a hopeless one, and a task-free agent.
+fn mixed() -> RetryModel {
+    model(&[
+        vec![S::Move(2.5), S::Task(0.8, 3.0, 3), S::Move(1.0), S::Task(1.0, 2.0, 4), S::Task(0.5, 1.5, 5)],
+        vec![S::Task(0.9, 10.0, 4), S::Move(7.25), S::Task(0.3, 0.5, 3), S::Task(0.95, 4.0, 2)],
+        vec![S::Move(4.0), S::Move(3.0)],
+        vec![S::Task(0.6, 2.0, 3), S::Task(0.6, 2.0, 3), S::Task(0.0, 1.0, 2)],
+    ])
+}
+
+/// High success probabilities and bounds, whose values round to ties.
+fn saturating() -> RetryModel {
+    model(&[
+        vec![S::Task(0.99, 1.0, 12), S::Move(100.0), S::Task(0.999, 2.0, 8)],
+        vec![S::Task(0.9, 3.0, 20), S::Task(1.0, 1.0, 3)],
+    ])
+}
+
+fn evaluate_all(model: &RetryModel) -> Vec<Solution> {
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(model, &mut checker, Composition::PerAgent);
+    exhaustive(&mut evaluator, 1_000_000).unwrap()
+}
+
+fn nsga2(model: &RetryModel, p_succ: f64, config: &Nsga2Config) -> (Vec<Solution>, EvaluationStats, Vec<(u64, u64)>) {
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(model, &mut checker, Composition::PerAgent);
+    let mut calls = Vec::new();
+    let population = run(&mut evaluator, p_succ, config, &mut |done, total| calls.push((done, total))).unwrap();
+    (population, evaluator.stats, calls)
+}
+
+/// The exhaustive front, grouped by (P, E), equals the exact front point for point, with the counts.
+fn assert_exact_matches_exhaustive(model: &RetryModel) {
+    let all = evaluate_all(model);
+    assert_eq!(all.len() as u128, model.space_size());
+    let front = ParetoSet::from_solutions(&all, 0.0).solutions;
+    let mut groups: Vec<(f64, f64, Vec<Attempts>)> = Vec::new();
+    for s in front {
+        match groups.last_mut() {
+            Some((p, e, vectors)) if *p == s.probability_of_success && *e == s.expected_cost => vectors.push(s.attempts),
+            _ => groups.push((s.probability_of_success, s.expected_cost, vec![s.attempts])),
+        }
+    }
+    let ExactFront { solutions, merged } = pareto_front(model);
+    assert_eq!(solutions.len(), groups.len(), "front sizes");
+    assert_eq!(merged.len(), solutions.len());
+    for ((s, &count), (p, e, vectors)) in solutions.iter().zip(&merged).zip(&groups) {
+        assert!((s.probability_of_success - p).abs() <= 1e-12 && (s.expected_cost - e).abs() <= 1e-12, "{s:?} vs ({p}, {e})");
+        assert_eq!(count, vectors.len() as u64, "vectors at ({p}, {e})");
+        assert!(vectors.contains(&s.attempts), "{:?} does not reach ({p}, {e})", s.attempts);
+    }
+}
+
+#[test]
+fn dominance() {
+    let a = solution(&[1], 0.9, 5.0);
+    assert!(a.dominates(&solution(&[2], 0.8, 5.0)));
+    assert!(a.dominates(&solution(&[2], 0.9, 6.0)));
+    assert!(a.dominates(&solution(&[2], 0.5, 9.0)));
+    assert!(!a.dominates(&solution(&[2], 0.9, 5.0)), "equal values");
+    assert!(!a.dominates(&solution(&[2], 0.95, 6.0)), "a trade-off");
+    assert!(!a.dominates(&solution(&[2], 0.8, 4.0)), "a trade-off");
+    assert!(!solution(&[2], 0.8, 5.0).dominates(&a));
+}
+
+#[test]
+fn constrained_dominance() {
+    let p_succ = 0.8;
+    let feasible = solution(&[1], 0.85, 100.0);
+    let infeasible = solution(&[2], 0.7, 1.0);
+    assert!(feasible.constrained_dominates(&infeasible, p_succ), "feasible beats infeasible whatever the cost");
+    assert!(!infeasible.constrained_dominates(&feasible, p_succ));
+    let closer = solution(&[3], 0.75, 50.0);
+    assert!(closer.constrained_dominates(&infeasible, p_succ), "the smaller violation wins");
+    assert!(!infeasible.constrained_dominates(&closer, p_succ));
+    assert!(!infeasible.constrained_dominates(&solution(&[4], 0.7, 9.0), p_succ), "equal violations");
+    assert!(solution(&[5], 0.8, 10.0).constrained_dominates(&solution(&[6], 0.8, 11.0), p_succ), "P = p_succ is feasible");
+    assert!(!feasible.constrained_dominates(&solution(&[7], 0.9, 120.0), p_succ), "a feasible trade-off");
+}
+
+/// Solutions over few values and vectors, so that ties and repeated vectors are common.
+fn solutions_strategy() -> impl Strategy<Value = Vec<Solution>> {
+    prop::collection::vec((prop::collection::vec(1u32..=3, 2), 0u8..=5, 0u8..=5), 0..40)
+        .prop_map(|xs| xs.into_iter().map(|(a, p, e)| solution(&a, p as f64 / 5.0, e as f64)).collect())
+}
+
+proptest! {
+    #[test]
+    fn non_dominated_matches_brute_force(solutions in solutions_strategy()) {
+        let mut distinct: Vec<&Solution> = Vec::new();
+        for s in &solutions {
+            if !distinct.iter().any(|d| d.attempts == s.attempts) {
+                distinct.push(s);
+            }
+        }
+        let mut expected: Vec<Solution> =
+            distinct.iter().filter(|s| !distinct.iter().any(|o| o.dominates(s))).map(|s| (*s).clone()).collect();
+        let mut got = non_dominated(&solutions);
+        let by_vector = |a: &Solution, b: &Solution| a.attempts.cmp(&b.attempts);
+        expected.sort_by(by_vector);
+        got.sort_by(by_vector);
+        prop_assert_eq!(got, expected);
+    }
+
+    #[test]
+    fn pareto_set_is_sorted_and_distinct(solutions in solutions_strategy(), p_succ in 0.0..1.0f64) {
+        let set = ParetoSet::from_solutions(&solutions, p_succ);
+        let mut sorted = set.solutions.clone();
+        sort_solutions(&mut sorted, p_succ);
+        prop_assert_eq!(&sorted, &set.solutions);
+        for (i, s) in set.solutions.iter().enumerate() {
+            prop_assert!(set.solutions[i + 1..].iter().all(|o| o.attempts != s.attempts));
+        }
+    }
+}
+
+#[test]
+fn non_dominated_keeps_ties_and_zero_signs() {
+    let front = non_dominated(&[solution(&[1], 0.5, 0.0), solution(&[2], 0.5, -0.0), solution(&[1], 0.9, 9.0), solution(&[3], 0.4, 0.0)]);
+    assert_eq!(front, vec![solution(&[1], 0.5, 0.0), solution(&[2], 0.5, -0.0)]);
+}
+
+#[test]
+fn hypervolume_of_hand_computed_fronts() {
+    assert_eq!(hypervolume(&[], 0.5, 10.0), 0.0);
+    assert!((hypervolume(&[(0.9, 2.0)], 0.5, 10.0) - 0.4 * 8.0).abs() < 1e-12);
+    // Two rectangles, 0.4 x 5 and 0.2 x 8, overlapping in 0.2 x 5.
+    let two = [(0.9, 5.0), (0.7, 2.0)];
+    assert!((hypervolume(&two, 0.5, 10.0) - 2.6).abs() < 1e-12);
+    // Points outside the reference box, on its edges, or dominated add nothing.
+    let more = [(0.9, 5.0), (0.4, 1.0), (0.95, 12.0), (0.7, 2.0), (0.6, 3.0), (0.5, 0.0), (1.0, 10.0)];
+    assert!((hypervolume(&more, 0.5, 10.0) - 2.6).abs() < 1e-12);
+}
+
+#[test]
+fn igd_of_hand_computed_fronts() {
+    let reference = [(1.0, 10.0), (0.5, 0.0), (0.8, 4.0)];
+    assert_eq!(igd(&reference, &reference), 0.0);
+    // Ranges 1 (P) and 1 (E): distances 0 and sqrt 2.
+    assert!((igd(&[(1.0, 0.0)], &[(1.0, 0.0), (0.0, 1.0)]) - 2f64.sqrt() / 2.0).abs() < 1e-12);
+    // A zero range (one reference point) divides by 1.
+    assert!((igd(&[(0.5, 3.0)], &[(0.5, 7.0)]) - 4.0).abs() < 1e-12);
+    assert_eq!(igd(&[], &reference), f64::INFINITY);
+    assert_eq!(igd(&reference, &[]), 0.0);
+}
+
+#[test]
+fn reference_cost_and_quality() {
+    let front = [(0.9, 5.0), (0.95, 7.0), (0.5, 20.0)];
+    assert_eq!(reference_cost(&front, 0.8), 8.0);
+    assert_eq!(reference_cost(&front, 0.99), 1.0);
+    let exact = [solution(&[1], 0.95, 7.0), solution(&[2], 0.9, 5.0), solution(&[3], 0.5, 1.0)];
+    let same = quality(&exact, Some(&exact), 0.8);
+    assert_eq!((same.hypervolume_ratio, same.igd), (Some(1.0), Some(0.0)));
+    let worse = quality(&exact[..1], Some(&exact), 0.8);
+    // Reference cost 8: 0.15 x 1 against 0.05 x 1 + 0.1 x 3.
+    assert!((worse.hypervolume - 0.15).abs() < 1e-12);
+    assert!((worse.reference_hypervolume.unwrap() - 0.35).abs() < 1e-12);
+    assert!((worse.hypervolume_ratio.unwrap() - 0.15 / 0.35).abs() < 1e-12);
+    let alone = quality(&exact, None, 0.8);
+    assert_eq!((alone.reference_hypervolume, alone.hypervolume_ratio, alone.igd), (None, None, None));
+    assert_eq!(quality(&exact, Some(&exact), 0.99).hypervolume_ratio, None, "nothing feasible");
+}
+
+#[test]
+fn nsga2_is_deterministic() {
+    let model = mixed();
+    for seed in [1, 7] {
+        let config = Nsga2Config { seed, ..Nsga2Config::default() };
+        assert_eq!(nsga2(&model, 0.3, &config).0, nsga2(&model, 0.3, &config).0);
+    }
+}
+
+#[test]
+fn nsga2_respects_the_budget() {
+    let model = mixed();
+    let (population, stats, calls) = nsga2(&model, 0.3, &Nsga2Config { population: 30, evaluations: 100, seed: 3 });
+    assert_eq!(stats.evaluations, 100);
+    assert_eq!(calls, vec![(30, 100), (60, 100), (90, 100), (100, 100)]);
+    assert_eq!(population.len(), 30);
+    // A budget below the population size evaluates only the initial vectors it allows.
+    let (population, stats, calls) = nsga2(&model, 0.3, &Nsga2Config { population: 30, evaluations: 7, seed: 3 });
+    assert_eq!((population.len(), stats.evaluations, calls), (7, 7, vec![(7, 7)]));
+    let (population, stats, _) = nsga2(&model, 0.3, &Nsga2Config { population: 30, evaluations: 0, seed: 3 });
+    assert_eq!((population.len(), stats.evaluations), (0, 0));
+}
+
+#[test]
+fn nsga2_edge_cases() {
+    let model = mixed();
+    let (population, stats, _) = nsga2(&model, 0.3, &Nsga2Config { population: 1, evaluations: 20, seed: 5 });
+    assert_eq!((population.len(), stats.evaluations), (1, 20));
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
+    let zero = Nsga2Config { population: 0, ..Nsga2Config::default() };
+    assert!(matches!(run(&mut evaluator, 0.3, &zero, &mut |_, _| ()), Err(Error::Invalid { .. })));
+    // No tasks: the one (empty) vector, evaluated once.
+    let taskless = model_without_tasks();
+    let (population, stats, calls) = nsga2(&taskless, 0.3, &Nsga2Config::default());
+    assert_eq!(population, vec![solution(&[], 1.0, 5.0)]);
+    assert_eq!((stats.evaluations, calls), (1, vec![(1, 1)]));
+}
+
+fn model_without_tasks() -> RetryModel {
+    model(&[vec![S::Move(2.0), S::Move(3.0)], vec![]])
+}
+
+#[test]
+fn survivors_rank_feasible_first() {
+    let candidates = vec![
+        solution(&[1], 0.5, 1.0),
+        solution(&[2], 0.9, 9.0),
+        solution(&[3], 0.85, 4.0),
+        solution(&[4], 0.8, 5.0),
+        solution(&[5], 0.6, 0.5),
+    ];
+    let kept = survivors(candidates, 3, 0.8);
+    let vectors: Vec<u32> = kept.iter().map(|m| m.solution.attempts[0]).collect();
+    // Feasible front {2, 3}, then feasible {4}; the infeasible ones rank below.
+    assert_eq!(vectors, vec![2, 3, 4]);
+    assert_eq!(kept.iter().map(|m| m.rank).collect::<Vec<_>>(), vec![0, 0, 1]);
+}
+
+fn maxes_and_population() -> impl Strategy<Value = (Vec<u32>, Vec<Solution>)> {
+    prop::collection::vec(1u32..=6, 1..8).prop_flat_map(|maxes| {
+        let vector = maxes.iter().map(|&m| 1..=m).collect::<Vec<_>>();
+        let population = prop::collection::vec((vector, 0.0..=1.0f64, 0.0..100.0f64), 1..12)
+            .prop_map(|xs| xs.into_iter().map(|(a, p, e)| solution(&a, p, e)).collect::<Vec<_>>());
+        (Just(maxes), population)
+    })
+}
+
+proptest! {
+    #[test]
+    fn variation_keeps_genes_in_range((maxes, population) in maxes_and_population(), seed: u64, count in 0usize..40) {
+        let members = survivors(population, 8, 0.5);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let children = offspring(&mut rng, &members, &maxes, count);
+        prop_assert_eq!(children.len(), count);
+        for child in &children {
+            prop_assert_eq!(child.len(), maxes.len());
+            prop_assert!(child.iter().zip(&maxes).all(|(&x, &max)| (1..=max).contains(&x)), "{:?} outside {:?}", child, maxes);
+        }
+    }
+}
+
+#[test]
+fn exact_equals_exhaustive_on_hand_built_models() {
+    assert_exact_matches_exhaustive(&mixed());
+    assert_exact_matches_exhaustive(&saturating());
+    assert_exact_matches_exhaustive(&model_without_tasks());
+    assert_exact_matches_exhaustive(&model(&[vec![S::Task(1.0, 2.0, 3)], vec![S::Task(1.0, 1.0, 2), S::Move(1.0)]]));
+}
+
+/// Small random models: up to three agents of up to four steps.
+fn model_strategy() -> impl Strategy<Value = RetryModel> {
+    let p = prop_oneof![Just(1.0), Just(0.0), Just(0.5), Just(0.99), 0.01..1.0f64];
+    let step = prop_oneof![
+        (0.0..20.0f64).prop_map(S::Move),
+        (p, 0.1..10.0f64, 1u32..=4).prop_map(|(p, c, n)| S::Task(p, c, n)),
+    ];
+    prop::collection::vec(prop::collection::vec(step, 0..=4), 1..=3).prop_map(|agents| model(&agents))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn exact_equals_exhaustive_on_random_models(model in model_strategy()) {
+        prop_assume!(model.space_size() <= 5000);
+        assert_exact_matches_exhaustive(&model);
+    }
+}
+
+#[test]
+fn exact_witnesses_evaluate_to_their_points() {
+    let model = mixed();
+    let front = pareto_front(&model);
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
+    let vectors: Vec<Attempts> = front.solutions.iter().map(|s| s.attempts.clone()).collect();
+    assert_eq!(evaluator.evaluate(&vectors).unwrap(), front.solutions, "bit-identical values");
+}
+
+#[test]
+fn exact_front_weakly_dominates_nsga2() {
+    for model in [mixed(), saturating()] {
+        let exact = pareto_front(&model).solutions;
+        for seed in 1..=5 {
+            let (population, _, _) = nsga2(&model, 0.5, &Nsga2Config { seed, ..Nsga2Config::default() });
+            for s in &population {
+                assert!(
+                    exact.iter().any(|x| x.dominates(s) || (x.probability_of_success == s.probability_of_success && x.expected_cost == s.expected_cost)),
+                    "seed {seed}: {s:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn exhaustive_enumerates_each_vector_once_within_the_limit() {
+    let model = mixed();
+    let all = evaluate_all(&model);
+    assert_eq!(all.len() as u128, model.space_size());
+    assert!(all.windows(2).all(|w| w[0].attempts < w[1].attempts), "distinct, in lexicographic order");
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
+    assert!(matches!(exhaustive(&mut evaluator, model.space_size() - 1), Err(Error::Invalid { .. })));
+    assert_eq!(evaluator.stats.evaluations, 0);
+}

@@ -1,0 +1,319 @@
+//! The stages wired together: `run` (S0-S4) and `synthesize` (S3-S4 from an earlier run's files).
+//!
+//! Every output goes to a temporary folder beside the requested one, renamed into place at the end, so
+//! a failed run leaves no half-written folder (a run without a feasible solution still writes its files).
+
+use crate::checker::native::NativeChecker;
+use crate::checker::storm::StormChecker;
+use crate::checker::{Checker, CheckerKind, Composition};
+use crate::error::{Error, Result, write};
+use crate::model::{RetryModel, prism};
+use crate::plan::Plan;
+use crate::report::{self, ParetoReport, Preference};
+use crate::search::exact::{self, ExactFront};
+use crate::search::front;
+use crate::search::nsga2::{self, Nsga2Config};
+use crate::search::{Evaluator, ParetoSet, SearchKind};
+use crate::spec::Mission;
+use crate::{pddl, planner};
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// How S3-S4 run.
+#[derive(Debug, Clone)]
+pub struct SearchConfig {
+    pub checker: CheckerKind,
+    pub composition: Composition,
+    pub search: SearchKind,
+    pub nsga2: Nsga2Config,
+    pub preference: Preference,
+    pub checker_timeout: Duration,
+    pub workers: usize,
+    /// Draw a progress bar on stderr.
+    pub progress: bool,
+}
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        SearchConfig {
+            checker: CheckerKind::Storm,
+            composition: Composition::PerAgent,
+            search: SearchKind::Nsga2,
+            nsga2: Nsga2Config::default(),
+            preference: Preference::Cost,
+            checker_timeout: Duration::from_secs(120),
+            workers: 2,
+            progress: false,
+        }
+    }
+}
+
+/// How S1-S2 run.
+#[derive(Debug, Clone)]
+pub struct PlannerConfig {
+    pub engine: String,
+    pub timeout: Duration,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig { engine: "enhsp-opt".into(), timeout: Duration::from_secs(300) }
+    }
+}
+
+pub struct Outcome {
+    pub out: PathBuf,
+    pub report: ParetoReport,
+    pub run: Value,
+}
+
+/// The default output folder for a spec: out/<spec file stem>/.
+pub fn default_out(spec: &Path) -> PathBuf {
+    let stem = spec.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
+    PathBuf::from("out").join(stem)
+}
+
+pub fn make_checker(kind: CheckerKind, config: &SearchConfig) -> Result<Box<dyn Checker>> {
+    Ok(match kind {
+        CheckerKind::Storm => Box::new(StormChecker::new(config.workers, config.checker_timeout)?),
+        CheckerKind::Native => Box::new(NativeChecker),
+    })
+}
+
+/// A folder written in full or not at all.
+pub struct OutputDir {
+    temp: tempfile::TempDir,
+    target: PathBuf,
+}
+
+impl OutputDir {
+    pub fn new(target: &Path) -> Result<OutputDir> {
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out");
+        let temp = tempfile::Builder::new()
+            .prefix(&format!(".{name}.partial-"))
+            .tempdir_in(&parent)
+            .map_err(|e| Error::io(&parent, e))?;
+        Ok(OutputDir { temp, target: target.to_path_buf() })
+    }
+
+    pub fn path(&self) -> &Path {
+        self.temp.path()
+    }
+
+    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> Result<()> {
+        write(&self.temp.path().join(name), contents)
+    }
+
+    /// Replaces the target folder with the finished one.
+    pub fn commit(self) -> Result<PathBuf> {
+        if self.target.exists() {
+            std::fs::remove_dir_all(&self.target).map_err(|e| Error::io(&self.target, e))?;
+        }
+        let temp = self.temp.keep();
+        std::fs::rename(&temp, &self.target).map_err(|e| Error::io(&self.target, e))?;
+        Ok(self.target)
+    }
+}
+
+/// Seconds and counts per stage, for run.json.
+#[derive(Default)]
+pub struct Stages(serde_json::Map<String, Value>);
+
+impl Stages {
+    fn time<T>(&mut self, name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        stage_note(name);
+        let start = Instant::now();
+        let out = f()?;
+        self.0.insert(name.into(), json!({ "seconds": start.elapsed().as_secs_f64() }));
+        Ok(out)
+    }
+
+    fn add(&mut self, name: &str, key: &str, value: Value) {
+        if let Some(Value::Object(m)) = self.0.get_mut(name) {
+            m.insert(key.into(), value);
+        }
+    }
+}
+
+fn stage_note(name: &str) {
+    let what = match name {
+        "S0" => "reading and validating the spec",
+        "S1" => "rendering the PDDL domain and problem",
+        "S2" => "solving with the planner",
+        "S3" => "building the retry model",
+        _ => "searching attempt bounds with the model checker",
+    };
+    eprintln!("[{name}] {what}");
+}
+
+/// S0-S4: spec to Pareto set.
+pub fn run(spec_path: &Path, out: &Path, planner_config: &PlannerConfig, config: &SearchConfig) -> Result<Outcome> {
+    let mut stages = Stages::default();
+    let (mission, spec_text) = stages.time("S0", || {
+        let text = crate::error::read_to_string(spec_path)?;
+        let name = spec_path.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
+        Ok((Mission::parse(name, &text)?, text))
+    })?;
+    let dir = OutputDir::new(out)?;
+    let plan = plan_mission(&mission, &dir, planner_config, &mut stages)?;
+    dir.write("spec.json", &spec_text)?;
+    let run_config = json!({
+        "spec": spec_path.display().to_string(),
+        "planner": planner_config.engine,
+        "planner_timeout_s": planner_config.timeout.as_secs_f64(),
+    });
+    finish(&mission, &plan, dir, config, stages, run_config)
+}
+
+/// S1-S2 into `dir`: domain.pddl, problem.pddl, plan.txt, plan.json; the plan is replayed against the
+/// mission before anything trusts it.
+pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages) -> Result<Plan> {
+    let pddl = stages.time("S1", || pddl::render_pddl(mission))?;
+    let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, config.timeout))?;
+    plan.replay(mission).map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
+    dir.write("plan.txt", plan.to_text())?;
+    dir.write("plan.json", to_json(&plan)?)?;
+    Ok(plan)
+}
+
+/// S3-S4 from an earlier run's spec.json and plan.json, into a new folder.
+pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<Outcome> {
+    let mut stages = Stages::default();
+    let spec_path = run_dir.join("spec.json");
+    let spec_text = crate::error::read_to_string(&spec_path)?;
+    let name = previous_spec_name(run_dir).unwrap_or_else(|| "mission".into());
+    let mission = stages.time("S0", || Mission::parse(&name, &spec_text))?;
+    let plan = Plan::load(&run_dir.join("plan.json"))?;
+    plan.replay(&mission)?;
+    let dir = OutputDir::new(out)?;
+    for file in ["spec.json", "plan.json", "plan.txt", "domain.pddl", "problem.pddl"] {
+        let from = run_dir.join(file);
+        if from.exists() {
+            std::fs::copy(&from, dir.path().join(file)).map_err(|e| Error::io(&from, e))?;
+        }
+    }
+    let run_config = json!({ "synthesized_from": run_dir.display().to_string() });
+    finish(&mission, &plan, dir, config, stages, run_config)
+}
+
+/// The mission name recorded in an earlier run's pareto.json.
+fn previous_spec_name(run_dir: &Path) -> Option<String> {
+    ParetoReport::load(&run_dir.join("pareto.json")).ok().map(|r| r.spec)
+}
+
+fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
+    serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
+}
+
+/// S3-S4 and the output files, then the folder is committed.
+fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig, mut stages: Stages, run_config: Value) -> Result<Outcome> {
+    let p_succ = mission.requirements.mission_probability_of_success;
+    let model = stages.time("S3", || RetryModel::new(mission, plan))?;
+    dir.write("model.pm", prism::evochecker_model(&model)?)?;
+    dir.write("model.props", prism::evochecker_properties(p_succ)?)?;
+
+    let mut checker = make_checker(config.checker, config)?;
+    let (set, stats, exact) = stages.time("S4", || search(&model, checker.as_mut(), config, p_succ))?;
+    let quality = front::quality(&set.solutions, Some(&exact.solutions), p_succ);
+    for (key, value) in [
+        ("evaluations", json!(stats.evaluations)),
+        ("cache_hits", json!(stats.cache_hits)),
+        ("checks", json!(stats.checks)),
+        ("states", json!(stats.states)),
+        ("transitions", json!(stats.transitions)),
+    ] {
+        stages.add("S4", key, value);
+    }
+
+    let report = ParetoReport::new(&mission.name, &model, &set, config.checker, config.composition, config.search, config.preference);
+    dir.write("pareto.json", to_json(&report)?)?;
+    dir.write(&format!("{}_NSGAII_Front", mission.name), report::evochecker_front(&set))?;
+    dir.write(&format!("{}_NSGAII_Set", mission.name), report::evochecker_set(&model, &set))?;
+    let run = json!({
+        "config": merge(run_config, json!({
+            "checker": config.checker,
+            "composition": config.composition,
+            "search": config.search,
+            "population": config.nsga2.population,
+            "evaluations": config.nsga2.evaluations,
+            "preference": config.preference,
+        })),
+        "seed": config.nsga2.seed,
+        "versions": merge(json!({ "orchestrate": env!("CARGO_PKG_VERSION"), "planner": plan.planner }), checker.versions()?),
+        "stages": Value::Object(stages.0),
+        "quality": quality,
+    });
+    dir.write("run.json", to_json(&run)?)?;
+    let out = dir.commit()?;
+    if report.deployed.is_none() {
+        return Err(Error::NoFeasible(format!(
+            "no solution reaches P >= {p_succ}; the files are in {} (best P = {:.9})",
+            out.display(),
+            set.solutions.iter().map(|s| s.probability_of_success).fold(0.0, f64::max)
+        )));
+    }
+    Ok(Outcome { out, report, run })
+}
+
+fn merge(mut a: Value, b: Value) -> Value {
+    if let (Value::Object(a), Value::Object(b)) = (&mut a, b) {
+        a.extend(b);
+    }
+    a
+}
+
+/// Runs the configured search; also returns the exact front of the plan, the yardstick of run.json.
+pub fn search(
+    model: &RetryModel,
+    checker: &mut dyn Checker,
+    config: &SearchConfig,
+    p_succ: f64,
+) -> Result<(ParetoSet, crate::search::EvaluationStats, ExactFront)> {
+    let exact = exact::pareto_front(model);
+    let mut evaluator = Evaluator::new(model, checker, config.composition);
+    let set = match config.search {
+        SearchKind::Nsga2 => {
+            let bar = progress_bar(config.progress, config.nsga2.evaluations as u64);
+            let population = nsga2::run(&mut evaluator, p_succ, &config.nsga2, &mut |done, total| {
+                bar.set_length(total);
+                bar.set_position(done);
+            })?;
+            bar.finish_and_clear();
+            ParetoSet::from_solutions(&population, p_succ)
+        }
+        SearchKind::Exact => {
+            // The front comes from the dynamic programme; each point is then verified by the checker.
+            let vectors: Vec<Vec<u32>> = exact.solutions.iter().map(|s| s.attempts.clone()).collect();
+            let verified = evaluator.evaluate(&vectors)?;
+            let mut set = ParetoSet::from_solutions(&verified, p_succ);
+            set.merged = set
+                .solutions
+                .iter()
+                .map(|s| {
+                    let i = exact.solutions.iter().position(|e| e.attempts == s.attempts).expect("verified point");
+                    exact.merged[i]
+                })
+                .collect();
+            set
+        }
+        SearchKind::Exhaustive => ParetoSet::from_solutions(&exact::exhaustive(&mut evaluator, 1_000_000)?, p_succ),
+    };
+    Ok((set, evaluator.stats, exact))
+}
+
+fn progress_bar(enabled: bool, total: u64) -> indicatif::ProgressBar {
+    if !enabled {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::with_draw_target(Some(total), indicatif::ProgressDrawTarget::stderr());
+    if let Ok(style) = indicatif::ProgressStyle::with_template("[S4] {bar:40} {pos}/{len} evaluations ({elapsed})") {
+        bar.set_style(style);
+    }
+    bar
+}
