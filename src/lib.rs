@@ -3,8 +3,10 @@
 //! Data flows one way through typed stages (see ARCHITECTURE in the README):
 //! spec (S0) -> pddl (S1) -> planner (S2) -> plan -> model (S3) -> search with a checker (S4) -> report.
 
+pub mod baseline;
 pub mod checker;
 pub mod error;
+pub mod generate;
 pub mod model;
 pub mod pddl;
 pub mod pipeline;

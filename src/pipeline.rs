@@ -288,23 +288,31 @@ pub fn search(
             ParetoSet::from_solutions(&population, p_succ)
         }
         SearchKind::Exact => {
-            // The front comes from the dynamic programme; each point is then verified by the checker.
+            // The dynamic programme decides the front; the checker verifies every point, and a
+            // disagreement beyond 1e-9 is an error (re-filtering verified values would let rounding
+            // noise drop exact ties).
             let vectors: Vec<Vec<u32>> = exact.solutions.iter().map(|s| s.attempts.clone()).collect();
             let verified = evaluator.evaluate(&vectors)?;
-            let mut set = ParetoSet::from_solutions(&verified, p_succ);
-            set.merged = set
-                .solutions
-                .iter()
-                .map(|s| {
-                    let i = exact.solutions.iter().position(|e| e.attempts == s.attempts).expect("verified point");
-                    exact.merged[i]
-                })
-                .collect();
-            set
+            for (v, e) in verified.iter().zip(&exact.solutions) {
+                if (v.probability_of_success - e.probability_of_success).abs() > 1e-9 || (v.expected_cost - e.expected_cost).abs() > 1e-9 {
+                    return Err(Error::Checker(format!("{} disagrees with the exact front at {:?}: {v:?} vs {e:?}", evaluator_name(config), v.attempts)));
+                }
+            }
+            let mut points: Vec<(crate::search::Solution, u64)> = verified.into_iter().zip(exact.merged.iter().copied()).collect();
+            points.sort_by(|(a, _), (b, _)| crate::search::compare_solutions(a, b, p_succ));
+            let (solutions, merged) = points.into_iter().unzip();
+            ParetoSet { mission_probability_of_success: p_succ, solutions, merged }
         }
         SearchKind::Exhaustive => ParetoSet::from_solutions(&exact::exhaustive(&mut evaluator, 1_000_000)?, p_succ),
     };
     Ok((set, evaluator.stats, exact))
+}
+
+fn evaluator_name(config: &SearchConfig) -> &'static str {
+    match config.checker {
+        CheckerKind::Storm => "Storm",
+        CheckerKind::Native => "the native checker",
+    }
 }
 
 fn progress_bar(enabled: bool, total: u64) -> indicatif::ProgressBar {

@@ -232,3 +232,18 @@ impl Drop for StormChecker {
         }
     }
 }
+
+/// Starts a fresh worker, sends it one request and returns the answer, then kills the worker: for
+/// one-off jobs (the full-MDP baseline) whose timeout, worker start included, must stop Storm itself.
+pub(crate) fn call_once(request: Value, timeout: Duration) -> Result<Value> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
+    runtime.block_on(async {
+        let mut worker = Worker::start().await?;
+        let answer = worker.call(request, timeout).await;
+        let _ = worker.child.kill().await;
+        answer
+    })
+}

@@ -6,6 +6,7 @@
 //! move costs its path's distance and always succeeds. Agents share nothing, so the joint DTMC is the
 //! interleaving product of the per-agent chains.
 
+pub mod mdp;
 pub mod prism;
 
 use crate::error::{Error, Result};

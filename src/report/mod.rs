@@ -1,5 +1,7 @@
 //! Output files: pareto.json, the EvoChecker Front and Set files, run.json, and the stdout summary.
 
+pub mod svg;
+
 use crate::checker::{CheckerKind, Composition};
 use crate::error::{Error, Result};
 use crate::model::RetryModel;

@@ -176,14 +176,15 @@ impl ParetoSet {
 
 /// Feasible first, then by decreasing P, increasing E, and the attempt vector for a stable order.
 pub fn sort_solutions(solutions: &mut [Solution], p_succ: f64) {
-    solutions.sort_by(|a, b| {
-        b.feasible(p_succ)
-            .cmp(&a.feasible(p_succ))
-            .then(b.probability_of_success.total_cmp(&a.probability_of_success))
-            .then(a.expected_cost.total_cmp(&b.expected_cost))
-            .then(a.attempts.cmp(&b.attempts))
-    });
+    solutions.sort_by(|a, b| compare_solutions(a, b, p_succ));
 }
 
+pub fn compare_solutions(a: &Solution, b: &Solution, p_succ: f64) -> std::cmp::Ordering {
+    b.feasible(p_succ)
+        .cmp(&a.feasible(p_succ))
+        .then(b.probability_of_success.total_cmp(&a.probability_of_success))
+        .then(a.expected_cost.total_cmp(&b.expected_cost))
+        .then(a.attempts.cmp(&b.attempts))
+}
 #[cfg(test)]
 mod tests;

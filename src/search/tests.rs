@@ -44,13 +44,13 @@ fn model(agents: &[Vec<S>]) -> RetryModel {
     RetryModel { mission: "test".into(), agents: models, genes }
 }
 
-/// Three agents: moves between tasks, a certain task, a hopeless one, and a task-free agent.
+/// Four agents: moves between tasks, certain and unlikely tasks, equal tasks, and a task-free agent.
 fn mixed() -> RetryModel {
     model(&[
         vec![S::Move(2.5), S::Task(0.8, 3.0, 3), S::Move(1.0), S::Task(1.0, 2.0, 4), S::Task(0.5, 1.5, 5)],
         vec![S::Task(0.9, 10.0, 4), S::Move(7.25), S::Task(0.3, 0.5, 3), S::Task(0.95, 4.0, 2)],
         vec![S::Move(4.0), S::Move(3.0)],
-        vec![S::Task(0.6, 2.0, 3), S::Task(0.6, 2.0, 3), S::Task(0.0, 1.0, 2)],
+        vec![S::Task(0.6, 2.0, 3), S::Task(0.6, 2.0, 3), S::Task(0.05, 1.0, 2)],
     ])
 }
 
@@ -76,8 +76,9 @@ fn nsga2(model: &RetryModel, p_succ: f64, config: &Nsga2Config) -> (Vec<Solution
     (population, evaluator.stats, calls)
 }
 
-/// The exhaustive front, grouped by (P, E), equals the exact front point for point, with the counts.
-fn assert_exact_matches_exhaustive(model: &RetryModel) {
+/// The exhaustive front, grouped by (P, E), equals the exact front point for point, and with `counts`
+/// each point's number of vectors.
+fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
     let all = evaluate_all(model);
     assert_eq!(all.len() as u128, model.space_size());
     let front = ParetoSet::from_solutions(&all, 0.0).solutions;
@@ -93,7 +94,7 @@ fn assert_exact_matches_exhaustive(model: &RetryModel) {
     assert_eq!(merged.len(), solutions.len());
     for ((s, &count), (p, e, vectors)) in solutions.iter().zip(&merged).zip(&groups) {
         assert!((s.probability_of_success - p).abs() <= 1e-12 && (s.expected_cost - e).abs() <= 1e-12, "{s:?} vs ({p}, {e})");
-        assert_eq!(count, vectors.len() as u64, "vectors at ({p}, {e})");
+        assert!(!counts || count == vectors.len() as u64, "{count} vectors at ({p}, {e}), not {}", vectors.len());
         assert!(vectors.contains(&s.attempts), "{:?} does not reach ({p}, {e})", s.attempts);
     }
 }
@@ -293,28 +294,40 @@ proptest! {
 
 #[test]
 fn exact_equals_exhaustive_on_hand_built_models() {
-    assert_exact_matches_exhaustive(&mixed());
-    assert_exact_matches_exhaustive(&saturating());
-    assert_exact_matches_exhaustive(&model_without_tasks());
-    assert_exact_matches_exhaustive(&model(&[vec![S::Task(1.0, 2.0, 3)], vec![S::Task(1.0, 1.0, 2), S::Move(1.0)]]));
+    assert_exact_matches_exhaustive(&mixed(), true);
+    assert_exact_matches_exhaustive(&saturating(), true);
+    assert_exact_matches_exhaustive(&model_without_tasks(), true);
+    assert_exact_matches_exhaustive(&model(&[vec![S::Task(1.0, 2.0, 3)], vec![S::Task(1.0, 1.0, 2), S::Move(1.0)]]), true);
+}
+
+/// A task that cannot succeed makes every P of its agent 0, so values that differed only in P tie
+/// after it: the points still match, but the counts are those of ties at every stage (ExactFront::merged).
+#[test]
+fn exact_points_with_a_hopeless_task() {
+    let hopeless = model(&[
+        vec![S::Task(0.5, 1.0, 3), S::Task(0.0, 2.0, 2), S::Task(0.7, 1.0, 2)],
+        vec![S::Task(0.9, 1.0, 3), S::Move(1.0)],
+    ]);
+    assert_exact_matches_exhaustive(&hopeless, false);
 }
 
 /// Small random models: up to three agents of up to four steps.
 fn model_strategy() -> impl Strategy<Value = RetryModel> {
-    let p = prop_oneof![Just(1.0), Just(0.0), Just(0.5), Just(0.99), 0.01..1.0f64];
+    // Plans assign only tasks with P >= min_assignment_probability > 0.
+    let p = prop_oneof![Just(1.0), Just(0.5), Just(0.99), Just(0.999999), 0.01..1.0f64];
     let step = prop_oneof![
         (0.0..20.0f64).prop_map(S::Move),
-        (p, 0.1..10.0f64, 1u32..=4).prop_map(|(p, c, n)| S::Task(p, c, n)),
+        (p, 0.1..10.0f64, 1u32..=14).prop_map(|(p, c, n)| S::Task(p, c, n)),
     ];
     prop::collection::vec(prop::collection::vec(step, 0..=4), 1..=3).prop_map(|agents| model(&agents))
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(ProptestConfig::with_cases(20000))]
     #[test]
     fn exact_equals_exhaustive_on_random_models(model in model_strategy()) {
         prop_assume!(model.space_size() <= 5000);
-        assert_exact_matches_exhaustive(&model);
+        assert_exact_matches_exhaustive(&model, true);
     }
 }
 

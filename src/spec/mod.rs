@@ -92,6 +92,17 @@ pub struct Mission {
     pub tasks: Vec<Task>,
     pub agents: Vec<Agent>,
     pub requirements: Requirements,
+    /// PSuccess of one agent for one task instance that differs from its task type's (change C4 at run
+    /// time); empty for a mission read from a spec.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<ProbabilityOverride>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProbabilityOverride {
+    pub agent: String,
+    pub task: String,
+    pub probability_of_success: f64,
 }
 
 /// A bidirectional path; a move along it costs `distance`.
@@ -160,10 +171,14 @@ impl Mission {
         self.tasks.iter().find(|t| t.id == id)
     }
 
-    /// The agent's capability for a task instance, if it has one for the task's type.
-    pub fn capability(&self, agent: &str, task: &str) -> Option<&Capability> {
-        let task = self.task(task)?;
-        self.agent(agent)?.capabilities.iter().find(|c| c.task_type == task.task_type)
+    /// The agent's capability for a task instance (from its task type, with any override), if any.
+    pub fn capability(&self, agent: &str, task: &str) -> Option<Capability> {
+        let t = self.task(task)?;
+        let mut c = self.agent(agent)?.capabilities.iter().find(|c| c.task_type == t.task_type)?.clone();
+        if let Some(o) = self.overrides.iter().find(|o| o.agent == agent && o.task == task) {
+            c.probability_of_success = o.probability_of_success;
+        }
+        Some(c)
     }
 
     /// The distance of the path between two locations, in either direction.
@@ -425,6 +440,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
             mission_probability_of_success: constraints.mission_probability_of_success,
             min_assignment_probability: constraints.min_assignment_probability,
         },
+        overrides: Vec::new(),
     };
     check_allocatable(spec, &mission)?;
     Ok(mission)

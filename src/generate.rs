@@ -1,0 +1,124 @@
+//! RQ3-style random missions: the vineyard's grid, task types and agent types, tasks at random
+//! locations, workers and robots alternating, every agent starting at l1.
+
+use crate::error::{Error, Result};
+use crate::spec::{AgentSpec, CapabilitySpec, ConstraintsSpec, Coordinates, LocationSpec, PathSpec, Spec, TaskInstanceSpec, TaskTypeSpec};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Generation {
+    pub tasks: usize,
+    pub agents: usize,
+    pub seed: u64,
+    pub width: usize,
+    pub height: usize,
+}
+
+/// Table I of the paper: (type, PSuccess, cost, max attempts) for a worker and for a robot.
+const WORKER: [(&str, f64, f64, u32); 2] = [("t1", 1.0, 3.0, 5), ("t3", 0.99, 5.0, 5)];
+const ROBOT: [(&str, f64, f64, u32); 2] = [("t2", 0.99, 1.0, 10), ("t3", 0.97, 1.0, 10)];
+
+/// The grid of Figure 1: locations numbered column by column (l1..lH in the first column), paths
+/// between neighbours, each of distance 1.
+fn grid(width: usize, height: usize) -> (Vec<LocationSpec>, Vec<PathSpec>) {
+    let id = |x: usize, y: usize| format!("l{}", x * height + y + 1);
+    let mut locations = Vec::new();
+    let mut paths = Vec::new();
+    for x in 0..width {
+        for y in 0..height {
+            locations.push(LocationSpec {
+                id: id(x, y),
+                description: None,
+                coordinates: Some(Coordinates { x: (x + 1) as f64, y: (y + 1) as f64 }),
+            });
+            let mut join = |to: String| {
+                paths.push(PathSpec { start_location: id(x, y), end_location: to, distance: 1.0, path_description: None })
+            };
+            if y + 1 < height {
+                join(id(x, y + 1));
+            }
+            if x + 1 < width {
+                join(id(x + 1, y));
+            }
+        }
+    }
+    (locations, paths)
+}
+
+pub fn generate(g: &Generation) -> Result<Spec> {
+    if g.tasks == 0 || g.agents == 0 || g.width * g.height < 2 {
+        return Err(Error::invalid("generate", "needs at least one task, one agent and two locations"));
+    }
+    if g.agents > g.width * g.height {
+        return Err(Error::invalid("--agents", format!("{} agents do not fit on a {}x{} grid", g.agents, g.width, g.height)));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(g.seed);
+    let (locations, paths) = grid(g.width, g.height);
+    let agents: Vec<AgentSpec> = (0..g.agents)
+        .map(|i| {
+            let (kind, table, number) = if i % 2 == 0 { ("worker", &WORKER, i / 2 + 1) } else { ("robot", &ROBOT, i / 2 + 1) };
+            let prefix = if kind == "worker" { "worker" } else { "r" };
+            AgentSpec {
+                id: format!("{prefix}{number}"),
+                kind: kind.into(),
+                initial_location: "l1".into(),
+                tasks: table
+                    .iter()
+                    .map(|&(t, p, c, n)| CapabilitySpec { task_type: t.into(), probability_of_success: p, cost: c, number_of_retries: n })
+                    .collect(),
+            }
+        })
+        .collect();
+    // Only types some agent can do (t2 needs a robot).
+    let types: Vec<&str> = if g.agents >= 2 { vec!["t1", "t2", "t3"] } else { vec!["t1", "t3"] };
+    let mut instances: Vec<Vec<TaskInstanceSpec>> = vec![Vec::new(); 3];
+    for i in 0..g.tasks {
+        let t = types[rng.random_range(0..types.len())];
+        let location = &locations[rng.random_range(0..locations.len())].id;
+        let slot = t[1..].parse::<usize>().expect("t1..t3") - 1;
+        instances[slot].push(TaskInstanceSpec { id: format!("{t}{location}n{i}"), location: location.clone() });
+    }
+    let tasks = instances
+        .into_iter()
+        .enumerate()
+        .map(|(i, instances)| TaskTypeSpec { id: format!("t{}", i + 1), description: None, duration: None, instances })
+        .collect();
+    Ok(Spec {
+        locations,
+        paths,
+        tasks,
+        agents,
+        constraints: ConstraintsSpec { mission_probability_of_success: 0.95, min_assignment_probability: 0.5 },
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::Mission;
+
+    #[test]
+    fn generated_missions_are_valid_and_seeded() {
+        for agents in [1, 2, 4, 6] {
+            for seed in 0..5 {
+                let g = Generation { tasks: 12, agents, seed, width: 3, height: 3 };
+                let spec = generate(&g).unwrap();
+                let m = Mission::from_spec("g", &spec).unwrap();
+                assert_eq!(m.tasks.len(), 12);
+                assert_eq!(m.agents.len(), agents);
+                assert!(m.agents.iter().all(|a| a.location == "l1"));
+                assert_eq!(serde_json::to_string(&spec).unwrap(), serde_json::to_string(&generate(&g).unwrap()).unwrap());
+            }
+        }
+    }
+
+    #[test]
+    fn the_grid_is_the_vineyards() {
+        let (locations, paths) = grid(3, 3);
+        assert_eq!(locations.len(), 9);
+        assert_eq!(paths.len(), 12);
+        assert!(paths.iter().any(|p| p.start_location == "l1" && p.end_location == "l4"));
+        assert!(paths.iter().any(|p| p.start_location == "l8" && p.end_location == "l9"));
+    }
+}

@@ -1,0 +1,279 @@
+//! report.html: one self-contained page for a run's output folder (the front, the timeline, the bounds,
+//! the stage timings, the adaptation log). CSS and SVG are inline, so opening it fetches nothing.
+
+use super::{ParetoReport, ReportedSolution, svg};
+use crate::checker::{CheckerKind, Composition};
+use crate::error::{Error, Result};
+use crate::plan::schedule::Schedule;
+use crate::plan::{Plan, Step};
+use crate::search::SearchKind;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use std::path::Path;
+
+const TEMPLATE: &str = include_str!("../../templates/report.html.j2");
+
+/// adaptation.json: the decisions taken as the mission changed during execution.
+#[derive(Deserialize)]
+struct Adaptation {
+    decisions: Vec<Decision>,
+}
+
+/// One decision; the descriptive fields are free-form JSON, shown as text.
+#[derive(Deserialize)]
+struct Decision {
+    #[serde(default)]
+    time: Value,
+    #[serde(default)]
+    change: Value,
+    #[serde(default)]
+    decision: Value,
+    #[serde(default)]
+    stages: Value,
+    probability_of_success: Option<f64>,
+    expected_cost: Option<f64>,
+    latency_ms: Option<f64>,
+}
+
+/// What the template lays out; every number is already text so the page shows what the files hold.
+#[derive(Serialize)]
+struct Page {
+    spec: String,
+    p_succ: String,
+    checker: CheckerKind,
+    composition: Composition,
+    search: SearchKind,
+    solutions: usize,
+    feasible: usize,
+    deployed: Option<usize>,
+    /// Where the timeline's attempts come from.
+    schedule_source: &'static str,
+    pareto_svg: String,
+    timeline_svg: String,
+    /// Agents over their tasks: the two header rows of the bounds table.
+    agents: Vec<(String, Vec<String>)>,
+    bounds: Vec<Row>,
+    stages: Table,
+    /// run.json's other top-level entries (config, versions, quality, ...), as key-value lists.
+    details: Vec<(String, Vec<(String, String)>)>,
+    adaptation: Option<Table>,
+}
+
+#[derive(Serialize)]
+struct Table {
+    columns: Vec<String>,
+    rows: Vec<Row>,
+}
+
+#[derive(Serialize)]
+struct Row {
+    class: &'static str,
+    cells: Vec<String>,
+}
+
+/// Writes `dir/pareto.svg` and `dir/report.html` from the folder's pareto.json, plan.json and run.json,
+/// with schedule.json (else the nominal schedule) and adaptation.json where present.
+pub fn write_report(dir: &Path) -> Result<()> {
+    let report = ParetoReport::load(&dir.join("pareto.json"))?;
+    let plan = Plan::load(&dir.join("plan.json"))?;
+    let run: Value = load(&dir.join("run.json"))?;
+    let schedule_path = dir.join("schedule.json");
+    let (schedule, schedule_source) = if schedule_path.exists() {
+        (load(&schedule_path)?, "schedule.json")
+    } else {
+        (Schedule::nominal(&plan), "the nominal schedule (every task succeeds at its first attempt)")
+    };
+    let adaptation_path = dir.join("adaptation.json");
+    let adaptation: Option<Adaptation> = if adaptation_path.exists() { Some(load(&adaptation_path)?) } else { None };
+
+    let deployed = report
+        .deployed
+        .map(|d| report.solutions.get(d).ok_or_else(|| Error::invalid("pareto.json deployed", format!("no solution {d}"))))
+        .transpose()?;
+    let bounds = deployed.map(|s| action_bounds(&plan, s)).transpose()?;
+    let pareto_svg = svg::pareto_svg(&report)?;
+    let timeline_svg = svg::gantt_svg(&plan, &schedule, bounds.as_deref())?;
+    crate::error::write(&dir.join("pareto.svg"), &pareto_svg)?;
+
+    let agents = bound_columns(&report);
+    let page = Page {
+        spec: report.spec.clone(),
+        p_succ: crate::template::number(report.mission_probability_of_success),
+        checker: report.checker,
+        composition: report.composition,
+        search: report.search,
+        solutions: report.solutions.len(),
+        feasible: report.solutions.iter().filter(|s| s.feasible).count(),
+        deployed: report.deployed,
+        schedule_source,
+        pareto_svg,
+        timeline_svg,
+        bounds: bound_rows(&report, &agents),
+        agents,
+        stages: stage_table(&run),
+        details: run_details(&run),
+        adaptation: adaptation.map(|a| adaptation_table(&a)),
+    };
+    let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
+    crate::error::write(&dir.join("report.html"), html)
+}
+
+fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = crate::error::read_to_string(path)?;
+    serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+}
+
+/// The solution's bound for each plan action, in plan order (a move is tried once).
+fn action_bounds(plan: &Plan, solution: &ReportedSolution) -> Result<Vec<u32>> {
+    plan.actions
+        .iter()
+        .map(|a| match &a.step {
+            Step::Move { .. } => Ok(1),
+            Step::Do { task, .. } => solution.max_attempts.get(&a.agent).and_then(|m| m.get(task)).copied().ok_or_else(|| {
+                Error::invalid(format!("pareto.json max_attempts.{}.{task}", a.agent), "no bound for a task of the plan")
+            }),
+        })
+        .collect()
+}
+
+/// Every agent with its tasks, over all solutions (agents without tasks have no column).
+fn bound_columns(report: &ParetoReport) -> Vec<(String, Vec<String>)> {
+    let mut columns: std::collections::BTreeMap<&str, std::collections::BTreeSet<&str>> = Default::default();
+    for s in &report.solutions {
+        for (agent, tasks) in &s.max_attempts {
+            columns.entry(agent).or_default().extend(tasks.keys().map(String::as_str));
+        }
+    }
+    columns
+        .into_iter()
+        .filter(|(_, tasks)| !tasks.is_empty())
+        .map(|(agent, tasks)| (agent.to_string(), tasks.into_iter().map(str::to_string).collect()))
+        .collect()
+}
+
+fn bound_rows(report: &ParetoReport, agents: &[(String, Vec<String>)]) -> Vec<Row> {
+    report
+        .solutions
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mut cells = vec![
+                i.to_string(),
+                format!("{:.9}", s.probability_of_success),
+                format!("{:.6}", s.expected_cost),
+                if s.feasible { "yes" } else { "no" }.to_string(),
+            ];
+            for (agent, tasks) in agents {
+                for task in tasks {
+                    let n = s.max_attempts.get(agent).and_then(|m| m.get(task));
+                    cells.push(n.map_or_else(|| "–".to_string(), u32::to_string));
+                }
+            }
+            let class = match (report.deployed == Some(i), s.feasible) {
+                (true, _) => "deployed",
+                (false, true) => "feasible",
+                (false, false) => "infeasible",
+            };
+            Row { class, cells }
+        })
+        .collect()
+}
+
+/// One row per stage of run.json: its seconds, then whatever counts it records (S4's evaluations...).
+fn stage_table(run: &Value) -> Table {
+    let stages = run.get("stages").and_then(Value::as_object).cloned().unwrap_or_default();
+    let mut columns: Vec<String> = vec!["seconds".into()];
+    for entry in stages.values().filter_map(Value::as_object) {
+        for key in entry.keys() {
+            if !columns.contains(key) {
+                columns.push(key.clone());
+            }
+        }
+    }
+    let rows = stages
+        .iter()
+        .map(|(name, entry)| {
+            let mut cells = vec![name.clone()];
+            cells.extend(columns.iter().map(|c| entry.get(c).map(text).unwrap_or_default()));
+            Row { class: "", cells }
+        })
+        .collect();
+    columns.insert(0, "stage".into());
+    Table { columns, rows }
+}
+
+/// run.json's entries other than the stages: each object as its own list, the loose values as "run".
+fn run_details(run: &Value) -> Vec<(String, Vec<(String, String)>)> {
+    let Some(run) = run.as_object() else { return Vec::new() };
+    let mut loose = Vec::new();
+    let mut details = Vec::new();
+    for (key, value) in run.iter().filter(|(k, _)| *k != "stages") {
+        match value.as_object() {
+            Some(entries) => details.push((key.clone(), entries.iter().map(|(k, v)| (k.clone(), text(v))).collect())),
+            None => loose.push((key.clone(), text(value))),
+        }
+    }
+    if !loose.is_empty() {
+        details.insert(0, ("run".into(), loose));
+    }
+    details
+}
+
+fn adaptation_table(adaptation: &Adaptation) -> Table {
+    let columns = ["time", "change", "decision", "stages", "P[success]", "E[cost]", "latency (ms)"];
+    let number = |x: Option<f64>, decimals: usize| x.map(|x| format!("{x:.decimals$}")).unwrap_or_default();
+    let rows = adaptation
+        .decisions
+        .iter()
+        .map(|d| Row {
+            class: "",
+            cells: vec![
+                text(&d.time),
+                text(&d.change),
+                text(&d.decision),
+                text(&d.stages),
+                number(d.probability_of_success, 9),
+                number(d.expected_cost, 6),
+                number(d.latency_ms, 1),
+            ],
+        })
+        .collect();
+    Table { columns: columns.map(String::from).to_vec(), rows }
+}
+
+/// A JSON value as table text: strings bare, lists comma-separated, numbers short, objects as JSON.
+fn text(value: &Value) -> String {
+    match value {
+        Value::Null => String::new(),
+        Value::String(s) => s.clone(),
+        Value::Array(items) => items.iter().map(text).collect::<Vec<_>>().join(", "),
+        Value::Number(n) if n.is_f64() => short(n.as_f64().unwrap_or(f64::NAN)),
+        other => other.to_string(),
+    }
+}
+
+/// A float in at most six decimals (scientific below a thousandth, where decimals would show 0).
+fn short(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 {
+        return format!("{x:.3e}");
+    }
+    let s = format!("{x:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_values_read_as_short_text() {
+        assert_eq!(text(&serde_json::json!(0.25)), "0.25");
+        assert_eq!(text(&serde_json::json!(12)), "12");
+        assert_eq!(text(&serde_json::json!(2.0)), "2");
+        assert_eq!(text(&serde_json::json!(0.0000123)), "1.230e-5");
+        assert_eq!(text(&serde_json::json!(["S3", "S4"])), "S3, S4");
+        assert_eq!(text(&serde_json::json!({"a": 1})), "{\"a\":1}");
+        assert_eq!(text(&Value::Null), "");
+    }
+}

@@ -1,0 +1,76 @@
+//! Helpers shared by the integration tests: paths, the CLI, and an independent closed form.
+#![allow(dead_code)]
+
+use orchestrate::plan::{Plan, Step};
+use orchestrate::spec::Mission;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn spec(name: &str) -> PathBuf {
+    root().join("specs").join(format!("{name}.json"))
+}
+
+pub fn mission(name: &str) -> Mission {
+    Mission::load(&spec(name)).unwrap()
+}
+
+/// The paper's Example 3 plan for the vineyard.
+pub fn example3() -> Plan {
+    Plan::load(&root().join("tests/fixtures/example3-plan.json")).unwrap()
+}
+
+/// The shared reference folder laid beside the checkout, if present.
+pub fn reference(path: &str) -> Option<PathBuf> {
+    let p = root().join("../shared/reference").join(path);
+    p.exists().then_some(p)
+}
+
+pub fn orchestrate(args: &[&str]) -> Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate")).args(args).output().unwrap()
+}
+
+pub fn orchestrate_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+/// P[success] and E[cost] of a plan for bounds given by agent and task, computed straight from the
+/// plan and the mission (not from the retry model): an agent pays for an action only if every earlier
+/// task of its own succeeded; a task with n attempts succeeds w.p. 1-(1-p)^n and costs
+/// c * (sum_{k<n} (1-p)^k + (1-p)^n), the last term being the give-up step.
+pub fn closed_form(mission: &Mission, plan: &Plan, bounds: &BTreeMap<String, BTreeMap<String, u32>>) -> (f64, f64) {
+    let mut agents: Vec<&str> = Vec::new();
+    for a in &plan.actions {
+        if !agents.contains(&a.agent.as_str()) {
+            agents.push(&a.agent);
+        }
+    }
+    let (mut p, mut e) = (1.0, 0.0);
+    for agent in agents {
+        let mut reach = 1.0;
+        for a in plan.actions.iter().filter(|a| a.agent == agent) {
+            match &a.step {
+                Step::Move { from, to } => e += reach * mission.distance(from, to).unwrap(),
+                Step::Do { task, .. } => {
+                    let c = mission.capability(agent, task).unwrap();
+                    let n = bounds[agent][task] as i32;
+                    let f = 1.0 - c.probability_of_success;
+                    let attempts: f64 = (0..n).map(|k| f.powi(k)).sum();
+                    e += reach * c.cost * (attempts + f.powi(n));
+                    reach *= 1.0 - f.powi(n);
+                }
+            }
+        }
+        p *= reach;
+    }
+    (p, e)
+}

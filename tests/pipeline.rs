@@ -1,0 +1,197 @@
+//! The whole pipeline with the real ENHSP and the real Storm.
+
+mod common;
+
+use common::*;
+use orchestrate::checker::storm::StormChecker;
+use orchestrate::checker::{CheckerKind, Composition};
+use orchestrate::model::RetryModel;
+use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::plan::{Plan, Step};
+use orchestrate::report::{ParetoReport, attempts_of};
+use orchestrate::search::Evaluator;
+use std::collections::{BTreeMap, HashMap};
+use std::time::Duration;
+
+fn storm() -> StormChecker {
+    StormChecker::new(2, Duration::from_secs(120)).unwrap()
+}
+
+/// Checks C1-C5 by hand, independently of Plan::replay.
+fn assert_plan_respects_the_spec(plan: &Plan, mission: &orchestrate::spec::Mission) {
+    let mut at: HashMap<&str, &str> = mission.agents.iter().map(|a| (a.id.as_str(), a.location.as_str())).collect();
+    let mut left_start: std::collections::BTreeSet<&str> = Default::default();
+    let mut done: BTreeMap<&str, usize> = BTreeMap::new();
+    for a in &plan.actions {
+        match &a.step {
+            Step::Move { from, to } => {
+                assert_eq!(at[a.agent.as_str()], from, "move from where the agent is");
+                assert!(mission.paths.iter().any(|p| (&p.from == from && &p.to == to) || (&p.to == from && &p.from == to)));
+                at.insert(&a.agent, to);
+                left_start.insert(&a.agent);
+            }
+            Step::Do { task, location } => {
+                let t = mission.task(task).unwrap();
+                assert_eq!(&t.location, location);
+                assert_eq!(at[a.agent.as_str()], location);
+                let c = mission.capability(&a.agent, task).unwrap();
+                assert!(c.probability_of_success >= mission.requirements.min_assignment_probability);
+                *done.entry(task).or_default() += 1;
+            }
+        }
+        // No two deployed agents on one location.
+        let mut seen = std::collections::HashSet::new();
+        for agent in &left_start {
+            assert!(seen.insert(at[agent]), "two agents on {} after action {}", at[agent], a.index);
+        }
+    }
+    assert_eq!(done.len(), mission.tasks.len());
+    assert!(done.values().all(|&n| n == 1));
+}
+
+#[test]
+fn vineyard_run_is_verified_replayable_and_reproducible() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("vineyard");
+    let config = SearchConfig::default();
+    let outcome = pipeline::run(&spec("vineyard"), &out, &PlannerConfig::default(), &config).unwrap();
+    let mission = mission("vineyard");
+    let plan = Plan::load(&out.join("plan.json")).unwrap();
+    assert_plan_respects_the_spec(&plan, &mission);
+    // The optimal plan travels 8 units, as the paper's (its allocation may differ).
+    let travel: f64 = plan
+        .actions
+        .iter()
+        .filter_map(|a| match &a.step {
+            Step::Move { from, to } => mission.distance(from, to),
+            _ => None,
+        })
+        .sum();
+    assert_eq!(travel, 8.0);
+
+    let report = ParetoReport::load(&out.join("pareto.json")).unwrap();
+    assert_eq!(report, outcome.report);
+    assert!(!report.solutions.is_empty());
+    let mut vectors = Vec::new();
+    let mut seen_infeasible = false;
+    for s in &report.solutions {
+        let (p, e) = closed_form(&mission, &plan, &s.max_attempts);
+        assert!((s.probability_of_success - p).abs() < 1e-9, "P {} vs {p}", s.probability_of_success);
+        assert!((s.expected_cost - e).abs() < 1e-9, "E {} vs {e}", s.expected_cost);
+        assert_eq!(s.feasible, s.probability_of_success >= 0.95);
+        seen_infeasible |= !s.feasible;
+        assert!(!(seen_infeasible && s.feasible), "feasible solutions come first");
+        vectors.push(s.max_attempts.clone());
+    }
+    let n = vectors.len();
+    vectors.sort();
+    vectors.dedup();
+    assert_eq!(vectors.len(), n, "no duplicates");
+    let deployed = &report.solutions[report.deployed.unwrap()];
+    assert!(deployed.feasible);
+    assert!(report.solutions.iter().filter(|s| s.feasible).all(|s| s.expected_cost >= deployed.expected_cost));
+
+    // Same seed, same pareto.json: S3-S4 again from the run's files.
+    let again = dir.path().join("again");
+    pipeline::synthesize(&out, &again, &config).unwrap();
+    let text = |d: &std::path::Path| std::fs::read_to_string(d.join("pareto.json")).unwrap();
+    assert_eq!(text(&out), text(&again));
+    for file in ["domain.pddl", "problem.pddl", "plan.txt", "model.pm", "model.props", "vineyard_NSGAII_Front", "vineyard_NSGAII_Set", "run.json"] {
+        assert!(out.join(file).exists(), "{file}");
+    }
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["stages"]["S4"]["evaluations"], 150);
+    assert_eq!(run["seed"], 1);
+    assert!(run["versions"]["stormpy"] == "2.0.0");
+}
+
+/// Per-agent and monolithic composition agree on a plan, for the given vectors.
+fn assert_compositions_agree(model: &RetryModel, vectors: &[Vec<u32>]) {
+    let mut per_agent = storm();
+    let mut monolithic = storm();
+    let a = Evaluator::new(model, &mut per_agent, Composition::PerAgent).evaluate(vectors).unwrap();
+    let b = Evaluator::new(model, &mut monolithic, Composition::Monolithic).evaluate(vectors).unwrap();
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x.probability_of_success - y.probability_of_success).abs() < 1e-9, "{x:?} {y:?}");
+        assert!((x.expected_cost - y.expected_cost).abs() < 1e-9, "{x:?} {y:?}");
+    }
+}
+
+#[test]
+fn per_agent_and_monolithic_agree() {
+    for name in ["m1", "m2", "m3"] {
+        let mission = mission(name);
+        let dir = tempfile::tempdir().unwrap();
+        let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
+        let plan = orchestrate::planner::solve(&pddl, dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
+        plan.replay(&mission).unwrap();
+        let model = RetryModel::new(&mission, &plan).unwrap();
+        let max = model.max_attempts();
+        let ones = vec![1; max.len()];
+        let mid: Vec<u32> = max.iter().map(|m| m.div_ceil(2)).collect();
+        assert_compositions_agree(&model, &[ones, mid, max]);
+    }
+    // The vineyard with every bound at 1 (the monolithic product is small then).
+    let mission = mission("vineyard");
+    let model = RetryModel::new(&mission, &example3()).unwrap();
+    assert_compositions_agree(&model, &[vec![1; model.genes.len()]]);
+}
+
+/// Reads an EvoChecker Front or Set file: rows of numbers after a header (and a blank line).
+fn rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+#[test]
+fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
+    let (Some(front), Some(set)) = (reference("agricultural/evochecker_Front"), reference("agricultural/evochecker_Set")) else {
+        eprintln!("skipped: ../shared/reference is not laid beside the checkout");
+        return;
+    };
+    let mission = mission("vineyard");
+    let model = RetryModel::new(&mission, &example3()).unwrap();
+    let header = std::fs::read_to_string(&set).unwrap();
+    let names: Vec<String> = model.genes.iter().map(|g| g.name()).collect();
+    assert_eq!(header.lines().next().unwrap().split_whitespace().collect::<Vec<_>>(), names);
+    let vectors: Vec<Vec<u32>> = rows(&set).iter().map(|r| r.iter().map(|&x| x as u32).collect()).collect();
+    let mut checker = storm();
+    let ours = Evaluator::new(&model, &mut checker, Composition::PerAgent).evaluate(&vectors).unwrap();
+    let theirs = rows(&front);
+    assert_eq!(ours.len(), theirs.len());
+    for (o, t) in ours.iter().zip(&theirs) {
+        assert!((o.probability_of_success - t[0]).abs() <= 0.0005 + 1e-12, "P {o:?} vs {t:?}");
+        assert!((o.expected_cost - t[1]).abs() <= 0.0005 + 1e-12, "E {o:?} vs {t:?}");
+    }
+}
+
+#[test]
+fn synthesize_with_each_checker_agrees_on_the_exact_front() {
+    // One plan, two checkers, the exact search: the same front to 1e-9.
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::copy(spec("m3"), run.join("spec.json")).unwrap();
+    let mission = mission("m3");
+    let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
+    let plan = orchestrate::planner::solve(&pddl, dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
+    std::fs::write(run.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
+    let mut reports = Vec::new();
+    for checker in [CheckerKind::Native, CheckerKind::Storm] {
+        let config = SearchConfig { checker, search: orchestrate::search::SearchKind::Exact, ..SearchConfig::default() };
+        let out = dir.path().join(format!("{checker:?}"));
+        reports.push(pipeline::synthesize(&run, &out, &config).unwrap().report);
+    }
+    let model = RetryModel::new(&mission, &plan).unwrap();
+    assert_eq!(reports[0].solutions.len(), reports[1].solutions.len());
+    for (a, b) in reports[0].solutions.iter().zip(&reports[1].solutions) {
+        assert_eq!(attempts_of(&model, a).unwrap(), attempts_of(&model, b).unwrap());
+        assert!((a.probability_of_success - b.probability_of_success).abs() < 1e-9);
+        assert!((a.expected_cost - b.expected_cost).abs() < 1e-9);
+    }
+}
