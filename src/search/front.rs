@@ -11,27 +11,32 @@ fn cmp(a: f64, b: f64) -> Ordering {
     (a + 0.0).total_cmp(&(b + 0.0))
 }
 
-/// Keeps the items whose (P, E) no other item's dominates, ordered by decreasing P then increasing E.
-/// The sort is stable, so items with equal (P, E) all stay, adjacent and in input order. O(n log n).
-pub(super) fn pareto_sweep<T>(mut items: Vec<T>, value: impl Fn(&T) -> (f64, f64)) -> Vec<T> {
+/// Keeps the items that no other item dominates by more than `slack` (relative in P, absolute in E):
+/// an item goes when another dominates it with a P above P (1 + slack.0) or an E below E - slack.1.
+/// Zero slack keeps exactly the non-dominated items. Ordered by decreasing P then increasing E; the
+/// sort is stable, so items with equal (P, E) all stay or all go, adjacent and in input order. O(n log n).
+pub(super) fn pareto_sweep<T>(mut items: Vec<T>, value: impl Fn(&T) -> (f64, f64), slack: (f64, f64)) -> Vec<T> {
     items.sort_by(|a, b| {
         let ((p, e), (q, f)) = (value(a), value(b));
         cmp(q, p).then(cmp(e, f))
     });
-    // Every earlier item has a higher P, or the same P and no higher E: an item survives when its E is
-    // below all earlier ones, or it ties the last survivor exactly.
-    let mut least_e = f64::INFINITY;
-    let mut last: Option<(f64, f64)> = None;
-    items.retain(|x| {
-        let (p, e) = value(x);
-        let keep = e < least_e || last == Some((p, e));
-        if keep {
-            least_e = e;
-            last = Some((p, e));
-        }
-        keep
-    });
-    items
+    let values: Vec<(f64, f64)> = items.iter().map(&value).collect();
+    // Every earlier item has a P at least this one's. `least_e` is their least E; `least_far_e` that
+    // of the prefix items[..far] whose P is above P (1 + slack.0), a prefix that only grows.
+    let (mut least_e, mut least_far_e, mut far) = (f64::INFINITY, f64::INFINITY, 0);
+    let keep: Vec<bool> = values
+        .iter()
+        .map(|&(p, e)| {
+            while far < values.len() && values[far].0 > p * (1.0 + slack.0) {
+                least_far_e = least_far_e.min(values[far].1);
+                far += 1;
+            }
+            let kept = least_far_e > e && least_e >= e - slack.1;
+            least_e = least_e.min(e);
+            kept
+        })
+        .collect();
+    items.into_iter().zip(keep).filter_map(|(x, kept)| kept.then_some(x)).collect()
 }
 
 /// The solutions no other solution dominates, one per attempt vector (its first occurrence), ordered by
@@ -40,7 +45,7 @@ pub fn non_dominated(solutions: &[Solution]) -> Vec<Solution> {
     let mut distinct: Vec<&Solution> = solutions.iter().collect();
     distinct.sort_by(|a, b| a.attempts.cmp(&b.attempts));
     distinct.dedup_by(|later, earlier| later.attempts == earlier.attempts);
-    pareto_sweep(distinct, |s| (s.probability_of_success, s.expected_cost)).into_iter().cloned().collect()
+    pareto_sweep(distinct, |s| (s.probability_of_success, s.expected_cost), (0.0, 0.0)).into_iter().cloned().collect()
 }
 
 /// The area of the (P, E) region that the points with P >= p_ref and E <= e_ref dominate, bounded by

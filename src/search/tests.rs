@@ -311,22 +311,31 @@ fn exact_points_with_a_hopeless_task() {
     assert_exact_matches_exhaustive(&hopeless, false);
 }
 
-/// Small random models: up to three agents of up to four steps.
+/// Small random models: up to three agents of up to four steps, at most `SPACE` vectors.
 fn model_strategy() -> impl Strategy<Value = RetryModel> {
-    // Plans assign only tasks with P >= min_assignment_probability > 0.
+    // Plans assign only tasks with P >= min_assignment_probability > 0; high P and bounds round to ties.
     let p = prop_oneof![Just(1.0), Just(0.5), Just(0.99), Just(0.999999), 0.01..1.0f64];
     let step = prop_oneof![
         (0.0..20.0f64).prop_map(S::Move),
         (p, 0.1..10.0f64, 1u32..=14).prop_map(|(p, c, n)| S::Task(p, c, n)),
     ];
-    prop::collection::vec(prop::collection::vec(step, 0..=4), 1..=3).prop_map(|agents| model(&agents))
+    prop::collection::vec(prop::collection::vec(step, 0..=4), 1..=3).prop_map(|agents| {
+        let mut model = model(&agents);
+        // Halve the largest bound until the space is small enough to enumerate.
+        while model.space_size() > SPACE {
+            let largest = model.genes.iter_mut().max_by_key(|g| g.max_attempts).unwrap();
+            largest.max_attempts /= 2;
+        }
+        model
+    })
 }
+
+const SPACE: u128 = 5000;
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(20000))]
     #[test]
     fn exact_equals_exhaustive_on_random_models(model in model_strategy()) {
-        prop_assume!(model.space_size() <= 5000);
         assert_exact_matches_exhaustive(&model, true);
     }
 }

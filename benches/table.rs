@@ -1,0 +1,152 @@
+//! The benchmark table (run by scripts/bench.sh): every number on one machine, in one run, printed as
+//! markdown. Not a test: nothing here asserts a time.
+
+use orchestrate::checker::native::{NativeChecker, agent_size, product_size};
+use orchestrate::checker::storm::StormChecker;
+use orchestrate::checker::{Checker, CheckerKind, Composition, Query, Scope};
+use orchestrate::generate::{Generation, generate};
+use orchestrate::model::RetryModel;
+use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::plan::Plan;
+use orchestrate::search::exact;
+use orchestrate::search::nsga2::Nsga2Config;
+use orchestrate::search::{Evaluator, SearchKind};
+use orchestrate::spec::Mission;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn storm() -> StormChecker {
+    StormChecker::new(2, Duration::from_secs(600)).unwrap()
+}
+
+/// Mean seconds of `f` over `n` calls.
+fn mean(n: usize, mut f: impl FnMut()) -> f64 {
+    let start = Instant::now();
+    for _ in 0..n {
+        f();
+    }
+    start.elapsed().as_secs_f64() / n as f64
+}
+
+/// A run folder holding the vineyard spec and the paper's Example 3 plan (the plan EvoChecker used).
+fn example3_run(dir: &Path) -> std::path::PathBuf {
+    let run = dir.join("example3");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::copy(root().join("specs/vineyard.json"), run.join("spec.json")).unwrap();
+    std::fs::copy(root().join("tests/fixtures/example3-plan.json"), run.join("plan.json")).unwrap();
+    run
+}
+
+fn per_evaluation(model: &RetryModel) {
+    let vectors: Vec<Vec<u32>> = (0..200u32)
+        .map(|k| model.genes.iter().enumerate().map(|(i, g)| 1 + (k * 7 + i as u32 * 3) % g.max_attempts).collect())
+        .collect();
+    // Native: a fresh evaluator per batch so nothing is cached.
+    let mut native = NativeChecker;
+    let rounds = 2000;
+    let native_s = mean(rounds, || {
+        Evaluator::new(model, &mut native, Composition::PerAgent).evaluate(&vectors).unwrap();
+    }) / vectors.len() as f64;
+    let mut s = storm();
+    let storm_s = mean(1, || {
+        Evaluator::new(model, &mut s, Composition::PerAgent).evaluate(&vectors).unwrap();
+    }) / vectors.len() as f64;
+    let threes: Vec<u32> = model.genes.iter().map(|g| g.max_attempts.min(3)).collect();
+    let mut m = storm();
+    let query = Query { scope: Scope::Mission, attempts: threes.clone() };
+    let mono = m.check(model, std::slice::from_ref(&query)).unwrap();
+    let mono_s = mean(3, || {
+        m.check(model, std::slice::from_ref(&query)).unwrap();
+    });
+    println!("| checker | per evaluation | ratio to native |");
+    println!("|---|---:|---:|");
+    println!("| native, per agent | {:.3} µs | 1 |", native_s * 1e6);
+    println!("| Storm, per agent (2 workers, no cache) | {:.3} ms | {:.0} |", storm_s * 1e3, storm_s / native_s);
+    println!(
+        "| Storm, monolithic, bounds at 3 ({} states, {} transitions) | {:.3} s | {:.0} |",
+        mono[0].states, mono[0].transitions, mono_s, mono_s / native_s
+    );
+    println!();
+}
+
+fn s4_seconds(out: &Path) -> f64 {
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    run["stages"]["S4"]["seconds"].as_f64().unwrap()
+}
+
+fn end_to_end(dir: &Path, run: &Path) {
+    println!("| S3-S4 on the Example 3 plan | S4 seconds |");
+    println!("|---|---:|");
+    let paper = Nsga2Config { population: 25, evaluations: 200, seed: 1 };
+    for (checker, search, nsga2, label) in [
+        (CheckerKind::Storm, SearchKind::Nsga2, paper.clone(), "NSGA-II 25x200, Storm per agent (EvoChecker: 13.3 s)"),
+        (CheckerKind::Native, SearchKind::Nsga2, paper.clone(), "NSGA-II 25x200, native"),
+        (CheckerKind::Storm, SearchKind::Nsga2, Nsga2Config::default(), "NSGA-II 30x150, Storm per agent"),
+        (CheckerKind::Native, SearchKind::Exact, paper.clone(), "exact front, native"),
+        (CheckerKind::Storm, SearchKind::Exact, paper, "exact front, verified by Storm per agent"),
+    ] {
+        let config = SearchConfig { checker, search, nsga2, ..SearchConfig::default() };
+        let out = dir.join(format!("{checker:?}-{search:?}-{}", config.nsga2.population));
+        pipeline::synthesize(run, &out, &config).unwrap();
+        println!("| {label} | {:.3} |", s4_seconds(&out));
+    }
+    let out = dir.join("run-native");
+    let start = Instant::now();
+    let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
+    pipeline::run(&root().join("specs/vineyard.json"), &out, &PlannerConfig::default(), &config).unwrap();
+    println!("| `run` end to end on the vineyard (ENHSP + NSGA-II, native) | {:.3} (whole run) |", start.elapsed().as_secs_f64());
+    println!();
+}
+
+fn generated(dir: &Path) {
+    println!("| tasks | agents | seed | planner s | exact front s | front points | monolithic states at max bounds |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    for tasks in 10..=13 {
+        for seed in 1..=5 {
+            let g = Generation { tasks, agents: 4, seed, width: 3, height: 3 };
+            let mission = Mission::from_spec(&format!("g{tasks}-{seed}"), &generate(&g).unwrap()).unwrap();
+            let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
+            let work = dir.join(format!("g{tasks}-{seed}"));
+            std::fs::create_dir_all(&work).unwrap();
+            let start = Instant::now();
+            let plan: Plan = match orchestrate::planner::solve(&pddl, &work, "enhsp-opt", Duration::from_secs(120)) {
+                Ok(p) => p,
+                Err(e) => {
+                    println!("| {tasks} | 4 | {seed} | {e} | | | |");
+                    continue;
+                }
+            };
+            let planner_s = start.elapsed().as_secs_f64();
+            let model = RetryModel::new(&mission, &plan).unwrap();
+            let front_s = mean(5, || {
+                exact::pareto_front(&model);
+            });
+            let front = exact::pareto_front(&model);
+            let max = model.max_attempts();
+            let sizes: Vec<_> = model.agents.iter().map(|a| agent_size(a, &max[a.genes.clone()])).collect();
+            let (states, _) = product_size(&sizes);
+            println!("| {tasks} | 4 | {seed} | {planner_s:.2} | {front_s:.4} | {} | {:.3e} |", front.solutions.len(), states as f64);
+        }
+    }
+    println!();
+}
+
+fn main() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = example3_run(dir.path());
+    let mission = Mission::load(&run.join("spec.json")).unwrap();
+    let model = RetryModel::new(&mission, &Plan::load(&run.join("plan.json")).unwrap()).unwrap();
+    println!("## Per evaluation, vineyard (Example 3 plan)\n");
+    per_evaluation(&model);
+    println!("## S4 and end to end\n");
+    end_to_end(dir.path(), &run);
+    if std::env::args().any(|a| a == "--quick") {
+        return;
+    }
+    println!("## Exact front of generated missions (4 agents)\n");
+    generated(dir.path());
+}

@@ -1,0 +1,110 @@
+//! The RQ1 baseline: the optimal Pareto front of the mission's full MDP (model::mdp), computed by Storm's
+//! multi-objective model checking on a fresh worker, with a state limit and a wall-clock timeout.
+
+use crate::checker::storm::call_once;
+use crate::error::{Error, Result};
+use crate::model::mdp::full_mdp;
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+
+/// The precision of Storm's Pareto approximation (its default, 1e-4, can miss vertices of the front).
+const PRECISION: f64 = 1e-6;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaselineConfig {
+    /// Storm stops building the MDP beyond this many states ("too large").
+    pub max_states: u64,
+    /// Wall-clock limit of the whole Storm call, worker start included ("timeout").
+    pub timeout: Duration,
+    /// Minimise the cost accumulated within k steps (R[C<=k], the paper's form) instead of R[F "done"].
+    pub bounded_cost: Option<u32>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BaselineStatus {
+    #[serde(rename = "solved")]
+    Solved,
+    #[serde(rename = "too large")]
+    TooLarge,
+    #[serde(rename = "timeout")]
+    Timeout,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BaselinePoint {
+    pub probability_of_success: f64,
+    pub expected_cost: f64,
+}
+
+/// What pareto-baseline.json holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaselineResult {
+    pub status: BaselineStatus,
+    /// The MDP's size; null unless solved (Storm stops building a model that is too large).
+    pub states: Option<u64>,
+    pub transitions: Option<u64>,
+    /// Storm's time to parse, build and check when solved; the wall-clock time spent otherwise.
+    pub seconds: f64,
+    /// The vertices of Storm's achievable front, by increasing probability; empty unless solved.
+    pub points: Vec<BaselinePoint>,
+}
+
+/// The multi-objective property the baseline checks.
+pub fn property(bounded_cost: Option<u32>) -> String {
+    let cost = match bounded_cost {
+        Some(k) => format!("C<={k}"),
+        None => "F \"done\"".to_string(),
+    };
+    format!("multi(Pmax=? [ F \"success\" ], R{{\"cost\"}}min=? [ {cost} ])")
+}
+
+/// Renders the mission's full MDP and asks Storm for its Pareto front.
+pub fn run_baseline(mission: &crate::spec::Mission, config: &BaselineConfig) -> Result<BaselineResult> {
+    if config.max_states == 0 {
+        return Err(Error::invalid("max_states", "0 is not a positive number of states"));
+    }
+    let request = json!({
+        "op": "pareto",
+        "program": full_mdp(mission)?,
+        "property": property(config.bounded_cost),
+        "max_states": config.max_states,
+        "precision": PRECISION,
+    });
+    let started = Instant::now();
+    let unsolved = |status| BaselineResult {
+        status,
+        states: None,
+        transitions: None,
+        seconds: started.elapsed().as_secs_f64(),
+        points: Vec::new(),
+    };
+    match call_once(request, config.timeout) {
+        Ok(answer) => solved(&answer),
+        Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout)),
+        Err(Error::Checker(message)) if message.starts_with("too large") => Ok(unsolved(BaselineStatus::TooLarge)),
+        Err(e) => Err(e),
+    }
+}
+
+fn solved(answer: &Value) -> Result<BaselineResult> {
+    let implausible = || Error::Checker(format!("implausible Pareto answer {answer}"));
+    let points = answer["points"]
+        .as_array()
+        .ok_or_else(implausible)?
+        .iter()
+        .map(|v| match (v[0].as_f64(), v[1].as_f64()) {
+            (Some(p), Some(c)) if (0.0..=1.0 + 1e-9).contains(&p) && c.is_finite() => {
+                Ok(BaselinePoint { probability_of_success: p, expected_cost: c })
+            }
+            _ => Err(implausible()),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(BaselineResult {
+        status: BaselineStatus::Solved,
+        states: answer["states"].as_u64(),
+        transitions: answer["transitions"].as_u64(),
+        seconds: answer["seconds"].as_f64().ok_or_else(implausible)?,
+        points,
+    })
+}
