@@ -3,7 +3,8 @@
 use clap::{Args, Parser, Subcommand};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
-use orchestrate::report::{Preference, summary_table};
+use orchestrate::generate::{Generation, generate};
+use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::{Error, Result};
@@ -46,6 +47,37 @@ enum Command {
         #[command(flatten)]
         search: SearchArgs,
     },
+    /// Compare two Pareto fronts (pareto.json files): hypervolume, IGD, dominance.
+    Compare {
+        a: PathBuf,
+        b: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write an RQ3-style random mission spec (vineyard grid, task types t1-t3, agents at l1).
+    Generate {
+        #[arg(long)]
+        tasks: usize,
+        #[arg(long)]
+        agents: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Grid size as WxH.
+        #[arg(long, default_value = "3x3", value_parser = parse_grid)]
+        grid: (usize, usize),
+        /// Spec file to write [default: stdout].
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn parse_grid(text: &str) -> std::result::Result<(usize, usize), String> {
+    let (w, h) = text.split_once('x').ok_or("expected WxH, e.g. 3x3")?;
+    Ok((w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?))
+}
+
+fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
+    serde_json::to_string_pretty(value).map_err(|e| Error::Internal(e.to_string()))
 }
 
 #[derive(Args)]
@@ -92,8 +124,7 @@ impl SearchArgs {
 
 fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
     if json {
-        let text = serde_json::to_string_pretty(&outcome.report).map_err(|e| Error::Internal(e.to_string()))?;
-        println!("{text}");
+        println!("{}", to_json(&outcome.report)?);
     } else {
         print!("{}", summary_table(&outcome.report));
         println!("files: {}", outcome.out.display());
@@ -116,6 +147,23 @@ fn execute(cli: Cli) -> Result<()> {
             });
             let outcome = pipeline::synthesize(&run, &out, &search.config())?;
             print_outcome(&outcome, search.json)
+        }
+        Command::Compare { a, b, json } => {
+            let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
+            let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
+            if json { println!("{}", to_json(&c)?) } else { print!("{}", c.table()) }
+            Ok(())
+        }
+        Command::Generate { tasks, agents, seed, grid, out } => {
+            let spec = generate(&Generation { tasks, agents, seed, width: grid.0, height: grid.1 })?;
+            let text = to_json(&spec)? + "\n";
+            match out {
+                Some(path) => orchestrate::error::write(&path, text),
+                None => {
+                    print!("{text}");
+                    Ok(())
+                }
+            }
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Output files: pareto.json, the EvoChecker Front and Set files, run.json, and the stdout summary.
 
+pub mod compare;
 pub mod html;
 pub mod svg;
 

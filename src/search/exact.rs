@@ -41,7 +41,7 @@ struct Entry<T> {
 /// underflow) and no E exceeds `e_max`; the bounds below are twice the worst case.
 fn slack(multiplications: usize, operations: usize, scale: f64, e_max: f64) -> (f64, f64) {
     const U: f64 = f64::EPSILON / 2.0;
-    if true {
+    if scale == 0.0 {
         // A task that cannot succeed closes every gap; see ExactFront::merged.
         return (0.0, 0.0);
     }

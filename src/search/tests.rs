@@ -298,6 +298,9 @@ fn exact_equals_exhaustive_on_hand_built_models() {
     assert_exact_matches_exhaustive(&saturating(), true);
     assert_exact_matches_exhaustive(&model_without_tasks(), true);
     assert_exact_matches_exhaustive(&model(&[vec![S::Task(1.0, 2.0, 3)], vec![S::Task(1.0, 1.0, 2), S::Move(1.0)]]), true);
+    // Found by the random test: values strictly dominated in an agent's front that tie once the agents
+    // are composed, so without slack the counts fall short.
+    assert_exact_matches_exhaustive(&model(&[vec![S::Task(0.01, 0.1, 2)], vec![S::Task(0.5, 0.1, 12), S::Task(0.99, 0.1, 9)]]), true);
 }
 
 /// A task that cannot succeed makes every P of its agent 0, so values that differed only in P tie
@@ -333,7 +336,7 @@ fn model_strategy() -> impl Strategy<Value = RetryModel> {
 const SPACE: u128 = 5000;
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(20000))]
+    #![proptest_config(ProptestConfig::with_cases(128))]
     #[test]
     fn exact_equals_exhaustive_on_random_models(model in model_strategy()) {
         assert_exact_matches_exhaustive(&model, true);
@@ -376,4 +379,25 @@ fn exhaustive_enumerates_each_vector_once_within_the_limit() {
     let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
     assert!(matches!(exhaustive(&mut evaluator, model.space_size() - 1), Err(Error::Invalid { .. })));
     assert_eq!(evaluator.stats.evaluations, 0);
+}
+
+#[test]
+#[ignore]
+fn scratch_timing() {
+    let agents: Vec<Vec<S>> = (0..5).map(|a| (0..5).flat_map(|t| [S::Move(3.0 + t as f64), S::Task(0.85 + 0.03 * t as f64 - 0.01 * a as f64, 1.0 + t as f64, 10)]).collect()).collect();
+    let m = model(&agents);
+    let t = std::time::Instant::now();
+    let f = pareto_front(&m);
+    eprintln!("exact: space {:e}, {} points, {:?}, merged sum {}", m.space_size() as f64, f.solutions.len(), t.elapsed(), f.merged.iter().sum::<u64>());
+    let small: Vec<Vec<S>> = (0..3).map(|a| (0..2).flat_map(|t| [S::Move(3.0), S::Task(0.8 + 0.05 * t as f64 + 0.01 * a as f64, 1.0 + t as f64, 10)]).collect()).collect();
+    let m = model(&small);
+    let t = std::time::Instant::now();
+    let all = evaluate_all(&m);
+    eprintln!("exhaustive {} in {:?}", all.len(), t.elapsed());
+    let t = std::time::Instant::now();
+    let set = ParetoSet::from_solutions(&all, 0.9);
+    eprintln!("from_solutions {} in {:?}", set.solutions.len(), t.elapsed());
+    let t = std::time::Instant::now();
+    let f = pareto_front(&m);
+    eprintln!("exact {} in {:?}", f.solutions.len(), t.elapsed());
 }

@@ -1,0 +1,103 @@
+//! The binary's contract: exit codes, messages that name the place, and no half-written output.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+fn write_spec(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m2")).unwrap()).unwrap();
+    edit(&mut v);
+    let path = dir.join(format!("{name}.json"));
+    std::fs::write(&path, v.to_string()).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "bad", |v| v["agents"][1]["tasks"][0]["probability_of_success"] = 1.3.into());
+    let out = dir.path().join("out");
+    let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).lines().last().unwrap(), "error: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary folder left behind");
+
+    std::fs::write(dir.path().join("broken.json"), "{\n \"locations\": [\n").unwrap();
+    let o = orchestrate(&["run", "--spec", dir.path().join("broken.json").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("line 3 column 0: malformed JSON"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
+    // Two locations: the robot at l2 blocks the only way in, and has nowhere to go.
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "blocked", |v| {
+        v["locations"] = serde_json::json!([{"id": "l1"}, {"id": "l2"}]);
+        v["paths"] = serde_json::json!([{"start_location": "l1", "end_location": "l2", "distance": 1}]);
+        v["tasks"][2]["instances"] = serde_json::json!([{"id": "t3l2", "location": "l2"}]);
+        v["agents"][1]["initial_location"] = "l2".into();
+        v["agents"][1]["tasks"][1]["probability_of_success"] = 0.1.into();
+    });
+    let out = dir.path().join("out");
+    let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap(), "--checker", "native"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the planner found no plan: UNSOLVABLE"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_planner_timeout_exits_4() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = orchestrate(&["run", "--spec", spec("vineyard").to_str().unwrap(), "--out", out.to_str().unwrap(), "--planner-timeout", "0.5"]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the planner enhsp-opt timed out after 0.5 s"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_missing_python_exits_2_with_the_setup_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = orchestrate_env(
+        &["run", "--spec", spec("m2").to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &[("ORCHESTRATE_PYTHON", "/nonexistent/python")],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("fix: bash scripts/setup.sh"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn no_feasible_solution_exits_5_and_keeps_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "strict", |v| v["constraints"]["mission_probability_of_success"] = 1.0.into());
+    let out = dir.path().join("out");
+    let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap(), "--checker", "native", "--json"]);
+    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no solution reaches P >= 1"), "{}", stderr(&o));
+    let report = orchestrate::report::ParetoReport::load(&out.join("pareto.json")).unwrap();
+    assert!(report.deployed.is_none());
+    assert!(report.solutions.iter().all(|s| !s.feasible && s.probability_of_success < 1.0));
+}
+
+#[test]
+fn json_output_is_pareto_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m2");
+    let o = orchestrate(&["run", "--spec", spec("m2").to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native", "--search", "exact", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    assert_eq!(printed, file);
+    assert_eq!(printed["search"], "exact");
+    // Progress goes to stderr, never stdout.
+    assert!(stderr(&o).contains("[S2] solving with the planner"));
+}
