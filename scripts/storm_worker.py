@@ -239,8 +239,8 @@ class Worker:
         if res.is_pareto_curve_check_result():
             maximize = [s.optimality_type == stormpy.logic.OptimizationDirection.MAXIMIZE
                         for s in formula.subformulas]
-            under = [list(map(float, v)) for v in res.get_under_approximation().vertices]
-            over = [list(map(float, v)) for v in res.get_over_approximation().vertices]
+            under = _vertices(res.get_under_approximation())
+            over = _vertices(res.get_over_approximation())
             out["points"] = sorted(_pareto_filter(under, maximize))
             out["over_points"] = sorted(over)
         else:
@@ -267,6 +267,28 @@ class Worker:
         except Exception as e:
             msg = str(e) if isinstance(e, RequestError) else f"{type(e).__name__}: {e}"
             return {"id": rid, "ok": False, "error": msg.strip() or type(e).__name__}
+
+
+def _vertices(polytope, eps=1e-9):
+    """Vertices of a 2-D polytope from its halfspaces.  Storm 2.0's own vertex
+    enumeration (polytope.vertices) works in doubles and can drop a vertex
+    that lies on two halfspaces up to rounding, losing a point of the front."""
+    halfspaces = [([float(x) for x in h.normal_vector], float(h.offset))
+                  for h in polytope.halfspaces]
+    if any(len(n) != 2 for n, _ in halfspaces):
+        return [list(map(float, v)) for v in polytope.vertices]
+    points = []
+    for i, ((a, b), e) in enumerate(halfspaces):
+        for (c, d), f in halfspaces[i + 1:]:
+            det = a * d - b * c
+            if abs(det) < 1e-12:
+                continue
+            x, y = (e * d - b * f) / det, (a * f - e * c) / det
+            inside = all(n0 * x + n1 * y <= o + eps * max(1.0, abs(o))
+                         for (n0, n1), o in halfspaces)
+            if inside and not any(abs(x - p) <= eps and abs(y - q) <= eps for p, q in points):
+                points.append([x, y])
+    return points
 
 
 def _pareto_filter(points, maximize, eps=1e-12):

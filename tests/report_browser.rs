@@ -19,12 +19,19 @@ fn solution(p: f64, cost: f64, p_succ: f64, [t1, t3, t2, t4]: [u32; 4]) -> Repor
     let mut max_attempts = BTreeMap::new();
     max_attempts.insert("w1".to_string(), BTreeMap::from([("t1".to_string(), t1), ("t3".to_string(), t3)]));
     max_attempts.insert("r1".to_string(), BTreeMap::from([("t2".to_string(), t2), ("t4".to_string(), t4)]));
-    ReportedSolution { probability_of_success: p, expected_cost: cost, feasible: p >= p_succ, merged: None, max_attempts }
+    ReportedSolution {
+        probability_of_success: p,
+        expected_cost: cost,
+        feasible: p >= p_succ,
+        merged: None,
+        max_attempts,
+    }
 }
 
 fn plan() -> Plan {
     let mv = |agent: &str, from: &str, to: &str| (agent.to_string(), Step::Move { from: from.into(), to: to.into() });
-    let task = |agent: &str, task: &str, at: &str| (agent.to_string(), Step::Do { task: task.into(), location: at.into() });
+    let task =
+        |agent: &str, task: &str, at: &str| (agent.to_string(), Step::Do { task: task.into(), location: at.into() });
     let steps = [
         mv("w1", "l1", "l2"),
         task("w1", "t1", "l2"),
@@ -72,7 +79,9 @@ fn output_folder() -> tempfile::TempDir {
         "time": 3, "change": "t2 <failed> twice", "decision": "replan", "stages": ["S3", "S4"],
         "probability_of_success": 0.93, "expected_cost": 13.25, "latency_ms": 41.5
     }]});
-    let write = |name: &str, value: &Value| std::fs::write(dir.path().join(name), serde_json::to_string_pretty(value).unwrap()).unwrap();
+    let write = |name: &str, value: &Value| {
+        std::fs::write(dir.path().join(name), serde_json::to_string_pretty(value).unwrap()).unwrap()
+    };
     write("pareto.json", &serde_json::to_value(&report).unwrap());
     write("plan.json", &serde_json::to_value(plan()).unwrap());
     write("run.json", &run);
@@ -86,8 +95,12 @@ fn count(text: &str, needle: &str) -> usize {
 
 /// (index, feasible, cx, cy) of each point of the front.
 fn points(svg: &str) -> Vec<(usize, bool, f64, f64)> {
-    let re = Regex::new(r#"<circle class="point (feasible|infeasible)" data-index="(\d+)" cx="([-\d.]+)" cy="([-\d.]+)""#).unwrap();
-    re.captures_iter(svg).map(|c| (c[2].parse().unwrap(), &c[1] == "feasible", c[3].parse().unwrap(), c[4].parse().unwrap())).collect()
+    let re =
+        Regex::new(r#"<circle class="point (feasible|infeasible)" data-index="(\d+)" cx="([-\d.]+)" cy="([-\d.]+)""#)
+            .unwrap();
+    re.captures_iter(svg)
+        .map(|c| (c[2].parse().unwrap(), &c[1] == "feasible", c[3].parse().unwrap(), c[4].parse().unwrap()))
+        .collect()
 }
 
 #[test]
@@ -112,14 +125,18 @@ fn report_is_one_self_contained_page_with_both_charts() {
 
     // The p_succ line sits where the points' own scale puts P = 0.9: between the infeasible point and the
     // feasible ones, at the linear interpolation of their heights.
-    let line = Regex::new(r#"id="psucc-line" data-p="0.9" x1="[-\d.]+" y1="([-\d.]+)" x2="[-\d.]+" y2="([-\d.]+)""#).unwrap();
+    let line =
+        Regex::new(r#"id="psucc-line" data-p="0.9" x1="[-\d.]+" y1="([-\d.]+)" x2="[-\d.]+" y2="([-\d.]+)""#).unwrap();
     let c = line.captures(&svg).expect("psucc-line with its p");
     let (y1, y2): (f64, f64) = (c[1].parse().unwrap(), c[2].parse().unwrap());
     assert_eq!(y1, y2, "horizontal");
     let (low, high) = (pts[0].3, pts[3].3);
     let expected = low + (0.9 - 0.80) / (0.99 - 0.80) * (high - low);
     assert!((y1 - expected).abs() < 0.05, "p_succ line at y {y1}, expected {expected}");
-    assert!(pts.iter().all(|&(_, feasible, _, cy)| feasible == (cy < y1)), "feasible points above the line, others below");
+    assert!(
+        pts.iter().all(|&(_, feasible, _, cy)| feasible == (cy < y1)),
+        "feasible points above the line, others below"
+    );
     // Cost grows to the right.
     assert!(pts.windows(2).all(|w| w[0].2 < w[1].2));
 
@@ -237,13 +254,23 @@ fn chromium_renders_the_report_without_network_requests() {
 
     // The check must see a request when a page makes one, or its silence on the report proves nothing.
     let control = work.path().join("control.html");
-    std::fs::write(&control, "<!DOCTYPE html><p>control</p><img src=\"http://report-check.invalid/probe.png\">").unwrap();
+    std::fs::write(&control, "<!DOCTYPE html><p>control</p><img src=\"http://report-check.invalid/probe.png\">")
+        .unwrap();
     let (_, urls) = load_in_chromium(&chromium, work.path(), "control", &control);
     assert_eq!(urls, vec!["http://report-check.invalid/probe.png".to_string()], "the net log shows the page's request");
 
     let (dom, urls) = load_in_chromium(&chromium, work.path(), "report", &dir.path().join("report.html"));
     assert!(urls.is_empty(), "report.html requested {urls:?}");
-    for id in ["pareto-plot", "pareto-front", "psucc-line", "deployed", "timeline", "bounds-table", "stages-table", "adaptation-table"] {
+    for id in [
+        "pareto-plot",
+        "pareto-front",
+        "psucc-line",
+        "deployed",
+        "timeline",
+        "bounds-table",
+        "stages-table",
+        "adaptation-table",
+    ] {
         assert!(dom.contains(&format!("id=\"{id}\"")), "rendered DOM has #{id}");
     }
     assert_eq!(count(&dom, "<circle class=\"point "), 4);

@@ -67,7 +67,7 @@ impl Worker {
         }
         if answer["ok"] != json!(true) {
             let message = answer["error"].as_str().unwrap_or("unknown error").to_string();
-            if message.starts_with("missing dependency") {
+            if message.starts_with("missing_dependency") {
                 return Err(python::missing(message));
             }
             return Err(Error::Checker(message));

@@ -73,14 +73,14 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         .enumerate()
         .map(|(index, t)| TaskView { index, id: t.id.clone(), done: format!("{}_done", t.id), location: t.location.clone() })
         .collect();
-    // Who may attempt which task: C4, and only tasks the agent can reach, so that every command can fire.
+    // Only what an agent can reach gets commands, so that every command can fire.
+    let reachable: Vec<_> = mission.agents.iter().map(|a| reachable_from(mission, &a.location)).collect();
+    // Who may attempt which task: C4, at a reachable location.
     let may: Vec<Vec<bool>> = mission
         .agents
         .iter()
-        .map(|a| {
-            let reachable = reachable_from(mission, &a.location);
-            mission.tasks.iter().map(|t| mission.can_allocate(&a.id, &t.id) && reachable.contains(&t.location)).collect()
-        })
+        .zip(&reachable)
+        .map(|(a, r)| mission.tasks.iter().map(|t| mission.can_allocate(&a.id, &t.id) && r.contains(&t.location)).collect())
         .collect();
 
     let agents = mission
@@ -90,11 +90,10 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         .map(|(i, a)| {
             let others: Vec<&str> =
                 mission.agents.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, b)| b.id.as_str()).collect();
-            let reachable = reachable_from(mission, &a.location);
             let moves = mission
                 .paths
                 .iter()
-                .filter(|p| reachable.contains(&p.from))
+                .filter(|p| reachable[i].contains(&p.from))
                 .flat_map(|p| [(&p.from, &p.to), (&p.to, &p.from)].map(|(from, to)| (from, to, p.distance)))
                 .map(|(from, to, distance)| {
                     let to_index = location(to);

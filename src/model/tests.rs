@@ -103,3 +103,13 @@ fn the_storm_instantiation_differs_only_in_the_bounds() {
     let fixed = prism::render(&model, &[1], prism::Dialect::Prism, Some(&model.max_attempts())).unwrap();
     assert!(fixed.contains("const int r1_maxRetry_t2l5 = 10;") && !fixed.contains("worker2"));
 }
+
+#[test]
+fn the_monolithic_vineyard_model_at_maximum_bounds_has_the_papers_state_count() {
+    // Storm builds 1,825,976 states and 4,706,646 transitions for the product (the paper's RQ3 table
+    // reports the same states for 10 tasks and 4 agents); the analytic count must agree.
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    let max = model.max_attempts();
+    let sizes: Vec<_> = model.agents.iter().map(|a| crate::checker::native::agent_size(a, &max[a.genes.clone()])).collect();
+    assert_eq!(crate::checker::native::product_size(&sizes), (1_825_976, 4_706_646));
+}

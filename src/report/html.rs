@@ -47,6 +47,8 @@ struct Page {
     solutions: usize,
     feasible: usize,
     deployed: Option<usize>,
+    deployed_p: String,
+    deployed_cost: String,
     /// Where the timeline's attempts come from.
     schedule_source: &'static str,
     pareto_svg: String,
@@ -89,7 +91,9 @@ pub fn write_report(dir: &Path) -> Result<()> {
 
     let deployed = report
         .deployed
-        .map(|d| report.solutions.get(d).ok_or_else(|| Error::invalid("pareto.json deployed", format!("no solution {d}"))))
+        .map(|d| {
+            report.solutions.get(d).ok_or_else(|| Error::invalid("pareto.json deployed", format!("no solution {d}")))
+        })
         .transpose()?;
     let bounds = deployed.map(|s| action_bounds(&plan, s)).transpose()?;
     let pareto_svg = svg::pareto_svg(&report)?;
@@ -106,6 +110,8 @@ pub fn write_report(dir: &Path) -> Result<()> {
         solutions: report.solutions.len(),
         feasible: report.solutions.iter().filter(|s| s.feasible).count(),
         deployed: report.deployed,
+        deployed_p: deployed.map(|s| format!("{:.9}", s.probability_of_success)).unwrap_or_default(),
+        deployed_cost: deployed.map(|s| format!("{:.6}", s.expected_cost)).unwrap_or_default(),
         schedule_source,
         pareto_svg,
         timeline_svg,
@@ -130,9 +136,14 @@ fn action_bounds(plan: &Plan, solution: &ReportedSolution) -> Result<Vec<u32>> {
         .iter()
         .map(|a| match &a.step {
             Step::Move { .. } => Ok(1),
-            Step::Do { task, .. } => solution.max_attempts.get(&a.agent).and_then(|m| m.get(task)).copied().ok_or_else(|| {
-                Error::invalid(format!("pareto.json max_attempts.{}.{task}", a.agent), "no bound for a task of the plan")
-            }),
+            Step::Do { task, .. } => {
+                solution.max_attempts.get(&a.agent).and_then(|m| m.get(task)).copied().ok_or_else(|| {
+                    Error::invalid(
+                        format!("pareto.json max_attempts.{}.{task}", a.agent),
+                        "no bound for a task of the plan",
+                    )
+                })
+            }
         })
         .collect()
 }

@@ -19,7 +19,7 @@ const GRID: &str = "#e3e6ea";
 const INK: &str = "#222";
 
 /// Escapes text for XML content and attribute values.
-pub fn escape(text: &str) -> String {
+fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
         match c {
@@ -83,7 +83,9 @@ pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
     }
     let (w, h) = (720.0, 440.0);
     let (left, right, top, bottom) = (84.0, 24.0, 64.0, 56.0);
-    let min_max = |values: &mut dyn Iterator<Item = f64>| values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let min_max = |values: &mut dyn Iterator<Item = f64>| {
+        values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
     // With no solutions there is no cost range: a unit one keeps the axes drawable.
     let (x_lo, x_hi) = match min_max(&mut points.iter().map(|s| s.expected_cost)) {
         (lo, hi) if lo <= hi => padded(lo, hi, 0.06, (f64::NEG_INFINITY, f64::INFINITY)),
@@ -110,10 +112,16 @@ pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
         &[
             ("legend-feasible", format!("<circle r=\"5\" fill=\"{FEASIBLE}\"/>"), "feasible"),
             ("legend-infeasible", format!("<circle r=\"5\" fill=\"{INFEASIBLE}\"/>"), "infeasible"),
-            ("legend-deployed", format!("<circle r=\"9\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>"), "deployed"),
+            (
+                "legend-deployed",
+                format!("<circle r=\"9\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>"),
+                "deployed",
+            ),
             (
                 "legend-region",
-                format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{FEASIBLE}\" fill-opacity=\"0.15\"/>"),
+                format!(
+                    "<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{FEASIBLE}\" fill-opacity=\"0.15\"/>"
+                ),
                 "P ≥ p_succ",
             ),
         ],
@@ -151,7 +159,10 @@ pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
         .map(|&i| format!("{},{}", f(x.at(points[i].expected_cost)), f(y.at(points[i].probability_of_success))))
         .collect();
     out += "<g id=\"pareto-front\">\n";
-    out += &format!("<polyline class=\"front-line\" points=\"{}\" fill=\"none\" stroke=\"#adb5bd\" stroke-width=\"1\"/>\n", line.join(" "));
+    out += &format!(
+        "<polyline class=\"front-line\" points=\"{}\" fill=\"none\" stroke=\"#adb5bd\" stroke-width=\"1\"/>\n",
+        line.join(" ")
+    );
     for (i, s) in points.iter().enumerate() {
         let (class, colour) = if s.feasible { ("feasible", FEASIBLE) } else { ("infeasible", INFEASIBLE) };
         out += &format!(
@@ -269,7 +280,10 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
     let shown = match attempts_by_action {
         None => schedule,
         Some(bounds) if bounds.len() != plan.actions.len() => {
-            return Err(Error::invalid("attempt bounds", format!("{} bounds for a plan of {} actions", bounds.len(), plan.actions.len())));
+            return Err(Error::invalid(
+                "attempt bounds",
+                format!("{} bounds for a plan of {} actions", bounds.len(), plan.actions.len()),
+            ));
         }
         Some(bounds) => {
             let slots: Vec<u32> = bounds.iter().zip(&made).map(|(&b, &m)| b.max(m as u32)).collect();
@@ -298,13 +312,22 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
     );
     out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(w), f(h));
     let title = match attempts_by_action {
-        Some(_) => format!("Timeline: {} actions, makespan {} with every retry slot used", plan.actions.len(), shown.makespan),
+        Some(_) => {
+            format!("Timeline: {} actions, makespan {} with every retry slot used", plan.actions.len(), shown.makespan)
+        }
         None => format!("Timeline: {} actions, makespan {}", plan.actions.len(), shown.makespan),
     };
-    out += &format!("<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n", escape(&title));
+    out += &format!(
+        "<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",
+        escape(&title)
+    );
     let mut entries = vec![
         ("legend-move", format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{MOVE}\"/>"), "move"),
-        ("legend-task", format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{TASK}\"/>"), "task attempt"),
+        (
+            "legend-task",
+            format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{TASK}\"/>"),
+            "task attempt",
+        ),
     ];
     if attempts_by_action.is_some() {
         entries.push((
@@ -334,7 +357,11 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
         let stripe = if r % 2 == 0 { "#f6f7f9" } else { "#fff" };
         out += &format!("<g class=\"agent-row\" data-agent=\"{}\">\n", escape(agent));
         out += &format!("<rect x=\"0\" y=\"{}\" width=\"{}\" height=\"{row}\" fill=\"{stripe}\"/>\n", f(y0), f(w));
-        out += &format!("<text class=\"agent\" x=\"10\" y=\"{}\" font-weight=\"bold\">{}</text>\n", f(y0 + row / 2.0 + 4.0), escape(agent));
+        out += &format!(
+            "<text class=\"agent\" x=\"10\" y=\"{}\" font-weight=\"bold\">{}</text>\n",
+            f(y0 + row / 2.0 + 4.0),
+            escape(agent)
+        );
         for (i, action) in plan.actions.iter().enumerate().filter(|(_, a)| a.agent == *agent) {
             let (kind, colour) = match action.step {
                 Step::Move { .. } => ("move", MOVE),
@@ -354,7 +381,9 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
                 let style = if k < made[i] {
                     format!("class=\"attempt {kind}\" fill=\"{colour}\"")
                 } else {
-                    format!("class=\"slot {kind}\" fill=\"{colour}\" fill-opacity=\"0.25\" stroke=\"{colour}\" stroke-dasharray=\"3 2\"")
+                    format!(
+                        "class=\"slot {kind}\" fill=\"{colour}\" fill-opacity=\"0.25\" stroke=\"{colour}\" stroke-dasharray=\"3 2\""
+                    )
                 };
                 out += &format!(
                     "<rect {style} data-attempt=\"{}\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{bar}\" rx=\"3\"/>",
@@ -370,7 +399,11 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
                 };
                 let room = unit - 8.0;
                 // Squeeze a label wider than its box (about 6.5 px a character at this size) to fit.
-                let fit = if text.chars().count() as f64 * 6.5 > room { format!(" textLength=\"{}\" lengthAdjust=\"spacingAndGlyphs\"", f(room)) } else { String::new() };
+                let fit = if text.chars().count() as f64 * 6.5 > room {
+                    format!(" textLength=\"{}\" lengthAdjust=\"spacingAndGlyphs\"", f(room))
+                } else {
+                    String::new()
+                };
                 out += &format!(
                     "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"{fill}\"{fit}>{}</text>",
                     f(x0 + (unit - 2.0) / 2.0),
@@ -384,4 +417,54 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
     }
     out += "</svg>\n";
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::ReportedSolution;
+
+    fn report(points: &[(f64, f64)], deployed: Option<usize>) -> ParetoReport {
+        ParetoReport {
+            spec: "m".into(),
+            mission_probability_of_success: 1.0,
+            checker: crate::checker::CheckerKind::Native,
+            composition: crate::checker::Composition::PerAgent,
+            search: crate::search::SearchKind::Exact,
+            deployed,
+            solutions: points
+                .iter()
+                .map(|&(p, e)| ReportedSolution {
+                    probability_of_success: p,
+                    expected_cost: e,
+                    feasible: p >= 1.0,
+                    merged: None,
+                    max_attempts: Default::default(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn degenerate_fronts_still_draw_on_finite_coordinates() {
+        let unbounded = regex::Regex::new(r"\bNaN\b|\binf\b").unwrap();
+        for (points, deployed) in [(vec![], None), (vec![(1.0, 5.0)], Some(0)), (vec![(1.0, 0.0), (1.0, 0.0)], Some(1))]
+        {
+            let svg = pareto_svg(&report(&points, deployed)).unwrap();
+            assert!(!unbounded.is_match(&svg), "{svg}");
+            assert_eq!(svg.matches("class=\"point ").count(), points.len());
+        }
+    }
+
+    #[test]
+    fn bad_input_is_named() {
+        let e = pareto_svg(&report(&[(0.5, f64::NAN)], None)).unwrap_err().to_string();
+        assert_eq!(e, "pareto.json solutions[0]: non-finite objective value");
+        let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3))).unwrap_err().to_string();
+        assert_eq!(e, "pareto.json deployed: index 3 of 1 solutions");
+        let plan = crate::plan::tests::example3();
+        let schedule = Schedule::nominal(&plan);
+        let e = gantt_svg(&plan, &schedule, Some(&[1, 2])).unwrap_err().to_string();
+        assert_eq!(e, "attempt bounds: 2 bounds for a plan of 18 actions");
+    }
 }

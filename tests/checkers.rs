@@ -1,0 +1,189 @@
+//! The built-in checker against the real Storm, and the exact front against exhaustive search.
+
+mod common;
+
+use common::*;
+use orchestrate::checker::native::{NativeChecker, agent_size, product_size};
+use orchestrate::checker::storm::StormChecker;
+use orchestrate::checker::{Checker, Composition, Query, Scope};
+use orchestrate::generate::{Generation, generate};
+use orchestrate::model::RetryModel;
+use orchestrate::plan::{Action, Plan, Step};
+use orchestrate::search::{Evaluator, exact};
+use orchestrate::spec::Mission;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::collections::{HashMap, VecDeque};
+use std::time::Duration;
+
+fn storm() -> StormChecker {
+    StormChecker::new(2, Duration::from_secs(300)).unwrap()
+}
+
+/// A plan for model checking only (it ignores occupancy, which the retry model does not see): each task
+/// goes to a random capable agent, which walks shortest paths to its tasks in turn.
+fn synthetic_plan(mission: &Mission, rng: &mut ChaCha8Rng) -> Plan {
+    let mut at: HashMap<String, String> = mission.agents.iter().map(|a| (a.id.clone(), a.location.clone())).collect();
+    let mut actions = Vec::new();
+    for t in &mission.tasks {
+        let capable: Vec<&str> = mission.agents.iter().filter(|a| mission.can_allocate(&a.id, &t.id)).map(|a| a.id.as_str()).collect();
+        let agent = capable[rng.random_range(0..capable.len())];
+        for (from, to) in shortest_path(mission, &at[agent], &t.location) {
+            actions.push(Action { index: actions.len(), agent: agent.into(), step: Step::Move { from, to } });
+        }
+        at.insert(agent.into(), t.location.clone());
+        actions.push(Action { index: actions.len(), agent: agent.into(), step: Step::Do { task: t.id.clone(), location: t.location.clone() } });
+    }
+    Plan { planner: "synthetic".into(), actions }
+}
+
+fn shortest_path(mission: &Mission, from: &str, to: &str) -> Vec<(String, String)> {
+    let mut previous: HashMap<String, String> = HashMap::new();
+    let mut queue = VecDeque::from([from.to_string()]);
+    while let Some(here) = queue.pop_front() {
+        if here == to {
+            break;
+        }
+        for p in &mission.paths {
+            for (a, b) in [(&p.from, &p.to), (&p.to, &p.from)] {
+                if *a == here && b != from && !previous.contains_key(b) {
+                    previous.insert(b.clone(), here.clone());
+                    queue.push_back(b.clone());
+                }
+            }
+        }
+    }
+    let mut steps = Vec::new();
+    let mut here = to.to_string();
+    while here != from {
+        let back = previous[&here].clone();
+        steps.push((back.clone(), here));
+        here = back;
+    }
+    steps.reverse();
+    steps
+}
+
+fn random_attempts(model: &RetryModel, rng: &mut ChaCha8Rng) -> Vec<u32> {
+    model.genes.iter().map(|g| rng.random_range(1..=g.max_attempts)).collect()
+}
+
+fn assert_close(a: &[orchestrate::search::Solution], b: &[orchestrate::search::Solution], what: &str) {
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(b) {
+        assert!((x.probability_of_success - y.probability_of_success).abs() < 1e-9, "{what}: {x:?} vs {y:?}");
+        assert!((x.expected_cost - y.expected_cost).abs() < 1e-9, "{what}: {x:?} vs {y:?}");
+    }
+}
+
+#[test]
+fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
+    let mission = mission("vineyard");
+    let model = RetryModel::new(&mission, &example3()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let vectors: Vec<Vec<u32>> = (0..500).map(|_| random_attempts(&model, &mut rng)).collect();
+    let mut native = NativeChecker;
+    let mut storm = storm();
+    let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&vectors).unwrap();
+    let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&vectors).unwrap();
+    assert_close(&a, &b, "vineyard");
+    // And on every point of the exact front.
+    let front: Vec<Vec<u32>> = exact::pareto_front(&model).solutions.into_iter().map(|s| s.attempts).collect();
+    let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&front).unwrap();
+    let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&front).unwrap();
+    assert_close(&a, &b, "vineyard front");
+}
+
+#[test]
+fn native_equals_storm_on_100_generated_missions() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut storm = storm();
+    let mut native = NativeChecker;
+    for k in 0..100u64 {
+        let g = Generation { tasks: 10 + (k % 4) as usize, agents: 2 + (k % 5) as usize, seed: k, width: 3, height: 3 };
+        let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
+        let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
+        let vectors = vec![random_attempts(&model, &mut rng)];
+        let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&vectors).unwrap();
+        let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&vectors).unwrap();
+        assert_close(&a, &b, &format!("mission {k}"));
+        // The analytic sizes are the ones Storm builds (checked on every tenth mission, for time).
+        for (i, agent) in model.agents.iter().enumerate().filter(|_| k % 10 == 0) {
+            let q = Query { scope: Scope::Agent(i), attempts: vectors[0][agent.genes.clone()].to_vec() };
+            let m = storm.check(&model, &[q]).unwrap()[0];
+            let size = agent_size(agent, &vectors[0][agent.genes.clone()]);
+            assert_eq!((m.states, m.transitions), (size.states, size.transitions), "mission {k} agent {i}");
+        }
+    }
+}
+
+#[test]
+fn native_equals_storm_monolithic_up_to_a_million_states() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut storm = storm();
+    let mut native = NativeChecker;
+    let mut checked = 0;
+    let mut largest = 0u128;
+    let mut k = 0u64;
+    while checked < 12 {
+        k += 1;
+        let g = Generation { tasks: 3 + (k % 6) as usize, agents: 2 + (k % 3) as usize, seed: 100 + k, width: 3, height: 3 };
+        let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
+        let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
+        let attempts = random_attempts(&model, &mut rng);
+        let sizes: Vec<_> = model.agents.iter().map(|a| agent_size(a, &attempts[a.genes.clone()])).collect();
+        let (states, transitions) = product_size(&sizes);
+        if states > 1_000_000 {
+            continue;
+        }
+        let q = [Query { scope: Scope::Mission, attempts }];
+        let s = storm.check(&model, &q).unwrap()[0];
+        let n = native.check(&model, &q).unwrap()[0];
+        assert!((s.probability - n.probability).abs() < 1e-9 && (s.expected_cost - n.expected_cost).abs() < 1e-9, "{s:?} vs {n:?}");
+        assert_eq!((s.states as u128, s.transitions as u128), (states, transitions));
+        largest = largest.max(states);
+        checked += 1;
+    }
+    eprintln!("largest monolithic model checked: {largest} states");
+}
+
+#[test]
+fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
+    let mut missions: Vec<(String, RetryModel)> = Vec::new();
+    for name in ["m1", "m2"] {
+        let m = mission(name);
+        let dir = tempfile::tempdir().unwrap();
+        let plan = orchestrate::planner::solve(&orchestrate::pddl::render_pddl(&m).unwrap(), dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
+        missions.push((name.into(), RetryModel::new(&m, &plan).unwrap()));
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let mut k = 0u64;
+    while missions.len() < 22 {
+        k += 1;
+        let g = Generation { tasks: 2 + (k % 5) as usize, agents: 1 + (k % 4) as usize, seed: 500 + k, width: 3, height: 3 };
+        let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
+        let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
+        if model.space_size() <= 1_000_000 {
+            missions.push((format!("generated {k}"), model));
+        }
+    }
+    for (name, model) in &missions {
+        let front = exact::pareto_front(model);
+        let mut native = NativeChecker;
+        let mut evaluator = Evaluator::new(model, &mut native, Composition::PerAgent);
+        let all = exact::exhaustive(&mut evaluator, 1_000_000).unwrap();
+        let brute = orchestrate::search::ParetoSet::from_solutions(&all, 0.95);
+        // Exhaustive search keeps every optimal vector; exact keeps one per point and counts the rest.
+        let mut b: Vec<(f64, f64)> = brute.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        b.sort_by(|x, y| x.partial_cmp(y).unwrap());
+        let vectors = b.len() as u64;
+        b.dedup();
+        let mut a: Vec<(f64, f64)> = front.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        a.sort_by(|x, y| x.partial_cmp(y).unwrap());
+        assert_eq!(a.len(), b.len(), "{name}: point count");
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12, "{name}: {x:?} vs {y:?}");
+        }
+        assert_eq!(front.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
+    }
+}
