@@ -3,7 +3,10 @@
 use clap::{Args, Parser, Subcommand};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::baseline::{self, BaselineConfig, run_baseline};
 use orchestrate::generate::{Generation, generate};
+use orchestrate::model::mdp::full_mdp;
+use orchestrate::spec::Mission;
 use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
@@ -47,6 +50,28 @@ enum Command {
         #[command(flatten)]
         search: SearchArgs,
     },
+    /// The full-MDP baseline: Storm's multi-objective Pareto curve over every allocation and bound.
+    Baseline {
+        #[arg(long)]
+        spec: PathBuf,
+        /// Output folder [default: out/<spec file stem>-baseline]
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Stop with "too large" past this many states.
+        #[arg(long, default_value_t = 1_000_000)]
+        max_states: u64,
+        /// Stop with "timeout" after this many seconds.
+        #[arg(long, default_value_t = 600.0)]
+        timeout: f64,
+        /// Use the paper's bounded cumulative cost C<=K instead of the reachability reward.
+        #[arg(long)]
+        bounded_cost: Option<u32>,
+        /// Print pareto-baseline.json on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Rebuild pareto.svg and report.html of an output folder.
+    Report { dir: PathBuf },
     /// Compare two Pareto fronts (pareto.json files): hypervolume, IGD, dominance.
     Compare {
         a: PathBuf,
@@ -147,6 +172,40 @@ fn execute(cli: Cli) -> Result<()> {
             });
             let outcome = pipeline::synthesize(&run, &out, &search.config())?;
             print_outcome(&outcome, search.json)
+        }
+        Command::Baseline { spec, out, max_states, timeout, bounded_cost, json } => {
+            let mission = Mission::load(&spec)?;
+            let out = out.unwrap_or_else(|| {
+                let mut p = pipeline::default_out(&spec).into_os_string();
+                p.push("-baseline");
+                PathBuf::from(p)
+            });
+            let config = BaselineConfig { max_states, timeout: Duration::from_secs_f64(timeout), bounded_cost };
+            let dir = pipeline::OutputDir::new(&out)?;
+            dir.write("mdp.pm", full_mdp(&mission)?)?;
+            dir.write("mdp.props", baseline::property(bounded_cost) + "\n")?;
+            let result = run_baseline(&mission, &config)?;
+            let text = to_json(&result)?;
+            dir.write("pareto-baseline.json", text.clone() + "\n")?;
+            let out = dir.commit()?;
+            if json {
+                println!("{text}");
+            } else {
+                println!("baseline for {}: {}, {:.3} s", mission.name, serde_json::to_value(result.status).unwrap_or_default(), result.seconds);
+                if let (Some(s), Some(t)) = (result.states, result.transitions) {
+                    println!("full MDP: {s} states, {t} transitions");
+                }
+                for p in &result.points {
+                    println!("  P = {:.9}  E = {:.6}", p.probability_of_success, p.expected_cost);
+                }
+                println!("files: {}", out.display());
+            }
+            Ok(())
+        }
+        Command::Report { dir } => {
+            orchestrate::report::html::write_report(&dir)?;
+            println!("{}", dir.join("report.html").display());
+            Ok(())
         }
         Command::Compare { a, b, json } => {
             let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);

@@ -9,6 +9,7 @@ use crate::checker::{Checker, CheckerKind, Composition};
 use crate::error::{Error, Result, write};
 use crate::model::{RetryModel, prism};
 use crate::plan::Plan;
+use crate::plan::schedule::Schedule;
 use crate::report::{self, ParetoReport, Preference};
 use crate::search::exact::{self, ExactFront};
 use crate::search::front;
@@ -192,7 +193,7 @@ pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<O
     let plan = Plan::load(&run_dir.join("plan.json"))?;
     plan.replay(&mission)?;
     let dir = OutputDir::new(out)?;
-    for file in ["spec.json", "plan.json", "plan.txt", "domain.pddl", "problem.pddl"] {
+    for file in ["spec.json", "plan.json", "plan.txt", "domain.pddl", "problem.pddl", "adaptation.json"] {
         let from = run_dir.join(file);
         if from.exists() {
             std::fs::copy(&from, dir.path().join(file)).map_err(|e| Error::io(&from, e))?;
@@ -250,6 +251,8 @@ fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig,
         "quality": quality,
     });
     dir.write("run.json", to_json(&run)?)?;
+    dir.write("schedule.json", to_json(&Schedule::nominal(plan))?)?;
+    crate::report::html::write_report(dir.path())?;
     let out = dir.commit()?;
     if report.deployed.is_none() {
         return Err(Error::NoFeasible(format!(
