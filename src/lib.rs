@@ -3,6 +3,7 @@
 //! Data flows one way through typed stages (see ARCHITECTURE in the README):
 //! spec (S0) -> pddl (S1) -> planner (S2) -> plan -> model (S3) -> search with a checker (S4) -> report.
 
+pub mod adapt;
 pub mod baseline;
 pub mod checker;
 pub mod error;
@@ -15,6 +16,7 @@ pub mod planner;
 pub mod python;
 pub mod report;
 pub mod search;
+pub mod simulate;
 pub mod spec;
 pub mod template;
 

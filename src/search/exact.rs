@@ -73,13 +73,16 @@ fn product<A, B>(
     join: impl Fn(&Entry<A>, &B) -> (f64, f64, u64),
 ) -> Vec<Entry<(usize, usize)>> {
     let mut out = Vec::new();
+    let mut prune_at = PRUNE_AT;
     for (i, l) in left.iter().enumerate() {
         out.extend(right.iter().enumerate().map(|(j, r)| {
             let (p, e, count) = join(l, r);
             Entry { p, e, count, witness: (i, j) }
         }));
-        if out.len() > PRUNE_AT {
+        if out.len() > prune_at {
             out = prune(out, slack);
+            // At least as many new candidates as survivors before the next pruning: linearithmic overall.
+            prune_at = prune_at.max(2 * out.len());
         }
     }
     prune(out, slack)
@@ -156,10 +159,7 @@ pub fn pareto_front(model: &RetryModel) -> ExactFront {
     // The last pruning had no slack, so every entry left is a front point.
     ExactFront {
         merged: mission.iter().map(|x| x.count).collect(),
-        solutions: mission
-            .into_iter()
-            .map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e })
-            .collect(),
+        solutions: mission.into_iter().map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e }).collect(),
     }
 }
 

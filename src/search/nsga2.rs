@@ -50,9 +50,8 @@ pub fn run(evaluator: &mut Evaluator, p_succ: f64, config: &Nsga2Config, progres
     let maxes: Vec<u32> = evaluator.model().genes.iter().map(|g| g.max_attempts).collect();
     let budget = if maxes.is_empty() { config.evaluations.min(1) } else { config.evaluations };
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let initial: Vec<Attempts> = (0..config.population.min(budget))
-        .map(|_| maxes.iter().map(|&max| rng.random_range(1..=max)).collect())
-        .collect();
+    let initial: Vec<Attempts> =
+        (0..config.population.min(budget)).map(|_| maxes.iter().map(|&max| rng.random_range(1..=max)).collect()).collect();
     let mut done = initial.len();
     let evaluated = evaluator.evaluate(&initial)?;
     progress(done as u64, budget as u64);
@@ -132,10 +131,7 @@ pub(super) fn survivors(candidates: Vec<Solution>, size: usize, p_succ: f64) -> 
         chosen.extend(order.into_iter().map(|k| (front[k], rank, crowding[k])));
     }
     let mut slots: Vec<Option<Solution>> = candidates.into_iter().map(Some).collect();
-    chosen
-        .into_iter()
-        .filter_map(|(i, rank, crowding)| slots[i].take().map(|solution| Member { solution, rank, crowding }))
-        .collect()
+    chosen.into_iter().filter_map(|(i, rank, crowding)| slots[i].take().map(|solution| Member { solution, rank, crowding })).collect()
 }
 
 /// Fast non-dominated sort under constrained domination: indices of the candidates, front by front.

@@ -56,10 +56,7 @@ fn mixed() -> RetryModel {
 
 /// High success probabilities and bounds, whose values round to ties.
 fn saturating() -> RetryModel {
-    model(&[
-        vec![S::Task(0.99, 1.0, 12), S::Move(100.0), S::Task(0.999, 2.0, 8)],
-        vec![S::Task(0.9, 3.0, 20), S::Task(1.0, 1.0, 3)],
-    ])
+    model(&[vec![S::Task(0.99, 1.0, 12), S::Move(100.0), S::Task(0.999, 2.0, 8)], vec![S::Task(0.9, 3.0, 20), S::Task(1.0, 1.0, 3)]])
 }
 
 fn evaluate_all(model: &RetryModel) -> Vec<Solution> {
@@ -304,13 +301,11 @@ fn exact_equals_exhaustive_on_hand_built_models() {
 }
 
 /// A task that cannot succeed makes every P of its agent 0, so values that differed only in P tie
-/// after it: the points still match, but the counts are those of ties at every stage (ExactFront::merged).
+/// after it: the points still match, but not every such tie is counted (see ExactFront::merged).
 #[test]
 fn exact_points_with_a_hopeless_task() {
-    let hopeless = model(&[
-        vec![S::Task(0.5, 1.0, 3), S::Task(0.0, 2.0, 2), S::Task(0.7, 1.0, 2)],
-        vec![S::Task(0.9, 1.0, 3), S::Move(1.0)],
-    ]);
+    let hopeless =
+        model(&[vec![S::Task(0.5, 1.0, 3), S::Task(0.0, 2.0, 2), S::Task(0.7, 1.0, 2)], vec![S::Task(0.9, 1.0, 3), S::Move(1.0)]]);
     assert_exact_matches_exhaustive(&hopeless, false);
 }
 
@@ -318,10 +313,7 @@ fn exact_points_with_a_hopeless_task() {
 fn model_strategy() -> impl Strategy<Value = RetryModel> {
     // Plans assign only tasks with P >= min_assignment_probability > 0; high P and bounds round to ties.
     let p = prop_oneof![Just(1.0), Just(0.5), Just(0.99), Just(0.999999), 0.01..1.0f64];
-    let step = prop_oneof![
-        (0.0..20.0f64).prop_map(S::Move),
-        (p, 0.1..10.0f64, 1u32..=14).prop_map(|(p, c, n)| S::Task(p, c, n)),
-    ];
+    let step = prop_oneof![(0.0..20.0f64).prop_map(S::Move), (p, 0.1..10.0f64, 1u32..=14).prop_map(|(p, c, n)| S::Task(p, c, n))];
     prop::collection::vec(prop::collection::vec(step, 0..=4), 1..=3).prop_map(|agents| {
         let mut model = model(&agents);
         // Halve the largest bound until the space is small enough to enumerate.
@@ -360,10 +352,8 @@ fn exact_front_weakly_dominates_nsga2() {
         for seed in 1..=5 {
             let (population, _, _) = nsga2(&model, 0.5, &Nsga2Config { seed, ..Nsga2Config::default() });
             for s in &population {
-                assert!(
-                    exact.iter().any(|x| x.dominates(s) || (x.probability_of_success == s.probability_of_success && x.expected_cost == s.expected_cost)),
-                    "seed {seed}: {s:?}"
-                );
+                let equal = |x: &Solution| x.probability_of_success == s.probability_of_success && x.expected_cost == s.expected_cost;
+                assert!(exact.iter().any(|x| x.dominates(s) || equal(x)), "seed {seed}: {s:?}");
             }
         }
     }
@@ -379,25 +369,4 @@ fn exhaustive_enumerates_each_vector_once_within_the_limit() {
     let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
     assert!(matches!(exhaustive(&mut evaluator, model.space_size() - 1), Err(Error::Invalid { .. })));
     assert_eq!(evaluator.stats.evaluations, 0);
-}
-
-#[test]
-#[ignore]
-fn scratch_timing() {
-    let agents: Vec<Vec<S>> = (0..5).map(|a| (0..5).flat_map(|t| [S::Move(3.0 + t as f64), S::Task(0.85 + 0.03 * t as f64 - 0.01 * a as f64, 1.0 + t as f64, 10)]).collect()).collect();
-    let m = model(&agents);
-    let t = std::time::Instant::now();
-    let f = pareto_front(&m);
-    eprintln!("exact: space {:e}, {} points, {:?}, merged sum {}", m.space_size() as f64, f.solutions.len(), t.elapsed(), f.merged.iter().sum::<u64>());
-    let small: Vec<Vec<S>> = (0..3).map(|a| (0..2).flat_map(|t| [S::Move(3.0), S::Task(0.8 + 0.05 * t as f64 + 0.01 * a as f64, 1.0 + t as f64, 10)]).collect()).collect();
-    let m = model(&small);
-    let t = std::time::Instant::now();
-    let all = evaluate_all(&m);
-    eprintln!("exhaustive {} in {:?}", all.len(), t.elapsed());
-    let t = std::time::Instant::now();
-    let set = ParetoSet::from_solutions(&all, 0.9);
-    eprintln!("from_solutions {} in {:?}", set.solutions.len(), t.elapsed());
-    let t = std::time::Instant::now();
-    let f = pareto_front(&m);
-    eprintln!("exact {} in {:?}", f.solutions.len(), t.elapsed());
 }

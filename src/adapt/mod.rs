@@ -1,0 +1,560 @@
+//! Runtime adaptation (A1-A3): Algorithm 1 of the paper, run on the knowledge an earlier run left
+//! (spec.json, plan.json, pareto.json) and on the execution state that the monitored events advance.
+//!
+//! Events are C1 `task_failure` (agent, task), C2 `mission_probability` (p_succ), C3
+//! `assignment_threshold` (gamma) and C4 `agent_probability` (agent, task, PSuccess), one per JSON line
+//! or in a JSON array. Each gets a [`Decision`]: "none", "A1", "A2", "A3" or "no plan".
+//!
+//! Choices where the paper leaves one open:
+//! - Time. Every attempt of an action takes one unit on the schedule of `plan::schedule`; a failure
+//!   adds one attempt to that task and delays its agent (and whoever waits for its location). An event
+//!   at time τ happens during [τ, τ+1): actions that ended by τ are done, one running during the unit
+//!   is still to do. A C1 must name the task whose next attempt starts at τ.
+//! - P and E are those of the rest of the mission from the current state, computed exactly by the
+//!   native checker: the actions not done, each task bounded by its total bound less the attempts
+//!   it has failed. A plan is in PS' only if it is consistent with the progress (every task done
+//!   needed its failed attempts plus one, every task in progress has an attempt left) and meets
+//!   P >= p_succ from the current state, so a deployed plan always meets the requirement in force.
+//! - REDUCE is one function for all changes: if a task not done is allocated to an agent whose
+//!   PSuccess is below gamma (C3, or C4 below gamma), PS' is empty (all plans share the allocation of
+//!   S2) and A3 follows. A C4 on a task not done of the plan (at or above gamma) makes the set's
+//!   verified values stale, so A2 always re-synthesises, from S3, the rest of the plan with the new
+//!   PSuccess (the deployed plan is never kept as "none"); a C4 on anything else (a task done, an
+//!   agent or task outside the plan) only updates the knowledge for later re-plans. If
+//!   A2 finds no feasible solution, PS' is empty and A3 follows, as in Algorithm 1.
+//! - Otherwise: "none" when the deployed plan is in PS', "A1" when another plan is (picked by the
+//!   `Preference` of the configuration, default least expected cost), "A3" when PS' is empty.
+//!   "none" and A1 re-run no stage (their values are re-checked natively, in well under a
+//!   millisecond); A2 re-runs S3-S4; A3 S0-S4. Gamma follows the planner's rule: PSuccess >= gamma.
+//! - A3 re-plans from S0 the derived mission: all agents where they stand (a move in progress is
+//!   finished, a task attempt in progress is abandoned and its task left to do), the tasks done
+//!   dropped, the requirements and PSuccess overrides in force; then S3-S4 from scratch (attempts
+//!   made before are not carried over). The new plan starts at τ+1. Without a plan (unsolvable, a
+//!   planner timeout, a task no agent may do) or without a feasible solution the decision is
+//!   "no plan": it is recorded, the old plan stays deployed, and P and E are null.
+//! - The plan deployed at the start is pareto.json's `deployed` unless `AdaptConfig::deploy` names
+//!   another solution of the set (the paper's RQ2 deploys a Plan A that is not the cheapest).
+//! - Bad events (unknown agent or task, a time before the previous event's, a value out of range, a
+//!   C1 of a task not being attempted then, a C4 for a capability the agent lacks) are errors naming
+//!   `events[i]` (i counts the events given to the adaptation) and change nothing.
+
+mod progress;
+#[cfg(test)]
+mod tests;
+
+pub(crate) use progress::timeline;
+
+use crate::checker::CheckerKind;
+use crate::error::{Error, Result};
+use crate::model::RetryModel;
+use crate::pipeline::{self, OutputDir, PlannerConfig, SearchConfig, Stages};
+use crate::plan::{Plan, Step};
+use crate::report::{ParetoReport, ReportedSolution, attempts_of};
+use crate::search::Solution;
+use crate::spec::{Mission, ProbabilityOverride};
+use progress::{Phase, Snapshot, unallocatable};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// A monitored change at a time of the schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    pub time: u32,
+    #[serde(flatten)]
+    pub change: Change,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "change", rename_all = "snake_case")]
+pub enum Change {
+    /// C1: an attempt of `task` by `agent` failed.
+    TaskFailure { agent: String, task: String },
+    /// C2: a new p_succ.
+    MissionProbability { value: f64 },
+    /// C3: a new gamma.
+    AssignmentThreshold { value: f64 },
+    /// C4: a new PSuccess of one agent for one task instance.
+    AgentProbability { agent: String, task: String, value: f64 },
+}
+
+impl Change {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Change::TaskFailure { .. } => "task_failure",
+            Change::MissionProbability { .. } => "mission_probability",
+            Change::AssignmentThreshold { .. } => "assignment_threshold",
+            Change::AgentProbability { .. } => "agent_probability",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DecisionKind {
+    #[serde(rename = "none")]
+    None,
+    A1,
+    A2,
+    A3,
+    #[serde(rename = "no plan")]
+    NoPlan,
+}
+
+/// What one event led to. P and E are the deployed plan's for the rest of the mission (null when no
+/// plan was found).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    pub time: u32,
+    pub change: String,
+    pub decision: DecisionKind,
+    /// The stages re-run, in order.
+    pub stages: Vec<String>,
+    pub probability_of_success: Option<f64>,
+    pub expected_cost: Option<f64>,
+    pub latency_ms: f64,
+    /// Why no plan was found.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+/// adaptation.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AdaptationLog {
+    pub decisions: Vec<Decision>,
+}
+
+#[derive(Debug, Clone)]
+pub struct AdaptConfig {
+    /// S3-S4 of A2 and A3 (the native checker by default) and the plan-selection policy.
+    pub search: SearchConfig,
+    /// S1-S2 of A3.
+    pub planner: PlannerConfig,
+    /// Whether A3 may call the planner; if not, an empty PS' gives "no plan".
+    pub replan: bool,
+    /// The plan deployed at the start, by its index in pareto.json (default: pareto.json's `deployed`).
+    pub deploy: Option<usize>,
+    /// Where A3 keeps its files, one folder `a3-t<time>` per re-plan (default: a removed temporary one).
+    pub work_dir: Option<PathBuf>,
+}
+
+impl Default for AdaptConfig {
+    fn default() -> Self {
+        AdaptConfig {
+            search: SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() },
+            planner: PlannerConfig::default(),
+            replan: true,
+            deploy: None,
+            work_dir: None,
+        }
+    }
+}
+
+/// The execution state, as the knowledge holds it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct State {
+    /// The time of the last event (none before the first).
+    pub time: Option<u32>,
+    pub agents: Vec<AgentState>,
+    /// Tasks of the deployed plan's mission done so far, in plan order.
+    pub done_tasks: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AgentState {
+    pub agent: String,
+    /// Where the agent is once its moves done so far have ended.
+    pub location: String,
+    /// How many of its actions in the deployed plan are done.
+    pub actions_done: usize,
+    /// Failed attempts per task it has started.
+    pub failures: BTreeMap<String, u32>,
+    /// Its tasks not done yet, in order.
+    pub tasks_left: Vec<String>,
+}
+
+/// The knowledge of the MAPE-K loop: mission, deployed plan and its Pareto set, execution state.
+#[derive(Debug, Clone)]
+pub struct Adaptation {
+    pub(crate) config: AdaptConfig,
+    /// The mission the plan was made for, with the requirements and PSuccess in force.
+    mission: Mission,
+    plan: Plan,
+    /// When the plan's schedule starts (0, or one unit after the A3 that made it).
+    pub(crate) start: u32,
+    /// Failed attempts per plan action.
+    failures: Vec<u32>,
+    /// PS: total attempt bounds per agent and task (P and E as synthesised, from the plan's start or
+    /// from the state that A2 re-synthesised it in).
+    set: Vec<ReportedSolution>,
+    deployed: usize,
+    time: Option<u32>,
+    received: usize,
+    decisions: Vec<Decision>,
+}
+
+impl Adaptation {
+    /// Loads an earlier run's spec.json, plan.json and pareto.json.
+    pub fn open(run_dir: &Path, config: AdaptConfig) -> Result<Adaptation> {
+        let report = ParetoReport::load(&run_dir.join("pareto.json"))?;
+        let spec = crate::error::read_to_string(&run_dir.join("spec.json"))?;
+        let mission = Mission::parse(&report.spec, &spec)?;
+        let plan = Plan::load(&run_dir.join("plan.json"))?;
+        let deployed = config.deploy.or(report.deployed).ok_or_else(|| {
+            Error::NoFeasible(format!("{}: the run deployed no plan (no solution is feasible)", run_dir.display()))
+        })?;
+        Adaptation::new(mission, plan, report.solutions, deployed, config)
+    }
+
+    /// Knowledge from parts: the plan must replay against the mission and every solution bound every
+    /// task of the plan.
+    pub fn new(mission: Mission, plan: Plan, set: Vec<ReportedSolution>, deployed: usize, config: AdaptConfig) -> Result<Adaptation> {
+        plan.replay(&mission)?;
+        let model = RetryModel::new(&mission, &plan)?;
+        for s in &set {
+            model.check_attempts(&attempts_of(&model, s)?)?;
+        }
+        if deployed >= set.len() {
+            return Err(Error::invalid("deploy", format!("{deployed} is not the index of one of the {} solutions", set.len())));
+        }
+        let failures = vec![0; plan.actions.len()];
+        Ok(Adaptation { config, mission, plan, start: 0, failures, set, deployed, time: None, received: 0, decisions: Vec::new() })
+    }
+
+    pub fn mission(&self) -> &Mission {
+        &self.mission
+    }
+
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    /// The deployed solution: total bounds per agent and task.
+    pub fn deployed(&self) -> &ReportedSolution {
+        &self.set[self.deployed]
+    }
+
+    /// The time of the last event applied.
+    pub fn time(&self) -> Option<u32> {
+        self.time
+    }
+
+    /// P and E of the deployed plan from the plan's start, verified by the native checker.
+    pub fn verified(&self) -> Result<Solution> {
+        let fresh = vec![0; self.plan.actions.len()];
+        let rest = Snapshot::new(&self.mission, &self.plan, &fresh, -1).remaining()?;
+        let bounds = rest.attempts(self.deployed()).ok_or_else(|| Error::Internal("the deployed solution lacks a bound".into()))?;
+        Ok(rest.evaluate(&[bounds])?.remove(0))
+    }
+
+    pub fn log(&self) -> AdaptationLog {
+        AdaptationLog { decisions: self.decisions.clone() }
+    }
+
+    /// The execution state at the last event.
+    pub fn state(&self) -> State {
+        let now = self.snapshot(self.time.unwrap_or(0));
+        let at = now.positions(false);
+        let agents = self
+            .mission
+            .agents
+            .iter()
+            .map(|a| {
+                let mine = || self.plan.actions.iter().enumerate().filter(|(_, x)| x.agent == a.id);
+                AgentState {
+                    agent: a.id.clone(),
+                    location: at[a.id.as_str()].to_string(),
+                    actions_done: mine().filter(|(i, _)| now.phases[*i] == Phase::Done).count(),
+                    failures: mine()
+                        .filter(|(i, _)| now.phases[*i] != Phase::Pending)
+                        .filter_map(|(i, x)| match &x.step {
+                            Step::Do { task, .. } => Some((task.clone(), self.failures[i])),
+                            Step::Move { .. } => None,
+                        })
+                        .collect(),
+                    tasks_left: now.undone_tasks().filter(|(_, agent, _)| *agent == a.id).map(|(_, _, t)| t.to_string()).collect(),
+                }
+            })
+            .collect();
+        let done_tasks = self
+            .plan
+            .actions
+            .iter()
+            .zip(&now.phases)
+            .filter_map(|(x, p)| match &x.step {
+                Step::Do { task, .. } if *p == Phase::Done => Some(task.clone()),
+                _ => None,
+            })
+            .collect();
+        State { time: self.time, agents, done_tasks }
+    }
+
+    /// Parses one line of the live mode and applies it; a blank line is no event.
+    pub fn apply_line(&mut self, line: &str) -> Result<Option<Decision>> {
+        if line.trim().is_empty() {
+            return Ok(None);
+        }
+        let event = match parse_event(line, self.received) {
+            Ok(e) => e,
+            Err(e) => {
+                self.received += 1;
+                return Err(e);
+            }
+        };
+        self.apply(&event).map(Some)
+    }
+
+    /// Algorithm 1 for one event; the decision is also appended to the log.
+    pub fn apply(&mut self, event: &Event) -> Result<Decision> {
+        let clock = Instant::now();
+        let place = format!("events[{}]", self.received);
+        self.received += 1;
+        self.check(&place, event)?;
+        self.time = Some(event.time);
+        let resynthesise = self.record(event);
+        let mut stages = Vec::new();
+        let (decision, reason) = self.decide(event.time, resynthesise, &mut stages)?;
+        let measured = match decision {
+            DecisionKind::NoPlan => None,
+            _ => self.deployed_measure(event.time)?,
+        };
+        let decision = Decision {
+            time: event.time,
+            change: event.change.name().to_string(),
+            decision,
+            stages: stages.into_iter().map(String::from).collect(),
+            probability_of_success: measured.as_ref().map(|s| s.probability_of_success),
+            expected_cost: measured.as_ref().map(|s| s.expected_cost),
+            latency_ms: clock.elapsed().as_secs_f64() * 1e3,
+            reason,
+        };
+        self.decisions.push(decision.clone());
+        Ok(decision)
+    }
+
+    /// The plan's progress at an absolute time.
+    fn snapshot(&self, time: u32) -> Snapshot<'_> {
+        Snapshot::new(&self.mission, &self.plan, &self.failures, i64::from(time) - i64::from(self.start))
+    }
+
+    /// Rejects a bad event before anything changes.
+    fn check(&self, place: &str, event: &Event) -> Result<()> {
+        if let Some(last) = self.time.filter(|&t| event.time < t) {
+            return Err(Error::invalid(format!("{place}.time"), format!("{} is earlier than the previous event's time {last}", event.time)));
+        }
+        let fraction = |value: f64, zero_allowed: bool| {
+            let ok = value.is_finite() && value <= 1.0 && (value > 0.0 || (zero_allowed && value == 0.0));
+            let range = if zero_allowed { "[0, 1]" } else { "(0, 1]" };
+            if ok { Ok(()) } else { Err(Error::invalid(format!("{place}.value"), format!("{value} is not in {range}"))) }
+        };
+        match &event.change {
+            Change::TaskFailure { agent, task } => {
+                self.check_names(place, agent, task)?;
+                let now = self.snapshot(event.time);
+                let Some(i) = now.task_action(agent, task) else {
+                    return Err(Error::invalid(format!("{place}.task"), format!("{agent} does not do {task} in the deployed plan")));
+                };
+                let next = i64::from(*now.schedule.actions[i].attempts.last().expect("an attempt")) + i64::from(self.start);
+                if now.phases[i] != Phase::Current || next != i64::from(event.time) {
+                    let when = match now.phases[i] {
+                        Phase::Done => "it is done".to_string(),
+                        _ => format!("its next attempt starts at {next}"),
+                    };
+                    return Err(Error::invalid(place, format!("{task} is not being attempted by {agent} at time {} ({when})", event.time)));
+                }
+                Ok(())
+            }
+            Change::MissionProbability { value } | Change::AssignmentThreshold { value } => fraction(*value, false),
+            Change::AgentProbability { agent, task, value } => {
+                self.check_names(place, agent, task)?;
+                if self.mission.capability(agent, task).is_none() {
+                    let kind = &self.mission.task(task).expect("checked").task_type;
+                    return Err(Error::invalid(format!("{place}.task"), format!("{agent} has no capability for {task} (task type {kind})")));
+                }
+                fraction(*value, true)
+            }
+        }
+    }
+
+    fn check_names(&self, place: &str, agent: &str, task: &str) -> Result<()> {
+        if self.mission.agent(agent).is_none() {
+            return Err(Error::invalid(format!("{place}.agent"), format!("unknown agent \"{agent}\"")));
+        }
+        if self.mission.task(task).is_none() {
+            return Err(Error::invalid(format!("{place}.task"), format!("unknown task \"{task}\"")));
+        }
+        Ok(())
+    }
+
+    /// Applies the change to the knowledge; true for a C4 on a task of the plan not done yet.
+    fn record(&mut self, event: &Event) -> bool {
+        match &event.change {
+            Change::TaskFailure { agent, task } => {
+                let i = self.snapshot(event.time).task_action(agent, task).expect("checked");
+                self.failures[i] += 1;
+                false
+            }
+            Change::MissionProbability { value } => {
+                self.mission.requirements.mission_probability_of_success = *value;
+                false
+            }
+            Change::AssignmentThreshold { value } => {
+                self.mission.requirements.min_assignment_probability = *value;
+                false
+            }
+            Change::AgentProbability { agent, task, value } => {
+                self.mission.overrides.retain(|o| !(&o.agent == agent && &o.task == task));
+                self.mission.overrides.push(ProbabilityOverride { agent: agent.clone(), task: task.clone(), probability_of_success: *value });
+                self.snapshot(event.time).undone_tasks().any(|(_, a, t)| a == agent && t == task)
+            }
+        }
+    }
+
+    /// Lines 9-18 of Algorithm 1 on the updated knowledge.
+    fn decide(&mut self, time: u32, resynthesise: bool, stages: &mut Vec<&'static str>) -> Result<(DecisionKind, Option<String>)> {
+        let misallocated = self
+            .snapshot(time)
+            .undone_tasks()
+            .find(|(_, a, t)| !self.mission.can_allocate(a, t))
+            .map(|(_, agent, task)| format!("{agent} may no longer be allocated {task}"));
+        if let Some(why) = misallocated {
+            return self.replan(time, stages, why);
+        }
+        if resynthesise {
+            if self.resynthesise(time, stages)? {
+                return Ok((DecisionKind::A2, None));
+            }
+            return self.replan(time, stages, "A2 found no feasible solution".into());
+        }
+        let p_succ = self.mission.requirements.mission_probability_of_success;
+        let now = self.snapshot(time);
+        let rest = now.remaining()?;
+        let (members, vectors): (Vec<usize>, Vec<Vec<u32>>) = self
+            .set
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| now.consistent(s))
+            .filter_map(|(i, s)| rest.attempts(s).map(|v| (i, v)))
+            .unzip();
+        let values = rest.evaluate(&vectors)?;
+        drop(now);
+        if members.iter().zip(&values).any(|(&i, s)| i == self.deployed && s.feasible(p_succ)) {
+            return Ok((DecisionKind::None, None));
+        }
+        match self.config.search.preference.select(&values, p_succ) {
+            Some(k) => {
+                self.deployed = members[k];
+                Ok((DecisionKind::A1, None))
+            }
+            None => self.replan(time, stages, "no plan of the set is consistent with the progress and feasible".into()),
+        }
+    }
+
+    /// A2: S3-S4 for the rest of the plan; true if a feasible solution was deployed.
+    fn resynthesise(&mut self, time: u32, stages: &mut Vec<&'static str>) -> Result<bool> {
+        stages.extend(["S3", "S4"]);
+        let rest = self.snapshot(time).remaining()?;
+        if rest.model.genes.iter().any(|g| g.max_attempts == 0) {
+            return Ok(false);
+        }
+        let p_succ = self.mission.requirements.mission_probability_of_success;
+        let report = self.synthesise(&rest.model, p_succ)?;
+        let Some(k) = report.deployed else { return Ok(false) };
+        let mut set = report.solutions;
+        set.iter_mut().for_each(|s| rest.to_totals(s));
+        self.set = set;
+        self.deployed = k;
+        Ok(true)
+    }
+
+    /// S4 on a model with the configured search and checker, as a report (with the selected solution).
+    fn synthesise(&self, model: &RetryModel, p_succ: f64) -> Result<ParetoReport> {
+        let config = &self.config.search;
+        let mut checker = pipeline::make_checker(config.checker, config)?;
+        let (set, _, _) = pipeline::search(model, checker.as_mut(), config, p_succ)?;
+        Ok(ParetoReport::new(&self.mission.name, model, &set, config.checker, config.composition, config.search, config.preference))
+    }
+
+    /// A3: S0-S4 for the derived mission; "no plan" when it has no plan or no feasible solution.
+    fn replan(&mut self, time: u32, stages: &mut Vec<&'static str>, why: String) -> Result<(DecisionKind, Option<String>)> {
+        if !self.config.replan {
+            return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled"))));
+        }
+        stages.push("S0");
+        let mission = self.snapshot(time).derived_mission();
+        if let Some(why) = unallocatable(&mission) {
+            return Ok((DecisionKind::NoPlan, Some(why)));
+        }
+        let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
+        let target = match &self.config.work_dir {
+            Some(dir) => dir.join(format!("a3-t{time}")),
+            None => scratch.path().join("a3"),
+        };
+        let dir = OutputDir::new(&target)?;
+        stages.extend(["S1", "S2"]);
+        let plan = match pipeline::plan_mission(&mission, &dir, &self.config.planner, &mut Stages::default()) {
+            Ok(plan) => plan,
+            Err(e @ (Error::Unsolvable { .. } | Error::Timeout { .. })) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
+            Err(e) => return Err(e),
+        };
+        stages.extend(["S3", "S4"]);
+        let model = RetryModel::new(&mission, &plan)?;
+        let p_succ = mission.requirements.mission_probability_of_success;
+        let report = self.synthesise(&model, p_succ)?;
+        dir.write("mission.json", to_json(&mission)?)?;
+        dir.write("pareto.json", to_json(&report)?)?;
+        if self.config.work_dir.is_some() {
+            dir.commit()?;
+        }
+        let Some(k) = report.deployed else {
+            return Ok((DecisionKind::NoPlan, Some(format!("no solution of the new plan reaches P >= {p_succ}"))));
+        };
+        self.failures = vec![0; plan.actions.len()];
+        self.mission = mission;
+        self.plan = plan;
+        self.start = time + 1;
+        self.set = report.solutions;
+        self.deployed = k;
+        Ok((DecisionKind::A3, None))
+    }
+
+    /// P and E of the deployed plan for the rest of the mission (none if it is not consistent).
+    fn deployed_measure(&self, time: u32) -> Result<Option<Solution>> {
+        let rest = self.snapshot(time).remaining()?;
+        match rest.attempts(self.deployed()) {
+            Some(v) => Ok(rest.evaluate(&[v])?.pop()),
+            None => Ok(None),
+        }
+    }
+}
+
+/// Parses an events file: a JSON array of events, or one event per line.
+pub fn parse_events(text: &str) -> Result<Vec<Event>> {
+    if text.trim_start().starts_with('[') {
+        let values: Vec<serde_json::Value> = serde_json::from_str(text).map_err(|e| {
+            Error::invalid(format!("events: line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
+        })?;
+        values.into_iter().enumerate().map(|(i, v)| event_from(v, i)).collect()
+    } else {
+        text.lines().filter(|l| !l.trim().is_empty()).enumerate().map(|(i, line)| parse_event(line, i)).collect()
+    }
+}
+
+/// Parses one event (a JSON object); errors name `events[index]`.
+pub fn parse_event(text: &str, index: usize) -> Result<Event> {
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| Error::invalid(format!("events[{index}]"), format!("malformed JSON: {e}")))?;
+    event_from(value, index)
+}
+
+fn event_from(value: serde_json::Value, index: usize) -> Result<Event> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let place = if path == "." { format!("events[{index}]") } else { format!("events[{index}].{path}") };
+        Error::invalid(place, e.inner().to_string())
+    })
+}
+
+fn to_json<T: Serialize>(value: &T) -> Result<String> {
+    serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
+}
