@@ -1,6 +1,7 @@
 //! Reproduces the paper's evaluation tables (run by scripts/reproduce.sh): results/RQ1.md, RQ2.md and
 //! RQ3.md, with the paper's numbers beside ours. `--quick` runs fewer missions and runs (CI).
 
+use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::baseline::{BaselineConfig, BaselineStatus, run_baseline};
 use orchestrate::checker::native::{NativeChecker, agent_size, product_size};
 use orchestrate::checker::storm::StormChecker;
@@ -9,7 +10,7 @@ use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
 use orchestrate::pipeline::{self, SearchConfig};
 use orchestrate::plan::Plan;
-use orchestrate::report::compare::weakly_dominates;
+use orchestrate::report::compare::{mixture_boundary, mixtures_weakly_dominate};
 use orchestrate::search::front::{hypervolume, reference_cost};
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{ParetoSet, SearchKind};
@@ -129,26 +130,75 @@ fn rq1(quick: bool, out: &mut String) {
             writeln!(
                 comparisons,
                 "| {label} | {:.9} | {:.9} | {:.9} | {} | {} |",
-                hypervolume(&curve, p_succ, e_ref),
+                hypervolume(&mixture_boundary(&curve), p_succ, e_ref),
                 hypervolume(&ours, p_succ, e_ref),
                 hypervolume(&ga, p_succ, e_ref),
-                weakly_dominates(&curve, &ours),
-                weakly_dominates(&curve, &ga)
+                mixtures_weakly_dominate(&curve, &ours),
+                mixtures_weakly_dominate(&curve, &ga)
             )
             .unwrap();
         }
     }
     writeln!(out, "\nThe paper's RQ1 text: M1's full MDP has 35,081 states and 172,714 transitions, our hybrid DTMC 14 states and 17 transitions; M3 and M4 could not be checked as full MDPs. Our baseline MDP is far smaller (it tracks only the task in hand and its counter, chooses the bound with the first attempt, and stops once every task is done), so it also solves M3; M4 still exceeds the state limit.\n").unwrap();
-    writeln!(out, "## Baseline curve against our fronts (hypervolume: reference P = p_succ, E = largest feasible cost + 1)\n").unwrap();
+    writeln!(out, "## Baseline curve against our fronts\n").unwrap();
+    writeln!(out, "Storm's multi-objective engine optimises over randomised schedulers, so its curve is the convex boundary through the vertices it reports; a point of ours is dominated when some mix of two vertices reaches its P for no more cost. Hypervolume: reference P = p_succ, E = the largest feasible cost of both + 1.\n").unwrap();
     writeln!(out, "| model | HV baseline | HV exact front (our plan) | HV NSGA-II (last run) | baseline weakly dominates exact | baseline weakly dominates NSGA-II |").unwrap();
     writeln!(out, "|---|---:|---:|---:|---|---|").unwrap();
     out.push_str(&comparisons);
 }
 
+/// The paper's RQ2 scenario on its Example 3 plan, deployed with Plan A (two attempts of t1l4).
+fn rq2(quick: bool, out: &mut String) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("example3");
+    std::fs::create_dir(&input).unwrap();
+    std::fs::copy(root().join("specs/vineyard.json"), input.join("spec.json")).unwrap();
+    std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
+    let run = dir.path().join("run");
+    let synthesis = pipeline::synthesize(&input, &run, &SearchConfig::default()).expect("synthesize");
+    let report = synthesis.report;
+    let plan_a = (0..report.solutions.len())
+        .filter(|&i| report.solutions[i].feasible && report.solutions[i].max_attempts["worker2"]["t1l4"] == 2)
+        .min_by(|&i, &j| report.solutions[i].expected_cost.total_cmp(&report.solutions[j].expected_cost))
+        .expect("Plan A");
+    let events = parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
+    let repeats = if quick { 1 } else { 5 };
+    let mut latencies = vec![Vec::new(); events.len()];
+    let mut decisions = Vec::new();
+    for _ in 0..repeats {
+        let mut adaptation = Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() }).unwrap();
+        decisions = events.iter().map(|e| adaptation.apply(e).unwrap()).collect();
+        for (l, d) in latencies.iter_mut().zip(&decisions) {
+            l.push(d.latency_ms);
+        }
+    }
+    let paper = ["N/A (a retry is anticipated)", "A1 (Plan B: more retries of t1l4)", "N/A (all plans meet 0.8)", "A2 (re-synthesis from S3)", "A3 (re-plan from S0)"];
+    writeln!(out, "# RQ2: adaptation on the vineyard\n").unwrap();
+    writeln!(out, "The paper's Example 3 plan, its Pareto set synthesised by S3-S4 (Storm, NSGA-II 30x150), deployed with Plan A (the cheapest feasible plan with two attempts of t1l4); events from specs/vineyard-rq2-events.json; A2 and A3 use the native checker; latency is the mean of {repeats} repetition(s).\n").unwrap();
+    writeln!(out, "| time | change | paper | ours | stages re-run | P[success] | E[cost] | latency ms |").unwrap();
+    writeln!(out, "|---:|---|---|---|---|---:|---:|---:|").unwrap();
+    for ((d, l), p) in decisions.iter().zip(&latencies).zip(paper) {
+        let v = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.6}"));
+        writeln!(
+            out,
+            "| {} | {} | {p} | {} | {} | {} | {} | {:.3} |",
+            d.time,
+            d.change,
+            serde_json::to_value(d.decision).unwrap().as_str().unwrap_or(""),
+            if d.stages.is_empty() { "-".into() } else { d.stages.join(", ") },
+            v(d.probability_of_success),
+            v(d.expected_cost),
+            mean_sd(l).0
+        )
+        .unwrap();
+    }
+    writeln!(out, "\nThe paper places C4 and C3 at times 11 and 13; on our schedule (one time unit per attempt, agents in parallel, occupancy respected) worker2 starts t3l9 at time 10, after which neither change could touch it, so the events come at 8 and 10.").unwrap();
+}
+
 fn rq3(quick: bool, out: &mut String) {
-    let missions = if quick { 2 } else { 30 };
+    let missions = if quick { 1 } else { 30 };
     writeln!(out, "# RQ3: efficiency as tasks and agents grow\n").unwrap();
-    writeln!(out, "{missions} generated missions per row (`orchestrate generate`, seeds 1..{missions}); planner enhsp-opt with a 120 s limit; NSGA-II population 100 (as the paper's RQ3), 150 evaluations, native checker; sizes are the monolithic DTMC at maximum bounds, computed analytically. Geometric mean (geometric SD).\n").unwrap();
+    writeln!(out, "{missions} generated missions per row (`orchestrate generate`, seeds 1..{missions}); planner `enhsp` (ENHSP's satisficing search: the optimal one takes minutes on 12-13 tasks) with a 120 s limit; NSGA-II population 100 (as the paper's RQ3), 150 evaluations, native checker; sizes are the monolithic DTMC at maximum bounds, computed analytically. Geometric mean (geometric SD).\n").unwrap();
     writeln!(out, "| tasks | agents | solved | planner s | NSGA-II s | exact front s | states | transitions | paper: planner s | paper: states |").unwrap();
     writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
     let paper = [((10, 4), "3.71", "1.89e7"), ((11, 4), "14.11", "1.86e8"), ((12, 4), "16.02", "8.44e8"), ((13, 4), "32.43", "6.84e9"), ((10, 2), "0.53", "1,872,856"), ((10, 6), "9.39", "1,872,856")];
@@ -157,7 +207,7 @@ fn rq3(quick: bool, out: &mut String) {
         for seed in 1..=missions as u64 {
             let g = Generation { tasks, agents, seed, width: 3, height: 3 };
             let mission = Mission::from_spec(&format!("g{tasks}x{agents}s{seed}"), &generate(&g).unwrap()).unwrap();
-            let Ok((plan, planner_s)) = plan(&mission, "enhsp-opt", Duration::from_secs(120)) else { continue };
+            let Ok((plan, planner_s)) = plan(&mission, "enhsp", Duration::from_secs(120)) else { continue };
             let model = RetryModel::new(&mission, &plan).unwrap();
             let mut native = NativeChecker;
             let p_succ = mission.requirements.mission_probability_of_success;
@@ -201,6 +251,9 @@ fn main() {
     let mut rq1_text = String::new();
     rq1(quick, &mut rq1_text);
     write("RQ1.md", rq1_text);
+    let mut rq2_text = String::new();
+    rq2(quick, &mut rq2_text);
+    write("RQ2.md", rq2_text);
     let mut rq3_text = String::new();
     rq3(quick, &mut rq3_text);
     write("RQ3.md", rq3_text);

@@ -3,6 +3,9 @@
 use clap::{Args, Parser, Subcommand};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
+use orchestrate::simulate::{SimulationConfig, simulate};
+use std::io::{BufRead, Write};
 use orchestrate::baseline::{self, BaselineConfig, run_baseline};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::mdp::full_mdp;
@@ -67,6 +70,43 @@ enum Command {
         #[arg(long)]
         bounded_cost: Option<u32>,
         /// Print pareto-baseline.json on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run-time adaptation (Algorithm 1): apply monitored changes to a run's deployed plan.
+    Adapt {
+        /// The run's output folder.
+        #[arg(long)]
+        run: PathBuf,
+        /// Events: a JSON array or JSON lines file, or `-` for JSON lines on stdin (one decision
+        /// printed per event as it arrives).
+        #[arg(long)]
+        events: String,
+        /// Deploy this solution of pareto.json at the start [default: pareto.json's deployed].
+        #[arg(long)]
+        deploy: Option<usize>,
+        #[arg(long, value_enum, default_value_t = Preference::Cost)]
+        prefer: Preference,
+        /// Checker for A2 and A3.
+        #[arg(long, value_enum, default_value_t = CheckerKind::Native)]
+        checker: CheckerKind,
+        /// Print adaptation.json on stdout (file mode).
+        #[arg(long)]
+        json: bool,
+    },
+    /// Monte Carlo execution of the deployed plan, beside its verified P and E.
+    Simulate {
+        #[arg(long)]
+        run: PathBuf,
+        #[arg(long, default_value_t = 10_000)]
+        runs: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value_t = 0.999)]
+        confidence: f64,
+        /// Feed each failure to the adaptation loop (C1) and report both executions.
+        #[arg(long)]
+        adaptive: bool,
         #[arg(long)]
         json: bool,
     },
@@ -199,6 +239,67 @@ fn execute(cli: Cli) -> Result<()> {
                     println!("  P = {:.9}  E = {:.6}", p.probability_of_success, p.expected_cost);
                 }
                 println!("files: {}", out.display());
+            }
+            Ok(())
+        }
+        Command::Adapt { run, events, deploy, prefer, checker, json } => {
+            let mut config = AdaptConfig { deploy, work_dir: Some(run.clone()), ..AdaptConfig::default() };
+            config.search.checker = checker;
+            config.search.preference = prefer;
+            let mut adaptation = Adaptation::open(&run, config)?;
+            if events == "-" {
+                for line in std::io::stdin().lock().lines() {
+                    let line = line.map_err(|e| orchestrate::Error::io("stdin", e))?;
+                    match adaptation.apply_line(&line) {
+                        Ok(Some(d)) => println!("{}", serde_json::to_string(&d).map_err(|e| Error::Internal(e.to_string()))?),
+                        Ok(None) => {}
+                        // A bad event changes nothing; the monitor goes on.
+                        Err(e) => eprintln!("error: {e}"),
+                    }
+                    std::io::stdout().flush().map_err(|e| orchestrate::Error::io("stdout", e))?;
+                }
+            } else {
+                let text = orchestrate::error::read_to_string(std::path::Path::new(&events))?;
+                for event in parse_events(&text)? {
+                    adaptation.apply(&event)?;
+                }
+            }
+            let log = adaptation.log();
+            orchestrate::error::write(&run.join("adaptation.json"), pipeline::to_json(&log)?)?;
+            orchestrate::report::html::write_report(&run)?;
+            if json {
+                print!("{}", pipeline::to_json(&log)?);
+            } else if events != "-" {
+                println!("{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10}", "time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms");
+                for d in &log.decisions {
+                    let value = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
+                    println!(
+                        "{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10.3}",
+                        d.time,
+                        d.change,
+                        serde_json::to_value(d.decision).unwrap_or_default().as_str().unwrap_or(""),
+                        d.stages.join(","),
+                        value(d.probability_of_success),
+                        value(d.expected_cost),
+                        d.latency_ms
+                    );
+                }
+            }
+            Ok(())
+        }
+        Command::Simulate { run, runs, seed, confidence, adaptive, json } => {
+            let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
+            let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive })?;
+            if json {
+                print!("{}", pipeline::to_json(&report)?);
+            } else {
+                let level = confidence * 100.0;
+                println!("{runs} simulated executions of the deployed plan (intervals at {level}%):");
+                println!("  success rate {:.6} in [{:.6}, {:.6}]; verified P = {:.9}", report.success_rate, report.success_interval[0], report.success_interval[1], report.verified_probability);
+                println!("  mean cost    {:.6} in [{:.6}, {:.6}]; verified E = {:.9}", report.mean_cost, report.cost_interval[0], report.cost_interval[1], report.verified_cost);
+                if let Some(a) = &report.adaptive {
+                    println!("  with adaptation: success rate {:.6} in [{:.6}, {:.6}], mean cost {:.6} in [{:.6}, {:.6}], {} adaptations", a.success_rate, a.success_interval[0], a.success_interval[1], a.mean_cost, a.cost_interval[0], a.cost_interval[1], a.adaptations);
+                }
             }
             Ok(())
         }

@@ -208,7 +208,8 @@ fn previous_spec_name(run_dir: &Path) -> Option<String> {
     ParetoReport::load(&run_dir.join("pareto.json")).ok().map(|r| r.spec)
 }
 
-fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
+/// Pretty JSON with a final newline, as every output file is written.
+pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
     serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
 }
 

@@ -47,6 +47,7 @@ pub(crate) use progress::timeline;
 use crate::checker::CheckerKind;
 use crate::error::{Error, Result};
 use crate::model::RetryModel;
+use crate::pipeline::to_json;
 use crate::pipeline::{self, OutputDir, PlannerConfig, SearchConfig, Stages};
 use crate::plan::{Plan, Step};
 use crate::report::{ParetoReport, ReportedSolution, attempts_of};
@@ -555,6 +556,4 @@ fn event_from(value: serde_json::Value, index: usize) -> Result<Event> {
     })
 }
 
-fn to_json<T: Serialize>(value: &T) -> Result<String> {
-    serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
-}
+

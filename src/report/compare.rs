@@ -37,6 +37,43 @@ pub fn weakly_dominates(front: &[(f64, f64)], other: &[(f64, f64)]) -> bool {
     other.iter().all(|&(p, e)| front.iter().any(|&(q, f)| q >= p - EPS && f <= e + EPS))
 }
 
+/// The least expected cost with which mixing two vertices of a Pareto curve (randomised schedulers, as
+/// Storm's multi-objective engine allows) reaches probability `p`; infinite if no mix does.
+fn mixed_cost(vertices: &[(f64, f64)], p: f64) -> f64 {
+    let mut best = f64::INFINITY;
+    for &(p1, e1) in vertices {
+        for &(p2, e2) in vertices {
+            if p1 <= p && p <= p2 {
+                let e = if p2 > p1 { e1 + (e2 - e1) * (p - p1) / (p2 - p1) } else { e1.min(e2) };
+                best = best.min(e);
+            }
+        }
+        if p1 >= p {
+            best = best.min(e1);
+        }
+    }
+    best
+}
+
+/// Whether each point is weakly dominated by a mix of the curve's vertices (with a tolerance).
+pub fn mixtures_weakly_dominate(vertices: &[(f64, f64)], points: &[(f64, f64)]) -> bool {
+    points.iter().all(|&(p, e)| mixed_cost(vertices, p - 1e-9) <= e + 1e-9)
+}
+
+/// The curve's boundary, densely sampled between consecutive vertices (for its hypervolume).
+pub fn mixture_boundary(vertices: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut v = vertices.to_vec();
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = v.clone();
+    for w in v.windows(2) {
+        for k in 1..1000 {
+            let t = k as f64 / 1000.0;
+            out.push((w[0].0 + t * (w[1].0 - w[0].0), w[0].1 + t * (w[1].1 - w[0].1)));
+        }
+    }
+    out
+}
+
 pub fn compare(a_file: &str, a: &ParetoReport, b_file: &str, b: &ParetoReport) -> Comparison {
     let (pa, pb) = (points(a), points(b));
     let p_succ = a.mission_probability_of_success;
@@ -85,5 +122,16 @@ mod tests {
         assert!(weakly_dominates(&exact, &[(0.95, 10.0), (0.9, 5.0)]));
         assert!(!weakly_dominates(&exact, &[(0.95, 6.0)]));
         assert!(weakly_dominates(&exact, &exact));
+    }
+
+    #[test]
+    fn mixtures_of_curve_vertices() {
+        let curve = [(0.0, 0.0), (1.0, 10.0)];
+        // Half-and-half reaches P = 0.5 for cost 5.
+        assert!(mixtures_weakly_dominate(&curve, &[(0.5, 5.0), (0.9, 9.5)]));
+        assert!(!mixtures_weakly_dominate(&curve, &[(0.5, 4.0)]));
+        assert!(!weakly_dominates(&curve, &[(0.5, 5.0)]));
+        let hv = crate::search::front::hypervolume(&mixture_boundary(&curve), 0.0, 10.0);
+        assert!((hv - 5.0).abs() < 0.01, "{hv}");
     }
 }

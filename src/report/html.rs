@@ -45,6 +45,8 @@ struct Page {
     composition: Composition,
     search: SearchKind,
     solutions: usize,
+    /// Solutions plotted and listed (a thinned sample of a huge exact front).
+    shown: usize,
     feasible: usize,
     deployed: Option<usize>,
     deployed_p: String,
@@ -77,7 +79,8 @@ struct Row {
 /// Writes `dir/pareto.svg` and `dir/report.html` from the folder's pareto.json, plan.json and run.json,
 /// with schedule.json (else the nominal schedule) and adaptation.json where present.
 pub fn write_report(dir: &Path) -> Result<()> {
-    let report = ParetoReport::load(&dir.join("pareto.json"))?;
+    let full = ParetoReport::load(&dir.join("pareto.json"))?;
+    let report = displayed(&full);
     let plan = Plan::load(&dir.join("plan.json"))?;
     let run: Value = load(&dir.join("run.json"))?;
     let schedule_path = dir.join("schedule.json");
@@ -107,9 +110,10 @@ pub fn write_report(dir: &Path) -> Result<()> {
         checker: report.checker,
         composition: report.composition,
         search: report.search,
-        solutions: report.solutions.len(),
-        feasible: report.solutions.iter().filter(|s| s.feasible).count(),
-        deployed: report.deployed,
+        solutions: full.solutions.len(),
+        shown: report.solutions.len(),
+        feasible: full.solutions.iter().filter(|s| s.feasible).count(),
+        deployed: full.deployed,
         deployed_p: deployed.map(|s| format!("{:.9}", s.probability_of_success)).unwrap_or_default(),
         deployed_cost: deployed.map(|s| format!("{:.6}", s.expected_cost)).unwrap_or_default(),
         schedule_source,
@@ -123,6 +127,29 @@ pub fn write_report(dir: &Path) -> Result<()> {
     };
     let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
     crate::error::write(&dir.join("report.html"), html)
+}
+
+/// The most solutions a page plots and lists; an exact front can hold 10^5 points, which would make the
+/// page unreadable and tens of megabytes large. pareto.json always keeps them all.
+const SHOWN: usize = 500;
+
+/// The report with at most SHOWN solutions, evenly spaced along the front, the deployed one always kept
+/// (its index remapped).
+fn displayed(full: &ParetoReport) -> ParetoReport {
+    let n = full.solutions.len();
+    if n <= SHOWN {
+        return full.clone();
+    }
+    let mut keep: Vec<usize> = (0..SHOWN).map(|k| k * (n - 1) / (SHOWN - 1)).collect();
+    if let Some(d) = full.deployed {
+        keep.push(d);
+    }
+    keep.sort_unstable();
+    keep.dedup();
+    let mut report = full.clone();
+    report.deployed = full.deployed.and_then(|d| keep.iter().position(|&i| i == d));
+    report.solutions = keep.iter().map(|&i| full.solutions[i].clone()).collect();
+    report
 }
 
 fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {

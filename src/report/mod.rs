@@ -168,7 +168,12 @@ pub fn summary_table(report: &ParetoReport) -> String {
         report.search,
     );
     out.push_str(&format!("{:>4}  {:>12}  {:>12}  {:>8}  max attempts\n", "#", "P[success]", "E[cost]", "feasible"));
+    // A huge exact front would flood the terminal: show the first rows and the deployed plan.
+    const ROWS: usize = 30;
     for (i, s) in report.solutions.iter().enumerate() {
+        if i >= ROWS && report.deployed != Some(i) {
+            continue;
+        }
         let bounds: Vec<String> = s
             .max_attempts
             .iter()
@@ -185,6 +190,9 @@ pub fn summary_table(report: &ParetoReport) -> String {
             if s.feasible { "yes" } else { "no" },
             bounds.join(" ")
         ));
+    }
+    if report.solutions.len() > ROWS {
+        out.push_str(&format!("... {} solutions in all: see pareto.json\n", report.solutions.len()));
     }
     if let Some(d) = report.deployed {
         out.push_str(&format!("* deployed: solution {d}\n"));

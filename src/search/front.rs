@@ -76,7 +76,28 @@ pub fn igd(front: &[(f64, f64)], reference: &[(f64, f64)]) -> f64 {
         if hi > lo { hi - lo } else { 1.0 }
     };
     let (p_range, e_range) = (range(|x| x.0), range(|x| x.1));
-    let nearest = |r: &(f64, f64)| front.iter().map(|f| ((f.0 - r.0) / p_range).hypot((f.1 - r.1) / e_range)).fold(f64::INFINITY, f64::min);
+    // Nearest neighbours by a sweep over the front sorted on the first objective: from the insertion
+    // point, walk outwards until the gap in P alone exceeds the best distance (fronts reach 10^5 points).
+    let mut sorted: Vec<(f64, f64)> = front.iter().map(|f| (f.0 / p_range, f.1 / e_range)).collect();
+    sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let nearest = |r: &(f64, f64)| {
+        let (x, y) = (r.0 / p_range, r.1 / e_range);
+        let start = sorted.partition_point(|f| f.0 < x);
+        let mut best = f64::INFINITY;
+        for f in sorted[start..].iter() {
+            if f.0 - x > best {
+                break;
+            }
+            best = best.min((f.0 - x).hypot(f.1 - y));
+        }
+        for f in sorted[..start].iter().rev() {
+            if x - f.0 > best {
+                break;
+            }
+            best = best.min((f.0 - x).hypot(f.1 - y));
+        }
+        best
+    };
     reference.iter().map(nearest).sum::<f64>() / reference.len() as f64
 }
 
