@@ -17,10 +17,7 @@ fn run() -> &'static Path {
     static RUN: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &RUN.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
-        let input = dir.path().join("example3");
-        std::fs::create_dir(&input).unwrap();
-        std::fs::copy(spec("vineyard"), input.join("spec.json")).unwrap();
-        std::fs::write(input.join("plan.json"), serde_json::to_string(&example3()).unwrap()).unwrap();
+        let input = run_folder(dir.path(), "vineyard", &example3());
         let out = dir.path().join("run");
         pipeline::synthesize(&input, &out, &SearchConfig::default()).unwrap();
         (dir, out)

@@ -174,13 +174,10 @@ fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
 fn synthesize_with_each_checker_agrees_on_the_exact_front() {
     // One plan, two checkers, the exact search: the same front to 1e-9.
     let dir = tempfile::tempdir().unwrap();
-    let run = dir.path().join("run");
-    std::fs::create_dir_all(&run).unwrap();
-    std::fs::copy(spec("m3"), run.join("spec.json")).unwrap();
     let mission = mission("m3");
     let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
     let plan = orchestrate::planner::solve(&pddl, dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
-    std::fs::write(run.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
+    let run = run_folder(dir.path(), "m3", &plan);
     let mut reports = Vec::new();
     for checker in [CheckerKind::Native, CheckerKind::Storm] {
         let config = SearchConfig { checker, search: orchestrate::search::SearchKind::Exact, ..SearchConfig::default() };

@@ -20,10 +20,7 @@ fn inside(value: f64, interval: [f64; 2]) -> bool {
 #[test]
 fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("example3");
-    std::fs::create_dir(&input).unwrap();
-    std::fs::copy(spec("vineyard"), input.join("spec.json")).unwrap();
-    std::fs::write(input.join("plan.json"), serde_json::to_string(&example3()).unwrap()).unwrap();
+    let input = run_folder(dir.path(), "vineyard", &example3());
     let run = dir.path().join("run");
     let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
     pipeline::synthesize(&input, &run, &config).unwrap();

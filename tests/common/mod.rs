@@ -74,3 +74,12 @@ pub fn closed_form(mission: &Mission, plan: &Plan, bounds: &BTreeMap<String, BTr
     }
     (p, e)
 }
+
+/// A folder that `synthesize` accepts as an earlier run: the named spec and a plan.
+pub fn run_folder(dir: &Path, spec_name: &str, plan: &Plan) -> PathBuf {
+    let input = dir.join(format!("{spec_name}-input"));
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::copy(spec(spec_name), input.join("spec.json")).unwrap();
+    std::fs::write(input.join("plan.json"), serde_json::to_string(plan).unwrap()).unwrap();
+    input
+}
