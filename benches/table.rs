@@ -113,7 +113,7 @@ fn generated(dir: &Path) {
             let work = dir.join(format!("g{tasks}-{seed}"));
             std::fs::create_dir_all(&work).unwrap();
             let start = Instant::now();
-            let plan: Plan = match orchestrate::planner::solve(&pddl, &work, "enhsp-opt", Duration::from_secs(120)) {
+            let plan: Plan = match orchestrate::planner::solve(&pddl, &work, "enhsp", Duration::from_secs(120)) {
                 Ok(p) => p,
                 Err(e) => {
                     println!("| {tasks} | 4 | {seed} | {e} | | | |");
@@ -147,6 +147,6 @@ fn main() {
     if std::env::args().any(|a| a == "--quick") {
         return;
     }
-    println!("## Exact front of generated missions (4 agents)\n");
+    println!("## Exact front of generated missions (4 agents; plans by ENHSP's satisficing search)\n");
     generated(dir.path());
 }

@@ -61,12 +61,28 @@ pub fn property(bounded_cost: Option<u32>) -> String {
 
 /// Renders the mission's full MDP and asks Storm for its Pareto front.
 pub fn run_baseline(mission: &crate::spec::Mission, config: &BaselineConfig) -> Result<BaselineResult> {
+    check_program(full_mdp(mission)?, config)
+}
+
+/// The baseline into an output folder: mdp.pm, mdp.props and pareto-baseline.json, written in full or
+/// not at all.
+pub fn write_baseline(mission: &crate::spec::Mission, config: &BaselineConfig, out: &std::path::Path) -> Result<(BaselineResult, std::path::PathBuf)> {
+    let dir = crate::pipeline::OutputDir::new(out)?;
+    let program = full_mdp(mission)?;
+    dir.write("mdp.pm", &program)?;
+    dir.write("mdp.props", property(config.bounded_cost) + "\n")?;
+    let result = check_program(program, config)?;
+    dir.write("pareto-baseline.json", crate::pipeline::to_json(&result)?)?;
+    Ok((result, dir.commit()?))
+}
+
+fn check_program(program: String, config: &BaselineConfig) -> Result<BaselineResult> {
     if config.max_states == 0 {
         return Err(Error::invalid("max_states", "0 is not a positive number of states"));
     }
     let request = json!({
         "op": "pareto",
-        "program": full_mdp(mission)?,
+        "program": program,
         "property": property(config.bounded_cost),
         "max_states": config.max_states,
         "precision": PRECISION,

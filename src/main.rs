@@ -6,9 +6,8 @@ use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
 use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::simulate::{SimulationConfig, simulate};
 use std::io::{BufRead, Write};
-use orchestrate::baseline::{self, BaselineConfig, run_baseline};
+use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::model::mdp::full_mdp;
 use orchestrate::spec::Mission;
 use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
@@ -141,9 +140,6 @@ fn parse_grid(text: &str) -> std::result::Result<(usize, usize), String> {
     Ok((w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?))
 }
 
-fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
-    serde_json::to_string_pretty(value).map_err(|e| Error::Internal(e.to_string()))
-}
 
 #[derive(Args)]
 struct SearchArgs {
@@ -189,7 +185,7 @@ impl SearchArgs {
 
 fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
     if json {
-        println!("{}", to_json(&outcome.report)?);
+        print!("{}", pipeline::to_json(&outcome.report)?);
     } else {
         print!("{}", summary_table(&outcome.report));
         println!("files: {}", outcome.out.display());
@@ -221,15 +217,9 @@ fn execute(cli: Cli) -> Result<()> {
                 PathBuf::from(p)
             });
             let config = BaselineConfig { max_states, timeout: Duration::from_secs_f64(timeout), bounded_cost };
-            let dir = pipeline::OutputDir::new(&out)?;
-            dir.write("mdp.pm", full_mdp(&mission)?)?;
-            dir.write("mdp.props", baseline::property(bounded_cost) + "\n")?;
-            let result = run_baseline(&mission, &config)?;
-            let text = to_json(&result)?;
-            dir.write("pareto-baseline.json", text.clone() + "\n")?;
-            let out = dir.commit()?;
+            let (result, out) = write_baseline(&mission, &config, &out)?;
             if json {
-                println!("{text}");
+                print!("{}", pipeline::to_json(&result)?);
             } else {
                 println!("baseline for {}: {}, {:.3} s", mission.name, serde_json::to_value(result.status).unwrap_or_default(), result.seconds);
                 if let (Some(s), Some(t)) = (result.states, result.transitions) {
@@ -311,12 +301,12 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Compare { a, b, json } => {
             let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
             let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
-            if json { println!("{}", to_json(&c)?) } else { print!("{}", c.table()) }
+            if json { print!("{}", pipeline::to_json(&c)?) } else { print!("{}", c.table()) }
             Ok(())
         }
         Command::Generate { tasks, agents, seed, grid, out } => {
             let spec = generate(&Generation { tasks, agents, seed, width: grid.0, height: grid.1 })?;
-            let text = to_json(&spec)? + "\n";
+            let text = pipeline::to_json(&spec)?;
             match out {
                 Some(path) => orchestrate::error::write(&path, text),
                 None => {

@@ -187,3 +187,30 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         assert_eq!(front.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
     }
 }
+
+#[test]
+fn a_failing_check_is_retried_once_then_an_error_never_a_value() {
+    // A timeout far below Storm's start-up: the first try and the retry on a fresh worker both fail.
+    let mission = mission("vineyard");
+    let model = RetryModel::new(&mission, &example3()).unwrap();
+    let mut checker = StormChecker::new(1, Duration::from_millis(1)).unwrap();
+    let e = Evaluator::new(&model, &mut checker, Composition::PerAgent).evaluate(&[model.max_attempts()]).unwrap_err();
+    assert_eq!(e.exit_code(), 4, "{e}");
+    assert!(e.to_string().contains("a Storm check timed out"), "{e}");
+}
+
+#[test]
+fn the_exact_front_weakly_dominates_nsga2_on_the_vineyard_plan() {
+    use orchestrate::report::compare::weakly_dominates;
+    use orchestrate::search::nsga2::{Nsga2Config, run};
+    let mission = mission("vineyard");
+    let model = RetryModel::new(&mission, &example3()).unwrap();
+    let exact: Vec<(f64, f64)> = exact::pareto_front(&model).solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+    for seed in 1..=5 {
+        let mut native = NativeChecker;
+        let mut evaluator = Evaluator::new(&model, &mut native, Composition::PerAgent);
+        let population = run(&mut evaluator, 0.95, &Nsga2Config { seed, ..Nsga2Config::default() }, &mut |_, _| {}).unwrap();
+        let ga: Vec<(f64, f64)> = population.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        assert!(weakly_dominates(&exact, &ga), "seed {seed}");
+    }
+}

@@ -26,10 +26,3 @@ fn occupancy_counts_agents_sharing_the_start() {
     assert!(pddl.domain.contains("(>= (p_success ?a ?t) 0.5)"));
 }
 
-#[test]
-#[ignore]
-fn dump_vineyard() {
-    let pddl = render_pddl(&mission("vineyard")).unwrap();
-    std::fs::write("/tmp/pd/domain.pddl", pddl.domain).unwrap();
-    std::fs::write("/tmp/pd/problem.pddl", pddl.problem).unwrap();
-}

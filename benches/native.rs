@@ -1,0 +1,33 @@
+//! Criterion micro-benchmarks of the built-in checker and the exact front on the vineyard's Example 3
+//! plan (`cargo bench --bench native`).
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use orchestrate::checker::Composition;
+use orchestrate::checker::native::NativeChecker;
+use orchestrate::model::RetryModel;
+use orchestrate::plan::Plan;
+use orchestrate::search::{Evaluator, exact};
+use orchestrate::spec::Mission;
+use std::hint::black_box;
+use std::path::Path;
+
+fn model() -> RetryModel {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mission = Mission::load(&root.join("specs/vineyard.json")).unwrap();
+    RetryModel::new(&mission, &Plan::load(&root.join("tests/fixtures/example3-plan.json")).unwrap()).unwrap()
+}
+
+fn benches(c: &mut Criterion) {
+    let model = model();
+    let attempts = vec![model.max_attempts()];
+    c.bench_function("native evaluation (vineyard, uncached)", |b| {
+        b.iter(|| {
+            let mut native = NativeChecker;
+            Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(black_box(&attempts)).unwrap()
+        })
+    });
+    c.bench_function("exact Pareto front (vineyard)", |b| b.iter(|| exact::pareto_front(black_box(&model))));
+}
+
+criterion_group!(native, benches);
+criterion_main!(native);
