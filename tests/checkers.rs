@@ -214,3 +214,20 @@ fn the_exact_front_weakly_dominates_nsga2_on_the_vineyard_plan() {
         assert!(weakly_dominates(&exact, &ga), "seed {seed}");
     }
 }
+
+#[test]
+fn the_pinned_storm_solver_is_exact_to_1e_12() {
+    // The topological solver is pinned in the worker; iterative solvers would be off by ~1e-7 here.
+    let mission = mission("vineyard");
+    let plan = example3();
+    let model = RetryModel::new(&mission, &plan).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let vectors: Vec<Vec<u32>> = (0..20).map(|_| random_attempts(&model, &mut rng)).collect();
+    let mut checker = storm();
+    let ours = Evaluator::new(&model, &mut checker, Composition::PerAgent).evaluate(&vectors).unwrap();
+    for s in ours {
+        let bounds = orchestrate::report::attempts_by_agent(&model, &s.attempts);
+        let (p, e) = closed_form(&mission, &plan, &bounds);
+        assert!((s.probability_of_success - p).abs() < 1e-12 && (s.expected_cost - e).abs() < 1e-12, "{s:?} vs {p} {e}");
+    }
+}

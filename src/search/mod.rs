@@ -109,8 +109,9 @@ impl<'a> Evaluator<'a> {
             })
             .collect::<Result<_>>()?;
         let mut missing: Vec<Query> = Vec::new();
+        let mut asked: std::collections::HashSet<&Query> = std::collections::HashSet::new();
         for q in per_vector.iter().flatten() {
-            if self.cache.contains_key(q) || missing.contains(q) {
+            if self.cache.contains_key(q) || !asked.insert(q) {
                 self.stats.cache_hits += 1;
             } else {
                 missing.push(q.clone());
