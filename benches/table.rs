@@ -68,7 +68,10 @@ fn per_evaluation(model: &RetryModel) {
     println!("| Storm, per agent (2 workers, no cache) | {:.3} ms | {:.0} |", storm_s * 1e3, storm_s / native_s);
     println!(
         "| Storm, monolithic, bounds at 3 ({} states, {} transitions) | {:.3} s | {:.0} |",
-        mono[0].states, mono[0].transitions, mono_s, mono_s / native_s
+        mono[0].states,
+        mono[0].transitions,
+        mono_s,
+        mono_s / native_s
     );
     println!();
 }
@@ -98,7 +101,10 @@ fn end_to_end(dir: &Path, run: &Path) {
     let start = Instant::now();
     let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
     pipeline::run(&root().join("specs/vineyard.json"), &out, &PlannerConfig::default(), &config).unwrap();
-    println!("| `run` end to end on the vineyard (ENHSP + NSGA-II, native) | {:.3} (whole run) |", start.elapsed().as_secs_f64());
+    println!(
+        "| `run` end to end on the vineyard (ENHSP + NSGA-II, native) | {:.3} (whole run) |",
+        start.elapsed().as_secs_f64()
+    );
     println!();
 }
 
@@ -129,7 +135,11 @@ fn generated(dir: &Path) {
             let max = model.max_attempts();
             let sizes: Vec<_> = model.agents.iter().map(|a| agent_size(a, &max[a.genes.clone()])).collect();
             let (states, _) = product_size(&sizes);
-            println!("| {tasks} | 4 | {seed} | {planner_s:.2} | {front_s:.4} | {} | {:.3e} |", front.solutions.len(), states as f64);
+            println!(
+                "| {tasks} | 4 | {seed} | {planner_s:.2} | {front_s:.4} | {} | {:.3e} |",
+                front.solutions.len(),
+                states as f64
+            );
         }
     }
     println!();

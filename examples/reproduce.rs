@@ -53,7 +53,13 @@ fn sizes(model: &RetryModel) -> ((u64, u64), (u128, u128)) {
     (sum, product_size(&per))
 }
 
-fn search(model: &RetryModel, checker: &mut dyn Checker, search: SearchKind, nsga2: Nsga2Config, p_succ: f64) -> (ParetoSet, f64) {
+fn search(
+    model: &RetryModel,
+    checker: &mut dyn Checker,
+    search: SearchKind,
+    nsga2: Nsga2Config,
+    p_succ: f64,
+) -> (ParetoSet, f64) {
     let config = SearchConfig { search, nsga2, composition: Composition::PerAgent, ..SearchConfig::default() };
     let start = Instant::now();
     let (set, _, _) = pipeline::search(model, checker, &config, p_succ).expect("search");
@@ -81,7 +87,12 @@ fn reference_mean(file: &str) -> Option<f64> {
 
 fn rq1(quick: bool, out: &mut String) {
     let runs = if quick { 2 } else { 30 };
-    let specs = [("M1", "m1", "planner-problem2.txt", "fullmdp-prism-Model1times.txt"), ("M2", "m2", "planner-problem1.txt", "fullmdp-prism-Model2times.txt"), ("M3", "m3", "planner-problem3.txt", ""), ("M4", "vineyard", "planner-problem4.txt", "")];
+    let specs = [
+        ("M1", "m1", "planner-problem2.txt", "fullmdp-prism-Model1times.txt"),
+        ("M2", "m2", "planner-problem1.txt", "fullmdp-prism-Model2times.txt"),
+        ("M3", "m3", "planner-problem3.txt", ""),
+        ("M4", "vineyard", "planner-problem4.txt", ""),
+    ];
     writeln!(out, "# RQ1: effectiveness against the full-MDP baseline\n").unwrap();
     writeln!(out, "NSGA-II: population 30, 150 evaluations, {runs} runs (seeds 1..{runs}), per-agent composition. Baseline: Storm multi-objective, Pmax[F success] and Rmin[F done], 10^6-state limit{}.\n", if quick { " (10^5 in --quick)" } else { "" }).unwrap();
     writeln!(out, "| model | full MDP states | transitions | time s | \\|PS\\| | our DTMC states (per agent / monolithic) | transitions (per agent / monolithic) | planner s | search s Storm NSGA-II mean (SD) | \\|PS\\| Storm NSGA-II mean (SD) | search s native NSGA-II | exact front s | \\|PF\\| exact | paper: planner s | paper: full-MDP PRISM s |").unwrap();
@@ -90,7 +101,11 @@ fn rq1(quick: bool, out: &mut String) {
     for (label, name, planner_ref, mdp_ref) in specs {
         let mission = Mission::load(&root().join(format!("specs/{name}.json"))).unwrap();
         let p_succ = mission.requirements.mission_probability_of_success;
-        let config = BaselineConfig { max_states: if quick { 100_000 } else { 1_000_000 }, timeout: Duration::from_secs(if quick { 60 } else { 600 }), bounded_cost: None };
+        let config = BaselineConfig {
+            max_states: if quick { 100_000 } else { 1_000_000 },
+            timeout: Duration::from_secs(if quick { 60 } else { 600 }),
+            bounded_cost: None,
+        };
         let base = run_baseline(&mission, &config).expect("baseline");
         let (plan, planner_s) = plan(&mission, "enhsp-opt", Duration::from_secs(300)).expect("plan");
         let model = RetryModel::new(&mission, &plan).unwrap();
@@ -99,7 +114,8 @@ fn rq1(quick: bool, out: &mut String) {
         let (mut times, mut counts) = (Vec::new(), Vec::new());
         let mut last = None;
         for seed in 1..=runs {
-            let (set, s) = search(&model, &mut storm, SearchKind::Nsga2, Nsga2Config { seed, ..Nsga2Config::default() }, p_succ);
+            let (set, s) =
+                search(&model, &mut storm, SearchKind::Nsga2, Nsga2Config { seed, ..Nsga2Config::default() }, p_succ);
             times.push(s);
             counts.push(set.feasible().count() as f64);
             last = Some(set);
@@ -114,7 +130,9 @@ fn rq1(quick: bool, out: &mut String) {
             _ => serde_json::to_value(base.status).unwrap().as_str().unwrap_or("").to_string(),
         };
         let opt = |x: Option<u64>| x.map_or("-".to_string(), |v| v.to_string());
-        let paper = |f: &str| if f.is_empty() { "-".to_string() } else { reference_mean(f).map_or("-".into(), |v| format!("{v:.2}")) };
+        let paper = |f: &str| {
+            if f.is_empty() { "-".to_string() } else { reference_mean(f).map_or("-".into(), |v| format!("{v:.2}")) }
+        };
         writeln!(
             out,
             "| {label} | {} | {} | {status} | {} | {ps} / {ms} | {pt} / {mt} | {planner_s:.2} | {tm:.2} ({tsd:.2}) | {cm:.1} ({csd:.1}) | {native_s:.4} | {exact_s:.4} | {} | {} | {} |",
@@ -122,9 +140,12 @@ fn rq1(quick: bool, out: &mut String) {
         )
         .unwrap();
         if base.status == BaselineStatus::Solved {
-            let curve: Vec<(f64, f64)> = base.points.iter().map(|p| (p.probability_of_success, p.expected_cost)).collect();
-            let ours: Vec<(f64, f64)> = exact.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
-            let ga: Vec<(f64, f64)> = last.unwrap().solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+            let curve: Vec<(f64, f64)> =
+                base.points.iter().map(|p| (p.probability_of_success, p.expected_cost)).collect();
+            let ours: Vec<(f64, f64)> =
+                exact.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+            let ga: Vec<(f64, f64)> =
+                last.unwrap().solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
             let all: Vec<(f64, f64)> = curve.iter().chain(&ours).copied().collect();
             let e_ref = reference_cost(&all, p_succ);
             writeln!(
@@ -161,18 +182,26 @@ fn rq2(quick: bool, out: &mut String) {
         .filter(|&i| report.solutions[i].feasible && report.solutions[i].max_attempts["worker2"]["t1l4"] == 2)
         .min_by(|&i, &j| report.solutions[i].expected_cost.total_cmp(&report.solutions[j].expected_cost))
         .expect("Plan A");
-    let events = parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
+    let events =
+        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
     let repeats = if quick { 1 } else { 5 };
     let mut latencies = vec![Vec::new(); events.len()];
     let mut decisions = Vec::new();
     for _ in 0..repeats {
-        let mut adaptation = Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() }).unwrap();
+        let mut adaptation =
+            Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() }).unwrap();
         decisions = events.iter().map(|e| adaptation.apply(e).unwrap()).collect();
         for (l, d) in latencies.iter_mut().zip(&decisions) {
             l.push(d.latency_ms);
         }
     }
-    let paper = ["N/A (a retry is anticipated)", "A1 (Plan B: more retries of t1l4)", "N/A (all plans meet 0.8)", "A2 (re-synthesis from S3)", "A3 (re-plan from S0)"];
+    let paper = [
+        "N/A (a retry is anticipated)",
+        "A1 (Plan B: more retries of t1l4)",
+        "N/A (all plans meet 0.8)",
+        "A2 (re-synthesis from S3)",
+        "A3 (re-plan from S0)",
+    ];
     writeln!(out, "# RQ2: adaptation on the vineyard\n").unwrap();
     writeln!(out, "The paper's Example 3 plan, its Pareto set synthesised by S3-S4 (Storm, NSGA-II 30x150), deployed with Plan A (the cheapest feasible plan with two attempts of t1l4); events from specs/vineyard-rq2-events.json; A2 and A3 use the native checker; latency is the mean of {repeats} repetition(s).\n").unwrap();
     writeln!(out, "| time | change | paper | ours | stages re-run | P[success] | E[cost] | latency ms |").unwrap();
@@ -201,7 +230,14 @@ fn rq3(quick: bool, out: &mut String) {
     writeln!(out, "{missions} generated missions per row (`orchestrate generate`, seeds 1..{missions}); planner `enhsp` (ENHSP's satisficing search: the optimal one takes minutes on 12-13 tasks) with a 120 s limit; NSGA-II population 100 (as the paper's RQ3), 150 evaluations, native checker; sizes are the monolithic DTMC at maximum bounds, computed analytically. Geometric mean (geometric SD).\n").unwrap();
     writeln!(out, "| tasks | agents | solved | planner s | NSGA-II s | exact front s | states | transitions | paper: planner s | paper: states |").unwrap();
     writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
-    let paper = [((10, 4), "3.71", "1.89e7"), ((11, 4), "14.11", "1.86e8"), ((12, 4), "16.02", "8.44e8"), ((13, 4), "32.43", "6.84e9"), ((10, 2), "0.53", "1,872,856"), ((10, 6), "9.39", "1,872,856")];
+    let paper = [
+        ((10, 4), "3.71", "1.89e7"),
+        ((11, 4), "14.11", "1.86e8"),
+        ((12, 4), "16.02", "8.44e8"),
+        ((13, 4), "32.43", "6.84e9"),
+        ((10, 2), "0.53", "1,872,856"),
+        ((10, 6), "9.39", "1,872,856"),
+    ];
     for (tasks, agents) in [(10, 4), (11, 4), (12, 4), (13, 4), (10, 2), (10, 6)] {
         let (mut planner, mut ga, mut exact_t, mut states, mut transitions) = (vec![], vec![], vec![], vec![], vec![]);
         for seed in 1..=missions as u64 {
@@ -211,7 +247,13 @@ fn rq3(quick: bool, out: &mut String) {
             let model = RetryModel::new(&mission, &plan).unwrap();
             let mut native = NativeChecker;
             let p_succ = mission.requirements.mission_probability_of_success;
-            let (_, ga_s) = search(&model, &mut native, SearchKind::Nsga2, Nsga2Config { population: 100, ..Nsga2Config::default() }, p_succ);
+            let (_, ga_s) = search(
+                &model,
+                &mut native,
+                SearchKind::Nsga2,
+                Nsga2Config { population: 100, ..Nsga2Config::default() },
+                p_succ,
+            );
             let (_, exact_s) = search(&model, &mut native, SearchKind::Exact, Nsga2Config::default(), p_succ);
             let (_, (s, t)) = sizes(&model);
             planner.push(planner_s);
@@ -228,7 +270,17 @@ fn rq3(quick: bool, out: &mut String) {
             format!("{m:.p$} ({sd:.2})")
         };
         let (_, pp, pst) = paper.iter().find(|(k, _, _)| *k == (tasks, agents)).unwrap();
-        writeln!(out, "| {tasks} | {agents} | {}/{missions} | {} | {} | {} | {} | {} | {pp} | {pst} |", planner.len(), f(&planner, 2), f(&ga, 4), f(&exact_t, 5), f(&states, 0), f(&transitions, 0)).unwrap();
+        writeln!(
+            out,
+            "| {tasks} | {agents} | {}/{missions} | {} | {} | {} | {} | {} | {pp} | {pst} |",
+            planner.len(),
+            f(&planner, 2),
+            f(&ga, 4),
+            f(&exact_t, 5),
+            f(&states, 0),
+            f(&transitions, 0)
+        )
+        .unwrap();
     }
 }
 

@@ -66,7 +66,11 @@ pub fn run_baseline(mission: &crate::spec::Mission, config: &BaselineConfig) -> 
 
 /// The baseline into an output folder: mdp.pm, mdp.props and pareto-baseline.json, written in full or
 /// not at all.
-pub fn write_baseline(mission: &crate::spec::Mission, config: &BaselineConfig, out: &std::path::Path) -> Result<(BaselineResult, std::path::PathBuf)> {
+pub fn write_baseline(
+    mission: &crate::spec::Mission,
+    config: &BaselineConfig,
+    out: &std::path::Path,
+) -> Result<(BaselineResult, std::path::PathBuf)> {
     let dir = crate::pipeline::OutputDir::new(out)?;
     let program = full_mdp(mission)?;
     dir.write("mdp.pm", &program)?;

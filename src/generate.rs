@@ -2,7 +2,10 @@
 //! locations, workers and robots alternating, every agent starting at l1.
 
 use crate::error::{Error, Result};
-use crate::spec::{AgentSpec, CapabilitySpec, ConstraintsSpec, Coordinates, LocationSpec, PathSpec, Spec, TaskInstanceSpec, TaskTypeSpec};
+use crate::spec::{
+    AgentSpec, CapabilitySpec, ConstraintsSpec, Coordinates, LocationSpec, PathSpec, Spec, TaskInstanceSpec,
+    TaskTypeSpec,
+};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -33,7 +36,12 @@ fn grid(width: usize, height: usize) -> (Vec<LocationSpec>, Vec<PathSpec>) {
                 coordinates: Some(Coordinates { x: (x + 1) as f64, y: (y + 1) as f64 }),
             });
             let mut join = |to: String| {
-                paths.push(PathSpec { start_location: id(x, y), end_location: to, distance: 1.0, path_description: None })
+                paths.push(PathSpec {
+                    start_location: id(x, y),
+                    end_location: to,
+                    distance: 1.0,
+                    path_description: None,
+                })
             };
             if y + 1 < height {
                 join(id(x, y + 1));
@@ -51,13 +59,17 @@ pub fn generate(g: &Generation) -> Result<Spec> {
         return Err(Error::invalid("generate", "needs at least one task, one agent and two locations"));
     }
     if g.agents > g.width * g.height {
-        return Err(Error::invalid("--agents", format!("{} agents do not fit on a {}x{} grid", g.agents, g.width, g.height)));
+        return Err(Error::invalid(
+            "--agents",
+            format!("{} agents do not fit on a {}x{} grid", g.agents, g.width, g.height),
+        ));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(g.seed);
     let (locations, paths) = grid(g.width, g.height);
     let agents: Vec<AgentSpec> = (0..g.agents)
         .map(|i| {
-            let (kind, table, number) = if i % 2 == 0 { ("worker", &WORKER, i / 2 + 1) } else { ("robot", &ROBOT, i / 2 + 1) };
+            let (kind, table, number) =
+                if i % 2 == 0 { ("worker", &WORKER, i / 2 + 1) } else { ("robot", &ROBOT, i / 2 + 1) };
             let prefix = if kind == "worker" { "worker" } else { "r" };
             AgentSpec {
                 id: format!("{prefix}{number}"),
@@ -65,7 +77,12 @@ pub fn generate(g: &Generation) -> Result<Spec> {
                 initial_location: "l1".into(),
                 tasks: table
                     .iter()
-                    .map(|&(t, p, c, n)| CapabilitySpec { task_type: t.into(), probability_of_success: p, cost: c, number_of_retries: n })
+                    .map(|&(t, p, c, n)| CapabilitySpec {
+                        task_type: t.into(),
+                        probability_of_success: p,
+                        cost: c,
+                        number_of_retries: n,
+                    })
                     .collect(),
             }
         })
@@ -108,7 +125,10 @@ mod tests {
                 assert_eq!(m.tasks.len(), 12);
                 assert_eq!(m.agents.len(), agents);
                 assert!(m.agents.iter().all(|a| a.location == "l1"));
-                assert_eq!(serde_json::to_string(&spec).unwrap(), serde_json::to_string(&generate(&g).unwrap()).unwrap());
+                assert_eq!(
+                    serde_json::to_string(&spec).unwrap(),
+                    serde_json::to_string(&generate(&g).unwrap()).unwrap()
+                );
             }
         }
     }

@@ -1,23 +1,27 @@
 //! The `orchestrate` command line: parses flags, calls the library, maps errors to exit codes.
 
 use clap::{Args, Parser, Subcommand};
-use orchestrate::checker::{CheckerKind, Composition};
-use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
 use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
-use orchestrate::simulate::{SimulationConfig, simulate};
-use std::io::{BufRead, Write};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
+use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::spec::Mission;
+use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
 use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
+use orchestrate::simulate::{SimulationConfig, simulate};
+use orchestrate::spec::Mission;
 use orchestrate::{Error, Result};
+use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::time::Duration;
 
 #[derive(Parser)]
-#[command(name = "orchestrate", version, about = "Hybrid task planning for human-robot missions with verified probabilistic guarantees")]
+#[command(
+    name = "orchestrate",
+    version,
+    about = "Hybrid task planning for human-robot missions with verified probabilistic guarantees"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -140,7 +144,6 @@ fn parse_grid(text: &str) -> std::result::Result<(usize, usize), String> {
     Ok((w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?))
 }
 
-
 #[derive(Args)]
 struct SearchArgs {
     /// NSGA-II population size.
@@ -203,7 +206,12 @@ fn execute(cli: Cli) -> Result<()> {
         }
         Command::Synthesize { run, out, search } => {
             let out = out.unwrap_or_else(|| {
-                let name = format!("{}-{:?}-{:?}", run.file_name().and_then(|n| n.to_str()).unwrap_or("run"), search.checker, search.search);
+                let name = format!(
+                    "{}-{:?}-{:?}",
+                    run.file_name().and_then(|n| n.to_str()).unwrap_or("run"),
+                    search.checker,
+                    search.search
+                );
                 run.with_file_name(name.to_lowercase())
             });
             let outcome = pipeline::synthesize(&run, &out, &search.config())?;
@@ -221,7 +229,12 @@ fn execute(cli: Cli) -> Result<()> {
             if json {
                 print!("{}", pipeline::to_json(&result)?);
             } else {
-                println!("baseline for {}: {}, {:.3} s", mission.name, serde_json::to_value(result.status).unwrap_or_default(), result.seconds);
+                println!(
+                    "baseline for {}: {}, {:.3} s",
+                    mission.name,
+                    serde_json::to_value(result.status).unwrap_or_default(),
+                    result.seconds
+                );
                 if let (Some(s), Some(t)) = (result.states, result.transitions) {
                     println!("full MDP: {s} states, {t} transitions");
                 }
@@ -241,7 +254,9 @@ fn execute(cli: Cli) -> Result<()> {
                 for line in std::io::stdin().lock().lines() {
                     let line = line.map_err(|e| orchestrate::Error::io("stdin", e))?;
                     match adaptation.apply_line(&line) {
-                        Ok(Some(d)) => println!("{}", serde_json::to_string(&d).map_err(|e| Error::Internal(e.to_string()))?),
+                        Ok(Some(d)) => {
+                            println!("{}", serde_json::to_string(&d).map_err(|e| Error::Internal(e.to_string()))?)
+                        }
                         Ok(None) => {}
                         // A bad event changes nothing; the monitor goes on.
                         Err(e) => eprintln!("error: {e}"),
@@ -260,7 +275,10 @@ fn execute(cli: Cli) -> Result<()> {
             if json {
                 print!("{}", pipeline::to_json(&log)?);
             } else if events != "-" {
-                println!("{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10}", "time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms");
+                println!(
+                    "{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10}",
+                    "time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms"
+                );
                 for d in &log.decisions {
                     let value = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
                     println!(
@@ -285,10 +303,28 @@ fn execute(cli: Cli) -> Result<()> {
             } else {
                 let level = confidence * 100.0;
                 println!("{runs} simulated executions of the deployed plan (intervals at {level}%):");
-                println!("  success rate {:.6} in [{:.6}, {:.6}]; verified P = {:.9}", report.success_rate, report.success_interval[0], report.success_interval[1], report.verified_probability);
-                println!("  mean cost    {:.6} in [{:.6}, {:.6}]; verified E = {:.9}", report.mean_cost, report.cost_interval[0], report.cost_interval[1], report.verified_cost);
+                println!(
+                    "  success rate {:.6} in [{:.6}, {:.6}]; verified P = {:.9}",
+                    report.success_rate,
+                    report.success_interval[0],
+                    report.success_interval[1],
+                    report.verified_probability
+                );
+                println!(
+                    "  mean cost    {:.6} in [{:.6}, {:.6}]; verified E = {:.9}",
+                    report.mean_cost, report.cost_interval[0], report.cost_interval[1], report.verified_cost
+                );
                 if let Some(a) = &report.adaptive {
-                    println!("  with adaptation: success rate {:.6} in [{:.6}, {:.6}], mean cost {:.6} in [{:.6}, {:.6}], {} adaptations", a.success_rate, a.success_interval[0], a.success_interval[1], a.mean_cost, a.cost_interval[0], a.cost_interval[1], a.adaptations);
+                    println!(
+                        "  with adaptation: success rate {:.6} in [{:.6}, {:.6}], mean cost {:.6} in [{:.6}, {:.6}], {} adaptations",
+                        a.success_rate,
+                        a.success_interval[0],
+                        a.success_interval[1],
+                        a.mean_cost,
+                        a.cost_interval[0],
+                        a.cost_interval[1],
+                        a.adaptations
+                    );
                 }
             }
             Ok(())
@@ -301,7 +337,11 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Compare { a, b, json } => {
             let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
             let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
-            if json { print!("{}", pipeline::to_json(&c)?) } else { print!("{}", c.table()) }
+            if json {
+                print!("{}", pipeline::to_json(&c)?)
+            } else {
+                print!("{}", c.table())
+            }
             Ok(())
         }
         Command::Generate { tasks, agents, seed, grid, out } => {

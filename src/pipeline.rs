@@ -177,7 +177,8 @@ pub fn run(spec_path: &Path, out: &Path, planner_config: &PlannerConfig, config:
 pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages) -> Result<Plan> {
     let pddl = stages.time("S1", || pddl::render_pddl(mission))?;
     let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, config.timeout))?;
-    plan.replay(mission).map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
+    plan.replay(mission)
+        .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
     dir.write("plan.txt", plan.to_text())?;
     dir.write("plan.json", to_json(&plan)?)?;
     Ok(plan)
@@ -214,7 +215,14 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
 }
 
 /// S3-S4 and the output files, then the folder is committed.
-fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig, mut stages: Stages, run_config: Value) -> Result<Outcome> {
+fn finish(
+    mission: &Mission,
+    plan: &Plan,
+    dir: OutputDir,
+    config: &SearchConfig,
+    mut stages: Stages,
+    run_config: Value,
+) -> Result<Outcome> {
     let p_succ = mission.requirements.mission_probability_of_success;
     let model = stages.time("S3", || RetryModel::new(mission, plan))?;
     dir.write("model.pm", prism::evochecker_model(&model)?)?;
@@ -233,7 +241,15 @@ fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig,
         stages.add("S4", key, value);
     }
 
-    let report = ParetoReport::new(&mission.name, &model, &set, config.checker, config.composition, config.search, config.preference);
+    let report = ParetoReport::new(
+        &mission.name,
+        &model,
+        &set,
+        config.checker,
+        config.composition,
+        config.search,
+        config.preference,
+    );
     dir.write("pareto.json", to_json(&report)?)?;
     dir.write(&format!("{}_NSGAII_Front", mission.name), report::evochecker_front(&set))?;
     dir.write(&format!("{}_NSGAII_Set", mission.name), report::evochecker_set(&model, &set))?;
@@ -298,11 +314,18 @@ pub fn search(
             let vectors: Vec<Vec<u32>> = exact.solutions.iter().map(|s| s.attempts.clone()).collect();
             let verified = evaluator.evaluate(&vectors)?;
             for (v, e) in verified.iter().zip(&exact.solutions) {
-                if (v.probability_of_success - e.probability_of_success).abs() > 1e-9 || (v.expected_cost - e.expected_cost).abs() > 1e-9 {
-                    return Err(Error::Checker(format!("{} disagrees with the exact front at {:?}: {v:?} vs {e:?}", evaluator_name(config), v.attempts)));
+                if (v.probability_of_success - e.probability_of_success).abs() > 1e-9
+                    || (v.expected_cost - e.expected_cost).abs() > 1e-9
+                {
+                    return Err(Error::Checker(format!(
+                        "{} disagrees with the exact front at {:?}: {v:?} vs {e:?}",
+                        evaluator_name(config),
+                        v.attempts
+                    )));
                 }
             }
-            let mut points: Vec<(crate::search::Solution, u64)> = verified.into_iter().zip(exact.merged.iter().copied()).collect();
+            let mut points: Vec<(crate::search::Solution, u64)> =
+                verified.into_iter().zip(exact.merged.iter().copied()).collect();
             points.sort_by(|(a, _), (b, _)| crate::search::compare_solutions(a, b, p_succ));
             let (solutions, merged) = points.into_iter().unzip();
             ParetoSet { mission_probability_of_success: p_succ, solutions, merged }

@@ -75,7 +75,8 @@ pub fn simulate(knowledge: &Adaptation, config: &SimulationConfig) -> Result<Sim
     let verified = knowledge.verified()?;
     let batch = |adaptive: bool| -> Result<(Summary, u64)> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let runs: Vec<RunOutcome> = (0..config.runs).map(|_| run_once(knowledge, adaptive, &mut rng)).collect::<Result<_>>()?;
+        let runs: Vec<RunOutcome> =
+            (0..config.runs).map(|_| run_once(knowledge, adaptive, &mut rng)).collect::<Result<_>>()?;
         Ok((Summary::of(&runs, z), runs.iter().map(|r| r.adaptations).sum()))
     };
     let (plain, _) = batch(false)?;
@@ -197,9 +198,24 @@ impl Summary {
 /// The standard normal quantile: Acklam's rational approximation (relative error 1.2e-9), then one
 /// Halley step on the exact CDF, which brings it to double precision.
 pub fn normal_quantile(p: f64) -> f64 {
-    const A: [f64; 6] = [-3.969683028665376e1, 2.209460984245205e2, -2.759285104469687e2, 1.38357751867269e2, -3.066479806614716e1, 2.506628277459239];
-    const B: [f64; 5] = [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
-    const C: [f64; 6] = [-7.784894002430293e-3, -3.223964580411365e-1, -2.400758277161838, -2.549732539343734, 4.374664141464968, 2.938163982698783];
+    const A: [f64; 6] = [
+        -3.969683028665376e1,
+        2.209460984245205e2,
+        -2.759285104469687e2,
+        1.38357751867269e2,
+        -3.066479806614716e1,
+        2.506628277459239,
+    ];
+    const B: [f64; 5] =
+        [-5.447609879822406e1, 1.615858368580409e2, -1.556989798598866e2, 6.680131188771972e1, -1.328068155288572e1];
+    const C: [f64; 6] = [
+        -7.784894002430293e-3,
+        -3.223964580411365e-1,
+        -2.400758277161838,
+        -2.549732539343734,
+        4.374664141464968,
+        2.938163982698783,
+    ];
     const D: [f64; 4] = [7.784695709041462e-3, 3.224671290700398e-1, 2.445134137142996, 3.754408661907416];
     const LOW: f64 = 0.02425;
     if p <= 0.0 {
@@ -210,7 +226,8 @@ pub fn normal_quantile(p: f64) -> f64 {
     }
     let tail = |q: f64| {
         let r = (-2.0 * q.ln()).sqrt();
-        (((((C[0] * r + C[1]) * r + C[2]) * r + C[3]) * r + C[4]) * r + C[5]) / ((((D[0] * r + D[1]) * r + D[2]) * r + D[3]) * r + 1.0)
+        (((((C[0] * r + C[1]) * r + C[2]) * r + C[3]) * r + C[4]) * r + C[5])
+            / ((((D[0] * r + D[1]) * r + D[2]) * r + D[3]) * r + 1.0)
     };
     let x = if p < LOW {
         tail(p)

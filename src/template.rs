@@ -13,9 +13,7 @@ pub fn render(name: &str, source: &str, context: minijinja::Value) -> Result<Str
         .map_err(|e| Error::Internal(format!("template syntax: {e}")))?;
     env.set_syntax(syntax);
     env.add_template(name, source).map_err(|e| Error::Internal(format!("template {name}: {e}")))?;
-    env.get_template(name)
-        .and_then(|t| t.render(context))
-        .map_err(|e| Error::Internal(format!("template {name}: {e}")))
+    env.get_template(name).and_then(|t| t.render(context)).map_err(|e| Error::Internal(format!("template {name}: {e}")))
 }
 
 /// Formats a number in its shortest exact form (`1`, `0.99`), as PDDL and PRISM read it back.

@@ -41,7 +41,12 @@ fn assert_feasible(adaptation: &Adaptation, d: &Decision) {
     assert!(p >= m.requirements.mission_probability_of_success, "{d:?}");
     for a in adaptation.state().agents {
         for t in &a.tasks_left {
-            assert!(m.can_allocate(&a.agent, t), "{} may not do {t} at gamma {}", a.agent, m.requirements.min_assignment_probability);
+            assert!(
+                m.can_allocate(&a.agent, t),
+                "{} may not do {t} at gamma {}",
+                a.agent,
+                m.requirements.min_assignment_probability
+            );
         }
     }
     adaptation.plan().replay(m).unwrap();
@@ -78,7 +83,8 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     assert_eq!(stages[4], ["S0", "S1", "S2", "S3", "S4"]);
     // A3 took t3l9 from worker2, below the new gamma.
     assert_closed_form(&adaptation, &log.decisions[4]);
-    let t3l9 = adaptation.plan().actions.iter().find(|a| matches!(&a.step, Step::Do { task, .. } if task == "t3l9")).unwrap();
+    let t3l9 =
+        adaptation.plan().actions.iter().find(|a| matches!(&a.step, Step::Do { task, .. } if task == "t3l9")).unwrap();
     assert_ne!(t3l9.agent, "worker2");
     eprintln!("{}", serde_json::to_string_pretty(&log).unwrap());
 }

@@ -26,13 +26,18 @@ fn synthetic_plan(mission: &Mission, rng: &mut ChaCha8Rng) -> Plan {
     let mut at: HashMap<String, String> = mission.agents.iter().map(|a| (a.id.clone(), a.location.clone())).collect();
     let mut actions = Vec::new();
     for t in &mission.tasks {
-        let capable: Vec<&str> = mission.agents.iter().filter(|a| mission.can_allocate(&a.id, &t.id)).map(|a| a.id.as_str()).collect();
+        let capable: Vec<&str> =
+            mission.agents.iter().filter(|a| mission.can_allocate(&a.id, &t.id)).map(|a| a.id.as_str()).collect();
         let agent = capable[rng.random_range(0..capable.len())];
         for (from, to) in shortest_path(mission, &at[agent], &t.location) {
             actions.push(Action { index: actions.len(), agent: agent.into(), step: Step::Move { from, to } });
         }
         at.insert(agent.into(), t.location.clone());
-        actions.push(Action { index: actions.len(), agent: agent.into(), step: Step::Do { task: t.id.clone(), location: t.location.clone() } });
+        actions.push(Action {
+            index: actions.len(),
+            agent: agent.into(),
+            step: Step::Do { task: t.id.clone(), location: t.location.clone() },
+        });
     }
     Plan { planner: "synthetic".into(), actions }
 }
@@ -127,7 +132,13 @@ fn native_equals_storm_monolithic_up_to_a_million_states() {
     let mut k = 0u64;
     while checked < 12 {
         k += 1;
-        let g = Generation { tasks: 3 + (k % 6) as usize, agents: 2 + (k % 3) as usize, seed: 100 + k, width: 3, height: 3 };
+        let g = Generation {
+            tasks: 3 + (k % 6) as usize,
+            agents: 2 + (k % 3) as usize,
+            seed: 100 + k,
+            width: 3,
+            height: 3,
+        };
         let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
         let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
         let attempts = random_attempts(&model, &mut rng);
@@ -139,7 +150,10 @@ fn native_equals_storm_monolithic_up_to_a_million_states() {
         let q = [Query { scope: Scope::Mission, attempts }];
         let s = storm.check(&model, &q).unwrap()[0];
         let n = native.check(&model, &q).unwrap()[0];
-        assert!((s.probability - n.probability).abs() < 1e-9 && (s.expected_cost - n.expected_cost).abs() < 1e-9, "{s:?} vs {n:?}");
+        assert!(
+            (s.probability - n.probability).abs() < 1e-9 && (s.expected_cost - n.expected_cost).abs() < 1e-9,
+            "{s:?} vs {n:?}"
+        );
         assert_eq!((s.states as u128, s.transitions as u128), (states, transitions));
         largest = largest.max(states);
         checked += 1;
@@ -153,14 +167,26 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
     for name in ["m1", "m2"] {
         let m = mission(name);
         let dir = tempfile::tempdir().unwrap();
-        let plan = orchestrate::planner::solve(&orchestrate::pddl::render_pddl(&m).unwrap(), dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
+        let plan = orchestrate::planner::solve(
+            &orchestrate::pddl::render_pddl(&m).unwrap(),
+            dir.path(),
+            "enhsp-opt",
+            Duration::from_secs(120),
+        )
+        .unwrap();
         missions.push((name.into(), RetryModel::new(&m, &plan).unwrap()));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let mut k = 0u64;
     while missions.len() < 22 {
         k += 1;
-        let g = Generation { tasks: 2 + (k % 5) as usize, agents: 1 + (k % 4) as usize, seed: 500 + k, width: 3, height: 3 };
+        let g = Generation {
+            tasks: 2 + (k % 5) as usize,
+            agents: 1 + (k % 4) as usize,
+            seed: 500 + k,
+            width: 3,
+            height: 3,
+        };
         let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
         let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
         if model.space_size() <= 1_000_000 {
@@ -174,11 +200,13 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         let all = exact::exhaustive(&mut evaluator, 1_000_000).unwrap();
         let brute = orchestrate::search::ParetoSet::from_solutions(&all, 0.95);
         // Exhaustive search keeps every optimal vector; exact keeps one per point and counts the rest.
-        let mut b: Vec<(f64, f64)> = brute.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        let mut b: Vec<(f64, f64)> =
+            brute.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
         b.sort_by(|x, y| x.partial_cmp(y).unwrap());
         let vectors = b.len() as u64;
         b.dedup();
-        let mut a: Vec<(f64, f64)> = front.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        let mut a: Vec<(f64, f64)> =
+            front.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
         a.sort_by(|x, y| x.partial_cmp(y).unwrap());
         assert_eq!(a.len(), b.len(), "{name}: point count");
         for (x, y) in a.iter().zip(&b) {
@@ -205,11 +233,13 @@ fn the_exact_front_weakly_dominates_nsga2_on_the_vineyard_plan() {
     use orchestrate::search::nsga2::{Nsga2Config, run};
     let mission = mission("vineyard");
     let model = RetryModel::new(&mission, &example3()).unwrap();
-    let exact: Vec<(f64, f64)> = exact::pareto_front(&model).solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+    let exact: Vec<(f64, f64)> =
+        exact::pareto_front(&model).solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
     for seed in 1..=5 {
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(&model, &mut native, Composition::PerAgent);
-        let population = run(&mut evaluator, 0.95, &Nsga2Config { seed, ..Nsga2Config::default() }, &mut |_, _| {}).unwrap();
+        let population =
+            run(&mut evaluator, 0.95, &Nsga2Config { seed, ..Nsga2Config::default() }, &mut |_, _| {}).unwrap();
         let ga: Vec<(f64, f64)> = population.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
         assert!(weakly_dominates(&exact, &ga), "seed {seed}");
     }
@@ -228,6 +258,9 @@ fn the_pinned_storm_solver_is_exact_to_1e_12() {
     for s in ours {
         let bounds = orchestrate::report::attempts_by_agent(&model, &s.attempts);
         let (p, e) = closed_form(&mission, &plan, &bounds);
-        assert!((s.probability_of_success - p).abs() < 1e-12 && (s.expected_cost - e).abs() < 1e-12, "{s:?} vs {p} {e}");
+        assert!(
+            (s.probability_of_success - p).abs() < 1e-12 && (s.expected_cost - e).abs() < 1e-12,
+            "{s:?} vs {p} {e}"
+        );
     }
 }

@@ -24,7 +24,10 @@ fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
     let out = dir.path().join("out");
     let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert_eq!(stderr(&o).lines().last().unwrap(), "error: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]");
+    assert_eq!(
+        stderr(&o).lines().last().unwrap(),
+        "error: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]"
+    );
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary folder left behind");
 
@@ -56,7 +59,15 @@ fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
 fn a_planner_timeout_exits_4() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = orchestrate(&["run", "--spec", spec("vineyard").to_str().unwrap(), "--out", out.to_str().unwrap(), "--planner-timeout", "0.5"]);
+    let o = orchestrate(&[
+        "run",
+        "--spec",
+        spec("vineyard").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--planner-timeout",
+        "0.5",
+    ]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     assert!(stderr(&o).contains("the planner enhsp-opt timed out after 0.5 s"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -92,10 +103,22 @@ fn no_feasible_solution_exits_5_and_keeps_the_files() {
 fn json_output_is_pareto_json() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("m2");
-    let o = orchestrate(&["run", "--spec", spec("m2").to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native", "--search", "exact", "--json"]);
+    let o = orchestrate(&[
+        "run",
+        "--spec",
+        spec("m2").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--checker",
+        "native",
+        "--search",
+        "exact",
+        "--json",
+    ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
     assert_eq!(printed, file);
     assert_eq!(printed["search"], "exact");
     // Progress goes to stderr, never stdout.

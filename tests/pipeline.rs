@@ -26,7 +26,9 @@ fn assert_plan_respects_the_spec(plan: &Plan, mission: &orchestrate::spec::Missi
         match &a.step {
             Step::Move { from, to } => {
                 assert_eq!(at[a.agent.as_str()], from, "move from where the agent is");
-                assert!(mission.paths.iter().any(|p| (&p.from == from && &p.to == to) || (&p.to == from && &p.from == to)));
+                assert!(
+                    mission.paths.iter().any(|p| (&p.from == from && &p.to == to) || (&p.to == from && &p.from == to))
+                );
                 at.insert(&a.agent, to);
                 left_start.insert(&a.agent);
             }
@@ -96,7 +98,16 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
     pipeline::synthesize(&out, &again, &config).unwrap();
     let text = |d: &std::path::Path| std::fs::read_to_string(d.join("pareto.json")).unwrap();
     assert_eq!(text(&out), text(&again));
-    for file in ["domain.pddl", "problem.pddl", "plan.txt", "model.pm", "model.props", "vineyard_NSGAII_Front", "vineyard_NSGAII_Set", "run.json"] {
+    for file in [
+        "domain.pddl",
+        "problem.pddl",
+        "plan.txt",
+        "model.pm",
+        "model.props",
+        "vineyard_NSGAII_Front",
+        "vineyard_NSGAII_Set",
+        "run.json",
+    ] {
         assert!(out.join(file).exists(), "{file}");
     }
     let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
@@ -150,7 +161,9 @@ fn rows(path: &std::path::Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
-    let (Some(front), Some(set)) = (reference("agricultural/evochecker_Front"), reference("agricultural/evochecker_Set")) else {
+    let (Some(front), Some(set)) =
+        (reference("agricultural/evochecker_Front"), reference("agricultural/evochecker_Set"))
+    else {
         eprintln!("skipped: ../shared/reference is not laid beside the checkout");
         return;
     };
@@ -180,7 +193,8 @@ fn synthesize_with_each_checker_agrees_on_the_exact_front() {
     let run = run_folder(dir.path(), "m3", &plan);
     let mut reports = Vec::new();
     for checker in [CheckerKind::Native, CheckerKind::Storm] {
-        let config = SearchConfig { checker, search: orchestrate::search::SearchKind::Exact, ..SearchConfig::default() };
+        let config =
+            SearchConfig { checker, search: orchestrate::search::SearchKind::Exact, ..SearchConfig::default() };
         let out = dir.path().join(format!("{checker:?}"));
         reports.push(pipeline::synthesize(&run, &out, &config).unwrap().report);
     }

@@ -25,7 +25,11 @@ fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
     pipeline::synthesize(&input, &run, &config).unwrap();
     let knowledge = Adaptation::open(&run, AdaptConfig::default()).unwrap();
-    let report = simulate(&knowledge, &SimulationConfig { runs: 20_000, seed: 7, adaptive: true, ..SimulationConfig::default() }).unwrap();
+    let report = simulate(
+        &knowledge,
+        &SimulationConfig { runs: 20_000, seed: 7, adaptive: true, ..SimulationConfig::default() },
+    )
+    .unwrap();
     eprintln!("{}", serde_json::to_string_pretty(&report).unwrap());
     let (p, e) = closed_form(knowledge.mission(), knowledge.plan(), &knowledge.deployed().max_attempts);
     assert!((report.verified_probability - p).abs() < 1e-12 && (report.verified_cost - e).abs() < 1e-9);
@@ -67,7 +71,9 @@ fn one_task() -> Adaptation {
 fn one_task_matches_the_closed_form_with_and_without_adaptation() {
     let knowledge = one_task();
     let runs = 20_000;
-    let report = simulate(&knowledge, &SimulationConfig { runs, seed: 3, adaptive: true, ..SimulationConfig::default() }).unwrap();
+    let report =
+        simulate(&knowledge, &SimulationConfig { runs, seed: 3, adaptive: true, ..SimulationConfig::default() })
+            .unwrap();
     let (p, e) = closed_form(knowledge.mission(), knowledge.plan(), &knowledge.deployed().max_attempts);
     assert_eq!((p, e), (0.5, 3.5));
     assert_eq!((report.verified_probability, report.verified_cost), (p, e));
@@ -81,7 +87,16 @@ fn one_task_matches_the_closed_form_with_and_without_adaptation() {
     // The report serialises with exactly its keys.
     let json = serde_json::to_value(&report).unwrap();
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
-    let expected = ["runs", "success_rate", "success_interval", "mean_cost", "cost_interval", "verified_probability", "verified_cost", "adaptive"];
+    let expected = [
+        "runs",
+        "success_rate",
+        "success_interval",
+        "mean_cost",
+        "cost_interval",
+        "verified_probability",
+        "verified_cost",
+        "adaptive",
+    ];
     assert_eq!(keys, expected);
     assert_eq!(json["adaptive"].as_object().unwrap().len(), 5);
 }

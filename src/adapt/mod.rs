@@ -209,17 +209,37 @@ impl Adaptation {
 
     /// Knowledge from parts: the plan must replay against the mission and every solution bound every
     /// task of the plan.
-    pub fn new(mission: Mission, plan: Plan, set: Vec<ReportedSolution>, deployed: usize, config: AdaptConfig) -> Result<Adaptation> {
+    pub fn new(
+        mission: Mission,
+        plan: Plan,
+        set: Vec<ReportedSolution>,
+        deployed: usize,
+        config: AdaptConfig,
+    ) -> Result<Adaptation> {
         plan.replay(&mission)?;
         let model = RetryModel::new(&mission, &plan)?;
         for s in &set {
             model.check_attempts(&attempts_of(&model, s)?)?;
         }
         if deployed >= set.len() {
-            return Err(Error::invalid("deploy", format!("{deployed} is not the index of one of the {} solutions", set.len())));
+            return Err(Error::invalid(
+                "deploy",
+                format!("{deployed} is not the index of one of the {} solutions", set.len()),
+            ));
         }
         let failures = vec![0; plan.actions.len()];
-        Ok(Adaptation { config, mission, plan, start: 0, failures, set, deployed, time: None, received: 0, decisions: Vec::new() })
+        Ok(Adaptation {
+            config,
+            mission,
+            plan,
+            start: 0,
+            failures,
+            set,
+            deployed,
+            time: None,
+            received: 0,
+            decisions: Vec::new(),
+        })
     }
 
     pub fn mission(&self) -> &Mission {
@@ -244,7 +264,9 @@ impl Adaptation {
     pub fn verified(&self) -> Result<Solution> {
         let fresh = vec![0; self.plan.actions.len()];
         let rest = Snapshot::new(&self.mission, &self.plan, &fresh, -1).remaining()?;
-        let bounds = rest.attempts(self.deployed()).ok_or_else(|| Error::Internal("the deployed solution lacks a bound".into()))?;
+        let bounds = rest
+            .attempts(self.deployed())
+            .ok_or_else(|| Error::Internal("the deployed solution lacks a bound".into()))?;
         Ok(rest.evaluate(&[bounds])?.remove(0))
     }
 
@@ -273,7 +295,11 @@ impl Adaptation {
                             Step::Move { .. } => None,
                         })
                         .collect(),
-                    tasks_left: now.undone_tasks().filter(|(_, agent, _)| *agent == a.id).map(|(_, _, t)| t.to_string()).collect(),
+                    tasks_left: now
+                        .undone_tasks()
+                        .filter(|(_, agent, _)| *agent == a.id)
+                        .map(|(_, _, t)| t.to_string())
+                        .collect(),
                 }
             })
             .collect();
@@ -341,27 +367,41 @@ impl Adaptation {
     /// Rejects a bad event before anything changes.
     fn check(&self, place: &str, event: &Event) -> Result<()> {
         if let Some(last) = self.time.filter(|&t| event.time < t) {
-            return Err(Error::invalid(format!("{place}.time"), format!("{} is earlier than the previous event's time {last}", event.time)));
+            return Err(Error::invalid(
+                format!("{place}.time"),
+                format!("{} is earlier than the previous event's time {last}", event.time),
+            ));
         }
         let fraction = |value: f64, zero_allowed: bool| {
             let ok = value.is_finite() && value <= 1.0 && (value > 0.0 || (zero_allowed && value == 0.0));
             let range = if zero_allowed { "[0, 1]" } else { "(0, 1]" };
-            if ok { Ok(()) } else { Err(Error::invalid(format!("{place}.value"), format!("{value} is not in {range}"))) }
+            if ok {
+                Ok(())
+            } else {
+                Err(Error::invalid(format!("{place}.value"), format!("{value} is not in {range}")))
+            }
         };
         match &event.change {
             Change::TaskFailure { agent, task } => {
                 self.check_names(place, agent, task)?;
                 let now = self.snapshot(event.time);
                 let Some(i) = now.task_action(agent, task) else {
-                    return Err(Error::invalid(format!("{place}.task"), format!("{agent} does not do {task} in the deployed plan")));
+                    return Err(Error::invalid(
+                        format!("{place}.task"),
+                        format!("{agent} does not do {task} in the deployed plan"),
+                    ));
                 };
-                let next = i64::from(*now.schedule.actions[i].attempts.last().expect("an attempt")) + i64::from(self.start);
+                let next =
+                    i64::from(*now.schedule.actions[i].attempts.last().expect("an attempt")) + i64::from(self.start);
                 if now.phases[i] != Phase::Current || next != i64::from(event.time) {
                     let when = match now.phases[i] {
                         Phase::Done => "it is done".to_string(),
                         _ => format!("its next attempt starts at {next}"),
                     };
-                    return Err(Error::invalid(place, format!("{task} is not being attempted by {agent} at time {} ({when})", event.time)));
+                    return Err(Error::invalid(
+                        place,
+                        format!("{task} is not being attempted by {agent} at time {} ({when})", event.time),
+                    ));
                 }
                 Ok(())
             }
@@ -370,7 +410,10 @@ impl Adaptation {
                 self.check_names(place, agent, task)?;
                 if self.mission.capability(agent, task).is_none() {
                     let kind = &self.mission.task(task).expect("checked").task_type;
-                    return Err(Error::invalid(format!("{place}.task"), format!("{agent} has no capability for {task} (task type {kind})")));
+                    return Err(Error::invalid(
+                        format!("{place}.task"),
+                        format!("{agent} has no capability for {task} (task type {kind})"),
+                    ));
                 }
                 fraction(*value, true)
             }
@@ -405,14 +448,23 @@ impl Adaptation {
             }
             Change::AgentProbability { agent, task, value } => {
                 self.mission.overrides.retain(|o| !(&o.agent == agent && &o.task == task));
-                self.mission.overrides.push(ProbabilityOverride { agent: agent.clone(), task: task.clone(), probability_of_success: *value });
+                self.mission.overrides.push(ProbabilityOverride {
+                    agent: agent.clone(),
+                    task: task.clone(),
+                    probability_of_success: *value,
+                });
                 self.snapshot(event.time).undone_tasks().any(|(_, a, t)| a == agent && t == task)
             }
         }
     }
 
     /// Lines 9-18 of Algorithm 1 on the updated knowledge.
-    fn decide(&mut self, time: u32, resynthesise: bool, stages: &mut Vec<&'static str>) -> Result<(DecisionKind, Option<String>)> {
+    fn decide(
+        &mut self,
+        time: u32,
+        resynthesise: bool,
+        stages: &mut Vec<&'static str>,
+    ) -> Result<(DecisionKind, Option<String>)> {
         let misallocated = self
             .snapshot(time)
             .undone_tasks()
@@ -473,11 +525,24 @@ impl Adaptation {
         let config = &self.config.search;
         let mut checker = pipeline::make_checker(config.checker, config)?;
         let (set, _, _) = pipeline::search(model, checker.as_mut(), config, p_succ)?;
-        Ok(ParetoReport::new(&self.mission.name, model, &set, config.checker, config.composition, config.search, config.preference))
+        Ok(ParetoReport::new(
+            &self.mission.name,
+            model,
+            &set,
+            config.checker,
+            config.composition,
+            config.search,
+            config.preference,
+        ))
     }
 
     /// A3: S0-S4 for the derived mission; "no plan" when it has no plan or no feasible solution.
-    fn replan(&mut self, time: u32, stages: &mut Vec<&'static str>, why: String) -> Result<(DecisionKind, Option<String>)> {
+    fn replan(
+        &mut self,
+        time: u32,
+        stages: &mut Vec<&'static str>,
+        why: String,
+    ) -> Result<(DecisionKind, Option<String>)> {
         if !self.config.replan {
             return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled"))));
         }
@@ -495,7 +560,9 @@ impl Adaptation {
         stages.extend(["S1", "S2"]);
         let plan = match pipeline::plan_mission(&mission, &dir, &self.config.planner, &mut Stages::default()) {
             Ok(plan) => plan,
-            Err(e @ (Error::Unsolvable { .. } | Error::Timeout { .. })) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
+            Err(e @ (Error::Unsolvable { .. } | Error::Timeout { .. })) => {
+                return Ok((DecisionKind::NoPlan, Some(e.to_string())));
+            }
             Err(e) => return Err(e),
         };
         stages.extend(["S3", "S4"]);
@@ -555,5 +622,3 @@ fn event_from(value: serde_json::Value, index: usize) -> Result<Event> {
         Error::invalid(place, e.inner().to_string())
     })
 }
-
-

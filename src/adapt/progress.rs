@@ -68,19 +68,26 @@ impl<'a> Snapshot<'a> {
 
     /// (action, agent, task) of every task action not done yet.
     pub fn undone_tasks(&self) -> impl Iterator<Item = (usize, &'a str, &'a str)> + '_ {
-        self.plan.actions.iter().enumerate().filter(|(i, _)| self.phases[*i] != Phase::Done).filter_map(|(i, a)| match &a.step {
-            Step::Do { task, .. } => Some((i, a.agent.as_str(), task.as_str())),
-            Step::Move { .. } => None,
+        self.plan.actions.iter().enumerate().filter(|(i, _)| self.phases[*i] != Phase::Done).filter_map(|(i, a)| {
+            match &a.step {
+                Step::Do { task, .. } => Some((i, a.agent.as_str(), task.as_str())),
+                Step::Move { .. } => None,
+            }
         })
     }
 
     pub fn is_done(&self, task: &str) -> bool {
-        self.plan.actions.iter().zip(&self.phases).any(|(a, p)| *p == Phase::Done && matches!(&a.step, Step::Do { task: t, .. } if t == task))
+        self.plan
+            .actions
+            .iter()
+            .zip(&self.phases)
+            .any(|(a, p)| *p == Phase::Done && matches!(&a.step, Step::Do { task: t, .. } if t == task))
     }
 
     /// Where each agent of the mission stands once the moves started so far have ended.
     pub fn positions(&self, include_current: bool) -> BTreeMap<&'a str, &'a str> {
-        let mut at: BTreeMap<&str, &str> = self.mission.agents.iter().map(|a| (a.id.as_str(), a.location.as_str())).collect();
+        let mut at: BTreeMap<&str, &str> =
+            self.mission.agents.iter().map(|a| (a.id.as_str(), a.location.as_str())).collect();
         for (a, p) in self.plan.actions.iter().zip(&self.phases) {
             if let Step::Move { to, .. } = &a.step
                 && (*p == Phase::Done || (include_current && *p == Phase::Current))
@@ -125,7 +132,11 @@ impl<'a> Snapshot<'a> {
         let kept: Vec<usize> = (0..self.plan.actions.len()).filter(|&i| self.phases[i] != Phase::Done).collect();
         let rest = Plan {
             planner: self.plan.planner.clone(),
-            actions: kept.iter().enumerate().map(|(j, &i)| Action { index: j, ..self.plan.actions[i].clone() }).collect(),
+            actions: kept
+                .iter()
+                .enumerate()
+                .map(|(j, &i)| Action { index: j, ..self.plan.actions[i].clone() })
+                .collect(),
         };
         let mut model = RetryModel::new(self.mission, &rest)?;
         let mut used = vec![0; model.genes.len()];
@@ -150,12 +161,13 @@ pub(crate) fn unallocatable(mission: &Mission) -> Option<String> {
         .tasks
         .iter()
         .find(|t| {
-            !mission
-                .agents
-                .iter()
-                .any(|a| mission.can_allocate(&a.id, &t.id) && reachable_from(mission, &a.location).contains(&t.location))
+            !mission.agents.iter().any(|a| {
+                mission.can_allocate(&a.id, &t.id) && reachable_from(mission, &a.location).contains(&t.location)
+            })
         })
-        .map(|t| format!("no agent able to reach {} can do {} with probability_of_success >= {gamma}", t.location, t.id))
+        .map(|t| {
+            format!("no agent able to reach {} can do {} with probability_of_success >= {gamma}", t.location, t.id)
+        })
 }
 
 /// The retry model of the rest of the plan, and the attempts already failed per gene.

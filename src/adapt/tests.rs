@@ -35,7 +35,11 @@ fn plan() -> Plan {
         ("c", Step::Move { from: "l3".into(), to: "l2".into() }),
         ("c", Step::Do { task: "y".into(), location: "l2".into() }),
     ];
-    let actions = steps.into_iter().enumerate().map(|(index, (agent, step))| Action { index, agent: agent.into(), step }).collect();
+    let actions = steps
+        .into_iter()
+        .enumerate()
+        .map(|(index, (agent, step))| Action { index, agent: agent.into(), step })
+        .collect();
     Plan { planner: "hand".into(), actions }
 }
 
@@ -133,8 +137,14 @@ fn bad_events_name_the_event_and_change_nothing() {
         (fail(0, "a", "x"), "events[5].time: 0 is earlier than the previous event's time 1"),
         (event(2, Change::MissionProbability { value: 1.5 }), "events[6].value: 1.5 is not in (0, 1]"),
         (event(2, Change::AssignmentThreshold { value: 0.0 }), "events[7].value: 0 is not in (0, 1]"),
-        (event(2, Change::AgentProbability { agent: "a".into(), task: "y".into(), value: 0.5 }), "events[8].task: a has no capability for y (task type t2)"),
-        (event(2, Change::AgentProbability { agent: "c".into(), task: "y".into(), value: -0.1 }), "events[9].value: -0.1 is not in [0, 1]"),
+        (
+            event(2, Change::AgentProbability { agent: "a".into(), task: "y".into(), value: 0.5 }),
+            "events[8].task: a has no capability for y (task type t2)",
+        ),
+        (
+            event(2, Change::AgentProbability { agent: "c".into(), task: "y".into(), value: -0.1 }),
+            "events[9].value: -0.1 is not in [0, 1]",
+        ),
     ];
     for (e, message) in cases {
         let err = a.apply(&e).unwrap_err();
@@ -289,7 +299,10 @@ fn state_follows_the_schedule_and_the_failures() {
     assert_eq!((s.time, s.done_tasks.clone()), (Some(2), vec!["y".to_string()]));
     let by_agent: BTreeMap<&str, &AgentState> = s.agents.iter().map(|x| (x.agent.as_str(), x)).collect();
     let agent_a = by_agent["a"];
-    assert_eq!((agent_a.location.as_str(), agent_a.actions_done, agent_a.tasks_left.clone()), ("l1", 1, vec!["x".to_string()]));
+    assert_eq!(
+        (agent_a.location.as_str(), agent_a.actions_done, agent_a.tasks_left.clone()),
+        ("l1", 1, vec!["x".to_string()])
+    );
     assert_eq!(agent_a.failures, BTreeMap::from([("x".to_string(), 1)]));
     assert_eq!((by_agent["c"].location.as_str(), by_agent["c"].actions_done), ("l2", 2));
     assert_eq!((by_agent["b"].location.as_str(), by_agent["b"].actions_done), ("l0", 0));
@@ -322,7 +335,9 @@ fn events_parse_from_an_array_or_json_lines_and_name_the_bad_one() {
     assert_eq!(events[3], event(13, Change::AssignmentThreshold { value: 0.9 }));
     let array = format!("[{}]", lines.lines().filter(|l| !l.is_empty()).collect::<Vec<_>>().join(",\n"));
     assert_eq!(parse_events(&array).unwrap(), events);
-    let e = parse_events(r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}, {"time": 2, "change": "weather"}]"#);
+    let e = parse_events(
+        r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}, {"time": 2, "change": "weather"}]"#,
+    );
     assert!(e.unwrap_err().to_string().starts_with("events[1]: unknown variant `weather`"));
     let e = parse_events(r#"{"time": -1, "change": "mission_probability", "value": 0.8}"#).unwrap_err().to_string();
     assert!(e.starts_with("events[0].time: invalid value"), "{e}");

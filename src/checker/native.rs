@@ -80,7 +80,8 @@ pub fn product_size(sizes: &[AgentSize]) -> (u128, u128) {
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let others: u128 = sizes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.states as u128).product();
+            let others: u128 =
+                sizes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.states as u128).product();
             (s.transitions - s.absorbing) as u128 * others
         })
         .sum();

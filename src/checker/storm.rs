@@ -57,7 +57,8 @@ impl Worker {
                 .await
                 .map_err(|e| Error::Checker(format!("worker stdout: {e}")))?
                 .ok_or_else(|| Error::Checker("the Storm worker exited".into()))?;
-            serde_json::from_str::<Value>(&answer).map_err(|e| Error::Checker(format!("worker answered {answer:?}: {e}")))
+            serde_json::from_str::<Value>(&answer)
+                .map_err(|e| Error::Checker(format!("worker answered {answer:?}: {e}")))
         };
         let answer = tokio::time::timeout(timeout, exchange)
             .await
@@ -88,9 +89,8 @@ impl Worker {
     async fn check(&mut self, job: &Job, timeout: Duration) -> Result<Measure> {
         self.ensure_loaded(&job.key, &job.program, timeout).await?;
         let answer = self.call(json!({"op": "check", "key": job.key, "constants": job.constants}), timeout).await?;
-        let value = |i: usize| {
-            answer["values"][i].as_f64().ok_or_else(|| Error::Checker(format!("no value {i} in {answer}")))
-        };
+        let value =
+            |i: usize| answer["values"][i].as_f64().ok_or_else(|| Error::Checker(format!("no value {i} in {answer}")));
         let measure = Measure {
             probability: value(0)?,
             expected_cost: value(1)?,
@@ -127,7 +127,12 @@ impl StormChecker {
             .enable_all()
             .build()
             .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
-        Ok(StormChecker { runtime, workers: (0..workers.max(1)).map(|_| None).collect(), timeout, programs: HashMap::new() })
+        Ok(StormChecker {
+            runtime,
+            workers: (0..workers.max(1)).map(|_| None).collect(),
+            timeout,
+            programs: HashMap::new(),
+        })
     }
 
     fn job(&mut self, model: &RetryModel, query: &Query) -> Result<Job> {
@@ -156,7 +161,11 @@ fn fingerprint(text: &str) -> u64 {
 }
 
 /// Runs one worker's share of jobs; on a failure, restarts the worker and retries that job once.
-async fn run_share(slot: &mut Option<Worker>, jobs: Vec<(usize, Job)>, timeout: Duration) -> Result<Vec<(usize, Measure)>> {
+async fn run_share(
+    slot: &mut Option<Worker>,
+    jobs: Vec<(usize, Job)>,
+    timeout: Duration,
+) -> Result<Vec<(usize, Measure)>> {
     let mut out = Vec::with_capacity(jobs.len());
     for (i, job) in jobs {
         let mut tries = 0;

@@ -71,7 +71,12 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         .tasks
         .iter()
         .enumerate()
-        .map(|(index, t)| TaskView { index, id: t.id.clone(), done: format!("{}_done", t.id), location: t.location.clone() })
+        .map(|(index, t)| TaskView {
+            index,
+            id: t.id.clone(),
+            done: format!("{}_done", t.id),
+            location: t.location.clone(),
+        })
         .collect();
     // Only what an agent can reach gets commands, so that every command can fire.
     let reachable: Vec<_> = mission.agents.iter().map(|a| reachable_from(mission, &a.location)).collect();
@@ -80,7 +85,9 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         .agents
         .iter()
         .zip(&reachable)
-        .map(|(a, r)| mission.tasks.iter().map(|t| mission.can_allocate(&a.id, &t.id) && r.contains(&t.location)).collect())
+        .map(|(a, r)| {
+            mission.tasks.iter().map(|t| mission.can_allocate(&a.id, &t.id) && r.contains(&t.location)).collect()
+        })
         .collect();
 
     let agents = mission

@@ -75,14 +75,23 @@ impl RetryModel {
                 let i = steps.len();
                 let (label, kind) = match &action.step {
                     Step::Move { from, to } => {
-                        let distance = mission
-                            .distance(from, to)
-                            .ok_or_else(|| Error::invalid(format!("plan.actions[{}]", action.index), format!("no path from {from} to {to}")))?;
-                        (format!("{agent}_{i}_move_{from}_{to}"), StepKind::Move { from: from.clone(), to: to.clone(), distance })
+                        let distance = mission.distance(from, to).ok_or_else(|| {
+                            Error::invalid(
+                                format!("plan.actions[{}]", action.index),
+                                format!("no path from {from} to {to}"),
+                            )
+                        })?;
+                        (
+                            format!("{agent}_{i}_move_{from}_{to}"),
+                            StepKind::Move { from: from.clone(), to: to.clone(), distance },
+                        )
                     }
                     Step::Do { task, .. } => {
                         let c = mission.capability(agent, task).ok_or_else(|| {
-                            Error::invalid(format!("plan.actions[{}]", action.index), format!("{agent} cannot do {task}"))
+                            Error::invalid(
+                                format!("plan.actions[{}]", action.index),
+                                format!("{agent} cannot do {task}"),
+                            )
                         })?;
                         genes.push(Gene { agent: agent.to_string(), task: task.clone(), max_attempts: c.max_attempts });
                         (
@@ -116,11 +125,17 @@ impl RetryModel {
     /// Checks that a vector has one bound per gene, each in 1..=max.
     pub fn check_attempts(&self, attempts: &[u32]) -> Result<()> {
         if attempts.len() != self.genes.len() {
-            return Err(Error::invalid("max_attempts", format!("{} bounds for {} genes", attempts.len(), self.genes.len())));
+            return Err(Error::invalid(
+                "max_attempts",
+                format!("{} bounds for {} genes", attempts.len(), self.genes.len()),
+            ));
         }
         for (g, &n) in self.genes.iter().zip(attempts) {
             if n < 1 || n > g.max_attempts {
-                return Err(Error::invalid(format!("max_attempts.{}.{}", g.agent, g.task), format!("{n} is not in [1, {}]", g.max_attempts)));
+                return Err(Error::invalid(
+                    format!("max_attempts.{}.{}", g.agent, g.task),
+                    format!("{n} is not in [1, {}]", g.max_attempts),
+                ));
             }
         }
         Ok(())

@@ -82,7 +82,8 @@ fn agent_view(model: &RetryModel, a: &AgentModel) -> AgentView {
                     view.cost = number(*distance);
                 }
                 StepKind::Task { task, probability, cost, gene } => {
-                    view.action = format!("do_task({}, {task}), at most {} attempts", a.agent, model.genes[*gene].name());
+                    view.action =
+                        format!("do_task({}, {task}), at most {} attempts", a.agent, model.genes[*gene].name());
                     view.kind = "task";
                     view.cost = number(*cost);
                     view.task = task.clone();
@@ -115,8 +116,12 @@ pub fn render(model: &RetryModel, agents: &[usize], dialect: Dialect, values: Op
     let success: Vec<String> = views.iter().map(|a| format!("{}={}_Final", a.c, a.id)).collect();
     let done: Vec<String> = views.iter().map(|a| format!("{}>={}_Final", a.c, a.id)).collect();
     let bound_note = match dialect {
-        Dialect::EvoChecker => "EvoChecker dialect: each `evolve int` bounds the attempts of one task (1..number_of_retries).",
-        Dialect::Prism => "PRISM/Storm instantiation: each `const int` bounds the attempts of one task (1..number_of_retries).",
+        Dialect::EvoChecker => {
+            "EvoChecker dialect: each `evolve int` bounds the attempts of one task (1..number_of_retries)."
+        }
+        Dialect::Prism => {
+            "PRISM/Storm instantiation: each `const int` bounds the attempts of one task (1..number_of_retries)."
+        }
     };
     let context = minijinja::context! {
         mission => model.mission.clone(),

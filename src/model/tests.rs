@@ -95,7 +95,10 @@ fn the_storm_instantiation_differs_only_in_the_bounds() {
     let evo = prism::evochecker_model(&model).unwrap();
     let storm = prism::render(&model, &prism::all_agents(&model), prism::Dialect::Prism, None).unwrap();
     let strip = |s: &str| -> Vec<String> {
-        s.lines().filter(|l| !l.starts_with("evolve") && !l.starts_with("const int") && !l.starts_with("// ")).map(String::from).collect()
+        s.lines()
+            .filter(|l| !l.starts_with("evolve") && !l.starts_with("const int") && !l.starts_with("// "))
+            .map(String::from)
+            .collect()
     };
     assert_eq!(strip(&evo), strip(&storm));
     assert!(storm.contains("const int worker2_maxRetry_t1l4;"));
@@ -110,6 +113,7 @@ fn the_monolithic_vineyard_model_at_maximum_bounds_has_the_papers_state_count() 
     // reports the same states for 10 tasks and 4 agents); the analytic count must agree.
     let model = RetryModel::new(&vineyard(), &example3()).unwrap();
     let max = model.max_attempts();
-    let sizes: Vec<_> = model.agents.iter().map(|a| crate::checker::native::agent_size(a, &max[a.genes.clone()])).collect();
+    let sizes: Vec<_> =
+        model.agents.iter().map(|a| crate::checker::native::agent_size(a, &max[a.genes.clone()])).collect();
     assert_eq!(crate::checker::native::product_size(&sizes), (1_825_976, 4_706_646));
 }

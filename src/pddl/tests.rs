@@ -25,4 +25,3 @@ fn occupancy_counts_agents_sharing_the_start() {
     assert!(pddl.problem.contains("(= (p_success worker1 t3l9) 0.99)"));
     assert!(pddl.domain.contains("(>= (p_success ?a ?t) 0.5)"));
 }
-

@@ -93,13 +93,15 @@ impl Plan {
                     at.insert(&a.agent, to);
                 }
                 Step::Do { task, location } => {
-                    let t = mission
-                        .task(task)
-                        .ok_or_else(|| Error::invalid(&place, format!("unknown task \"{task}\"")))?;
+                    let t =
+                        mission.task(task).ok_or_else(|| Error::invalid(&place, format!("unknown task \"{task}\"")))?;
                     if &t.location != location || here != location {
                         return Err(Error::invalid(
                             place,
-                            format!("{task} is at {}, {} is at {here}, the action says {location}", t.location, a.agent),
+                            format!(
+                                "{task} is at {}, {} is at {here}, the action says {location}",
+                                t.location, a.agent
+                            ),
                         ));
                     }
                     if !mission.can_allocate(&a.agent, task) {

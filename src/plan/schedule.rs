@@ -46,7 +46,8 @@ impl Schedule {
                 start = start.max(vacated.get(to.as_str()).copied().unwrap_or(0));
             }
             let n = n.max(1);
-            let scheduled = ScheduledAction { index: a.index, agent: a.agent.clone(), attempts: (start..start + n).collect() };
+            let scheduled =
+                ScheduledAction { index: a.index, agent: a.agent.clone(), attempts: (start..start + n).collect() };
             let end = scheduled.end();
             if let Step::Move { from, .. } = &a.step {
                 vacated.insert(from, end);

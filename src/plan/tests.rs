@@ -41,8 +41,14 @@ fn example3_replays() {
 fn plan_json_round_trips_in_the_documented_shape() {
     let plan = example3();
     let json = serde_json::to_value(&plan).unwrap();
-    assert_eq!(json["actions"][0], serde_json::json!({"index": 0, "agent": "worker2", "kind": "move", "from": "l1", "to": "l4"}));
-    assert_eq!(json["actions"][1], serde_json::json!({"index": 1, "agent": "worker2", "kind": "do", "task": "t1l4", "location": "l4"}));
+    assert_eq!(
+        json["actions"][0],
+        serde_json::json!({"index": 0, "agent": "worker2", "kind": "move", "from": "l1", "to": "l4"})
+    );
+    assert_eq!(
+        json["actions"][1],
+        serde_json::json!({"index": 1, "agent": "worker2", "kind": "do", "task": "t1l4", "location": "l4"})
+    );
     let back: Plan = serde_json::from_value(json).unwrap();
     assert_eq!(back, plan);
     assert!(plan.to_text().starts_with("SequentialPlan:\n    move(worker2, l1, l4)\n    do_task(worker2, t1l4, l4)\n"));

@@ -31,7 +31,10 @@ struct DriverAction {
 /// Writes the PDDL into `dir`, runs the engine with a timeout and parses its plan.
 pub fn solve(pddl: &Pddl, dir: &Path, engine: &str, timeout: Duration) -> Result<Plan> {
     if !ENGINES.contains(&engine) {
-        return Err(Error::invalid("--planner", format!("unknown engine \"{engine}\" (known: {})", ENGINES.join(", "))));
+        return Err(Error::invalid(
+            "--planner",
+            format!("unknown engine \"{engine}\" (known: {})", ENGINES.join(", ")),
+        ));
     }
     let domain = dir.join("domain.pddl");
     let problem = dir.join("problem.pddl");
@@ -87,12 +90,8 @@ pub fn parse_answer(stdout: &str, engine: &str) -> Result<Plan> {
         "missing_dependency" => return Err(python::missing(answer.reason)),
         _ => return Err(Error::Planner(answer.reason)),
     }
-    let actions = answer
-        .actions
-        .iter()
-        .enumerate()
-        .map(|(index, a)| parse_action(index, a))
-        .collect::<Result<Vec<_>>>()?;
+    let actions =
+        answer.actions.iter().enumerate().map(|(index, a)| parse_action(index, a)).collect::<Result<Vec<_>>>()?;
     let planner = if answer.engine.is_empty() { engine.to_string() } else { answer.engine };
     Ok(Plan { planner, actions })
 }

@@ -111,7 +111,9 @@ fn agent_front(model: &RetryModel, agent: &AgentModel, later: usize, e_max: f64)
     for (s, step) in agent.steps.iter().enumerate().rev() {
         let slack = slack(tasks_before[s] + later, s + later, scale_before[s], e_max);
         suffix = match &step.kind {
-            StepKind::Move { distance, .. } => prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack),
+            StepKind::Move { distance, .. } => {
+                prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack)
+            }
             StepKind::Task { probability, cost, gene, .. } => {
                 let bounds = measures(*probability, *cost, *gene);
                 product(&suffix, &bounds, slack, |x, &(_, (q, c))| (x.p * q, c + q * x.e, x.count))
@@ -159,7 +161,10 @@ pub fn pareto_front(model: &RetryModel) -> ExactFront {
     // The last pruning had no slack, so every entry left is a front point.
     ExactFront {
         merged: mission.iter().map(|x| x.count).collect(),
-        solutions: mission.into_iter().map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e }).collect(),
+        solutions: mission
+            .into_iter()
+            .map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e })
+            .collect(),
     }
 }
 

@@ -72,7 +72,10 @@ pub fn igd(front: &[(f64, f64)], reference: &[(f64, f64)]) -> f64 {
         return 0.0;
     }
     let range = |objective: fn(&(f64, f64)) -> f64| {
-        let (lo, hi) = reference.iter().map(objective).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        let (lo, hi) = reference
+            .iter()
+            .map(objective)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
         if hi > lo { hi - lo } else { 1.0 }
     };
     let (p_range, e_range) = (range(|x| x.0), range(|x| x.1));

@@ -26,7 +26,8 @@ impl Solution {
 
     /// Pareto dominance for (max P, min E).
     pub fn dominates(&self, other: &Solution) -> bool {
-        let (p, e, q, f) = (self.probability_of_success, self.expected_cost, other.probability_of_success, other.expected_cost);
+        let (p, e, q, f) =
+            (self.probability_of_success, self.expected_cost, other.probability_of_success, other.expected_cost);
         p >= q && e <= f && (p > q || e < f)
     }
 

@@ -43,15 +43,21 @@ pub(super) struct Member {
 /// Runs NSGA-II and returns its final population. Each generation's children go to the evaluator in
 /// one batch (so a checker can run them in parallel); `progress(done, total)` follows every batch.
 /// A plan without tasks has one attempt vector, the empty one, which is evaluated once.
-pub fn run(evaluator: &mut Evaluator, p_succ: f64, config: &Nsga2Config, progress: &mut dyn FnMut(u64, u64)) -> Result<Vec<Solution>> {
+pub fn run(
+    evaluator: &mut Evaluator,
+    p_succ: f64,
+    config: &Nsga2Config,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Vec<Solution>> {
     if config.population == 0 {
         return Err(Error::invalid("--population", "must be at least 1"));
     }
     let maxes: Vec<u32> = evaluator.model().genes.iter().map(|g| g.max_attempts).collect();
     let budget = if maxes.is_empty() { config.evaluations.min(1) } else { config.evaluations };
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-    let initial: Vec<Attempts> =
-        (0..config.population.min(budget)).map(|_| maxes.iter().map(|&max| rng.random_range(1..=max)).collect()).collect();
+    let initial: Vec<Attempts> = (0..config.population.min(budget))
+        .map(|_| maxes.iter().map(|&max| rng.random_range(1..=max)).collect())
+        .collect();
     let mut done = initial.len();
     let evaluated = evaluator.evaluate(&initial)?;
     progress(done as u64, budget as u64);
@@ -131,7 +137,10 @@ pub(super) fn survivors(candidates: Vec<Solution>, size: usize, p_succ: f64) -> 
         chosen.extend(order.into_iter().map(|k| (front[k], rank, crowding[k])));
     }
     let mut slots: Vec<Option<Solution>> = candidates.into_iter().map(Some).collect();
-    chosen.into_iter().filter_map(|(i, rank, crowding)| slots[i].take().map(|solution| Member { solution, rank, crowding })).collect()
+    chosen
+        .into_iter()
+        .filter_map(|(i, rank, crowding)| slots[i].take().map(|solution| Member { solution, rank, crowding }))
+        .collect()
 }
 
 /// Fast non-dominated sort under constrained domination: indices of the candidates, front by front.

@@ -56,7 +56,10 @@ fn mixed() -> RetryModel {
 
 /// High success probabilities and bounds, whose values round to ties.
 fn saturating() -> RetryModel {
-    model(&[vec![S::Task(0.99, 1.0, 12), S::Move(100.0), S::Task(0.999, 2.0, 8)], vec![S::Task(0.9, 3.0, 20), S::Task(1.0, 1.0, 3)]])
+    model(&[
+        vec![S::Task(0.99, 1.0, 12), S::Move(100.0), S::Task(0.999, 2.0, 8)],
+        vec![S::Task(0.9, 3.0, 20), S::Task(1.0, 1.0, 3)],
+    ])
 }
 
 fn evaluate_all(model: &RetryModel) -> Vec<Solution> {
@@ -82,7 +85,9 @@ fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
     let mut groups: Vec<(f64, f64, Vec<Attempts>)> = Vec::new();
     for s in front {
         match groups.last_mut() {
-            Some((p, e, vectors)) if *p == s.probability_of_success && *e == s.expected_cost => vectors.push(s.attempts),
+            Some((p, e, vectors)) if *p == s.probability_of_success && *e == s.expected_cost => {
+                vectors.push(s.attempts)
+            }
             _ => groups.push((s.probability_of_success, s.expected_cost, vec![s.attempts])),
         }
     }
@@ -90,7 +95,10 @@ fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
     assert_eq!(solutions.len(), groups.len(), "front sizes");
     assert_eq!(merged.len(), solutions.len());
     for ((s, &count), (p, e, vectors)) in solutions.iter().zip(&merged).zip(&groups) {
-        assert!((s.probability_of_success - p).abs() <= 1e-12 && (s.expected_cost - e).abs() <= 1e-12, "{s:?} vs ({p}, {e})");
+        assert!(
+            (s.probability_of_success - p).abs() <= 1e-12 && (s.expected_cost - e).abs() <= 1e-12,
+            "{s:?} vs ({p}, {e})"
+        );
         assert!(!counts || count == vectors.len() as u64, "{count} vectors at ({p}, {e}), not {}", vectors.len());
         assert!(vectors.contains(&s.attempts), "{:?} does not reach ({p}, {e})", s.attempts);
     }
@@ -119,7 +127,10 @@ fn constrained_dominance() {
     assert!(closer.constrained_dominates(&infeasible, p_succ), "the smaller violation wins");
     assert!(!infeasible.constrained_dominates(&closer, p_succ));
     assert!(!infeasible.constrained_dominates(&solution(&[4], 0.7, 9.0), p_succ), "equal violations");
-    assert!(solution(&[5], 0.8, 10.0).constrained_dominates(&solution(&[6], 0.8, 11.0), p_succ), "P = p_succ is feasible");
+    assert!(
+        solution(&[5], 0.8, 10.0).constrained_dominates(&solution(&[6], 0.8, 11.0), p_succ),
+        "P = p_succ is feasible"
+    );
     assert!(!feasible.constrained_dominates(&solution(&[7], 0.9, 120.0), p_succ), "a feasible trade-off");
 }
 
@@ -161,7 +172,12 @@ proptest! {
 
 #[test]
 fn non_dominated_keeps_ties_and_zero_signs() {
-    let front = non_dominated(&[solution(&[1], 0.5, 0.0), solution(&[2], 0.5, -0.0), solution(&[1], 0.9, 9.0), solution(&[3], 0.4, 0.0)]);
+    let front = non_dominated(&[
+        solution(&[1], 0.5, 0.0),
+        solution(&[2], 0.5, -0.0),
+        solution(&[1], 0.9, 9.0),
+        solution(&[3], 0.4, 0.0),
+    ]);
     assert_eq!(front, vec![solution(&[1], 0.5, 0.0), solution(&[2], 0.5, -0.0)]);
 }
 
@@ -294,18 +310,26 @@ fn exact_equals_exhaustive_on_hand_built_models() {
     assert_exact_matches_exhaustive(&mixed(), true);
     assert_exact_matches_exhaustive(&saturating(), true);
     assert_exact_matches_exhaustive(&model_without_tasks(), true);
-    assert_exact_matches_exhaustive(&model(&[vec![S::Task(1.0, 2.0, 3)], vec![S::Task(1.0, 1.0, 2), S::Move(1.0)]]), true);
+    assert_exact_matches_exhaustive(
+        &model(&[vec![S::Task(1.0, 2.0, 3)], vec![S::Task(1.0, 1.0, 2), S::Move(1.0)]]),
+        true,
+    );
     // Found by the random test: values strictly dominated in an agent's front that tie once the agents
     // are composed, so without slack the counts fall short.
-    assert_exact_matches_exhaustive(&model(&[vec![S::Task(0.01, 0.1, 2)], vec![S::Task(0.5, 0.1, 12), S::Task(0.99, 0.1, 9)]]), true);
+    assert_exact_matches_exhaustive(
+        &model(&[vec![S::Task(0.01, 0.1, 2)], vec![S::Task(0.5, 0.1, 12), S::Task(0.99, 0.1, 9)]]),
+        true,
+    );
 }
 
 /// A task that cannot succeed makes every P of its agent 0, so values that differed only in P tie
 /// after it: the points still match, but not every such tie is counted (see ExactFront::merged).
 #[test]
 fn exact_points_with_a_hopeless_task() {
-    let hopeless =
-        model(&[vec![S::Task(0.5, 1.0, 3), S::Task(0.0, 2.0, 2), S::Task(0.7, 1.0, 2)], vec![S::Task(0.9, 1.0, 3), S::Move(1.0)]]);
+    let hopeless = model(&[
+        vec![S::Task(0.5, 1.0, 3), S::Task(0.0, 2.0, 2), S::Task(0.7, 1.0, 2)],
+        vec![S::Task(0.9, 1.0, 3), S::Move(1.0)],
+    ]);
     assert_exact_matches_exhaustive(&hopeless, false);
 }
 
@@ -313,7 +337,10 @@ fn exact_points_with_a_hopeless_task() {
 fn model_strategy() -> impl Strategy<Value = RetryModel> {
     // Plans assign only tasks with P >= min_assignment_probability > 0; high P and bounds round to ties.
     let p = prop_oneof![Just(1.0), Just(0.5), Just(0.99), Just(0.999999), 0.01..1.0f64];
-    let step = prop_oneof![(0.0..20.0f64).prop_map(S::Move), (p, 0.1..10.0f64, 1u32..=14).prop_map(|(p, c, n)| S::Task(p, c, n))];
+    let step = prop_oneof![
+        (0.0..20.0f64).prop_map(S::Move),
+        (p, 0.1..10.0f64, 1u32..=14).prop_map(|(p, c, n)| S::Task(p, c, n))
+    ];
     prop::collection::vec(prop::collection::vec(step, 0..=4), 1..=3).prop_map(|agents| {
         let mut model = model(&agents);
         // Halve the largest bound until the space is small enough to enumerate.
@@ -352,7 +379,9 @@ fn exact_front_weakly_dominates_nsga2() {
         for seed in 1..=5 {
             let (population, _, _) = nsga2(&model, 0.5, &Nsga2Config { seed, ..Nsga2Config::default() });
             for s in &population {
-                let equal = |x: &Solution| x.probability_of_success == s.probability_of_success && x.expected_cost == s.expected_cost;
+                let equal = |x: &Solution| {
+                    x.probability_of_success == s.probability_of_success && x.expected_cost == s.expected_cost
+                };
                 assert!(exact.iter().any(|x| x.dominates(s) || equal(x)), "seed {seed}: {s:?}");
             }
         }

@@ -183,17 +183,13 @@ impl Mission {
 
     /// The distance of the path between two locations, in either direction.
     pub fn distance(&self, from: &str, to: &str) -> Option<f64> {
-        self.paths
-            .iter()
-            .find(|p| (p.from == from && p.to == to) || (p.from == to && p.to == from))
-            .map(|p| p.distance)
+        self.paths.iter().find(|p| (p.from == from && p.to == to) || (p.from == to && p.to == from)).map(|p| p.distance)
     }
 
     /// Whether the agent may be allocated the task under the mission's gamma (C4).
     pub fn can_allocate(&self, agent: &str, task: &str) -> bool {
-        self.capability(agent, task).is_some_and(|c| {
-            c.probability_of_success >= self.requirements.min_assignment_probability
-        })
+        self.capability(agent, task)
+            .is_some_and(|c| c.probability_of_success >= self.requirements.min_assignment_probability)
     }
 
     /// Writes the mission back in the spec format, so that a derived mission (A3) can be planned again.
@@ -280,10 +276,7 @@ impl Spec {
             }
         })?;
         de.end().map_err(|e| {
-            Error::invalid(
-                format!("line {} column {}", e.line(), e.column()),
-                format!("malformed JSON: {e}"),
-            )
+            Error::invalid(format!("line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
         })?;
         spec.trim_ids();
         Ok(spec)
@@ -324,7 +317,10 @@ fn check_unique<'a>(ids: impl Iterator<Item = (String, &'a str)>) -> Result<()> 
     let mut seen = HashMap::new();
     for (place, id) in ids {
         if !is_identifier(id) {
-            return Err(Error::invalid(place, format!("\"{id}\" is not an identifier (a letter, then letters, digits or _)")));
+            return Err(Error::invalid(
+                place,
+                format!("\"{id}\" is not an identifier (a letter, then letters, digits or _)"),
+            ));
         }
         if let Some(first) = seen.insert(id, place.clone()) {
             return Err(Error::invalid(place, format!("duplicate id \"{id}\" (first at {first})")));
@@ -368,11 +364,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
 
     let locations: BTreeSet<&str> = spec.locations.iter().map(|l| l.id.as_str()).collect();
     let known_location = |place: String, id: &str| -> Result<()> {
-        if locations.contains(id) {
-            Ok(())
-        } else {
-            Err(Error::invalid(place, format!("unknown location \"{id}\"")))
-        }
+        if locations.contains(id) { Ok(()) } else { Err(Error::invalid(place, format!("unknown location \"{id}\""))) }
     };
 
     let mut paths = Vec::new();
@@ -398,7 +390,11 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
     }
 
     let constraints = &spec.constraints;
-    check_fraction("constraints.mission_probability_of_success".into(), constraints.mission_probability_of_success, false)?;
+    check_fraction(
+        "constraints.mission_probability_of_success".into(),
+        constraints.mission_probability_of_success,
+        false,
+    )?;
     check_fraction("constraints.min_assignment_probability".into(), constraints.min_assignment_probability, false)?;
 
     if spec.agents.is_empty() {
@@ -408,7 +404,9 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
     let mut agents = Vec::new();
     for (i, a) in spec.agents.iter().enumerate() {
         known_location(format!("agents[{i}].initial_location"), &a.initial_location)?;
-        check_unique(a.tasks.iter().enumerate().map(|(j, c)| (format!("agents[{i}].tasks[{j}].type"), c.task_type.as_str())))?;
+        check_unique(
+            a.tasks.iter().enumerate().map(|(j, c)| (format!("agents[{i}].tasks[{j}].type"), c.task_type.as_str())),
+        )?;
         let mut capabilities = Vec::new();
         for (j, c) in a.tasks.iter().enumerate() {
             let place = format!("agents[{i}].tasks[{j}]");
@@ -418,7 +416,10 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
             check_fraction(format!("{place}.probability_of_success"), c.probability_of_success, true)?;
             check_non_negative(format!("{place}.cost"), c.cost)?;
             if c.number_of_retries < 1 {
-                return Err(Error::invalid(format!("{place}.number_of_retries"), "0 is less than 1 (it bounds the attempts)"));
+                return Err(Error::invalid(
+                    format!("{place}.number_of_retries"),
+                    "0 is less than 1 (it bounds the attempts)",
+                ));
             }
             capabilities.push(Capability {
                 task_type: c.task_type.clone(),
@@ -427,7 +428,12 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
                 max_attempts: c.number_of_retries,
             });
         }
-        agents.push(Agent { id: a.id.clone(), kind: a.kind.clone(), location: a.initial_location.clone(), capabilities });
+        agents.push(Agent {
+            id: a.id.clone(),
+            kind: a.kind.clone(),
+            location: a.initial_location.clone(),
+            capabilities,
+        });
     }
 
     let mission = Mission {
@@ -448,11 +454,8 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
 
 /// Every task instance needs an agent with PSuccess >= gamma that can reach its location.
 fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
-    let reachable: HashMap<&str, BTreeSet<String>> = mission
-        .agents
-        .iter()
-        .map(|a| (a.id.as_str(), reachable_from(mission, &a.location)))
-        .collect();
+    let reachable: HashMap<&str, BTreeSet<String>> =
+        mission.agents.iter().map(|a| (a.id.as_str(), reachable_from(mission, &a.location))).collect();
     let gamma = mission.requirements.min_assignment_probability;
     for (i, t) in spec.tasks.iter().enumerate() {
         for (j, x) in t.instances.iter().enumerate() {
@@ -468,7 +471,12 @@ fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
                 let names: Vec<&str> = capable.iter().map(|a| a.id.as_str()).collect();
                 return Err(Error::invalid(
                     format!("{place}.location"),
-                    format!("\"{}\" is unreachable from every agent able to do \"{}\" ({})", x.location, x.id, names.join(", ")),
+                    format!(
+                        "\"{}\" is unreachable from every agent able to do \"{}\" ({})",
+                        x.location,
+                        x.id,
+                        names.join(", ")
+                    ),
                 ));
             }
         }

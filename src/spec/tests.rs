@@ -125,7 +125,11 @@ fn attempts_must_be_at_least_one() {
 
 #[test]
 fn requirements_out_of_range() {
-    for (key, value) in [("mission_probability_of_success", 0.0), ("mission_probability_of_success", 1.5), ("min_assignment_probability", 0.0)] {
+    for (key, value) in [
+        ("mission_probability_of_success", 0.0),
+        ("mission_probability_of_success", 1.5),
+        ("min_assignment_probability", 0.0),
+    ] {
         let mut v = base();
         v["constraints"][key] = json!(value);
         assert_eq!(error(&v), format!("constraints.{key}: {value} is not in (0, 1]"));
@@ -146,14 +150,20 @@ fn agent_task_type_must_exist() {
 fn every_task_needs_an_agent_above_gamma() {
     let mut v = base();
     v["constraints"]["min_assignment_probability"] = json!(0.98);
-    assert_eq!(error(&v), "tasks[1].instances[0]: no agent can do \"t2l3\" (type t2) with probability_of_success >= 0.98");
+    assert_eq!(
+        error(&v),
+        "tasks[1].instances[0]: no agent can do \"t2l3\" (type t2) with probability_of_success >= 0.98"
+    );
 }
 
 #[test]
 fn task_location_must_be_reachable() {
     let mut v = base();
     v["paths"].as_array_mut().unwrap().remove(1);
-    assert_eq!(error(&v), "tasks[1].instances[0].location: \"l3\" is unreachable from every agent able to do \"t2l3\" (r1)");
+    assert_eq!(
+        error(&v),
+        "tasks[1].instances[0].location: \"l3\" is unreachable from every agent able to do \"t2l3\" (r1)"
+    );
 }
 
 #[test]

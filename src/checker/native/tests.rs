@@ -12,7 +12,12 @@ fn agent(name: &str, steps: &[Option<(f64, f64, u32)>], first_gene: usize) -> (A
                 None => StepKind::Move { from: format!("l{i}"), to: format!("l{}", i + 1), distance: 1.0 },
                 Some((p, c, max)) => {
                     genes.push(Gene { agent: name.into(), task: format!("t{i}"), max_attempts: *max });
-                    StepKind::Task { task: format!("t{i}"), probability: *p, cost: *c, gene: first_gene + genes.len() - 1 }
+                    StepKind::Task {
+                        task: format!("t{i}"),
+                        probability: *p,
+                        cost: *c,
+                        gene: first_gene + genes.len() - 1,
+                    }
                 }
             };
             ModelStep { label: format!("{name}_{i}"), action: i, kind }
@@ -28,7 +33,9 @@ fn solve(chain: &ExplicitChain) -> (f64, f64) {
     let (mut p, mut e) = (vec![0.0; n], vec![0.0; n]);
     let mut order: Vec<usize> = (0..n).collect();
     // Later counters first; within a task, more failures first.
-    order.sort_by_key(|&i| (std::cmp::Reverse(chain.states[i].0), std::cmp::Reverse(chain.states[i].1.iter().sum::<u32>())));
+    order.sort_by_key(|&i| {
+        (std::cmp::Reverse(chain.states[i].0), std::cmp::Reverse(chain.states[i].1.iter().sum::<u32>()))
+    });
     for &s in &order {
         let (c, _) = &chain.states[s];
         if *c == chain.final_counter {
@@ -71,7 +78,11 @@ fn backward_pass_matches_the_explicit_chain() {
         let (p2, e2) = agent_measure(&a, &bounds);
         assert!((p - p2).abs() < 1e-12 && (e - e2).abs() < 1e-12, "{bounds:?}: {p} {e} vs {p2} {e2}");
         let size = agent_size(&a, &bounds);
-        assert_eq!((size.states as usize, size.transitions as usize), (chain.states.len(), chain.transitions.len()), "{bounds:?}");
+        assert_eq!(
+            (size.states as usize, size.transitions as usize),
+            (chain.states.len(), chain.transitions.len()),
+            "{bounds:?}"
+        );
     }
 }
 
