@@ -86,10 +86,10 @@ fn end_to_end(dir: &Path, run: &Path) {
     println!("|---|---:|");
     let paper = Nsga2Config { population: 25, evaluations: 200, seed: 1 };
     for (checker, search, nsga2, label) in [
-        (CheckerKind::Storm, SearchKind::Nsga2, paper.clone(), "NSGA-II 25x200, Storm per agent (EvoChecker: 13.3 s)"),
-        (CheckerKind::Native, SearchKind::Nsga2, paper.clone(), "NSGA-II 25x200, native"),
+        (CheckerKind::Storm, SearchKind::Nsga2, paper, "NSGA-II 25x200, Storm per agent (EvoChecker: 13.3 s)"),
+        (CheckerKind::Native, SearchKind::Nsga2, paper, "NSGA-II 25x200, native"),
         (CheckerKind::Storm, SearchKind::Nsga2, Nsga2Config::default(), "NSGA-II 30x150, Storm per agent"),
-        (CheckerKind::Native, SearchKind::Exact, paper.clone(), "exact front, native"),
+        (CheckerKind::Native, SearchKind::Exact, paper, "exact front, native"),
         (CheckerKind::Storm, SearchKind::Exact, paper, "exact front, verified by Storm per agent"),
     ] {
         let config = SearchConfig { checker, search, nsga2, ..SearchConfig::default() };

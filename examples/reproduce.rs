@@ -79,7 +79,7 @@ fn reference_mean(file: &str) -> Option<f64> {
             if l.starts_with("Run") {
                 return l.split(':').nth(1)?.trim().trim_end_matches(" seconds").parse().ok();
             }
-            l.split('\t').last()?.trim().parse().ok()
+            l.split('\t').next_back()?.trim().parse().ok()
         })
         .collect();
     (!values.is_empty()).then(|| mean_sd(&values).0)

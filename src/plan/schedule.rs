@@ -100,10 +100,11 @@ mod tests {
         for (i, a) in plan.actions.iter().enumerate() {
             if let Step::Move { to, .. } = &a.step {
                 for (j, b) in plan.actions[..i].iter().enumerate() {
-                    if let Step::Move { from, .. } = &b.step {
-                        if from == to && b.agent != a.agent {
-                            assert!(s.actions[i].start() >= s.actions[j].end());
-                        }
+                    if let Step::Move { from, .. } = &b.step
+                        && from == to
+                        && b.agent != a.agent
+                    {
+                        assert!(s.actions[i].start() >= s.actions[j].end());
                     }
                 }
             }
