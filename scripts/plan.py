@@ -11,7 +11,7 @@ goes to stderr.  Shapes:
     {"status": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
      "plan_text": "...", "actions": [{"name": "move", "parameters": [...]}, ...],
      "seconds": 1.23}
-    {"status": "unsolvable", "engine": NAME, "planner_status": "...", "reason": "..."}
+    {"status": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_...", "reason": "..."}
     {"status": "error", "reason": "..."}
     {"status": "missing_dependency", "reason": "No module named ..."}
 """
@@ -89,6 +89,11 @@ def main():
     except ImportError as e:
         emit({"status": "missing_dependency", "reason": str(e)})
 
+    import shutil
+    if shutil.which("java") is None:
+        emit({"status": "missing_dependency",
+              "reason": "java not found (ENHSP needs Java 17+: apt-get install openjdk-17-jre-headless)"})
+
     engine = args.engine
     try:
         env = get_environment()
@@ -126,8 +131,10 @@ def main():
 
     log = _log_text(result)
     reason = status.name + (": " + log if log else "")
-    emit({"status": "unsolvable", "engine": engine, "planner_status": status.name,
-          "reason": reason, "seconds": seconds})
+    # Only a proof (or an exhausted search) is "unsolvable"; a crash or memory-out is an error.
+    unsolvable = status in (St.UNSOLVABLE_PROVEN, St.UNSOLVABLE_INCOMPLETELY)
+    emit({"status": "unsolvable" if unsolvable else "error", "engine": engine,
+          "planner_status": status.name, "reason": reason, "seconds": seconds})
 
 
 if __name__ == "__main__":

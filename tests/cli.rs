@@ -124,3 +124,17 @@ fn json_output_is_pareto_json() {
     // Progress goes to stderr, never stdout.
     assert!(stderr(&o).contains("[S2] solving with the planner"));
 }
+
+#[test]
+fn a_missing_java_exits_2_naming_the_package() {
+    // The venv's Python, but a PATH without java.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = orchestrate_env(
+        &["run", "--spec", spec("m2").to_str().unwrap(), "--out", out.to_str().unwrap()],
+        &[("PATH", "/nonexistent"), ("ORCHESTRATE_PYTHON", root().join(".venv/bin/python").to_str().unwrap())],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("openjdk-17-jre-headless"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
