@@ -97,14 +97,28 @@ fn end_to_end(dir: &Path, run: &Path) {
         pipeline::synthesize(run, &out, &config).unwrap();
         println!("| {label} | {:.3} |", s4_seconds(&out));
     }
-    let out = dir.join("run-native");
-    let start = Instant::now();
-    let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
-    pipeline::run(&root().join("specs/vineyard.json"), &out, &PlannerConfig::default(), &config).unwrap();
-    println!(
-        "| `run` end to end on the vineyard (ENHSP + NSGA-II, native) | {:.3} (whole run) |",
-        start.elapsed().as_secs_f64()
-    );
+    println!();
+    println!("| `run` end to end on specs/vineyard.json (S0-S4, ENHSP enhsp-opt) | whole run s | S2 s | S4 s |");
+    println!("|---|---:|---:|---:|");
+    for (checker, search) in [
+        (CheckerKind::Storm, SearchKind::Nsga2),
+        (CheckerKind::Native, SearchKind::Nsga2),
+        (CheckerKind::Storm, SearchKind::Exact),
+        (CheckerKind::Native, SearchKind::Exact),
+    ] {
+        let out = dir.join(format!("run-{checker:?}-{search:?}"));
+        let config = SearchConfig { checker, search, ..SearchConfig::default() };
+        let start = Instant::now();
+        pipeline::run(&root().join("specs/vineyard.json"), &out, &PlannerConfig::default(), &config).unwrap();
+        let whole = start.elapsed().as_secs_f64();
+        let run: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        println!(
+            "| {checker:?}, {search:?} | {whole:.3} | {:.3} | {:.3} |",
+            run["stages"]["S2"]["seconds"].as_f64().unwrap(),
+            s4_seconds(&out)
+        );
+    }
     println!();
 }
 
