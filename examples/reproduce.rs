@@ -286,7 +286,8 @@ fn rq3(quick: bool, out: &mut String) {
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
-    let results = root().join("results");
+    // The committed tables come from full runs; a quick run (CI) writes beside the build instead.
+    let results = if quick { root().join("target/reproduce-quick") } else { root().join("results") };
     std::fs::create_dir_all(&results).unwrap();
     let header = format!(
         "Produced by `scripts/reproduce.sh{}` on {} cores, {} ({}).\n\n",
