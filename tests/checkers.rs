@@ -69,6 +69,13 @@ fn shortest_path(mission: &Mission, from: &str, to: &str) -> Vec<(String, String
     steps
 }
 
+/// The retry model of a generated mission under a synthetic plan.
+fn generated_model(tasks: usize, agents: usize, seed: u64, rng: &mut ChaCha8Rng) -> RetryModel {
+    let g = Generation { tasks, agents, seed, width: 3, height: 3 };
+    let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
+    RetryModel::new(&mission, &synthetic_plan(&mission, rng)).unwrap()
+}
+
 fn random_attempts(model: &RetryModel, rng: &mut ChaCha8Rng) -> Vec<u32> {
     model.genes.iter().map(|g| rng.random_range(1..=g.max_attempts)).collect()
 }
@@ -105,9 +112,7 @@ fn native_equals_storm_on_100_generated_missions() {
     let mut storm = storm();
     let mut native = NativeChecker;
     for k in 0..100u64 {
-        let g = Generation { tasks: 10 + (k % 4) as usize, agents: 2 + (k % 5) as usize, seed: k, width: 3, height: 3 };
-        let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
-        let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
+        let model = generated_model(10 + (k % 4) as usize, 2 + (k % 5) as usize, k, &mut rng);
         let vectors = vec![random_attempts(&model, &mut rng)];
         let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&vectors).unwrap();
         let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&vectors).unwrap();
@@ -132,15 +137,7 @@ fn native_equals_storm_monolithic_up_to_a_million_states() {
     let mut k = 0u64;
     while checked < 12 {
         k += 1;
-        let g = Generation {
-            tasks: 3 + (k % 6) as usize,
-            agents: 2 + (k % 3) as usize,
-            seed: 100 + k,
-            width: 3,
-            height: 3,
-        };
-        let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
-        let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
+        let model = generated_model(3 + (k % 6) as usize, 2 + (k % 3) as usize, 100 + k, &mut rng);
         let attempts = random_attempts(&model, &mut rng);
         let sizes: Vec<_> = model.agents.iter().map(|a| agent_size(a, &attempts[a.genes.clone()])).collect();
         let (states, transitions) = product_size(&sizes);
@@ -180,15 +177,7 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
     let mut k = 0u64;
     while missions.len() < 22 {
         k += 1;
-        let g = Generation {
-            tasks: 2 + (k % 5) as usize,
-            agents: 1 + (k % 4) as usize,
-            seed: 500 + k,
-            width: 3,
-            height: 3,
-        };
-        let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
-        let model = RetryModel::new(&mission, &synthetic_plan(&mission, &mut rng)).unwrap();
+        let model = generated_model(2 + (k % 5) as usize, 1 + (k % 4) as usize, 500 + k, &mut rng);
         if model.space_size() <= 1_000_000 {
             missions.push((format!("generated {k}"), model));
         }
