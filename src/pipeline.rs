@@ -194,7 +194,7 @@ pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<O
     let plan = Plan::load(&run_dir.join("plan.json"))?;
     plan.replay(&mission)?;
     let dir = OutputDir::new(out)?;
-    for file in ["spec.json", "plan.json", "plan.txt", "domain.pddl", "problem.pddl", "adaptation.json"] {
+    for file in ["spec.json", "plan.json", "plan.txt", "domain.pddl", "problem.pddl"] {
         let from = run_dir.join(file);
         if from.exists() {
             std::fs::copy(&from, dir.path().join(file)).map_err(|e| Error::io(&from, e))?;

@@ -115,8 +115,8 @@ pub struct StormChecker {
     runtime: tokio::runtime::Runtime,
     workers: Vec<Option<Worker>>,
     timeout: Duration,
-    /// Rendered programs by scope, for the model they were rendered from.
-    programs: HashMap<Scope, (String, std::sync::Arc<String>)>,
+    /// Rendered programs by scope, with the part of the model they were rendered from.
+    programs: HashMap<Scope, Program>,
 }
 
 impl StormChecker {
@@ -140,17 +140,41 @@ impl StormChecker {
             Scope::Agent(i) => vec![i],
             Scope::Mission => crate::model::prism::all_agents(model),
         };
-        let program = render(model, &agents, Dialect::Prism, None)?;
-        // The key changes with the program text, so a changed model (adaptation) is loaded afresh.
-        let key = format!("{:?}-{:016x}", query.scope, fingerprint(&program));
-        let entry = self.programs.entry(query.scope).or_insert_with(|| (String::new(), Default::default()));
-        if entry.0 != key {
-            *entry = (key.clone(), std::sync::Arc::new(program));
-        }
         let genes: Vec<usize> = agents.iter().flat_map(|&i| model.agents[i].genes.clone()).collect();
+        // Render once per scope and model: comparing the scope's part of the model is far cheaper than
+        // rendering it, and a changed model (adaptation) gets a new program and key.
+        let part = ModelPart {
+            agents: agents.iter().map(|&i| model.agents[i].clone()).collect(),
+            genes: genes.iter().map(|&g| model.genes[g].clone()).collect(),
+        };
+        let cached = self.programs.get(&query.scope).filter(|p| p.part == part);
+        let program = match cached {
+            Some(p) => p.clone(),
+            None => {
+                let text = render(model, &agents, Dialect::Prism, None)?;
+                let key = format!("{:?}-{:016x}", query.scope, fingerprint(&text));
+                let p = Program { part, key, text: std::sync::Arc::new(text) };
+                self.programs.insert(query.scope, p.clone());
+                p
+            }
+        };
         let constants = genes.iter().zip(&query.attempts).map(|(&g, &n)| (model.genes[g].name(), json!(n))).collect();
-        Ok(Job { key, program: entry.1.clone(), constants })
+        Ok(Job { key: program.key, program: program.text, constants })
     }
+}
+
+/// The agents and genes a program was rendered from.
+#[derive(Clone, PartialEq)]
+struct ModelPart {
+    agents: Vec<crate::model::AgentModel>,
+    genes: Vec<crate::model::Gene>,
+}
+
+#[derive(Clone)]
+struct Program {
+    part: ModelPart,
+    key: String,
+    text: std::sync::Arc<String>,
 }
 
 fn fingerprint(text: &str) -> u64 {
