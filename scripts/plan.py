@@ -18,25 +18,15 @@ goes to stderr.  Shapes:
 
 import argparse
 import json
-import os
 import sys
 import time
 
 
-def _protect_stdout():
-    """Keep a private handle on the real stdout and point fd 1 at stderr.
-
-    Child processes (java) and native libraries writing to fd 1 then end up
-    on stderr, so the single JSON line is the only thing on stdout.
-    """
-    sys.stdout.flush()
-    real_fd = os.dup(1)
-    os.dup2(2, 1)
-    sys.stdout = sys.stderr
-    return os.fdopen(real_fd, "w", encoding="utf-8")
 
 
-_OUT = _protect_stdout()
+from driver_io import protect_stdout  # noqa: E402  (a file beside this one)
+
+_OUT = protect_stdout()
 
 
 def emit(obj):

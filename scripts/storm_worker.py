@@ -43,15 +43,11 @@ import tempfile
 import time
 
 
-def _protect_stdout():
-    sys.stdout.flush()
-    real_fd = os.dup(1)
-    os.dup2(2, 1)
-    sys.stdout = sys.stderr
-    return os.fdopen(real_fd, "w", encoding="utf-8")
 
 
-_OUT = _protect_stdout()
+from driver_io import protect_stdout  # noqa: E402  (a file beside this one)
+
+_OUT = protect_stdout()
 
 try:
     import stormpy

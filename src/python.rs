@@ -10,6 +10,7 @@ use std::sync::OnceLock;
 
 const PLAN_DRIVER: &str = include_str!("../scripts/plan.py");
 const STORM_WORKER: &str = include_str!("../scripts/storm_worker.py");
+const DRIVER_IO: &str = include_str!("../scripts/driver_io.py");
 
 /// The command a user runs to install what is missing.
 pub const SETUP_COMMAND: &str = "bash scripts/setup.sh";
@@ -40,7 +41,7 @@ pub fn driver(which: Driver) -> Result<PathBuf> {
     let dir = DIR
         .get_or_init(|| {
             let dir = tempfile::Builder::new().prefix("orchestrate-py").tempdir().map_err(|e| e.to_string())?;
-            for (name, text) in [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER)] {
+            for (name, text) in [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER), ("driver_io.py", DRIVER_IO)] {
                 std::fs::write(dir.path().join(name), text).map_err(|e| e.to_string())?;
             }
             Ok(dir)
