@@ -41,7 +41,9 @@ pub fn driver(which: Driver) -> Result<PathBuf> {
     let dir = DIR
         .get_or_init(|| {
             let dir = tempfile::Builder::new().prefix("orchestrate-py").tempdir().map_err(|e| e.to_string())?;
-            for (name, text) in [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER), ("driver_io.py", DRIVER_IO)] {
+            for (name, text) in
+                [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER), ("driver_io.py", DRIVER_IO)]
+            {
                 std::fs::write(dir.path().join(name), text).map_err(|e| e.to_string())?;
             }
             Ok(dir)

@@ -52,7 +52,7 @@ use crate::pipeline::{self, OutputDir, PlannerConfig, SearchConfig, Stages};
 use crate::plan::{Plan, Step};
 use crate::report::{ParetoReport, ReportedSolution, attempts_of};
 use crate::search::Solution;
-use crate::spec::{Mission, ProbabilityOverride};
+use crate::spec::{Mission, ProbabilityOverride, check_fraction};
 use progress::{Phase, Snapshot, unallocatable};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -372,15 +372,7 @@ impl Adaptation {
                 format!("{} is earlier than the previous event's time {last}", event.time),
             ));
         }
-        let fraction = |value: f64, zero_allowed: bool| {
-            let ok = value.is_finite() && value <= 1.0 && (value > 0.0 || (zero_allowed && value == 0.0));
-            let range = if zero_allowed { "[0, 1]" } else { "(0, 1]" };
-            if ok {
-                Ok(())
-            } else {
-                Err(Error::invalid(format!("{place}.value"), format!("{value} is not in {range}")))
-            }
-        };
+        let fraction = |value: f64, zero_allowed: bool| check_fraction(format!("{place}.value"), value, zero_allowed);
         match &event.change {
             Change::TaskFailure { agent, task } => {
                 self.check_names(place, agent, task)?;

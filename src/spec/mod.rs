@@ -335,7 +335,8 @@ fn is_identifier(id: &str) -> bool {
     chars.next().is_some_and(|c| c.is_ascii_alphabetic()) && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-fn check_fraction(place: String, value: f64, closed_at_zero: bool) -> Result<()> {
+/// A probability in [0, 1] (`closed_at_zero`) or a requirement in (0, 1], with the place named.
+pub(crate) fn check_fraction(place: String, value: f64, closed_at_zero: bool) -> Result<()> {
     let ok = value.is_finite() && value <= 1.0 && (value > 0.0 || (closed_at_zero && value == 0.0));
     if ok {
         Ok(())
