@@ -61,9 +61,12 @@ impl Error {
 
 pub type Result<T> = std::result::Result<T, Error>;
 
-/// Reads a file, naming it in the error.
+/// Reads an input file, naming it in the error; a missing one is the user's input error (exit 2).
 pub fn read_to_string(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| Error::io(path, e))
+    std::fs::read_to_string(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => Error::invalid(path.display().to_string(), "no such file"),
+        _ => Error::io(path, e),
+    })
 }
 
 /// Writes a file, naming it in the error.

@@ -31,6 +31,10 @@ fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary folder left behind");
 
+    let o = orchestrate(&["run", "--spec", dir.path().join("missing.json").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("missing.json: no such file"), "{}", stderr(&o));
+
     std::fs::write(dir.path().join("broken.json"), "{\n \"locations\": [\n").unwrap();
     let o = orchestrate(&["run", "--spec", dir.path().join("broken.json").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
