@@ -142,3 +142,52 @@ fn a_missing_java_exits_2_naming_the_package() {
     assert!(stderr(&o).contains("openjdk-17-jre-headless"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+#[test]
+fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
+    use std::io::{BufRead, BufReader, Write};
+    let dir = tempfile::tempdir().unwrap();
+    let input = run_folder(dir.path(), "vineyard", &example3());
+    let run = dir.path().join("run");
+    let o = orchestrate(&[
+        "synthesize",
+        "--run",
+        input.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
+        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    // The first decision comes back before the next event is sent.
+    writeln!(stdin, r#"{{"time": 1, "change": "task_failure", "agent": "worker2", "task": "t1l4"}}"#).unwrap();
+    let mut line = String::new();
+    stdout.read_line(&mut line).unwrap();
+    let first: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(first["time"], 1);
+    assert_eq!(first["change"], "task_failure");
+    // A bad event is refused and changes nothing; the next good one is answered.
+    writeln!(stdin, r#"{{"time": 3, "change": "mission_probability", "value": 1.7}}"#).unwrap();
+    writeln!(stdin, r#"{{"time": 4, "change": "mission_probability", "value": 0.8}}"#).unwrap();
+    drop(stdin);
+    line.clear();
+    stdout.read_line(&mut line).unwrap();
+    let second: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!((second["time"].as_u64(), second["decision"].as_str()), (Some(4), Some("none")));
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(stderr(&o).contains("events[1].value: 1.7 is not in (0, 1]"), "{}", stderr(&o));
+    let log: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("adaptation.json")).unwrap()).unwrap();
+    assert_eq!(log["decisions"].as_array().unwrap().len(), 2);
+    assert!(run.join("report.html").exists());
+}
