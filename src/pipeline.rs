@@ -268,8 +268,9 @@ fn finish(
         "quality": quality,
     });
     dir.write("run.json", to_json(&run)?)?;
-    dir.write("schedule.json", to_json(&Schedule::nominal(plan))?)?;
-    crate::report::html::write_report(dir.path())?;
+    let schedule = Schedule::nominal(plan);
+    dir.write("schedule.json", to_json(&schedule)?)?;
+    crate::report::html::write_report_of(dir.path(), &report, plan, &run, Some(schedule), None)?;
     let out = dir.commit()?;
     if report.deployed.is_none() {
         return Err(Error::NoFeasible(format!(

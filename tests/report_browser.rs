@@ -76,7 +76,7 @@ fn output_folder() -> tempfile::TempDir {
         "quality": {"hypervolume": 0.8125}
     });
     let adaptation = json!({"decisions": [{
-        "time": 3, "change": "t2 <failed> twice", "decision": "replan", "stages": ["S3", "S4"],
+        "time": 3, "change": "t2 <failed> twice", "decision": "A2", "stages": ["S3", "S4"],
         "probability_of_success": 0.93, "expected_cost": 13.25, "latency_ms": 41.5
     }]});
     let write = |name: &str, value: &Value| {

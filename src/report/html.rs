@@ -2,39 +2,18 @@
 //! the stage timings, the adaptation log). CSS and SVG are inline, so opening it fetches nothing.
 
 use super::{ParetoReport, ReportedSolution, svg};
+use crate::adapt::AdaptationLog;
 use crate::checker::{CheckerKind, Composition};
 use crate::error::{Error, Result};
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
 use crate::search::SearchKind;
+use serde::Serialize;
 use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::path::Path;
 
 const TEMPLATE: &str = include_str!("../../templates/report.html.j2");
-
-/// adaptation.json: the decisions taken as the mission changed during execution.
-#[derive(Deserialize)]
-struct Adaptation {
-    decisions: Vec<Decision>,
-}
-
-/// One decision; the descriptive fields are free-form JSON, shown as text.
-#[derive(Deserialize)]
-struct Decision {
-    #[serde(default)]
-    time: Value,
-    #[serde(default)]
-    change: Value,
-    #[serde(default)]
-    decision: Value,
-    #[serde(default)]
-    stages: Value,
-    probability_of_success: Option<f64>,
-    expected_cost: Option<f64>,
-    latency_ms: Option<f64>,
-}
 
 /// What the template lays out; every number is already text so the page shows what the files hold.
 #[derive(Serialize)]
@@ -80,17 +59,29 @@ struct Row {
 /// with schedule.json (else the nominal schedule) and adaptation.json where present.
 pub fn write_report(dir: &Path) -> Result<()> {
     let full = ParetoReport::load(&dir.join("pareto.json"))?;
-    let report = displayed(&full);
     let plan = Plan::load(&dir.join("plan.json"))?;
     let run: Value = load(&dir.join("run.json"))?;
     let schedule_path = dir.join("schedule.json");
-    let (schedule, schedule_source) = if schedule_path.exists() {
-        (load(&schedule_path)?, "schedule.json")
-    } else {
-        (Schedule::nominal(&plan), "the nominal schedule (every task succeeds at its first attempt)")
-    };
+    let schedule = if schedule_path.exists() { Some(load(&schedule_path)?) } else { None };
     let adaptation_path = dir.join("adaptation.json");
-    let adaptation: Option<Adaptation> = if adaptation_path.exists() { Some(load(&adaptation_path)?) } else { None };
+    let adaptation = if adaptation_path.exists() { Some(load(&adaptation_path)?) } else { None };
+    write_report_of(dir, &full, &plan, &run, schedule, adaptation.as_ref())
+}
+
+/// The same from data in memory (a run writes its report without reading back what it just wrote).
+pub fn write_report_of(
+    dir: &Path,
+    full: &ParetoReport,
+    plan: &Plan,
+    run: &Value,
+    schedule: Option<Schedule>,
+    adaptation: Option<&AdaptationLog>,
+) -> Result<()> {
+    let report = displayed(full);
+    let (schedule, schedule_source) = match schedule {
+        Some(s) => (s, "schedule.json"),
+        None => (Schedule::nominal(plan), "the nominal schedule (every task succeeds at its first attempt)"),
+    };
 
     let deployed = report
         .deployed
@@ -98,9 +89,9 @@ pub fn write_report(dir: &Path) -> Result<()> {
             report.solutions.get(d).ok_or_else(|| Error::invalid("pareto.json deployed", format!("no solution {d}")))
         })
         .transpose()?;
-    let bounds = deployed.map(|s| action_bounds(&plan, s)).transpose()?;
+    let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
     let pareto_svg = svg::pareto_svg(&report)?;
-    let timeline_svg = svg::gantt_svg(&plan, &schedule, bounds.as_deref())?;
+    let timeline_svg = svg::gantt_svg(plan, &schedule, bounds.as_deref())?;
     crate::error::write(&dir.join("pareto.svg"), &pareto_svg)?;
 
     let agents = bound_columns(&report);
@@ -121,9 +112,9 @@ pub fn write_report(dir: &Path) -> Result<()> {
         timeline_svg,
         bounds: bound_rows(&report, &agents),
         agents,
-        stages: stage_table(&run),
-        details: run_details(&run),
-        adaptation: adaptation.map(|a| adaptation_table(&a)),
+        stages: stage_table(run),
+        details: run_details(run),
+        adaptation: adaptation.map(adaptation_table),
     };
     let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
     crate::error::write(&dir.join("report.html"), html)
@@ -258,7 +249,7 @@ fn run_details(run: &Value) -> Vec<(String, Vec<(String, String)>)> {
     details
 }
 
-fn adaptation_table(adaptation: &Adaptation) -> Table {
+fn adaptation_table(adaptation: &AdaptationLog) -> Table {
     let columns = ["time", "change", "decision", "stages", "P[success]", "E[cost]", "latency (ms)"];
     let number = |x: Option<f64>, decimals: usize| x.map(|x| format!("{x:.decimals$}")).unwrap_or_default();
     let rows = adaptation
@@ -267,13 +258,13 @@ fn adaptation_table(adaptation: &Adaptation) -> Table {
         .map(|d| Row {
             class: "",
             cells: vec![
-                text(&d.time),
-                text(&d.change),
-                text(&d.decision),
-                text(&d.stages),
+                d.time.to_string(),
+                d.change.clone(),
+                text(&serde_json::to_value(d.decision).unwrap_or_default()),
+                d.stages.join(", "),
                 number(d.probability_of_success, 9),
                 number(d.expected_cost, 6),
-                number(d.latency_ms, 1),
+                number(Some(d.latency_ms), 1),
             ],
         })
         .collect();
