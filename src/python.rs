@@ -64,3 +64,13 @@ pub fn missing(what: impl std::fmt::Display) -> Error {
         fix: SETUP_COMMAND.to_string(),
     }
 }
+
+/// Runs one subprocess exchange to completion on a single-threaded runtime (the planner, one Storm
+/// request); the pooled Storm checker keeps its own multi-threaded runtime.
+pub fn block_on<T>(exchange: impl std::future::Future<Output = Result<T>>) -> Result<T> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?
+        .block_on(exchange)
+}

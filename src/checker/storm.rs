@@ -141,36 +141,37 @@ impl StormChecker {
             Scope::Mission => crate::model::prism::all_agents(model),
         };
         let genes: Vec<usize> = agents.iter().flat_map(|&i| model.agents[i].genes.clone()).collect();
-        // Render once per scope and model: comparing the scope's part of the model is far cheaper than
-        // rendering it, and a changed model (adaptation) gets a new program and key.
-        let part = ModelPart {
-            agents: agents.iter().map(|&i| model.agents[i].clone()).collect(),
-            genes: genes.iter().map(|&g| model.genes[g].clone()).collect(),
+        // Render once per scope and model: comparing the scope's part of the model (by reference, on
+        // this hot path) is far cheaper than rendering it, and a changed model (adaptation) gets a new
+        // program and key.
+        let same = |p: &Program| {
+            p.part.agents.iter().eq(agents.iter().map(|&i| &model.agents[i]))
+                && p.part.genes.iter().eq(genes.iter().map(|&g| &model.genes[g]))
         };
-        let cached = self.programs.get(&query.scope).filter(|p| p.part == part);
-        let program = match cached {
-            Some(p) => p.clone(),
+        let (key, text) = match self.programs.get(&query.scope).filter(|p| same(p)) {
+            Some(p) => (p.key.clone(), p.text.clone()),
             None => {
-                let text = render(model, &agents, Dialect::Prism, None)?;
+                let text = std::sync::Arc::new(render(model, &agents, Dialect::Prism, None)?);
                 let key = format!("{:?}-{:016x}", query.scope, fingerprint(&text));
-                let p = Program { part, key, text: std::sync::Arc::new(text) };
-                self.programs.insert(query.scope, p.clone());
-                p
+                let part = ModelPart {
+                    agents: agents.iter().map(|&i| model.agents[i].clone()).collect(),
+                    genes: genes.iter().map(|&g| model.genes[g].clone()).collect(),
+                };
+                self.programs.insert(query.scope, Program { part, key: key.clone(), text: text.clone() });
+                (key, text)
             }
         };
         let constants = genes.iter().zip(&query.attempts).map(|(&g, &n)| (model.genes[g].name(), json!(n))).collect();
-        Ok(Job { key: program.key, program: program.text, constants })
+        Ok(Job { key, program: text, constants })
     }
 }
 
 /// The agents and genes a program was rendered from.
-#[derive(Clone, PartialEq)]
 struct ModelPart {
     agents: Vec<crate::model::AgentModel>,
     genes: Vec<crate::model::Gene>,
 }
 
-#[derive(Clone)]
 struct Program {
     part: ModelPart,
     key: String,
@@ -269,11 +270,7 @@ impl Drop for StormChecker {
 /// Starts a fresh worker, sends it one request and returns the answer, then kills the worker: for
 /// one-off jobs (the full-MDP baseline) whose timeout, worker start included, must stop Storm itself.
 pub(crate) fn call_once(request: Value, timeout: Duration) -> Result<Value> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
-    runtime.block_on(async {
+    python::block_on(async {
         let mut worker = Worker::start().await?;
         let answer = worker.call(request, timeout).await;
         let _ = worker.child.kill().await;

@@ -47,11 +47,7 @@ pub fn solve(pddl: &Pddl, dir: &Path, engine: &str, timeout: Duration) -> Result
 fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) -> Result<String> {
     let python = python::interpreter();
     let script = python::driver(Driver::Plan)?;
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
-    runtime.block_on(async {
+    python::block_on(async {
         let child = tokio::process::Command::new(&python)
             .arg(&script)
             .arg("--domain")
