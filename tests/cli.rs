@@ -9,6 +9,13 @@ fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }
 
+/// `orchestrate run --spec SPEC --out OUT EXTRA...` with extra environment variables.
+fn run(spec: &str, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut args = vec!["run", "--spec", spec, "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    orchestrate_env(&args, env)
+}
+
 fn write_spec(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> String {
     let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m2")).unwrap()).unwrap();
     edit(&mut v);
@@ -22,7 +29,7 @@ fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write_spec(dir.path(), "bad", |v| v["agents"][1]["tasks"][0]["probability_of_success"] = 1.3.into());
     let out = dir.path().join("out");
-    let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap()]);
+    let o = run(&spec, &out, &[], &[]);
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(
         stderr(&o).lines().last().unwrap(),
@@ -53,7 +60,7 @@ fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
         v["agents"][1]["tasks"][1]["probability_of_success"] = 0.1.into();
     });
     let out = dir.path().join("out");
-    let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap(), "--checker", "native"]);
+    let o = run(&spec, &out, &["--checker", "native"], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("the planner found no plan: UNSOLVABLE"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -63,15 +70,7 @@ fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
 fn a_planner_timeout_exits_4() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = orchestrate(&[
-        "run",
-        "--spec",
-        spec("vineyard").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--planner-timeout",
-        "0.5",
-    ]);
+    let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner-timeout", "0.5"], &[]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     assert!(stderr(&o).contains("the planner enhsp-opt timed out after 0.5 s"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -81,10 +80,7 @@ fn a_planner_timeout_exits_4() {
 fn a_missing_python_exits_2_with_the_setup_command() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = orchestrate_env(
-        &["run", "--spec", spec("m2").to_str().unwrap(), "--out", out.to_str().unwrap()],
-        &[("ORCHESTRATE_PYTHON", "/nonexistent/python")],
-    );
+    let o = run(spec("m2").to_str().unwrap(), &out, &[], &[("ORCHESTRATE_PYTHON", "/nonexistent/python")]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("fix: bash scripts/setup.sh"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -95,7 +91,7 @@ fn no_feasible_solution_exits_5_and_keeps_the_files() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write_spec(dir.path(), "strict", |v| v["constraints"]["mission_probability_of_success"] = 1.0.into());
     let out = dir.path().join("out");
-    let o = orchestrate(&["run", "--spec", &spec, "--out", out.to_str().unwrap(), "--checker", "native", "--json"]);
+    let o = run(&spec, &out, &["--checker", "native", "--json"], &[]);
     assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(stderr(&o).contains("no solution reaches P >= 1"), "{}", stderr(&o));
     let report = orchestrate::report::ParetoReport::load(&out.join("pareto.json")).unwrap();
@@ -107,18 +103,7 @@ fn no_feasible_solution_exits_5_and_keeps_the_files() {
 fn json_output_is_pareto_json() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("m2");
-    let o = orchestrate(&[
-        "run",
-        "--spec",
-        spec("m2").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--checker",
-        "native",
-        "--search",
-        "exact",
-        "--json",
-    ]);
+    let o = run(spec("m2").to_str().unwrap(), &out, &["--checker", "native", "--search", "exact", "--json"], &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let file: serde_json::Value =
@@ -134,8 +119,10 @@ fn a_missing_java_exits_2_naming_the_package() {
     // The venv's Python, but a PATH without java.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = orchestrate_env(
-        &["run", "--spec", spec("m2").to_str().unwrap(), "--out", out.to_str().unwrap()],
+    let o = run(
+        spec("m2").to_str().unwrap(),
+        &out,
+        &[],
         &[("PATH", "/nonexistent"), ("ORCHESTRATE_PYTHON", root().join(".venv/bin/python").to_str().unwrap())],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
