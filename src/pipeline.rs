@@ -189,7 +189,7 @@ pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<O
     let mut stages = Stages::default();
     let spec_path = run_dir.join("spec.json");
     let spec_text = crate::error::read_to_string(&spec_path)?;
-    let name = previous_spec_name(run_dir).unwrap_or_else(|| "mission".into());
+    let name = previous_mission_name(run_dir);
     let mission = stages.time("S0", || Mission::parse(&name, &spec_text))?;
     let plan = Plan::load(&run_dir.join("plan.json"))?;
     plan.replay(&mission)?;
@@ -204,9 +204,17 @@ pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<O
     finish(&mission, &plan, dir, config, stages, run_config)
 }
 
-/// The mission name recorded in an earlier run's pareto.json.
-fn previous_spec_name(run_dir: &Path) -> Option<String> {
-    ParetoReport::load(&run_dir.join("pareto.json")).ok().map(|r| r.spec)
+/// The mission name an earlier run recorded in its (small) run.json, else the folder's name (a folder
+/// assembled by hand holds only spec.json and plan.json).
+fn previous_mission_name(run_dir: &Path) -> String {
+    let recorded = std::fs::read_to_string(run_dir.join("run.json"))
+        .ok()
+        .and_then(|text| serde_json::from_str::<Value>(&text).ok())
+        .and_then(|run| run["mission"].as_str().map(str::to_string));
+    recorded.unwrap_or_else(|| {
+        let folder = run_dir.canonicalize().unwrap_or_else(|_| run_dir.to_path_buf());
+        folder.file_name().and_then(|n| n.to_str()).unwrap_or("mission").to_string()
+    })
 }
 
 /// Pretty JSON with a final newline, as every output file is written.
@@ -254,6 +262,7 @@ fn finish(
     dir.write(&format!("{}_NSGAII_Front", mission.name), report::evochecker_front(&set))?;
     dir.write(&format!("{}_NSGAII_Set", mission.name), report::evochecker_set(&model, &set))?;
     let run = json!({
+        "mission": mission.name,
         "config": merge(run_config, json!({
             "checker": config.checker,
             "composition": config.composition,

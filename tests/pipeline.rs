@@ -98,6 +98,8 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
     pipeline::synthesize(&out, &again, &config).unwrap();
     let text = |d: &std::path::Path| std::fs::read_to_string(d.join("pareto.json")).unwrap();
     assert_eq!(text(&out), text(&again));
+    // The mission keeps its name across runs (run.json records it).
+    assert!(again.join("vineyard_NSGAII_Front").exists());
     for file in [
         "domain.pddl",
         "problem.pddl",
