@@ -161,7 +161,7 @@ impl StormChecker {
                 (key, text)
             }
         };
-        let constants = genes.iter().zip(&query.attempts).map(|(&g, &n)| (model.genes[g].name(), json!(n))).collect();
+        let constants = genes.iter().zip(&query.attempts).map(|(&g, &n)| (model.gene_name(g), json!(n))).collect();
         Ok(Job { key, program: text, constants })
     }
 }

@@ -15,6 +15,7 @@
 //! choice of the bound; stopped and failed agents share one state, as nothing tells them apart later.
 
 use crate::error::Result;
+use crate::spec::symbols::{Symbols, quoted};
 use crate::spec::{Mission, reachable_from};
 use crate::template::number;
 use serde::Serialize;
@@ -66,6 +67,7 @@ struct AgentView {
 
 /// Renders the full MDP of the mission.
 pub fn full_mdp(mission: &Mission) -> Result<String> {
+    let symbols = Symbols::new(mission);
     let location = |id: &str| mission.locations.iter().position(|l| l == id).expect("validated location");
     let tasks: Vec<TaskView> = mission
         .tasks
@@ -73,9 +75,9 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         .enumerate()
         .map(|(index, t)| TaskView {
             index,
-            id: t.id.clone(),
-            done: format!("{}_done", t.id),
-            location: t.location.clone(),
+            id: symbols.task(&t.id).to_string(),
+            done: format!("{}_done", symbols.task(&t.id)),
+            location: symbols.location(&t.location).to_string(),
         })
         .collect();
     // Only what an agent can reach gets commands, so that every command can fire.
@@ -96,7 +98,7 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         .enumerate()
         .map(|(i, a)| {
             let others: Vec<&str> =
-                mission.agents.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, b)| b.id.as_str()).collect();
+                mission.agents.iter().enumerate().filter(|&(j, _)| j != i).map(|(_, b)| symbols.agent(&b.id)).collect();
             let moves = mission
                 .paths
                 .iter()
@@ -107,8 +109,8 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
                     MoveView {
                         from: location(from),
                         to: to_index,
-                        from_name: from.clone(),
-                        to_name: to.clone(),
+                        from_name: symbols.location(from).to_string(),
+                        to_name: symbols.location(to).to_string(),
                         distance: number(distance),
                         free: others.iter().map(|b| format!(" & {b}_loc!={to_index}")).collect(),
                     }
@@ -125,7 +127,7 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
                     let rivals = mission.agents.iter().enumerate().filter(|&(j, _)| j != i && may[j][k]);
                     AttemptView {
                         index: k,
-                        id: t.id.clone(),
+                        id: tasks[k].id.clone(),
                         done: tasks[k].done.clone(),
                         location: location(&t.location),
                         probability: number(c.probability_of_success),
@@ -133,20 +135,23 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
                         cost: number(c.cost),
                         // A certain task never needs a second attempt, so larger bounds would be copies.
                         bounds: if certain { vec![1] } else { (1..=c.max_attempts).collect() },
-                        unclaimed: rivals.map(|(_, b)| format!(" & {}_task!={}", b.id, k + 1)).collect(),
+                        unclaimed: rivals
+                            .map(|(_, b)| format!(" & {}_task!={}", symbols.agent(&b.id), k + 1))
+                            .collect(),
                     }
                 })
                 .collect();
             let left_max = tasks.iter().flat_map(|t| t.bounds.iter().map(|n| n - 1)).max().unwrap_or(0);
-            AgentView { id: a.id.clone(), start: location(&a.location), left_max, moves, tasks }
+            AgentView { id: symbols.agent(&a.id).to_string(), start: location(&a.location), left_max, moves, tasks }
         })
         .collect::<Vec<_>>();
 
     let complete = tasks.iter().map(|t| t.done.as_str()).collect::<Vec<_>>().join(" & ");
     let halted = agents.iter().map(|a| format!("{}_halted", a.id)).collect::<Vec<_>>().join(" & ");
     let context = minijinja::context! {
-        mission => mission.name.clone(),
-        locations => mission.locations.clone(),
+        mission => quoted(&mission.name),
+        renamed => symbols.renamed().iter().map(|(s, id)| format!("{s} = {}", quoted(id))).collect::<Vec<_>>(),
+        locations => mission.locations.iter().map(|l| symbols.location(l).to_string()).collect::<Vec<_>>(),
         location_max => mission.locations.len() - 1,
         task_max => mission.tasks.len(),
         tasks => crate::template::value(&tasks),

@@ -12,6 +12,7 @@ pub mod prism;
 use crate::error::{Error, Result};
 use crate::plan::{Plan, Step};
 use crate::spec::Mission;
+use crate::spec::symbols::Symbols;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
@@ -20,6 +21,9 @@ pub struct RetryModel {
     pub mission: String,
     pub agents: Vec<AgentModel>,
     pub genes: Vec<Gene>,
+    /// The names of the mission's ids in the rendered model.
+    #[serde(default)]
+    pub symbols: Symbols,
 }
 
 /// One agent's chain: its plan actions in order, and the slice of the genes that bound its tasks.
@@ -53,24 +57,19 @@ pub struct Gene {
     pub max_attempts: u32,
 }
 
-impl Gene {
-    /// The EvoChecker name of the bound, as in the authors' published Set files.
-    pub fn name(&self) -> String {
-        format!("{}_maxRetry_{}", self.agent, self.task)
-    }
-}
-
 /// Attempt bounds, one per gene, in the model's gene order.
 pub type Attempts = Vec<u32>;
 
 impl RetryModel {
     /// Builds the retry model of a plan. The plan must already replay against the mission.
     pub fn new(mission: &Mission, plan: &Plan) -> Result<RetryModel> {
+        let symbols = Symbols::new(mission);
         let mut agents = Vec::new();
         let mut genes = Vec::new();
         for agent in plan.agents() {
             let first_gene = genes.len();
             let mut steps = Vec::new();
+            let a = symbols.agent(agent);
             for action in plan.sequence(agent) {
                 let i = steps.len();
                 let (label, kind) = match &action.step {
@@ -82,7 +81,7 @@ impl RetryModel {
                             )
                         })?;
                         (
-                            format!("{agent}_{i}_move_{from}_{to}"),
+                            format!("{a}_{i}_move_{}_{}", symbols.location(from), symbols.location(to)),
                             StepKind::Move { from: from.clone(), to: to.clone(), distance },
                         )
                     }
@@ -95,7 +94,7 @@ impl RetryModel {
                         })?;
                         genes.push(Gene { agent: agent.to_string(), task: task.clone(), max_attempts: c.max_attempts });
                         (
-                            format!("{agent}_{i}_do_{task}"),
+                            format!("{a}_{i}_do_{}", symbols.task(task)),
                             StepKind::Task {
                                 task: task.clone(),
                                 probability: c.probability_of_success,
@@ -109,7 +108,14 @@ impl RetryModel {
             }
             agents.push(AgentModel { agent: agent.to_string(), steps, genes: first_gene..genes.len() });
         }
-        Ok(RetryModel { mission: mission.name.clone(), agents, genes })
+        Ok(RetryModel { mission: mission.name.clone(), agents, genes, symbols })
+    }
+
+    /// The EvoChecker name of a gene's bound, `<agent>_maxRetry_<task>` as in the authors' published
+    /// Set files, in the model's symbols.
+    pub fn gene_name(&self, gene: usize) -> String {
+        let g = &self.genes[gene];
+        format!("{}_maxRetry_{}", self.symbols.agent(&g.agent), self.symbols.task(&g.task))
     }
 
     /// Every bound at its largest value (the paper sizes its models this way).

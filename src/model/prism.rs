@@ -6,6 +6,7 @@
 
 use super::{AgentModel, RetryModel, StepKind};
 use crate::error::Result;
+use crate::spec::symbols::quoted;
 use crate::template::number;
 use serde::Serialize;
 
@@ -56,7 +57,9 @@ struct AgentView {
 }
 
 fn agent_view(model: &RetryModel, a: &AgentModel) -> AgentView {
-    let c = format!("{}_c", a.agent);
+    let symbols = &model.symbols;
+    let agent = symbols.agent(&a.agent);
+    let c = format!("{agent}_c");
     let steps = a
         .steps
         .iter()
@@ -78,26 +81,26 @@ fn agent_view(model: &RetryModel, a: &AgentModel) -> AgentView {
             };
             match &s.kind {
                 StepKind::Move { from, to, distance } => {
-                    view.action = format!("move({}, {from}, {to})", a.agent);
+                    view.action = format!("move({agent}, {}, {})", symbols.location(from), symbols.location(to));
                     view.cost = number(*distance);
                 }
                 StepKind::Task { task, probability, cost, gene } => {
-                    view.action =
-                        format!("do_task({}, {task}), at most {} attempts", a.agent, model.genes[*gene].name());
+                    let task = symbols.task(task);
+                    view.bound = model.gene_name(*gene);
+                    view.action = format!("do_task({agent}, {task}), at most {} attempts", view.bound);
                     view.kind = "task";
                     view.cost = number(*cost);
-                    view.task = task.clone();
-                    view.p_name = format!("{}_p_{task}", a.agent);
+                    view.task = task.to_string();
+                    view.p_name = format!("{agent}_p_{task}");
                     view.probability = number(*probability);
                     view.certain = *probability >= 1.0;
-                    view.x = format!("{}_x_{task}", a.agent);
-                    view.bound = model.genes[*gene].name();
+                    view.x = format!("{agent}_x_{task}");
                 }
             }
             view
         })
         .collect();
-    AgentView { id: a.agent.clone(), c, r#final: a.final_state(), fail: a.final_state() + 1, steps }
+    AgentView { id: agent.to_string(), c, r#final: a.final_state(), fail: a.final_state() + 1, steps }
 }
 
 /// Renders the model for the given agents (indices into `model.agents`). `values`, when given, holds
@@ -107,11 +110,7 @@ pub fn render(model: &RetryModel, agents: &[usize], dialect: Dialect, values: Op
     let genes: Vec<GeneView> = agents
         .iter()
         .flat_map(|&i| model.agents[i].genes.clone())
-        .map(|g| GeneView {
-            name: model.genes[g].name(),
-            max: model.genes[g].max_attempts,
-            value: values.map(|v| v[g]),
-        })
+        .map(|g| GeneView { name: model.gene_name(g), max: model.genes[g].max_attempts, value: values.map(|v| v[g]) })
         .collect();
     let success: Vec<String> = views.iter().map(|a| format!("{}={}_Final", a.c, a.id)).collect();
     let done: Vec<String> = views.iter().map(|a| format!("{}>={}_Final", a.c, a.id)).collect();
@@ -123,8 +122,10 @@ pub fn render(model: &RetryModel, agents: &[usize], dialect: Dialect, values: Op
             "PRISM/Storm instantiation: each `const int` bounds the attempts of one task (1..number_of_retries)."
         }
     };
+    let renamed: Vec<String> = model.symbols.renamed().iter().map(|(s, id)| format!("{s} = {}", quoted(id))).collect();
     let context = minijinja::context! {
-        mission => model.mission.clone(),
+        mission => quoted(&model.mission),
+        renamed => renamed,
         bound_note => bound_note,
         dialect => match dialect { Dialect::EvoChecker => "evochecker", Dialect::Prism => "prism" },
         genes => crate::template::value(&genes),

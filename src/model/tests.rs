@@ -23,7 +23,7 @@ fn evaluate(model: &RetryModel, attempts: &[u32]) -> (f64, f64) {
 #[test]
 fn genes_follow_the_published_set_order() {
     let model = RetryModel::new(&vineyard(), &example3()).unwrap();
-    let names: Vec<String> = model.genes.iter().map(|g| g.name()).collect();
+    let names: Vec<String> = (0..model.genes.len()).map(|g| model.gene_name(g)).collect();
     assert_eq!(
         names.join(" "),
         "worker2_maxRetry_t1l4 worker2_maxRetry_t3l4 worker2_maxRetry_t1l7 worker2_maxRetry_t3l7 worker2_maxRetry_t3l9 \

@@ -2,16 +2,19 @@
 
 use crate::error::Result;
 use crate::spec::Mission;
+use crate::spec::symbols::{Symbols, quoted};
 use crate::template::{number, render};
 use serde::Serialize;
 
 const DOMAIN_TEMPLATE: &str = include_str!("../../templates/domain.pddl.j2");
 const PROBLEM_TEMPLATE: &str = include_str!("../../templates/problem.pddl.j2");
 
+/// The rendered domain and problem, with the symbols their objects stand for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Pddl {
     pub domain: String,
     pub problem: String,
+    pub symbols: Symbols,
 }
 
 #[derive(Serialize)]
@@ -34,55 +37,97 @@ struct PathView<'a> {
     distance: String,
 }
 
+#[derive(Serialize)]
+struct TaskView<'a> {
+    id: &'a str,
+    location: &'a str,
+}
+
+#[derive(Serialize)]
+struct AgentView<'a> {
+    id: &'a str,
+    location: &'a str,
+}
+
+const DOMAIN_NAME: &str = "hybrid_mission";
+
 /// Renders domain.pddl and problem.pddl. Gamma (C4) is part of the domain's do_task precondition.
+/// Objects are named by their [`Symbols`]; the problem's header lists the ids renamed.
 pub fn render_pddl(mission: &Mission) -> Result<Pddl> {
-    let domain_name = "hybrid_mission";
+    let symbols = Symbols::new(mission);
     let domain = render(
         "domain.pddl.j2",
         DOMAIN_TEMPLATE,
         minijinja::context! {
-            mission => mission.name.clone(),
-            domain => domain_name,
+            mission => quoted(&mission.name),
+            domain => DOMAIN_NAME,
             gamma => number(mission.requirements.min_assignment_probability),
         },
     )?;
+    let problem = render_problem(mission, &symbols)?;
+    Ok(Pddl { domain, problem, symbols })
+}
+
+fn render_problem(mission: &Mission, symbols: &Symbols) -> Result<String> {
     let occupancy: Vec<Occupancy> = mission
         .locations
         .iter()
-        .map(|l| Occupancy { id: l, count: mission.agents.iter().filter(|a| &a.location == l).count() })
+        .map(|l| Occupancy {
+            id: symbols.location(l),
+            count: mission.agents.iter().filter(|a| &a.location == l).count(),
+        })
         .collect();
     let p_success: Vec<PSuccess> = mission
         .agents
         .iter()
         .flat_map(|a| {
             mission.tasks.iter().map(move |t| PSuccess {
-                agent: &a.id,
-                task: &t.id,
+                agent: symbols.agent(&a.id),
+                task: symbols.task(&t.id),
                 value: number(mission.capability(&a.id, &t.id).map_or(0.0, |c| c.probability_of_success)),
             })
         })
         .collect();
-    let paths: Vec<PathView> =
-        mission.paths.iter().map(|p| PathView { from: &p.from, to: &p.to, distance: number(p.distance) }).collect();
-    let problem = render(
+    let paths: Vec<PathView> = mission
+        .paths
+        .iter()
+        .map(|p| PathView {
+            from: symbols.location(&p.from),
+            to: symbols.location(&p.to),
+            distance: number(p.distance),
+        })
+        .collect();
+    let tasks: Vec<TaskView> = mission
+        .tasks
+        .iter()
+        .map(|t| TaskView { id: symbols.task(&t.id), location: symbols.location(&t.location) })
+        .collect();
+    let agents: Vec<AgentView> = mission
+        .agents
+        .iter()
+        .map(|a| AgentView { id: symbols.agent(&a.id), location: symbols.location(&a.location) })
+        .collect();
+    let locations: Vec<&str> = mission.locations.iter().map(|l| symbols.location(l)).collect();
+    let renamed: Vec<String> = symbols.renamed().iter().map(|(s, id)| format!("{s} = {}", quoted(id))).collect();
+    render(
         "problem.pddl.j2",
         PROBLEM_TEMPLATE,
         minijinja::context! {
-            mission => mission.name.clone(),
-            domain => domain_name,
+            mission => quoted(&mission.name),
+            domain => DOMAIN_NAME,
             problem => format!("{}_problem", sanitize(&mission.name)),
-            locations => crate::template::value(&mission.locations),
-            tasks => crate::template::value(&mission.tasks),
-            agents => crate::template::value(&mission.agents),
+            renamed => renamed,
+            locations => crate::template::value(&locations),
+            tasks => crate::template::value(&tasks),
+            agents => crate::template::value(&agents),
             paths => crate::template::value(&paths),
             occupancy => crate::template::value(&occupancy),
             p_success => crate::template::value(&p_success),
         },
-    )?;
-    Ok(Pddl { domain, problem })
+    )
 }
 
-/// A PDDL name from a file stem ("m1", "vineyard-rq2" -> "vineyard_rq2").
+/// A PDDL name from a mission name ("m1", "vineyard-rq2" -> "vineyard_rq2").
 fn sanitize(name: &str) -> String {
     let s: String = name.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect();
     if s.starts_with(|c: char| c.is_ascii_alphabetic()) { s } else { format!("m_{s}") }

@@ -4,6 +4,7 @@ use crate::error::{Error, Result};
 use crate::pddl::Pddl;
 use crate::plan::{Action, Plan, Step};
 use crate::python::{self, Driver};
+use crate::spec::symbols::{Kind, Symbols};
 use serde::Deserialize;
 use std::path::Path;
 use std::time::Duration;
@@ -41,7 +42,7 @@ pub fn solve(pddl: &Pddl, dir: &Path, engine: &str, timeout: Duration) -> Result
     crate::error::write(&domain, &pddl.domain)?;
     crate::error::write(&problem, &pddl.problem)?;
     let output = run_driver(&domain, &problem, engine, timeout)?;
-    parse_answer(&output, engine)
+    parse_answer(&output, engine, &pddl.symbols)
 }
 
 fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) -> Result<String> {
@@ -75,9 +76,9 @@ fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) ->
     })
 }
 
-/// Turns the driver's JSON into a Plan; an unsolvable problem, a missing package or a driver error
-/// each become their own error.
-pub fn parse_answer(stdout: &str, engine: &str) -> Result<Plan> {
+/// Turns the driver's JSON into a Plan of the mission's ids (the planner speaks in `symbols`); an
+/// unsolvable problem, a missing package or a driver error each become their own error.
+pub fn parse_answer(stdout: &str, engine: &str, symbols: &Symbols) -> Result<Plan> {
     let answer: DriverAnswer = serde_json::from_str(stdout.trim())
         .map_err(|e| Error::Planner(format!("unreadable driver output ({e}): {}", stdout.trim())))?;
     match answer.status.as_str() {
@@ -86,21 +87,26 @@ pub fn parse_answer(stdout: &str, engine: &str) -> Result<Plan> {
         "missing_dependency" => return Err(python::missing(answer.reason)),
         _ => return Err(Error::Planner(answer.reason)),
     }
-    let actions =
-        answer.actions.iter().enumerate().map(|(index, a)| parse_action(index, a)).collect::<Result<Vec<_>>>()?;
+    let actions = answer
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(index, a)| parse_action(index, a, symbols))
+        .collect::<Result<Vec<_>>>()?;
     let planner = if answer.engine.is_empty() { engine.to_string() } else { answer.engine };
     Ok(Plan { planner, actions })
 }
 
-fn parse_action(index: usize, a: &DriverAction) -> Result<Action> {
+fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Action> {
     let p = &a.parameters;
     let bad = || Error::Planner(format!("unexpected action {}({})", a.name, p.join(", ")));
+    let id = |kind: Kind, i: usize| symbols.id(kind, &p[i]).map(str::to_string).ok_or_else(bad);
     let step = match (a.name.to_ascii_lowercase().as_str(), p.len()) {
-        ("move" | "move_from_shared", 3) => Step::Move { from: p[1].clone(), to: p[2].clone() },
-        ("do_task", 3) => Step::Do { task: p[1].clone(), location: p[2].clone() },
+        ("move" | "move_from_shared", 3) => Step::Move { from: id(Kind::Location, 1)?, to: id(Kind::Location, 2)? },
+        ("do_task", 3) => Step::Do { task: id(Kind::Task, 1)?, location: id(Kind::Location, 2)? },
         _ => return Err(bad()),
     };
-    Ok(Action { index, agent: p[0].clone(), step })
+    Ok(Action { index, agent: id(Kind::Agent, 0)?, step })
 }
 
 #[cfg(test)]

@@ -144,7 +144,7 @@ pub fn evochecker_front(set: &ParetoSet) -> String {
 
 /// The EvoChecker Set file: the gene names, a blank line, then row i holds the bounds of front row i.
 pub fn evochecker_set(model: &RetryModel, set: &ParetoSet) -> String {
-    let names: Vec<String> = model.genes.iter().map(|g| g.name()).collect();
+    let names: Vec<String> = (0..model.genes.len()).map(|g| model.gene_name(g)).collect();
     let mut out = format!("{}\n\n", names.join(" "));
     for s in &set.solutions {
         for n in &s.attempts {

@@ -41,7 +41,7 @@ fn model(agents: &[Vec<S>]) -> RetryModel {
             .collect();
         models.push(AgentModel { agent, steps, genes: first..genes.len() });
     }
-    RetryModel { mission: "test".into(), agents: models, genes }
+    RetryModel { mission: "test".into(), agents: models, genes, symbols: Default::default() }
 }
 
 /// Four agents: moves between tasks, certain and unlikely tasks, equal tasks, and a task-free agent.

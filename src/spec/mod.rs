@@ -8,6 +8,9 @@ use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::path::Path as FsPath;
+use symbols::quoted;
+
+pub mod symbols;
 
 /// The JSON document as written by a user (after trimming ids). Unknown keys are ignored.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -149,9 +152,7 @@ pub struct Requirements {
 impl Mission {
     /// Reads and validates a spec file; the mission is named after the file stem.
     pub fn load(path: &FsPath) -> Result<Mission> {
-        let text = crate::error::read_to_string(path)?;
-        let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("mission").to_string();
-        Mission::parse(&name, &text)
+        Mission::parse(&mission_name(path), &read_spec(path)?)
     }
 
     pub fn parse(name: &str, text: &str) -> Result<Mission> {
@@ -258,26 +259,68 @@ impl Mission {
     }
 }
 
+/// The largest spec file read (a mission of a million tasks is far smaller).
+pub const SPEC_SIZE_LIMIT: u64 = 64 << 20;
+
+/// The text of a spec file.
+pub fn read_spec(path: &FsPath) -> Result<String> {
+    crate::error::read_text(path, SPEC_SIZE_LIMIT)
+}
+
+/// A mission is named after its spec file's stem, as the paper's are.
+pub fn mission_name(path: &FsPath) -> String {
+    path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "mission".to_string())
+}
+
+/// The places of the spec that hold records; serde would also read a record from an array of its
+/// fields in order, which no user means.
+fn check_records(value: &serde_json::Value) -> Result<()> {
+    use serde_json::Value;
+    fn record(place: &str, v: &Value) -> Result<()> {
+        match v {
+            Value::Object(_) => Ok(()),
+            Value::Array(_) => Err(Error::invalid(place, "expected an object, found an array")),
+            _ => Ok(()), // serde names other wrong types itself
+        }
+    }
+    fn each(v: &Value, key: &str, place: &str, inner: &dyn Fn(&str, &Value) -> Result<()>) -> Result<()> {
+        if let Some(Value::Array(items)) = v.get(key) {
+            for (i, item) in items.iter().enumerate() {
+                let here = format!("{place}{key}[{i}]");
+                record(&here, item)?;
+                inner(&here, item)?;
+            }
+        }
+        Ok(())
+    }
+    let none = |_: &str, _: &Value| Ok(());
+    record("spec", value)?;
+    if let Some(c) = value.get("constraints") {
+        record("constraints", c)?;
+    }
+    each(value, "locations", "", &|place, l| match l.get("coordinates") {
+        Some(c) => record(&format!("{place}.coordinates"), c),
+        None => Ok(()),
+    })?;
+    each(value, "paths", "", &none)?;
+    each(value, "tasks", "", &|place, t| each(t, "instances", &format!("{place}."), &none))?;
+    each(value, "agents", "", &|place, a| each(a, "tasks", &format!("{place}."), &none))
+}
+
 impl Spec {
     /// Parses the JSON text; a syntax error names its line and column, a type error its path.
     pub fn parse(text: &str) -> Result<Spec> {
-        let mut de = serde_json::Deserializer::from_str(text);
-        let mut spec: Spec = serde_path_to_error::deserialize(&mut de).map_err(|e| {
-            let inner = e.inner();
-            if inner.is_syntax() || inner.is_eof() {
-                Error::invalid(
-                    format!("line {} column {}", inner.line(), inner.column()),
-                    format!("malformed JSON: {inner}"),
-                )
-            } else {
-                let place = e.path().to_string();
-                let place = if place == "." { "spec".to_string() } else { place };
-                Error::invalid(place, strip_position(&inner.to_string()))
-            }
-        })?;
-        de.end().map_err(|e| {
+        let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!("line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
         })?;
+        check_records(&value)?;
+        // The syntax is known to be sound here: what is left are wrong types and missing fields.
+        let mut spec: Spec =
+            serde_path_to_error::deserialize(&mut serde_json::Deserializer::from_str(text)).map_err(|e| {
+                let place = e.path().to_string();
+                let place = if place == "." { "spec".to_string() } else { place };
+                Error::invalid(place, strip_position(&e.inner().to_string()))
+            })?;
         spec.trim_ids();
         Ok(spec)
     }
@@ -312,27 +355,33 @@ fn strip_position(message: &str) -> String {
     }
 }
 
-/// Checks that ids are unique, returning the place of the first repeat.
+/// Checks that ids are unique and representable, returning the place of the first offender. Any text
+/// is an id (the models use their own [`symbols`]) but an empty one, or one with a control character,
+/// which no output could show as it is.
 fn check_unique<'a>(ids: impl Iterator<Item = (String, &'a str)>) -> Result<()> {
     let mut seen = HashMap::new();
     for (place, id) in ids {
-        if !is_identifier(id) {
-            return Err(Error::invalid(
-                place,
-                format!("\"{id}\" is not an identifier (a letter, then letters, digits or _)"),
-            ));
+        check_text(&place, id)?;
+        if id.is_empty() {
+            return Err(Error::invalid(place, "the id is empty"));
         }
         if let Some(first) = seen.insert(id, place.clone()) {
-            return Err(Error::invalid(place, format!("duplicate id \"{id}\" (first at {first})")));
+            return Err(Error::invalid(place, format!("duplicate id {} (first at {first})", quoted(id))));
         }
     }
     Ok(())
 }
 
-/// Ids become PDDL and PRISM names, so they must be identifiers in both languages.
-fn is_identifier(id: &str) -> bool {
-    let mut chars = id.chars();
-    chars.next().is_some_and(|c| c.is_ascii_alphabetic()) && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+/// Refuses text with a control character (a newline would end a line of a model, a comment or a
+/// message), naming it escaped.
+pub(crate) fn check_text(place: &str, text: &str) -> Result<()> {
+    match text.chars().find(|c| c.is_control()) {
+        Some(c) => Err(Error::invalid(
+            place,
+            format!("{} holds the control character {c:?}, which no output could show as it is", quoted(text)),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// A probability in [0, 1] (`closed_at_zero`) or a requirement in (0, 1], with the place named.
@@ -365,10 +414,14 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
 
     let locations: BTreeSet<&str> = spec.locations.iter().map(|l| l.id.as_str()).collect();
     let known_location = |place: String, id: &str| -> Result<()> {
-        if locations.contains(id) { Ok(()) } else { Err(Error::invalid(place, format!("unknown location \"{id}\""))) }
+        if locations.contains(id) {
+            Ok(())
+        } else {
+            Err(Error::invalid(place, format!("unknown location {}", quoted(id))))
+        }
     };
 
-    let mut paths = Vec::new();
+    let (mut paths, mut path_places) = (Vec::new(), Vec::new());
     for (i, p) in spec.paths.iter().enumerate() {
         known_location(format!("paths[{i}].start_location"), &p.start_location)?;
         known_location(format!("paths[{i}].end_location"), &p.end_location)?;
@@ -376,7 +429,32 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         if p.start_location == p.end_location {
             return Err(Error::invalid(format!("paths[{i}]"), "a path must join two different locations"));
         }
-        paths.push(Path { from: p.start_location.clone(), to: p.end_location.clone(), distance: p.distance });
+        // Paths are bidirectional: a second one between the same two locations is a copy (dropped) or
+        // a contradiction (refused), never a choice left to the planner.
+        let same = |q: &Path| {
+            (q.from == p.start_location && q.to == p.end_location)
+                || (q.from == p.end_location && q.to == p.start_location)
+        };
+        match paths.iter().position(same) {
+            Some(k) if paths[k].distance == p.distance => {}
+            Some(k) => {
+                return Err(Error::invalid(
+                    format!("paths[{i}]"),
+                    format!(
+                        "a second path between {} and {} with distance {} (paths[{}] has distance {}); keep one",
+                        quoted(&p.start_location),
+                        quoted(&p.end_location),
+                        p.distance,
+                        path_places[k],
+                        paths[k].distance
+                    ),
+                ));
+            }
+            None => {
+                paths.push(Path { from: p.start_location.clone(), to: p.end_location.clone(), distance: p.distance });
+                path_places.push(i);
+            }
+        }
     }
 
     let mut tasks = Vec::new();
@@ -412,7 +490,10 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         for (j, c) in a.tasks.iter().enumerate() {
             let place = format!("agents[{i}].tasks[{j}]");
             if !task_types.contains(c.task_type.as_str()) {
-                return Err(Error::invalid(format!("{place}.type"), format!("\"{}\" names no task type", c.task_type)));
+                return Err(Error::invalid(
+                    format!("{place}.type"),
+                    format!("{} names no task type", quoted(&c.task_type)),
+                ));
             }
             check_fraction(format!("{place}.probability_of_success"), c.probability_of_success, true)?;
             check_non_negative(format!("{place}.cost"), c.cost)?;
@@ -450,7 +531,51 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         overrides: Vec::new(),
     };
     check_allocatable(spec, &mission)?;
+    check_cost_scale(spec)?;
     Ok(mission)
+}
+
+/// The largest expected cost any plan could have must stay far inside double precision, or sums of
+/// costs turn to infinity in the checkers. Bounded by every capability used on every instance of its
+/// type at most attempts plus the give-up step, and every path walked by every agent once per location.
+fn check_cost_scale(spec: &Spec) -> Result<()> {
+    const LIMIT: f64 = 1e300;
+    let instances =
+        |task_type: &str| spec.tasks.iter().filter(|t| t.id == task_type).map(|t| t.instances.len()).sum::<usize>();
+    let walks = (spec.agents.len() * spec.locations.len().max(1)) as f64;
+    let terms = spec
+        .agents
+        .iter()
+        .enumerate()
+        .flat_map(|(i, a)| {
+            a.tasks.iter().enumerate().map(move |(j, c)| {
+                let n = (f64::from(c.number_of_retries) + 1.0) * instances(&c.task_type) as f64;
+                (format!("agents[{i}].tasks[{j}].cost"), c.cost, c.cost * n)
+            })
+        })
+        .chain(
+            spec.paths
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (format!("paths[{i}].distance"), p.distance, p.distance * walks)),
+        );
+    let (mut total, mut largest) = (0.0, None::<(String, f64, f64)>);
+    for (place, value, term) in terms {
+        total += term;
+        if largest.as_ref().is_none_or(|l| term > l.2) {
+            largest = Some((place, value, term));
+        }
+    }
+    match largest {
+        Some((place, value, _)) if !(total <= LIMIT) => Err(Error::invalid(
+            place,
+            format!(
+                "{value} is too large: the mission's costs could add up to {total:e}, beyond {LIMIT:e} where \
+                 sums of expected costs lose every digit or overflow double precision"
+            ),
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// Every task instance needs an agent with PSuccess >= gamma that can reach its location.
@@ -465,17 +590,21 @@ fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
             if capable.is_empty() {
                 return Err(Error::invalid(
                     place,
-                    format!("no agent can do \"{}\" (type {}) with probability_of_success >= {gamma}", x.id, t.id),
+                    format!(
+                        "no agent can do {} (type {}) with probability_of_success >= {gamma}",
+                        quoted(&x.id),
+                        quoted(&t.id)
+                    ),
                 ));
             }
             if !capable.iter().any(|a| reachable[a.id.as_str()].contains(&x.location)) {
-                let names: Vec<&str> = capable.iter().map(|a| a.id.as_str()).collect();
+                let names: Vec<String> = capable.iter().map(|a| quoted(&a.id)).collect();
                 return Err(Error::invalid(
                     format!("{place}.location"),
                     format!(
-                        "\"{}\" is unreachable from every agent able to do \"{}\" ({})",
-                        x.location,
-                        x.id,
+                        "{} is unreachable from every agent able to do {} ({})",
+                        quoted(&x.location),
+                        quoted(&x.id),
                         names.join(", ")
                     ),
                 ));

@@ -152,7 +152,7 @@ fn every_task_needs_an_agent_above_gamma() {
     v["constraints"]["min_assignment_probability"] = json!(0.98);
     assert_eq!(
         error(&v),
-        "tasks[1].instances[0]: no agent can do \"t2l3\" (type t2) with probability_of_success >= 0.98"
+        "tasks[1].instances[0]: no agent can do \"t2l3\" (type \"t2\") with probability_of_success >= 0.98"
     );
 }
 
@@ -162,15 +162,63 @@ fn task_location_must_be_reachable() {
     v["paths"].as_array_mut().unwrap().remove(1);
     assert_eq!(
         error(&v),
-        "tasks[1].instances[0].location: \"l3\" is unreachable from every agent able to do \"t2l3\" (r1)"
+        "tasks[1].instances[0].location: \"l3\" is unreachable from every agent able to do \"t2l3\" (\"r1\")"
     );
 }
 
 #[test]
-fn ids_must_be_identifiers() {
+fn any_text_is_an_id_but_control_characters_and_empty_ones() {
     let mut v = base();
-    v["agents"][0]["id"] = json!("worker 1");
-    assert_eq!(error(&v), "agents[0].id: \"worker 1\" is not an identifier (a letter, then letters, digits or _)");
+    v["agents"][0]["id"] = json!("Worker 1");
+    v["agents"][1]["id"] = json!("module");
+    v["locations"][2]["id"] = json!("Feld Ä.3");
+    v["paths"][1]["end_location"] = json!("Feld Ä.3");
+    v["tasks"][1]["instances"][0]["location"] = json!("Feld Ä.3");
+    let m = parse(&v).unwrap();
+    assert_eq!(m.agents[0].id, "Worker 1");
+    assert_eq!(m.tasks[1].location, "Feld Ä.3");
+
+    v["agents"][0]["id"] = json!("a\nb");
+    assert_eq!(
+        error(&v),
+        "agents[0].id: \"a\\nb\" holds the control character '\\n', which no output could show as it is"
+    );
+    v["agents"][0]["id"] = json!("  ");
+    assert_eq!(error(&v), "agents[0].id: the id is empty");
+}
+
+#[test]
+fn a_second_path_between_two_locations_is_a_copy_or_refused() {
+    let mut v = base();
+    v["paths"].as_array_mut().unwrap().push(json!({"start_location": "l2", "end_location": "l1", "distance": 1}));
+    assert_eq!(parse(&v).unwrap().paths.len(), 2, "an exact copy is dropped");
+    v["paths"].as_array_mut().unwrap().push(json!({"start_location": "l1", "end_location": "l2", "distance": 0.5}));
+    assert_eq!(
+        error(&v),
+        "paths[3]: a second path between \"l1\" and \"l2\" with distance 0.5 (paths[0] has distance 1); keep one"
+    );
+}
+
+#[test]
+fn records_given_as_arrays_are_refused() {
+    assert_eq!(
+        Mission::parse("test", "[[], [], [], [], {}]").unwrap_err().to_string(),
+        "spec: expected an object, found an array"
+    );
+    let mut v = base();
+    v["agents"][1]["tasks"][0] = json!(["t2", 0.97, 1, 10]);
+    assert_eq!(error(&v), "agents[1].tasks[0]: expected an object, found an array");
+}
+
+#[test]
+fn costs_that_could_overflow_are_refused() {
+    let mut v = base();
+    v["agents"][0]["tasks"][0]["cost"] = json!(1e308);
+    let e = error(&v);
+    assert!(e.starts_with("agents[0].tasks[0].cost: 100000000000000000000"), "{e}");
+    assert!(e.contains("beyond 1e300"), "{e}");
+    v["agents"][0]["tasks"][0]["cost"] = json!(1e200);
+    parse(&v).unwrap();
 }
 
 #[test]
