@@ -18,15 +18,14 @@ goes to stderr.  Shapes:
 
 import argparse
 import json
+import os
 import sys
 import time
 
-
-
-
-from driver_io import protect_stdout  # noqa: E402  (a file beside this one)
+from driver_io import end_tree_with_parent, protect_stdout  # noqa: E402  (a file beside this one)
 
 _OUT = protect_stdout()
+end_tree_with_parent(os.path.dirname(os.path.abspath(__file__)))
 
 
 def emit(obj):
@@ -51,6 +50,22 @@ def _log_text(result, limit=4000):
     if len(text) > limit:
         text = "..." + text[-limit:]
     return text
+
+
+def _exact_numbers():
+    """ENHSP reads no exponent form, but unified-planning's PDDL writer (which writes the problem ENHSP
+    reads) prints real constants through float's str: 5e-05, 1e+16. Print them exactly instead, in
+    positional form, as our own templates do."""
+    from decimal import Decimal, localcontext
+    from unified_planning.io.pddl_writer import ConverterToPDDLString
+
+    def walk_real_constant(self, expression, args):
+        frac = expression.constant_value()
+        with localcontext() as ctx:
+            ctx.prec = 1100  # a double's exact decimal expansion has at most 767 significant digits
+            return format(Decimal(frac.numerator) / Decimal(frac.denominator), "f")
+
+    ConverterToPDDLString.walk_real_constant = walk_real_constant
 
 
 def _param_str(p):
@@ -84,6 +99,7 @@ def main():
         emit({"status": "missing_dependency",
               "reason": "java not found (ENHSP needs Java 17+: apt-get install openjdk-17-jre-headless)"})
 
+    _exact_numbers()
     engine = args.engine
     try:
         env = get_environment()

@@ -69,9 +69,9 @@ pub fn run_baseline(mission: &crate::spec::Mission, config: &BaselineConfig) -> 
 pub fn write_baseline(
     mission: &crate::spec::Mission,
     config: &BaselineConfig,
-    out: &std::path::Path,
+    target: &crate::pipeline::Target,
 ) -> Result<(BaselineResult, std::path::PathBuf)> {
-    let dir = crate::pipeline::OutputDir::new(out)?;
+    let dir = crate::output::OutputDir::create(&target.out, target.force, &[])?;
     let program = full_mdp(mission)?;
     dir.write("mdp.pm", &program)?;
     dir.write("mdp.props", property(config.bounded_cost) + "\n")?;

@@ -5,7 +5,7 @@ use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::pipeline::{self, PlannerConfig, SearchConfig, Target};
 use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
@@ -33,15 +33,14 @@ enum Command {
     Run {
         #[arg(long)]
         spec: PathBuf,
-        /// Output folder [default: out/<spec file stem>]
-        #[arg(long)]
-        out: Option<PathBuf>,
+        #[command(flatten)]
+        out: OutArgs,
         /// Planner engine, pinned by name.
         #[arg(long, default_value = "enhsp-opt")]
         planner: String,
         /// Seconds the planner may take.
-        #[arg(long, default_value_t = 300.0)]
-        planner_timeout: f64,
+        #[arg(long, default_value = "300", value_parser = parse_seconds)]
+        planner_timeout: Duration,
         #[command(flatten)]
         search: SearchArgs,
     },
@@ -53,6 +52,9 @@ enum Command {
         /// Output folder [default: <run>-<checker>-<search>]
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the output folder even if orchestrate did not write it.
+        #[arg(long)]
+        force: bool,
         #[command(flatten)]
         search: SearchArgs,
     },
@@ -63,12 +65,15 @@ enum Command {
         /// Output folder [default: out/<spec file stem>-baseline]
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace the output folder even if orchestrate did not write it.
+        #[arg(long)]
+        force: bool,
         /// Stop with "too large" past this many states.
-        #[arg(long, default_value_t = 1_000_000)]
+        #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
         max_states: u64,
         /// Stop with "timeout" after this many seconds.
-        #[arg(long, default_value_t = 600.0)]
-        timeout: f64,
+        #[arg(long, default_value = "600", value_parser = parse_seconds)]
+        timeout: Duration,
         /// Use the paper's bounded cumulative cost C<=K instead of the reachability reward.
         #[arg(long)]
         bounded_cost: Option<u32>,
@@ -101,11 +106,11 @@ enum Command {
     Simulate {
         #[arg(long)]
         run: PathBuf,
-        #[arg(long, default_value_t = 10_000)]
+        #[arg(long, default_value = "10000", value_parser = parse_count::<1, 1_000_000_000>)]
         runs: usize,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        #[arg(long, default_value_t = 0.999)]
+        #[arg(long, default_value_t = 0.999, value_parser = parse_confidence)]
         confidence: f64,
         /// Feed each failure to the adaptation loop (C1) and report both executions.
         #[arg(long)]
@@ -139,6 +144,45 @@ enum Command {
     },
 }
 
+/// Where `run` writes.
+#[derive(Args)]
+struct OutArgs {
+    /// Output folder [default: out/<spec file stem>]
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace the output folder even if orchestrate did not write it (never `.`, `/`, the home folder
+    /// or one above the working folder).
+    #[arg(long)]
+    force: bool,
+}
+
+/// A timeout in seconds: a finite number above 0, at most a year (a timer past that overflows).
+fn parse_seconds(text: &str) -> std::result::Result<Duration, String> {
+    const YEAR: f64 = 365.0 * 24.0 * 3600.0;
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && s > 0.0 && s <= YEAR => Ok(Duration::from_secs_f64(s)),
+        Ok(s) => Err(format!("{s} is not a number of seconds in (0, {YEAR}] (a year)")),
+        Err(e) => Err(format!("not a number of seconds: {e}")),
+    }
+}
+
+/// A whole number in [MIN, MAX].
+fn parse_count<const MIN: usize, const MAX: usize>(text: &str) -> std::result::Result<usize, String> {
+    match text.trim().parse::<usize>() {
+        Ok(n) if (MIN..=MAX).contains(&n) => Ok(n),
+        Ok(n) => Err(format!("{n} is not in [{MIN}, {MAX}]")),
+        Err(e) => Err(format!("not a whole number: {e}")),
+    }
+}
+
+fn parse_confidence(text: &str) -> std::result::Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(c) if c > 0.0 && c < 1.0 => Ok(c),
+        Ok(c) => Err(format!("{c} is not in (0, 1)")),
+        Err(e) => Err(format!("not a number: {e}")),
+    }
+}
+
 fn parse_grid(text: &str) -> std::result::Result<(usize, usize), String> {
     let (w, h) = text.split_once('x').ok_or("expected WxH, e.g. 3x3")?;
     Ok((w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?))
@@ -147,10 +191,10 @@ fn parse_grid(text: &str) -> std::result::Result<(usize, usize), String> {
 #[derive(Args)]
 struct SearchArgs {
     /// NSGA-II population size.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value = "30", value_parser = parse_count::<1, 100_000>)]
     population: usize,
     /// NSGA-II evaluation budget.
-    #[arg(long, default_value_t = 150)]
+    #[arg(long, default_value = "150", value_parser = parse_count::<1, 1_000_000_000>)]
     evaluations: usize,
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -164,8 +208,8 @@ struct SearchArgs {
     #[arg(long, value_enum, default_value_t = Preference::Cost)]
     prefer: Preference,
     /// Seconds one model-checker call may take.
-    #[arg(long, default_value_t = 120.0)]
-    checker_timeout: f64,
+    #[arg(long, default_value = "120", value_parser = parse_seconds)]
+    checker_timeout: Duration,
     /// Print pareto.json on stdout instead of the summary table.
     #[arg(long)]
     json: bool,
@@ -179,7 +223,7 @@ impl SearchArgs {
             search: self.search,
             nsga2: Nsga2Config { population: self.population, evaluations: self.evaluations, seed: self.seed },
             preference: self.prefer,
-            checker_timeout: Duration::from_secs_f64(self.checker_timeout),
+            checker_timeout: self.checker_timeout,
             workers: 2,
             progress: true,
         }
@@ -199,33 +243,30 @@ fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
 fn execute(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run { spec, out, planner, planner_timeout, search } => {
-            let out = out.unwrap_or_else(|| pipeline::default_out(&spec));
-            let planner = PlannerConfig { engine: planner, timeout: Duration::from_secs_f64(planner_timeout) };
-            let outcome = pipeline::run(&spec, &out, &planner, &search.config())?;
+            let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
+            let planner = PlannerConfig { engine: planner, timeout: planner_timeout };
+            let outcome = pipeline::run(&spec, target, &planner, &search.config())?;
             print_outcome(&outcome, search.json)
         }
-        Command::Synthesize { run, out, search } => {
+        Command::Synthesize { run, out, force, search } => {
             let out = out.unwrap_or_else(|| {
-                let name = format!(
-                    "{}-{:?}-{:?}",
-                    run.file_name().and_then(|n| n.to_str()).unwrap_or("run"),
-                    search.checker,
-                    search.search
-                );
-                run.with_file_name(name.to_lowercase())
+                let folder = run.canonicalize().unwrap_or_else(|_| run.clone());
+                let name = folder.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+                let name = format!("{name}-{:?}-{:?}", search.checker, search.search).to_lowercase();
+                folder.with_file_name(orchestrate::output::file_name(&name))
             });
-            let outcome = pipeline::synthesize(&run, &out, &search.config())?;
+            let outcome = pipeline::synthesize(&run, Target { out, force }, &search.config())?;
             print_outcome(&outcome, search.json)
         }
-        Command::Baseline { spec, out, max_states, timeout, bounded_cost, json } => {
+        Command::Baseline { spec, out, force, max_states, timeout, bounded_cost, json } => {
             let mission = Mission::load(&spec)?;
             let out = out.unwrap_or_else(|| {
                 let mut p = pipeline::default_out(&spec).into_os_string();
                 p.push("-baseline");
                 PathBuf::from(p)
             });
-            let config = BaselineConfig { max_states, timeout: Duration::from_secs_f64(timeout), bounded_cost };
-            let (result, out) = write_baseline(&mission, &config, &out)?;
+            let config = BaselineConfig { max_states, timeout, bounded_cost };
+            let (result, out) = write_baseline(&mission, &config, &Target { out, force })?;
             if json {
                 print!("{}", pipeline::to_json(&result)?);
             } else {
@@ -360,7 +401,14 @@ fn execute(cli: Cli) -> Result<()> {
 
 fn main() {
     let cli = Cli::parse();
+    orchestrate::process::handle_signals();
     if let Err(e) = execute(cli) {
+        if orchestrate::process::stopping() {
+            // The signal's clean-up is under way and exits with the signal's code.
+            loop {
+                std::thread::park();
+            }
+        }
         eprintln!("error: {e}");
         std::process::exit(e.exit_code());
     }

@@ -6,8 +6,9 @@
 use crate::checker::native::NativeChecker;
 use crate::checker::storm::StormChecker;
 use crate::checker::{Checker, CheckerKind, Composition};
-use crate::error::{Error, Result, write};
+use crate::error::{Error, Result};
 use crate::model::{RetryModel, prism};
+pub use crate::output::{OutputDir, to_json};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
 use crate::report::{self, ParetoReport, Preference};
@@ -71,8 +72,7 @@ pub struct Outcome {
 
 /// The default output folder for a spec: out/<spec file stem>/.
 pub fn default_out(spec: &Path) -> PathBuf {
-    let stem = spec.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
-    PathBuf::from("out").join(stem)
+    PathBuf::from("out").join(crate::output::file_name(&crate::spec::mission_name(spec)))
 }
 
 pub fn make_checker(kind: CheckerKind, config: &SearchConfig) -> Result<Box<dyn Checker>> {
@@ -80,46 +80,6 @@ pub fn make_checker(kind: CheckerKind, config: &SearchConfig) -> Result<Box<dyn 
         CheckerKind::Storm => Box::new(StormChecker::new(config.workers, config.checker_timeout)?),
         CheckerKind::Native => Box::new(NativeChecker),
     })
-}
-
-/// A folder written in full or not at all.
-pub struct OutputDir {
-    temp: tempfile::TempDir,
-    target: PathBuf,
-}
-
-impl OutputDir {
-    pub fn new(target: &Path) -> Result<OutputDir> {
-        let parent = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
-        let name = target.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-        let temp = tempfile::Builder::new()
-            .prefix(&format!(".{name}.partial-"))
-            .tempdir_in(&parent)
-            .map_err(|e| Error::io(&parent, e))?;
-        Ok(OutputDir { temp, target: target.to_path_buf() })
-    }
-
-    pub fn path(&self) -> &Path {
-        self.temp.path()
-    }
-
-    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> Result<()> {
-        write(&self.temp.path().join(name), contents)
-    }
-
-    /// Replaces the target folder with the finished one.
-    pub fn commit(self) -> Result<PathBuf> {
-        if self.target.exists() {
-            std::fs::remove_dir_all(&self.target).map_err(|e| Error::io(&self.target, e))?;
-        }
-        let temp = self.temp.keep();
-        std::fs::rename(&temp, &self.target).map_err(|e| Error::io(&self.target, e))?;
-        Ok(self.target)
-    }
 }
 
 /// Seconds and counts per stage, for run.json.
@@ -153,15 +113,35 @@ fn stage_note(name: &str) {
     eprintln!("[{name}] {what}");
 }
 
+/// Where a run writes: the folder, and whether it may replace a folder orchestrate did not write.
+#[derive(Debug, Clone)]
+pub struct Target {
+    pub out: PathBuf,
+    pub force: bool,
+}
+
+impl<P: AsRef<Path>> From<P> for Target {
+    /// A folder that only orchestrate's own output may occupy.
+    fn from(out: P) -> Target {
+        Target { out: out.as_ref().to_path_buf(), force: false }
+    }
+}
+
 /// S0-S4: spec to Pareto set.
-pub fn run(spec_path: &Path, out: &Path, planner_config: &PlannerConfig, config: &SearchConfig) -> Result<Outcome> {
+pub fn run(
+    spec_path: &Path,
+    target: impl Into<Target>,
+    planner_config: &PlannerConfig,
+    config: &SearchConfig,
+) -> Result<Outcome> {
+    let target = target.into();
     let mut stages = Stages::default();
-    let (mission, spec_text) = stages.time("S0", || {
-        let text = crate::error::read_to_string(spec_path)?;
-        let name = spec_path.file_stem().and_then(|s| s.to_str()).unwrap_or("mission");
-        Ok((Mission::parse(name, &text)?, text))
+    let (mission, spec_text, dir) = stages.time("S0", || {
+        let text = crate::spec::read_spec(spec_path)?;
+        let mission = Mission::parse(&crate::spec::mission_name(spec_path), &text)?;
+        let dir = OutputDir::create(&target.out, target.force, &[spec_path])?;
+        Ok((mission, text, dir))
     })?;
-    let dir = OutputDir::new(out)?;
     let plan = plan_mission(&mission, &dir, planner_config, &mut stages)?;
     dir.write("spec.json", &spec_text)?;
     let run_config = json!({
@@ -185,7 +165,8 @@ pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, 
 }
 
 /// S3-S4 from an earlier run's spec.json and plan.json, into a new folder.
-pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<Outcome> {
+pub fn synthesize(run_dir: &Path, target: impl Into<Target>, config: &SearchConfig) -> Result<Outcome> {
+    let target = target.into();
     let mut stages = Stages::default();
     let spec_path = run_dir.join("spec.json");
     let spec_text = crate::error::read_to_string(&spec_path)?;
@@ -193,7 +174,7 @@ pub fn synthesize(run_dir: &Path, out: &Path, config: &SearchConfig) -> Result<O
     let mission = stages.time("S0", || Mission::parse(&name, &spec_text))?;
     let plan = Plan::load(&run_dir.join("plan.json"))?;
     plan.replay(&mission)?;
-    let dir = OutputDir::new(out)?;
+    let dir = OutputDir::create(&target.out, target.force, &[run_dir])?;
     for file in ["spec.json", "plan.json", "plan.txt", "domain.pddl", "problem.pddl"] {
         let from = run_dir.join(file);
         if from.exists() {
@@ -215,11 +196,6 @@ fn previous_mission_name(run_dir: &Path) -> String {
         let folder = run_dir.canonicalize().unwrap_or_else(|_| run_dir.to_path_buf());
         folder.file_name().and_then(|n| n.to_str()).unwrap_or("mission").to_string()
     })
-}
-
-/// Pretty JSON with a final newline, as every output file is written.
-pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
-    serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
 }
 
 /// S3-S4 and the output files, then the folder is committed.
@@ -259,8 +235,9 @@ fn finish(
         config.preference,
     );
     dir.write("pareto.json", to_json(&report)?)?;
-    dir.write(&format!("{}_NSGAII_Front", mission.name), report::evochecker_front(&set))?;
-    dir.write(&format!("{}_NSGAII_Set", mission.name), report::evochecker_set(&model, &set))?;
+    let stem = crate::output::file_name(&mission.name);
+    dir.write(&format!("{stem}_NSGAII_Front"), report::evochecker_front(&set))?;
+    dir.write(&format!("{stem}_NSGAII_Set"), report::evochecker_set(&model, &set))?;
     let run = json!({
         "mission": mission.name,
         "config": merge(run_config, json!({

@@ -1,7 +1,7 @@
 //! The Python environment that runs the planner and Storm drivers.
 //!
-//! The drivers are compiled into the binary and written to a private temporary folder on first use, so
-//! an installed `orchestrate` needs only the interpreter: `ORCHESTRATE_PYTHON` if set, else the
+//! The drivers are compiled into the binary and written to a private temporary folder on first use
+//! (removed at exit), so an installed `orchestrate` needs only the interpreter: `ORCHESTRATE_PYTHON` if set, else the
 //! project's `.venv` (made by scripts/setup.sh) next to the binary's build folder or the source tree.
 
 use crate::error::{Error, Result};
@@ -41,6 +41,8 @@ pub fn driver(which: Driver) -> Result<PathBuf> {
     let dir = DIR
         .get_or_init(|| {
             let dir = tempfile::Builder::new().prefix("orchestrate-py").tempdir().map_err(|e| e.to_string())?;
+            // A static is never dropped: the folder goes at exit or on a signal instead.
+            crate::process::remove_at_exit(dir.path());
             for (name, text) in
                 [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER), ("driver_io.py", DRIVER_IO)]
             {
@@ -63,6 +65,24 @@ pub fn missing(what: impl std::fmt::Display) -> Error {
         message: format!("the Python environment is not ready: {what} (interpreter {})", interpreter().display()),
         fix: SETUP_COMMAND.to_string(),
     }
+}
+
+/// The error for a driver that exited without its answer: the interpreter could not run it (not a
+/// Python with the packages, a missing file) is the environment's fault; anything else is the tool's.
+pub fn failed(python: &Path, status: std::process::ExitStatus, stderr: &str) -> Error {
+    let stderr = stderr.trim();
+    if stderr.is_empty() || stderr.contains("No module named") || stderr.contains("can't open file") {
+        let said = if stderr.is_empty() { "nothing".to_string() } else { format!("{stderr:?}") };
+        return Error::Environment {
+            message: format!(
+                "the Python interpreter {} exited ({status}) without an answer and said {said}; it must be the \
+                 Python 3.11 of the project's virtual environment (ORCHESTRATE_PYTHON overrides it)",
+                python.display()
+            ),
+            fix: SETUP_COMMAND.to_string(),
+        };
+    }
+    Error::Planner(format!("the driver failed ({status}): {stderr}"))
 }
 
 /// Runs one subprocess exchange to completion on a single-threaded runtime (the planner, one Storm

@@ -172,7 +172,7 @@ fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
     let mission = mission("vineyard");
     let model = RetryModel::new(&mission, &example3()).unwrap();
     let header = std::fs::read_to_string(&set).unwrap();
-    let names: Vec<String> = model.genes.iter().map(|g| g.name()).collect();
+    let names: Vec<String> = (0..model.genes.len()).map(|g| model.gene_name(g)).collect();
     assert_eq!(header.lines().next().unwrap().split_whitespace().collect::<Vec<_>>(), names);
     let vectors: Vec<Vec<u32>> = rows(&set).iter().map(|r| r.iter().map(|&x| x as u32).collect()).collect();
     let mut checker = storm();

@@ -14,10 +14,12 @@ use std::collections::{HashMap, HashSet};
 use std::process::Stdio;
 use std::time::Duration;
 use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader, Lines};
-use tokio::process::{Child, ChildStdin, ChildStdout, Command};
+use tokio::process::{Child, ChildStdin, ChildStdout};
 
 struct Worker {
     child: Child,
+    /// Ends the worker's process tree when the worker goes.
+    _tree: crate::process::Tree,
     stdin: ChildStdin,
     stdout: Lines<BufReader<ChildStdout>>,
     next_id: u64,
@@ -29,17 +31,22 @@ impl Worker {
     async fn start() -> Result<Worker> {
         let python = python::interpreter();
         let script = python::driver(Driver::StormWorker)?;
-        let mut child = Command::new(&python)
-            .arg(&script)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .kill_on_drop(true)
-            .spawn()
-            .map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
+        let tree = crate::process::Tree::new();
+        let mut command = tree.command(&python);
+        command.arg(&script).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
+        // SAFETY: prctl is async-signal-safe. A worker busy inside Storm reads no EOF on its stdin, so
+        // the kernel ends it when the thread that started it (and so orchestrate) goes.
+        unsafe {
+            command.pre_exec(|| {
+                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                Ok(())
+            });
+        }
+        let mut child =
+            command.spawn().map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
         let stdin = child.stdin.take().expect("piped stdin");
         let stdout = BufReader::new(child.stdout.take().expect("piped stdout")).lines();
-        Ok(Worker { child, stdin, stdout, next_id: 0, loaded: HashSet::new() })
+        Ok(Worker { child, _tree: tree, stdin, stdout, next_id: 0, loaded: HashSet::new() })
     }
 
     /// Sends one request and waits for its answer.

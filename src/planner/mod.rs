@@ -48,8 +48,10 @@ pub fn solve(pddl: &Pddl, dir: &Path, engine: &str, timeout: Duration) -> Result
 fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) -> Result<String> {
     let python = python::interpreter();
     let script = python::driver(Driver::Plan)?;
+    let tree = crate::process::Tree::new();
     python::block_on(async {
-        let child = tokio::process::Command::new(&python)
+        let mut child = tree
+            .command(&python)
             .arg(&script)
             .arg("--domain")
             .arg(domain)
@@ -57,12 +59,13 @@ fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) ->
             .arg(problem)
             .arg("--engine")
             .arg(engine)
-            .stdin(std::process::Stdio::null())
+            // The driver ends its tree (ENHSP's JVM) when this pipe closes: when orchestrate dies.
+            .stdin(std::process::Stdio::piped())
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
-            .kill_on_drop(true)
             .spawn()
             .map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
+        let _alive = child.stdin.take();
         let output = tokio::time::timeout(timeout, child.wait_with_output())
             .await
             .map_err(|_| Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })?
@@ -70,10 +73,11 @@ fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) ->
         let stdout = String::from_utf8_lossy(&output.stdout).to_string();
         if !output.status.success() && stdout.trim().is_empty() {
             let stderr = String::from_utf8_lossy(&output.stderr);
-            return Err(Error::Planner(format!("the driver failed ({}): {}", output.status, stderr.trim())));
+            return Err(python::failed(&python, output.status, &stderr));
         }
         Ok(stdout)
     })
+    // Dropping the tree ends whatever the driver left running: ENHSP's JVM after a timeout or error.
 }
 
 /// Turns the driver's JSON into a Plan of the mission's ids (the planner speaks in `symbols`); an

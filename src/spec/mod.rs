@@ -567,7 +567,7 @@ fn check_cost_scale(spec: &Spec) -> Result<()> {
         }
     }
     match largest {
-        Some((place, value, _)) if !(total <= LIMIT) => Err(Error::invalid(
+        Some((place, value, _)) if total.is_nan() || total > LIMIT => Err(Error::invalid(
             place,
             format!(
                 "{value} is too large: the mission's costs could add up to {total:e}, beyond {LIMIT:e} where \

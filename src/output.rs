@@ -1,0 +1,244 @@
+//! Output folders: written to a temporary folder beside the target and renamed into place whole, and
+//! only ever replacing a folder that orchestrate wrote itself.
+//!
+//! Every folder orchestrate writes holds a marker file, [`MARKER`]. A target that exists must be such a
+//! folder or empty; anything else is refused before any work starts (`--force` overrides that, never for
+//! `/`, the home folder, the working folder or one above it, or a folder holding the run's own inputs).
+
+use crate::error::{Error, Result, write};
+use std::path::{Path, PathBuf};
+
+/// The file that marks a folder as orchestrate's own output.
+pub const MARKER: &str = ".orchestrate-output";
+
+/// A folder written in full or not at all.
+pub struct OutputDir {
+    temp: Option<tempfile::TempDir>,
+    target: PathBuf,
+    force: bool,
+}
+
+impl OutputDir {
+    /// An output folder for `target`, which may exist only as orchestrate's own output (or empty).
+    pub fn new(target: &Path) -> Result<OutputDir> {
+        OutputDir::create(target, false, &[])
+    }
+
+    /// As [`OutputDir::new`]; `force` allows replacing a folder of someone else's, and `inputs` are
+    /// files or folders the run reads, which the target may neither be nor hold.
+    pub fn create(target: &Path, force: bool, inputs: &[&Path]) -> Result<OutputDir> {
+        check_target(target, force, inputs)?;
+        let parent = parent_of(target);
+        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
+        let temp = tempfile::Builder::new()
+            .prefix(&format!(".{name}.partial-"))
+            .tempdir_in(&parent)
+            .map_err(|e| Error::io(&parent, e))?;
+        crate::process::remove_at_exit(temp.path());
+        let dir = OutputDir { temp: Some(temp), target: target.to_path_buf(), force };
+        dir.write(
+            MARKER,
+            format!(
+                "This folder was written by orchestrate {}. A later run writing to it replaces it whole.\n",
+                env!("CARGO_PKG_VERSION")
+            ),
+        )?;
+        Ok(dir)
+    }
+
+    pub fn path(&self) -> &Path {
+        self.temp.as_ref().expect("an uncommitted folder").path()
+    }
+
+    pub fn write(&self, name: &str, contents: impl AsRef<[u8]>) -> Result<()> {
+        write(&self.path().join(name), contents)
+    }
+
+    /// Replaces the target folder with the finished one: the old one is moved aside first, so that the
+    /// target is at every moment either the old folder or the new one.
+    pub fn commit(mut self) -> Result<PathBuf> {
+        let temp = self.temp.take().expect("an uncommitted folder");
+        check_target(&self.target, true, &[])?;
+        let aside = if self.target.exists() {
+            if !self.force && !is_ours(&self.target) && !is_empty_dir(&self.target) {
+                return Err(Error::invalid(
+                    self.target.display().to_string(),
+                    "files that orchestrate did not write appeared in it during the run; it is left as it is",
+                ));
+            }
+            let aside = tempfile::Builder::new()
+                .prefix(".orchestrate-replaced-")
+                .tempdir_in(parent_of(&self.target))
+                .map_err(|e| Error::io(&self.target, e))?
+                .keep();
+            let old = aside.join("old");
+            std::fs::rename(&self.target, &old).map_err(|e| Error::io(&self.target, e))?;
+            Some(aside)
+        } else {
+            None
+        };
+        let path = temp.keep();
+        crate::process::keep(&path);
+        std::fs::rename(&path, &self.target).map_err(|e| Error::io(&self.target, e))?;
+        if let Some(aside) = aside {
+            std::fs::remove_dir_all(&aside).map_err(|e| Error::io(&aside, e))?;
+        }
+        Ok(self.target.clone())
+    }
+}
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        if let Some(temp) = &self.temp {
+            crate::process::keep(temp.path());
+        }
+    }
+}
+
+fn parent_of(target: &Path) -> PathBuf {
+    match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    }
+}
+
+/// Whether the folder is orchestrate's own output: it has the marker, or it is a run folder of a
+/// version before the marker (its run.json names orchestrate's version).
+pub fn is_ours(dir: &Path) -> bool {
+    dir.join(MARKER).is_file()
+        || std::fs::read_to_string(dir.join("run.json"))
+            .ok()
+            .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
+            .is_some_and(|run| run["versions"]["orchestrate"].is_string())
+}
+
+fn is_empty_dir(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|mut entries| entries.next().is_none())
+}
+
+/// The absolute, symlink-free form of a path that may not exist yet (its nearest existing ancestor
+/// resolved, the rest appended; `..` after a missing folder is resolved by name).
+fn resolve(path: &Path) -> PathBuf {
+    let absolute = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        std::env::current_dir().unwrap_or_else(|_| PathBuf::from("/")).join(path)
+    };
+    let mut existing = absolute.clone();
+    let mut rest = Vec::new();
+    while !existing.exists() {
+        match (existing.file_name().map(|n| n.to_os_string()), existing.parent()) {
+            (Some(name), Some(parent)) => {
+                rest.push(name);
+                existing = parent.to_path_buf();
+            }
+            _ => break,
+        }
+    }
+    let mut out = existing.canonicalize().unwrap_or(existing);
+    for name in rest.into_iter().rev() {
+        if name == ".." {
+            out.pop();
+        } else if name != "." {
+            out.push(name);
+        }
+    }
+    out
+}
+
+fn check_target(target: &Path, force: bool, inputs: &[&Path]) -> Result<()> {
+    let place = target.display().to_string();
+    let refuse = |why: String| Err(Error::invalid(&place, why));
+    if target.exists() && !target.is_dir() {
+        return refuse("is a file, not a folder; the output is a folder".into());
+    }
+    let resolved = resolve(target);
+    let cwd = resolve(Path::new("."));
+    let home = std::env::var_os("HOME").map(|h| resolve(Path::new(&h)));
+    if resolved.parent().is_none() || Some(&resolved) == home.as_ref() || cwd.starts_with(&resolved) {
+        return refuse(format!(
+            "is {}; the output folder is replaced whole, so it must be a folder of its own (e.g. out/<name>)",
+            if resolved.parent().is_none() {
+                "the root folder"
+            } else if Some(&resolved) == home.as_ref() {
+                "the home folder"
+            } else {
+                "the working folder or one above it"
+            }
+        ));
+    }
+    for input in inputs {
+        if resolve(input).starts_with(&resolved) {
+            return refuse(format!("holds {}, which this run reads; choose another folder", input.display()));
+        }
+    }
+    if target.exists() && !force && !is_ours(target) && !is_empty_dir(target) {
+        return refuse(format!(
+            "holds files that orchestrate did not write (it has no {MARKER}); choose another folder, or pass \
+             --force to replace it"
+        ));
+    }
+    Ok(())
+}
+
+/// A file or folder name made from a mission's name: no separator, no control character, no leading
+/// dot, at most 100 bytes; the name itself where it is one.
+pub fn file_name(name: &str) -> String {
+    let mut out: String = name
+        .chars()
+        .map(|c| if c.is_alphanumeric() || matches!(c, '-' | '_' | '.' | ' ' | '+') { c } else { '_' })
+        .collect();
+    out = out.trim_start_matches(['.', ' ']).trim_end().to_string();
+    while out.len() > 100 {
+        out.pop();
+    }
+    if out.is_empty() { "mission".to_string() } else { out }
+}
+
+/// Pretty JSON with a final newline, as every output file is written.
+pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
+    serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_names_cannot_leave_the_folder() {
+        assert_eq!(file_name("vineyard"), "vineyard");
+        assert_eq!(file_name("../../x"), "_.._x");
+        assert_eq!(file_name(".."), "mission");
+        assert_eq!(file_name("a\nb/c"), "a_b_c");
+        assert_eq!(file_name("Feld Ä"), "Feld Ä");
+    }
+
+    #[test]
+    fn only_orchestrates_own_folders_are_replaced() {
+        let root = tempfile::tempdir().unwrap();
+        let theirs = root.path().join("theirs");
+        std::fs::create_dir(&theirs).unwrap();
+        std::fs::write(theirs.join("notes.txt"), "mine").unwrap();
+        let e = OutputDir::new(&theirs).err().unwrap();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("holds files that orchestrate did not write"), "{e}");
+
+        let ours = root.path().join("ours");
+        let dir = OutputDir::new(&ours).unwrap();
+        dir.write("a.txt", "1").unwrap();
+        dir.commit().unwrap();
+        let dir = OutputDir::new(&ours).unwrap();
+        dir.write("b.txt", "2").unwrap();
+        dir.commit().unwrap();
+        assert!(!ours.join("a.txt").exists() && ours.join("b.txt").exists());
+
+        // --force replaces theirs, but never a folder holding an input of the run.
+        let input = theirs.join("notes.txt");
+        assert!(OutputDir::create(&theirs, true, &[&input]).is_err());
+        OutputDir::create(&theirs, true, &[]).unwrap().commit().unwrap();
+        assert!(!input.exists());
+        let leftovers: Vec<_> = std::fs::read_dir(root.path()).unwrap().flatten().map(|e| e.file_name()).collect();
+        assert_eq!(leftovers.len(), 2, "{leftovers:?}");
+    }
+}
