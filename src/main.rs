@@ -1,7 +1,8 @@
 //! The `orchestrate` command line: parses flags, calls the library, maps errors to exit codes.
 
 use clap::{Args, Parser, Subcommand};
-use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
+use orchestrate::Result;
+use orchestrate::adapt::{AdaptConfig, Adaptation, Monitor, read_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::generate::{Generation, generate};
@@ -11,8 +12,6 @@ use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::simulate::{SimulationConfig, simulate};
 use orchestrate::spec::Mission;
-use orchestrate::{Error, Result};
-use std::io::{BufRead, Write};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -93,6 +92,12 @@ enum Command {
         /// Checker for A2 and A3.
         #[arg(long, value_enum, default_value_t = CheckerKind::Native)]
         checker: CheckerKind,
+        /// Planner engine of A3, pinned by name.
+        #[arg(long, default_value = "enhsp-opt", value_parser = clap::builder::PossibleValuesParser::new(orchestrate::planner::ENGINES))]
+        planner: String,
+        /// Seconds A3's planner may take.
+        #[arg(long, default_value_t = 300.0)]
+        planner_timeout: f64,
         /// Print adaptation.json on stdout (file mode).
         #[arg(long)]
         json: bool,
@@ -245,55 +250,32 @@ fn execute(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Adapt { run, events, deploy, prefer, checker, json } => {
-            let mut config = AdaptConfig { deploy, work_dir: Some(run.clone()), ..AdaptConfig::default() };
+        Command::Adapt { run, events, deploy, prefer, checker, planner, planner_timeout, json } => {
+            let planner = PlannerConfig { engine: planner, timeout: Duration::from_secs_f64(planner_timeout) };
+            let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
             config.search.checker = checker;
             config.search.preference = prefer;
-            let mut adaptation = Adaptation::open(&run, config)?;
-            if events == "-" {
-                for line in std::io::stdin().lock().lines() {
-                    let line = line.map_err(|e| orchestrate::Error::io("stdin", e))?;
-                    match adaptation.apply_line(&line) {
-                        Ok(Some(d)) => {
-                            println!("{}", serde_json::to_string(&d).map_err(|e| Error::Internal(e.to_string()))?)
-                        }
-                        Ok(None) => {}
-                        // A bad event changes nothing; the monitor goes on.
-                        Err(e) => eprintln!("error: {e}"),
-                    }
-                    std::io::stdout().flush().map_err(|e| orchestrate::Error::io("stdout", e))?;
-                }
+            let live = events == "-";
+            // A file is read and split before the session starts, so a missing or unparsable one leaves
+            // the run's adaptation.json alone.
+            let file = if live {
+                None
             } else {
-                let text = orchestrate::error::read_to_string(std::path::Path::new(&events))?;
-                for event in parse_events(&text)? {
-                    adaptation.apply(&event)?;
-                }
-            }
-            let log = adaptation.log();
-            orchestrate::error::write(&run.join("adaptation.json"), pipeline::to_json(&log)?)?;
+                Some(read_events(&orchestrate::error::read_to_string(std::path::Path::new(&events))?)?)
+            };
+            let mut monitor = Monitor::open(&run, config)?;
+            let status = match file {
+                None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr()),
+                Some(events) => monitor.replay(events),
+            };
+            // The report and the table show the decisions kept, also when the session ends in an error.
             orchestrate::report::html::write_report(&run)?;
             if json {
-                print!("{}", pipeline::to_json(&log)?);
-            } else if events != "-" {
-                println!(
-                    "{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10}",
-                    "time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms"
-                );
-                for d in &log.decisions {
-                    let value = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
-                    println!(
-                        "{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10.3}",
-                        d.time,
-                        d.change,
-                        serde_json::to_value(d.decision).unwrap_or_default().as_str().unwrap_or(""),
-                        d.stages.join(","),
-                        value(d.probability_of_success),
-                        value(d.expected_cost),
-                        d.latency_ms
-                    );
-                }
+                print!("{}", pipeline::to_json(monitor.log())?);
+            } else if !live {
+                print!("{}", monitor.log().table());
             }
-            Ok(())
+            status
         }
         Command::Simulate { run, runs, seed, confidence, adaptive, json } => {
             let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;

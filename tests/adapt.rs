@@ -77,7 +77,7 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     }
     use DecisionKind::*;
     assert_eq!(kinds, [None, A1, None, A2, A3]);
-    let log = adaptation.log();
+    let log = adaptation.log().clone();
     let stages: Vec<&[String]> = log.decisions.iter().map(|d| d.stages.as_slice()).collect();
     assert_eq!(stages[..4], [&[][..], &[], &[], &["S3".to_string(), "S4".to_string()]]);
     assert_eq!(stages[4], ["S0", "S1", "S2", "S3", "S4"]);

@@ -171,7 +171,8 @@ fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
     let second: serde_json::Value = serde_json::from_str(&line).unwrap();
     assert_eq!((second["time"].as_u64(), second["decision"].as_str()), (Some(4), Some("none")));
     let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(0));
+    // The refused line makes the session end with the input-error code once the stream is done.
+    assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("events[1].value: 1.7 is not in (0, 1]"), "{}", stderr(&o));
     let log: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("adaptation.json")).unwrap()).unwrap();

@@ -29,19 +29,27 @@
 //! - A3 re-plans from S0 the derived mission: all agents where they stand (a move in progress is
 //!   finished, a task attempt in progress is abandoned and its task left to do), the tasks done
 //!   dropped, the requirements and PSuccess overrides in force; then S3-S4 from scratch (attempts
-//!   made before are not carried over). The new plan starts at τ+1. Without a plan (unsolvable, a
-//!   planner timeout, a task no agent may do) or without a feasible solution the decision is
-//!   "no plan": it is recorded, the old plan stays deployed, and P and E are null.
+//!   made before are not carried over). The new plan starts at τ+1. Without a plan (proved
+//!   unsolvable, a task no agent may do) or without a feasible solution the decision is "no plan"
+//!   with its `reason`: it is recorded, the old plan stays deployed, and P and E are null.
+//! - A stage that fails once the change is recorded (the planner times out or errs, the checker
+//!   fails, A3's folder cannot be written) is no answer: the decision is "no plan" with that `error`
+//!   (its message and exit code), the change stays in the knowledge and the old plan deployed, so the
+//!   next event decides again on the knowledge in force (an A3 that timed out is tried again).
 //! - The plan deployed at the start is pareto.json's `deployed` unless `AdaptConfig::deploy` names
 //!   another solution of the set (the paper's RQ2 deploys a Plan A that is not the cheapest).
 //! - Bad events (unknown agent or task, a time before the previous event's, a value out of range, a
 //!   C1 of a task not being attempted then, a C4 for a capability the agent lacks) are errors naming
 //!   `events[i]` (i counts the events given to the adaptation) and change nothing.
 
+mod log;
+mod monitor;
 mod progress;
 #[cfg(test)]
 mod tests;
 
+pub use log::{AdaptationLog, Decision, DecisionKind, StageError};
+pub use monitor::Monitor;
 pub(crate) use progress::timeline;
 
 use crate::checker::CheckerKind;
@@ -89,40 +97,6 @@ impl Change {
             Change::AgentProbability { .. } => "agent_probability",
         }
     }
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum DecisionKind {
-    #[serde(rename = "none")]
-    None,
-    A1,
-    A2,
-    A3,
-    #[serde(rename = "no plan")]
-    NoPlan,
-}
-
-/// What one event led to. P and E are the deployed plan's for the rest of the mission (null when no
-/// plan was found).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Decision {
-    pub time: u32,
-    pub change: String,
-    pub decision: DecisionKind,
-    /// The stages re-run, in order.
-    pub stages: Vec<String>,
-    pub probability_of_success: Option<f64>,
-    pub expected_cost: Option<f64>,
-    pub latency_ms: f64,
-    /// Why no plan was found.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub reason: Option<String>,
-}
-
-/// adaptation.json.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AdaptationLog {
-    pub decisions: Vec<Decision>,
 }
 
 #[derive(Debug, Clone)]
@@ -191,7 +165,7 @@ pub struct Adaptation {
     deployed: usize,
     time: Option<u32>,
     received: usize,
-    decisions: Vec<Decision>,
+    log: AdaptationLog,
 }
 
 impl Adaptation {
@@ -238,7 +212,7 @@ impl Adaptation {
             deployed,
             time: None,
             received: 0,
-            decisions: Vec::new(),
+            log: AdaptationLog::default(),
         })
     }
 
@@ -270,8 +244,9 @@ impl Adaptation {
         Ok(rest.evaluate(&[bounds])?.remove(0))
     }
 
-    pub fn log(&self) -> AdaptationLog {
-        AdaptationLog { decisions: self.decisions.clone() }
+    /// The decisions so far.
+    pub fn log(&self) -> &AdaptationLog {
+        &self.log
     }
 
     /// The execution state at the last event.
@@ -316,8 +291,16 @@ impl Adaptation {
         State { time: self.time, agents, done_tasks }
     }
 
-    /// Parses one line of the live mode and applies it; a blank line is no event.
-    pub fn apply_line(&mut self, line: &str) -> Result<Option<Decision>> {
+    /// Algorithm 1 for one event; the decision is also appended to the log. An error refuses the event
+    /// and changes nothing; a stage that fails after the change was recorded gives a "no plan" decision
+    /// with its error.
+    pub fn apply(&mut self, event: &Event) -> Result<Decision> {
+        self.apply_reporting(event).map(|(d, _)| d)
+    }
+
+    /// Parses one line of the live mode and applies it as [`Adaptation::apply_reporting`] does; a
+    /// blank line is no event.
+    pub(crate) fn apply_line(&mut self, line: &str) -> Result<Option<(Decision, Option<Error>)>> {
         if line.trim().is_empty() {
             return Ok(None);
         }
@@ -328,22 +311,29 @@ impl Adaptation {
                 return Err(e);
             }
         };
-        self.apply(&event).map(Some)
+        self.apply_reporting(&event).map(Some)
     }
 
-    /// Algorithm 1 for one event; the decision is also appended to the log.
-    pub fn apply(&mut self, event: &Event) -> Result<Decision> {
+    /// [`Adaptation::apply`], with the failure behind the decision's error (the caller's exit status).
+    pub(crate) fn apply_reporting(&mut self, event: &Event) -> Result<(Decision, Option<Error>)> {
         let clock = Instant::now();
         let place = format!("events[{}]", self.received);
         self.received += 1;
         self.check(&place, event)?;
         self.time = Some(event.time);
         let resynthesise = self.record(event);
+        // From here on the knowledge has changed, so every outcome, a failure included, is a decision.
         let mut stages = Vec::new();
-        let (decision, reason) = self.decide(event.time, resynthesise, &mut stages)?;
-        let measured = match decision {
-            DecisionKind::NoPlan => None,
-            _ => self.deployed_measure(event.time)?,
+        let outcome = self.decide(event.time, resynthesise, &mut stages).and_then(|(decision, reason)| {
+            let measured = match decision {
+                DecisionKind::NoPlan => None,
+                _ => self.deployed_measure(event.time)?,
+            };
+            Ok((decision, reason, measured))
+        });
+        let (decision, reason, measured, failure) = match outcome {
+            Ok((decision, reason, measured)) => (decision, reason, measured, None),
+            Err(e) => (DecisionKind::NoPlan, None, None, Some(e)),
         };
         let decision = Decision {
             time: event.time,
@@ -354,9 +344,10 @@ impl Adaptation {
             expected_cost: measured.as_ref().map(|s| s.expected_cost),
             latency_ms: clock.elapsed().as_secs_f64() * 1e3,
             reason,
+            error: failure.as_ref().map(StageError::from),
         };
-        self.decisions.push(decision.clone());
-        Ok(decision)
+        self.log.decisions.push(decision.clone());
+        Ok((decision, failure))
     }
 
     /// The plan's progress at an absolute time.
@@ -552,9 +543,8 @@ impl Adaptation {
         stages.extend(["S1", "S2"]);
         let plan = match pipeline::plan_mission(&mission, &dir, &self.config.planner, &mut Stages::default()) {
             Ok(plan) => plan,
-            Err(e @ (Error::Unsolvable { .. } | Error::Timeout { .. })) => {
-                return Ok((DecisionKind::NoPlan, Some(e.to_string())));
-            }
+            // A proof that no plan exists is an answer; a timeout or a crash is a failure (an error).
+            Err(e @ Error::Unsolvable { .. }) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
             Err(e) => return Err(e),
         };
         stages.extend(["S3", "S4"]);
@@ -590,13 +580,19 @@ impl Adaptation {
 
 /// Parses an events file: a JSON array of events, or one event per line.
 pub fn parse_events(text: &str) -> Result<Vec<Event>> {
+    read_events(text)?.into_iter().collect()
+}
+
+/// The events of a file, each parsed on its own so that a bad one refuses only itself and those
+/// after it, not the decisions before it; an array that is not JSON is refused whole.
+pub fn read_events(text: &str) -> Result<Vec<Result<Event>>> {
     if text.trim_start().starts_with('[') {
         let values: Vec<serde_json::Value> = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!("events: line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
         })?;
-        values.into_iter().enumerate().map(|(i, v)| event_from(v, i)).collect()
+        Ok(values.into_iter().enumerate().map(|(i, v)| event_from(v, i)).collect())
     } else {
-        text.lines().filter(|l| !l.trim().is_empty()).enumerate().map(|(i, line)| parse_event(line, i)).collect()
+        Ok(text.lines().filter(|l| !l.trim().is_empty()).enumerate().map(|(i, line)| parse_event(line, i)).collect())
     }
 }
 

@@ -128,7 +128,7 @@ fn c1_beyond_every_bound_of_the_set_is_no_plan_when_replanning_is_off() {
 fn bad_events_name_the_event_and_change_nothing() {
     let mut a = adaptation(3, false);
     a.apply(&fail(1, "a", "x")).unwrap();
-    let (state, log) = (a.state(), a.log());
+    let (state, log) = (a.state(), a.log().clone());
     let cases = [
         (fail(1, "a", "x"), "events[1]: x is not being attempted by a at time 1 (its next attempt starts at 2)"),
         (fail(2, "w9", "x"), "events[2].agent: unknown agent \"w9\""),
@@ -151,7 +151,7 @@ fn bad_events_name_the_event_and_change_nothing() {
         assert!(matches!(err, Error::Invalid { .. }));
         assert_eq!(err.to_string(), message);
     }
-    assert_eq!((a.state(), a.log()), (state, log));
+    assert_eq!((a.state(), a.log()), (state, &log));
     // y is done by 3: a failure reported then is refused.
     let e = a.apply(&fail(3, "c", "y")).unwrap_err().to_string();
     assert_eq!(e, "events[10]: y is not being attempted by c at time 3 (it is done)");
@@ -349,9 +349,9 @@ fn events_parse_from_an_array_or_json_lines_and_name_the_bad_one() {
 #[test]
 fn the_live_mode_numbers_every_line_it_is_given() {
     let mut a = adaptation(1, false);
-    assert_eq!(a.apply_line("  ").unwrap(), None);
+    assert!(a.apply_line("  ").unwrap().is_none());
     assert!(a.apply_line("{oops").unwrap_err().to_string().starts_with("events[0]: malformed JSON"));
-    let d = a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}"#).unwrap().unwrap();
+    let (d, _) = a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}"#).unwrap().unwrap();
     assert_eq!(d.decision, DecisionKind::None);
     let e = a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "w9", "task": "x"}"#).unwrap_err();
     assert_eq!(e.to_string(), "events[2].agent: unknown agent \"w9\"");
@@ -370,7 +370,7 @@ fn no_plan_serialises_with_null_values() {
     assert_eq!(d["decision"], "no plan");
     assert!(d["probability_of_success"].is_null() && d["expected_cost"].is_null());
     let back: AdaptationLog = serde_json::from_value(json).unwrap();
-    assert_eq!(back, a.log());
+    assert_eq!(&back, a.log());
 }
 
 #[test]
@@ -382,4 +382,113 @@ fn a_set_that_misses_a_bound_or_a_bad_deployment_is_refused() {
     assert_eq!(e.to_string(), "pareto.json max_attempts.c.y: missing bound");
     let e = Adaptation::new(mission, plan(), set(), 4, AdaptConfig::default()).unwrap_err();
     assert_eq!(e.to_string(), "deploy: 4 is not the index of one of the 4 solutions");
+}
+
+/// C3 at 0.8 takes y from c; b may do it, so A3 gets past S0 and fails making its folder under a file.
+fn failing_replan(dir: &Path) -> Adaptation {
+    let blocker = dir.join("not-a-folder");
+    std::fs::write(&blocker, "").unwrap();
+    let mission = Mission::parse("tiny", SPEC).unwrap();
+    let config = AdaptConfig { work_dir: Some(blocker), ..AdaptConfig::default() };
+    Adaptation::new(mission, plan(), set(), 0, config).unwrap()
+}
+
+#[test]
+fn a_stage_failing_after_the_change_is_no_plan_with_its_error_and_the_change_stays() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut a = failing_replan(dir.path());
+    let (d, failure) = a.apply_reporting(&event(0, Change::AssignmentThreshold { value: 0.8 })).unwrap();
+    let failure = failure.unwrap();
+    assert!(matches!(failure, Error::Io { .. }), "{failure:?}");
+    assert_eq!((d.decision, d.reason.as_deref()), (DecisionKind::NoPlan, None));
+    assert_eq!(d.stages, ["S0"]);
+    assert_eq!((d.probability_of_success, d.expected_cost), (None, None));
+    assert_eq!(d.error, Some(StageError { exit_code: 1, message: failure.to_string() }));
+    assert_eq!(a.mission().requirements.min_assignment_probability, 0.8);
+    assert_eq!((bounds(&a), a.log().decisions.len()), ((1, 1), 1), "the old plan stays deployed");
+    // The next event decides on the knowledge in force: the misallocation is still there.
+    let d = a.apply(&event(1, Change::MissionProbability { value: 0.5 })).unwrap();
+    assert_eq!((d.decision, d.error.map(|e| e.exit_code)), (DecisionKind::NoPlan, Some(1)));
+}
+
+#[test]
+fn decision_names_are_those_of_adaptation_json() {
+    use DecisionKind::*;
+    for kind in [None, A1, A2, A3, NoPlan] {
+        assert_eq!(serde_json::to_value(kind).unwrap(), kind.name());
+    }
+}
+
+fn saved(path: &Path) -> AdaptationLog {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn the_live_session_saves_each_decision_reads_past_refused_lines_and_ends_with_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("adaptation.json");
+    std::fs::write(&path, "an earlier session's log").unwrap();
+    let mut m = Monitor::new(adaptation(1, false), path.clone()).unwrap();
+    assert_eq!(saved(&path), AdaptationLog::default());
+    let input = [
+        r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}"#,
+        r#"{"time": 2, "change": "mission_probability", "value": 1.7}"#,
+        "",
+        r#"{"time": 2, "change": "mission_probability", "value": 0.6}"#,
+    ]
+    .join("\n");
+    let (mut output, mut errors) = (Vec::new(), Vec::new());
+    let e = m.follow(input.as_bytes(), &mut output, &mut errors).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(
+        e.to_string(),
+        "--events -: 1 of 3 events refused (first: events[1].value: 1.7 is not in (0, 1]); the others were applied"
+    );
+    assert_eq!(String::from_utf8(errors).unwrap(), "error: events[1].value: 1.7 is not in (0, 1]\n");
+    let printed: Vec<Decision> =
+        String::from_utf8(output).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(printed.iter().map(|d| d.time).collect::<Vec<_>>(), [1, 2]);
+    assert_eq!((&printed, &saved(&path)), (&m.log().decisions, m.log()));
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left behind");
+}
+
+#[test]
+fn the_file_session_stops_at_a_refused_event_and_keeps_the_decisions_before_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("adaptation.json");
+    let mut m = Monitor::new(adaptation(1, false), path.clone()).unwrap();
+    let events = read_events(
+        r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"},
+            {"time": 2, "change": "weather"},
+            {"time": 2, "change": "mission_probability", "value": 0.6}]"#,
+    )
+    .unwrap();
+    let e = m.replay(events).unwrap_err();
+    assert!(e.to_string().starts_with("events[1]: unknown variant `weather`"), "{e}");
+    assert_eq!((m.log().decisions.len(), &saved(&path)), (1, m.log()));
+    assert_eq!(m.log().decisions[0].decision, DecisionKind::None);
+}
+
+#[test]
+fn a_session_goes_on_past_a_failed_stage_and_ends_with_its_code() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("adaptation.json");
+    let mut m = Monitor::new(failing_replan(dir.path()), path.clone()).unwrap();
+    let events = vec![
+        Ok(event(0, Change::AssignmentThreshold { value: 0.8 })),
+        Ok(event(1, Change::MissionProbability { value: 0.5 })),
+    ];
+    let e = m.replay(events).unwrap_err();
+    assert!(matches!(e, Error::Io { .. }), "{e:?}");
+    let log = saved(&path);
+    assert_eq!(log.decisions.len(), 2);
+    assert!(log.decisions.iter().all(|d| d.error.as_ref().unwrap().message == e.to_string()));
+    // The live mode: the same, and a refused line takes precedence.
+    let mut m = Monitor::new(failing_replan(dir.path()), path.clone()).unwrap();
+    let line = r#"{"time": 0, "change": "assignment_threshold", "value": 0.8}"#;
+    let e = m.follow(line.as_bytes(), Vec::new(), Vec::new()).unwrap_err();
+    assert_eq!(e.exit_code(), 1);
+    let mut m = Monitor::new(failing_replan(dir.path()), path).unwrap();
+    let e = m.follow(format!("{line}\n{{oops").as_bytes(), Vec::new(), Vec::new()).unwrap_err();
+    assert_eq!(e.exit_code(), 2);
 }

@@ -1,0 +1,87 @@
+//! The session `orchestrate adapt` runs around Algorithm 1: events in (a file, or JSON lines as they
+//! arrive), decisions out, adaptation.json saved after every decision, and the session's exit status.
+//!
+//! Exit status: a refused event is the user's input error (2). The file mode stops at it (the events
+//! after it were written for the state it would have made); the live mode reports it on stderr and
+//! reads on, then ends with 2. A stage failure behind a decision (its `error`) stops neither mode; the
+//! session then ends with the first failure's own code (4 timeout, 6 planner or checker, ...). A
+//! refused event takes precedence over a failure. "no plan" with a `reason` is an answer: status 0.
+
+use super::{AdaptConfig, Adaptation, AdaptationLog, Event};
+use crate::error::{Error, Result};
+use std::io::{BufRead, Write};
+use std::path::{Path, PathBuf};
+
+pub struct Monitor {
+    adaptation: Adaptation,
+    /// adaptation.json.
+    path: PathBuf,
+    /// The first stage failure behind a decision.
+    failure: Option<Error>,
+}
+
+impl Monitor {
+    /// A session on a run folder (see [`Monitor::new`]).
+    pub fn open(run_dir: &Path, config: AdaptConfig) -> Result<Monitor> {
+        Monitor::new(Adaptation::open(run_dir, config)?, run_dir.join("adaptation.json"))
+    }
+
+    /// A session that saves its log to `path`, starting with an empty log there: a kill before the
+    /// first decision must not leave an earlier session's log looking like this one's.
+    pub fn new(adaptation: Adaptation, path: PathBuf) -> Result<Monitor> {
+        adaptation.log().save(&path)?;
+        Ok(Monitor { adaptation, path, failure: None })
+    }
+
+    pub fn log(&self) -> &AdaptationLog {
+        self.adaptation.log()
+    }
+
+    /// File mode: the events in order; the first refused one ends the session with its error.
+    pub fn replay(&mut self, events: Vec<Result<Event>>) -> Result<()> {
+        for event in events {
+            let (_, failure) = self.adaptation.apply_reporting(&event?)?;
+            self.keep(failure)?;
+        }
+        self.failure.take().map_or(Ok(()), Err)
+    }
+
+    /// Live mode: one event per line of `input`, each decision written to `output` as a JSON line once
+    /// it is saved; a refused line is reported on `errors`, changes nothing, and the loop reads on.
+    pub fn follow(&mut self, input: impl BufRead, mut output: impl Write, mut errors: impl Write) -> Result<()> {
+        let (mut refused, mut first_refused) = (0, None);
+        for line in input.lines() {
+            let line = line.map_err(|e| Error::io("stdin", e))?;
+            match self.adaptation.apply_line(&line) {
+                Ok(None) => {}
+                Ok(Some((decision, failure))) => {
+                    // Saved before it is printed: whoever has read a decision finds it in the file.
+                    self.keep(failure)?;
+                    let text = serde_json::to_string(&decision).map_err(|e| Error::Internal(e.to_string()))?;
+                    writeln!(output, "{text}").and_then(|_| output.flush()).map_err(|e| Error::io("stdout", e))?;
+                }
+                Err(e) => {
+                    writeln!(errors, "error: {e}").map_err(|e| Error::io("stderr", e))?;
+                    refused += 1;
+                    first_refused.get_or_insert(e);
+                }
+            }
+        }
+        if let Some(first) = first_refused {
+            let received = self.adaptation.received;
+            return Err(Error::invalid(
+                "--events -",
+                format!("{refused} of {received} events refused (first: {first}); the others were applied"),
+            ));
+        }
+        self.failure.take().map_or(Ok(()), Err)
+    }
+
+    /// Saves the log with its new decision, remembering the first failure for the exit status.
+    fn keep(&mut self, failure: Option<Error>) -> Result<()> {
+        if self.failure.is_none() {
+            self.failure = failure;
+        }
+        self.adaptation.log().save(&self.path)
+    }
+}
