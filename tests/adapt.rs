@@ -4,7 +4,7 @@
 mod common;
 
 use common::*;
-use orchestrate::adapt::{AdaptConfig, Adaptation, Change, Decision, DecisionKind, Event, parse_events};
+use orchestrate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Change, Decision, DecisionKind, Event, parse_events};
 use orchestrate::pipeline::{self, SearchConfig};
 use orchestrate::plan::Step;
 use orchestrate::report::ParetoReport;
@@ -146,4 +146,192 @@ fn c4_below_gamma_replans_without_that_allocation() {
 fn report_best_probability() -> f64 {
     let report = ParetoReport::load(&run().join("pareto.json")).unwrap();
     report.solutions.iter().map(|s| s.probability_of_success).fold(0.0, f64::max)
+}
+
+// The binary's adaptation sessions: the log kept through a kill, failures logged, exit statuses.
+
+/// A copy of the shared run folder, which the binary may write into.
+fn run_copy() -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("run");
+    std::fs::create_dir(&copy).unwrap();
+    for entry in std::fs::read_dir(run()).unwrap().map(Result::unwrap) {
+        if entry.file_type().unwrap().is_file() {
+            std::fs::copy(entry.path(), copy.join(entry.file_name())).unwrap();
+        }
+    }
+    (dir, copy)
+}
+
+fn adapt(run: &Path, extra: &[&str]) -> std::process::Command {
+    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"));
+    c.args(["adapt", "--run", run.to_str().unwrap()]).args(extra);
+    c
+}
+
+/// A live session (`--events -`), its three streams piped.
+fn live(run: &Path, extra: &[&str]) -> std::process::Child {
+    adapt(run, &[&["--events", "-"], extra].concat())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Runs a live session on `lines` (stdin closed after them): its output and printed decisions.
+fn follow(run: &Path, extra: &[&str], lines: &[String]) -> (std::process::Output, Vec<Decision>) {
+    use std::io::Write;
+    let mut child = live(run, extra);
+    child.stdin.take().unwrap().write_all((lines.join("\n") + "\n").as_bytes()).unwrap();
+    let o = child.wait_with_output().unwrap();
+    let printed = String::from_utf8_lossy(&o.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    (o, printed)
+}
+
+fn saved_log(run: &Path) -> AdaptationLog {
+    serde_json::from_str(&std::fs::read_to_string(run.join("adaptation.json")).unwrap()).unwrap()
+}
+
+fn stderr_tail(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or_default().to_string()
+}
+
+/// C2 at the spec's own p_succ: changes nothing, so the deployed plan stays ("none").
+fn same_p_succ(time: u32) -> String {
+    let p = mission("vineyard").requirements.mission_probability_of_success;
+    format!(r#"{{"time": {time}, "change": "mission_probability", "value": {p}}}"#)
+}
+
+/// C4 below gamma on a task of worker2's: forces A3.
+fn forcing_a3(time: u32) -> String {
+    format!(r#"{{"time": {time}, "change": "agent_probability", "agent": "worker2", "task": "t3l9", "value": 0.3}}"#)
+}
+
+/// A planner timeout far below the driver's start-up time: A3 cannot succeed.
+const NO_TIME_TO_PLAN: [&str; 2] = ["--planner-timeout", "0.05"];
+
+/// The decision of an event at time 0 that keeps the deployed plan: P and E of the whole plan.
+fn assert_whole_plan_values(d: &Decision) {
+    let report = ParetoReport::load(&run().join("pareto.json")).unwrap();
+    let deployed = &report.solutions[report.deployed.unwrap()];
+    let (p, e) = closed_form(&mission("vineyard"), &example3(), &deployed.max_attempts);
+    assert!((d.probability_of_success.unwrap() - p).abs() < 1e-9, "{d:?} vs P = {p}");
+    assert!((d.expected_cost.unwrap() - e).abs() < 1e-9, "{d:?} vs E = {e}");
+}
+
+/// A timed-out A3: "no plan" after S0-S2, the error with exit code 4, no values, no reason.
+fn assert_timed_out(d: &Decision) {
+    assert_eq!((d.decision, d.stages.as_slice()), (DecisionKind::NoPlan, &["S0", "S1", "S2"].map(String::from)[..]));
+    let error = d.error.as_ref().unwrap();
+    assert_eq!(error.exit_code, 4);
+    assert!(error.message.contains("timed out after 0.05 s"), "{error:?}");
+    assert_eq!((d.probability_of_success, d.expected_cost, &d.reason), (None, None, &None));
+}
+
+#[test]
+fn a_live_session_killed_after_a_decision_leaves_that_decision_in_adaptation_json() {
+    use std::io::{BufRead, BufReader, Write};
+    use std::os::unix::process::ExitStatusExt;
+    let (_dir, run) = run_copy();
+    let mut child = live(&run, &[]);
+    let mut stdin = child.stdin.take().unwrap();
+    writeln!(stdin, "{}", same_p_succ(0)).unwrap();
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
+    let printed: Decision = serde_json::from_str(&line).unwrap();
+    // Killed while it waits for the next event, stdin still open.
+    child.kill().unwrap();
+    assert_eq!(child.wait().unwrap().signal(), Some(9));
+    drop(stdin);
+    let log = saved_log(&run);
+    assert_eq!(log.decisions, std::slice::from_ref(&printed));
+    assert_eq!(printed.decision, DecisionKind::None);
+    assert_whole_plan_values(&printed);
+    let names: Vec<_> = std::fs::read_dir(&run).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(!names.iter().any(|n| n.to_string_lossy().contains("partial")), "{names:?}");
+}
+
+#[test]
+fn a3_whose_planner_times_out_is_logged_as_no_plan_with_its_error_and_the_change_stays() {
+    let (dir, run) = run_copy();
+    let events = dir.path().join("events.jsonl");
+    std::fs::write(&events, [forcing_a3(0), same_p_succ(1)].join("\n")).unwrap();
+    let o = adapt(&run, &[&["--events", events.to_str().unwrap()], &NO_TIME_TO_PLAN[..]].concat()).output().unwrap();
+    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = saved_log(&run);
+    assert_eq!(log.decisions.len(), 2);
+    // The C4 stays in force: the harmless C2 after it needs A3 again, which times out again.
+    for d in &log.decisions {
+        assert_timed_out(d);
+    }
+    assert_eq!(
+        [log.decisions[0].change.as_str(), &log.decisions[1].change],
+        ["agent_probability", "mission_probability"]
+    );
+    assert_eq!(stderr_tail(&o), format!("error: {}", log.decisions[0].error.as_ref().unwrap().message));
+    // The table names the failure; the failed A3 left no folder behind.
+    let table = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(table.contains("at 0: agent_probability failed (exit code 4): "), "{table}");
+    let names: Vec<_> = std::fs::read_dir(&run).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(!names.iter().any(|n| n.to_string_lossy().contains("a3-t")), "{names:?}");
+}
+
+#[test]
+fn a_live_session_exits_0_2_or_the_failures_code_once_the_stream_ends() {
+    let (_dir, run) = run_copy();
+    // Nothing refused, nothing failed.
+    let (o, printed) = follow(&run, &[], &[same_p_succ(0)]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_whole_plan_values(&printed[0]);
+    // A3's planner times out: logged, the loop goes on, the session ends with the timeout's code.
+    let (o, printed) = follow(&run, &NO_TIME_TO_PLAN, &[forcing_a3(0), same_p_succ(1)]);
+    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!((printed.len(), &saved_log(&run).decisions), (2, &printed));
+    printed.iter().for_each(assert_timed_out);
+    // A refused line changes nothing, the next lines are answered, and it wins over the failure.
+    let lines = [same_p_succ(0), "{oops".into(), forcing_a3(0)];
+    let (o, printed) = follow(&run, &NO_TIME_TO_PLAN, &lines);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!((printed.len(), &saved_log(&run).decisions), (2, &printed));
+    assert_whole_plan_values(&printed[0]);
+    assert_timed_out(&printed[1]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.lines().any(|l| l.starts_with("error: events[1]: malformed JSON")), "{stderr}");
+    assert!(
+        stderr_tail(&o).starts_with("error: --events -: 1 of 3 events refused (first: events[1]: malformed JSON"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
+    let (dir, run) = run_copy();
+    let good = [same_p_succ(0), r#"{"time": 1, "change": "task_failure", "agent": "worker2", "task": "t1l4"}"#.into()];
+    // The library's decisions on the same events.
+    let mut expected = open(AdaptConfig::default());
+    let expected: Vec<Decision> = good.iter().map(|l| expected.apply(&parse_events(l).unwrap()[0]).unwrap()).collect();
+    let bad = r#"{"time": 2, "change": "mission_probability", "value": 1.7}"#;
+    let events = dir.path().join("events.jsonl");
+    std::fs::write(&events, [&good[..], &[bad.into(), same_p_succ(3)]].concat().join("\n")).unwrap();
+    let o = adapt(&run, &["--events", events.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr_tail(&o), "error: events[2].value: 1.7 is not in (0, 1]");
+    let log = saved_log(&run);
+    assert_eq!(log.decisions.len(), 2);
+    for (d, e) in log.decisions.iter().zip(&expected) {
+        assert_eq!((d.time, &d.change, d.decision, &d.stages), (e.time, &e.change, e.decision, &e.stages));
+        assert!((d.probability_of_success.unwrap() - e.probability_of_success.unwrap()).abs() < 1e-9);
+        assert!((d.expected_cost.unwrap() - e.expected_cost.unwrap()).abs() < 1e-9);
+    }
+    assert_whole_plan_values(&log.decisions[0]);
+    // The table shows the decisions kept: a header and two rows.
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 3);
+    // In an array, an event that is not one is refused the same way.
+    let array = dir.path().join("events.json");
+    std::fs::write(&array, format!(r#"[{}, {{"time": 1, "change": "weather"}}]"#, same_p_succ(0))).unwrap();
+    let o = adapt(&run, &["--events", array.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr_tail(&o).starts_with("error: events[1]: unknown variant `weather`"), "{}", stderr_tail(&o));
+    assert_eq!(saved_log(&run).decisions.len(), 1);
 }
