@@ -1,7 +1,6 @@
 //! The `orchestrate` command line: parses flags, calls the library, maps errors to exit codes.
 
 use clap::{Args, Parser, Subcommand};
-use orchestrate::Result;
 use orchestrate::adapt::{AdaptConfig, Adaptation, Monitor, read_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
@@ -12,6 +11,7 @@ use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::simulate::{SimulationConfig, simulate};
 use orchestrate::spec::Mission;
+use orchestrate::{Error, Result};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -81,7 +81,8 @@ enum Command {
         #[arg(long)]
         run: PathBuf,
         /// Events: a JSON array or JSON lines file, or `-` for JSON lines on stdin (one decision
-        /// printed per event as it arrives).
+        /// printed per event as it arrives). A file stops at its first bad event; stdin reads past bad
+        /// lines and exits 2 at the end.
         #[arg(long)]
         events: String,
         /// Deploy this solution of pareto.json at the start [default: pareto.json's deployed].
@@ -251,7 +252,9 @@ fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Adapt { run, events, deploy, prefer, checker, planner, planner_timeout, json } => {
-            let planner = PlannerConfig { engine: planner, timeout: Duration::from_secs_f64(planner_timeout) };
+            let timeout = Duration::try_from_secs_f64(planner_timeout)
+                .map_err(|e| Error::invalid("--planner-timeout", format!("{planner_timeout}: {e}")))?;
+            let planner = PlannerConfig { engine: planner, timeout };
             let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
             config.search.checker = checker;
             config.search.preference = prefer;
