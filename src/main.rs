@@ -102,8 +102,8 @@ enum Command {
         #[arg(long, default_value = "enhsp-opt", value_parser = clap::builder::PossibleValuesParser::new(orchestrate::planner::ENGINES))]
         planner: String,
         /// Seconds A3's planner may take.
-        #[arg(long, default_value_t = 300.0)]
-        planner_timeout: f64,
+        #[arg(long, default_value = "300", value_parser = parse_seconds)]
+        planner_timeout: Duration,
         /// Print adaptation.json on stdout (file mode).
         #[arg(long)]
         json: bool,
@@ -293,9 +293,7 @@ fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Adapt { run, events, deploy, prefer, checker, planner, planner_timeout, json } => {
-            let timeout = Duration::try_from_secs_f64(planner_timeout)
-                .map_err(|e| Error::invalid("--planner-timeout", format!("{planner_timeout}: {e}")))?;
-            let planner = PlannerConfig { engine: planner, timeout };
+            let planner = PlannerConfig { engine: planner, timeout: planner_timeout };
             let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
             config.search.checker = checker;
             config.search.preference = prefer;
