@@ -11,7 +11,7 @@ use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::simulate::{SimulationConfig, simulate};
 use orchestrate::spec::Mission;
-use orchestrate::{Error, Result};
+use orchestrate::Result;
 use std::path::PathBuf;
 use std::time::Duration;
 
