@@ -1,6 +1,7 @@
 //! The `orchestrate` command line: parses flags, calls the library, maps errors to exit codes.
 
 use clap::{Args, Parser, Subcommand};
+use orchestrate::Result;
 use orchestrate::adapt::{AdaptConfig, Adaptation, Monitor, read_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
@@ -11,7 +12,6 @@ use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::simulate::{SimulationConfig, simulate};
 use orchestrate::spec::Mission;
-use orchestrate::Result;
 use std::path::PathBuf;
 use std::time::Duration;
 
