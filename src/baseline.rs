@@ -61,7 +61,39 @@ pub fn property(bounded_cost: Option<u32>) -> String {
 
 /// Renders the mission's full MDP and asks Storm for its Pareto front.
 pub fn run_baseline(mission: &crate::spec::Mission, config: &BaselineConfig) -> Result<BaselineResult> {
+    if beyond_limit(mission, config) {
+        return Ok(unsolved(BaselineStatus::TooLarge, Instant::now()));
+    }
     check_program(full_mdp(mission)?, config)
+}
+
+/// Whether the MDP has more states than the limit before it is even rendered: each bound n of an
+/// uncertain task leads to its own state (n - 1 attempts left), so the largest number of retries is a
+/// lower bound on the states, and a huge one would make the program itself huge.
+fn beyond_limit(mission: &crate::spec::Mission, config: &BaselineConfig) -> bool {
+    let largest = mission
+        .agents
+        .iter()
+        .flat_map(|a| a.capabilities.iter())
+        .filter(|c| {
+            c.probability_of_success < 1.0
+                && c.probability_of_success >= mission.requirements.min_assignment_probability
+        })
+        .map(|c| u64::from(c.max_attempts))
+        .max()
+        .unwrap_or(0);
+    largest > config.max_states
+}
+
+/// A result without an answer from Storm.
+fn unsolved(status: BaselineStatus, started: Instant) -> BaselineResult {
+    BaselineResult {
+        status,
+        states: None,
+        transitions: None,
+        seconds: started.elapsed().as_secs_f64(),
+        points: Vec::new(),
+    }
 }
 
 /// The baseline into an output folder: mdp.pm, mdp.props and pareto-baseline.json, written in full or
@@ -72,6 +104,11 @@ pub fn write_baseline(
     target: &crate::pipeline::Target,
 ) -> Result<(BaselineResult, std::path::PathBuf)> {
     let dir = crate::output::OutputDir::create(&target.out, target.force, &[])?;
+    if beyond_limit(mission, config) {
+        let result = unsolved(BaselineStatus::TooLarge, Instant::now());
+        dir.write("pareto-baseline.json", crate::pipeline::to_json(&result)?)?;
+        return Ok((result, dir.commit()?));
+    }
     let program = full_mdp(mission)?;
     dir.write("mdp.pm", &program)?;
     dir.write("mdp.props", property(config.bounded_cost) + "\n")?;
@@ -92,17 +129,12 @@ fn check_program(program: String, config: &BaselineConfig) -> Result<BaselineRes
         "precision": PRECISION,
     });
     let started = Instant::now();
-    let unsolved = |status| BaselineResult {
-        status,
-        states: None,
-        transitions: None,
-        seconds: started.elapsed().as_secs_f64(),
-        points: Vec::new(),
-    };
     match call_once(request, config.timeout) {
         Ok(answer) => solved(&answer),
-        Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout)),
-        Err(Error::Checker(message)) if message.starts_with("too large") => Ok(unsolved(BaselineStatus::TooLarge)),
+        Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout, started)),
+        Err(Error::Checker(message)) if message.starts_with("too large") => {
+            Ok(unsolved(BaselineStatus::TooLarge, started))
+        }
         Err(e) => Err(e),
     }
 }

@@ -478,3 +478,18 @@ fn an_interpreter_that_is_not_python_is_an_environment_error() {
     assert!(stderr(&o).contains("/bin/false exited (exit status: 1) without an answer"), "{}", stderr(&o));
     assert!(stderr(&o).contains("fix: bash scripts/setup.sh"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_baseline_with_a_billion_retries_is_too_large_before_it_is_rendered() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec =
+        spec_file(dir.path(), "huge.json", |v| v["agents"][1]["tasks"][1]["number_of_retries"] = json!(1_000_000_000));
+    let out = dir.path().join("b");
+    let o =
+        bin().args(["baseline", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let result: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto-baseline.json")).unwrap()).unwrap();
+    assert_eq!(result["status"], "too large");
+    assert!(!out.join("mdp.pm").exists(), "a billion commands are not written out");
+}
