@@ -66,7 +66,11 @@ pub fn is_symbol(id: &str) -> bool {
     chars.next().is_some_and(|c| c.is_ascii_lowercase())
         && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit())
         && !RESERVED.contains(&id)
+        && !id.contains(STORM_CUTS_AT)
 }
+
+/// Storm 2.0's PRISM parser ends a module at the first "endmodule" it meets, even inside a name.
+const STORM_CUTS_AT: &str = "endmodule";
 
 impl Symbols {
     pub fn new(mission: &Mission) -> Symbols {
@@ -96,6 +100,7 @@ impl Symbols {
         for (kind, id) in rest {
             let mut base: String =
                 id.chars().filter(char::is_ascii_alphanumeric).map(|c| c.to_ascii_lowercase()).collect();
+            base = base.replace(STORM_CUTS_AT, "endmod");
             if !base.starts_with(|c: char| c.is_ascii_lowercase()) {
                 base.insert(0, kind.prefix());
             }
@@ -190,14 +195,16 @@ mod tests {
 
     #[test]
     fn symbols_are_distinct_identifiers_of_both_languages() {
-        let ids: Vec<String> = ["a", "A", "a2", "a-2", "_", "", "1", "init", "INIT", "x.y", "x_y", "xy"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let ids: Vec<String> =
+            ["a", "A", "a2", "a-2", "_", "", "1", "init", "INIT", "x.y", "x_y", "xy", "taskendmodule"]
+                .iter()
+                .map(|s| s.to_string())
+                .collect();
         let typed: Vec<(Kind, &str)> = ids.iter().map(|s| (Kind::Agent, s.as_str())).collect();
         let out = symbols(&typed);
         assert_eq!(out.iter().collect::<BTreeSet<_>>().len(), out.len(), "{out:?}");
         assert!(out.iter().all(|s| is_symbol(s)), "{out:?}");
+        assert_eq!(out.last().unwrap(), "taskendmod");
     }
 
     #[test]
