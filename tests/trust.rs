@@ -36,6 +36,14 @@ fn files(dir: &Path) -> Vec<String> {
     names
 }
 
+/// `run --spec IN` or `synthesize --run IN` with the native checker into `out`, which must succeed.
+fn native(command: &str, input: &Path, out: &Path) {
+    let flag = if command == "run" { "--spec" } else { "--run" };
+    let args = [command, flag, input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"];
+    let o = bin().args(args).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+}
+
 // --- 1. data loss -----------------------------------------------------------------------------------
 
 #[test]
@@ -94,19 +102,7 @@ fn a_spec_whose_name_is_dots_writes_to_its_own_folder() {
 fn synthesize_never_replaces_the_run_it_reads_and_force_replaces_only_other_folders() {
     let dir = tempfile::tempdir().unwrap();
     let run_dir = dir.path().join("run");
-    let o = bin()
-        .args([
-            "run",
-            "--spec",
-            spec("m2").to_str().unwrap(),
-            "--out",
-            run_dir.to_str().unwrap(),
-            "--checker",
-            "native",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    native("run", &spec("m2"), &run_dir);
     std::fs::write(run_dir.join("adaptation.json"), "{\"decisions\": []}\n").unwrap();
     for force in [false, true] {
         let mut args = vec!["synthesize", "--run", run_dir.to_str().unwrap(), "--out", run_dir.to_str().unwrap()];
@@ -225,19 +221,7 @@ fn a_signal_during_an_a3_replan_ends_every_process() {
     let dir = tempfile::tempdir().unwrap();
     let input = run_folder(dir.path(), "vineyard", &example3());
     let run_dir = dir.path().join("run");
-    let o = bin()
-        .args([
-            "synthesize",
-            "--run",
-            input.to_str().unwrap(),
-            "--out",
-            run_dir.to_str().unwrap(),
-            "--checker",
-            "native",
-        ])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    native("synthesize", &input, &run_dir);
     let mark = format!("a3-{}", std::process::id());
     let mut child = bin()
         .args(["adapt", "--run", run_dir.to_str().unwrap(), "--events", "-"])
@@ -357,10 +341,7 @@ fn any_ids_plan_verify_and_come_back_as_written() {
 fn a_mission_name_from_run_json_cannot_write_outside_out() {
     let dir = tempfile::tempdir().unwrap();
     let planned = dir.path().join("planned");
-    let m2 = spec("m2");
-    let args = ["run", "--spec", m2.to_str().unwrap(), "--out", planned.to_str().unwrap(), "--checker", "native"];
-    let o = bin().args(args).output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    native("run", &spec("m2"), &planned);
     let input = run_folder(dir.path(), "m2", &orchestrate::plan::Plan::load(&planned.join("plan.json")).unwrap());
     std::fs::write(
         input.join("run.json"),
@@ -368,11 +349,7 @@ fn a_mission_name_from_run_json_cannot_write_outside_out() {
     )
     .unwrap();
     let out = dir.path().join("deep/out");
-    let o = bin()
-        .args(["synthesize", "--run", input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    native("synthesize", &input, &out);
     assert!(out.join("_.._x_newline_NSGAII_Front").exists(), "{:?}", files(&out));
     assert!(!dir.path().join("x").exists() && !dir.path().join("deep/x").exists());
     let model = std::fs::read_to_string(out.join("model.pm")).unwrap();
