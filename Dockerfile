@@ -1,27 +1,58 @@
-# orchestrate in a container: the binary, Java 17 for ENHSP, and the pinned Python environment, all
-# made by the same scripts/setup.sh that CI (.ci/run -> scripts/test.sh) runs.
-#   docker build -t orchestrate .
-#   docker run --rm orchestrate run --spec specs/vineyard.json
+# orchestrate in a container: the binary, Java 17 for ENHSP, and the pinned Python environment (made by
+# the same scripts/setup.sh that the tests run), as a non-root user, with no compiler in the image.
+#
+#   docker build -t orchestrate .                 # default: compiles the binary in a Rust stage
+#   docker run --rm orchestrate                   # = orchestrate run --spec specs/vineyard.json
+#
+# The prebuilt target takes target/release/orchestrate from the build context instead (built first by
+# scripts/setup.sh on a bookworm-compatible glibc); CI (scripts/docker-ci.sh) builds it with buildah:
+#   docker build --target prebuilt -t orchestrate .
+# The base images are build arguments, so a local mirror or a locally made base can stand in.
 
-FROM rust:1-bookworm AS build
-RUN apt-get update \
- && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends python3.11 python3.11-venv openjdk-17-jre-headless \
- && rm -rf /var/lib/apt/lists/*
-WORKDIR /app
-COPY . .
-RUN bash scripts/setup.sh
+ARG BASE_IMAGE=debian:bookworm-slim
+ARG RUST_IMAGE=rust:1-bookworm
 
-FROM debian:bookworm-slim
+# --- runtime: everything but the binary --------------------------------------------------------------
+FROM ${BASE_IMAGE} AS runtime
+# The user that runs orchestrate; build with --build-arg UID=$(id -u) --build-arg GID=$(id -g) to match
+# the owner of a host folder mounted as the output folder.
+ARG UID=1000
+ARG GID=1000
+# libatomic1: a runtime library that the stormpy wheel links against (not a compiler).
 RUN apt-get update \
- && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends python3.11 openjdk-17-jre-headless \
- && rm -rf /var/lib/apt/lists/*
+ && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+        python3.11 python3.11-venv openjdk-17-jre-headless ca-certificates libatomic1 \
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
+# The pinned venv, made by setup.sh (SETUP_SKIP_CARGO=1: no Rust here), owned by root: /opt/orchestrate/.venv
+# PIP_CERT (optional, build time only): a CA bundle that pip is to trust, for a network whose proxy
+# re-signs TLS; CI mounts the host's bundle there (buildah bud -v). Nothing of it stays in the image.
+ARG PIP_CERT
+COPY scripts/setup.sh scripts/requirements.txt /opt/orchestrate/scripts/
+RUN if [ -n "${PIP_CERT:-}" ]; then export PIP_CERT; else unset PIP_CERT; fi \
+ && PIP_NO_CACHE_DIR=1 SETUP_SKIP_CARGO=1 bash /opt/orchestrate/scripts/setup.sh
+RUN groupadd --gid "${GID}" orchestrate \
+ && useradd --uid "${UID}" --gid "${GID}" --create-home --shell /bin/sh orchestrate \
+ && mkdir -p /app \
+ && chown orchestrate:orchestrate /app
 WORKDIR /app
-# The virtual environment keeps its absolute path, so it lands where setup.sh made it.
-COPY --from=build /app/.venv /app/.venv
-COPY --from=build /app/target/release/orchestrate /app/target/release/orchestrate
 COPY specs /app/specs
-COPY templates /app/templates
-COPY scripts /app/scripts
-ENV ORCHESTRATE_PYTHON=/app/.venv/bin/python
-ENTRYPOINT ["/app/target/release/orchestrate"]
+# The binary embeds the Python drivers and the templates; it finds the interpreter here.
+ENV ORCHESTRATE_PYTHON=/opt/orchestrate/.venv/bin/python
+USER orchestrate
+ENTRYPOINT ["/usr/local/bin/orchestrate"]
 CMD ["run", "--spec", "specs/vineyard.json"]
+
+# --- prebuilt: the binary from the build context (CI) ----------------------------------------------
+FROM runtime AS prebuilt
+COPY target/release/orchestrate /usr/local/bin/orchestrate
+
+# --- build: compile from source (only for the default target) --------------------------------------
+FROM ${RUST_IMAGE} AS build
+WORKDIR /src
+COPY . .
+RUN cargo build --release --locked \
+ && install -m 0755 target/release/orchestrate /orchestrate
+
+# --- default target: the runtime with the binary compiled above --------------------------------------
+FROM runtime AS source
+COPY --from=build /orchestrate /usr/local/bin/orchestrate
