@@ -14,33 +14,35 @@ ARG RUST_IMAGE=rust:1-bookworm
 
 # --- runtime: everything but the binary --------------------------------------------------------------
 FROM ${BASE_IMAGE} AS runtime
-# The user that runs orchestrate; build with --build-arg UID=$(id -u) --build-arg GID=$(id -g) to match
-# the owner of a host folder mounted as the output folder.
+# The metadata comes first, while the file system is small (each step is cheaper for buildah's vfs).
+# The binary embeds the Python drivers and the templates; it finds the interpreter here.
+ENV ORCHESTRATE_PYTHON=/opt/orchestrate/.venv/bin/python
+ENTRYPOINT ["/usr/local/bin/orchestrate"]
+CMD ["run", "--spec", "specs/vineyard.json"]
+WORKDIR /app
+# The user that runs orchestrate, owner of /app (the default output folder is /app/out/<spec stem>);
+# build with --build-arg UID=$(id -u) --build-arg GID=$(id -g) to match the owner of a mounted folder.
 ARG UID=1000
 ARG GID=1000
 # libatomic1: a runtime library that the stormpy wheel links against (not a compiler).
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
         python3.11 python3.11-venv openjdk-17-jre-headless ca-certificates libatomic1 \
- && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb
-# The pinned venv, made by setup.sh (SETUP_SKIP_CARGO=1: no Rust here), owned by root: /opt/orchestrate/.venv
+ && rm -rf /var/lib/apt/lists/* /var/cache/apt/archives/*.deb \
+ && groupadd --gid "${GID}" orchestrate \
+ && useradd --uid "${UID}" --gid "${GID}" --create-home --shell /bin/sh orchestrate \
+ && chown orchestrate:orchestrate /app \
+ && rm -rf /tmp/hsperfdata_*
+# The pinned venv, made by setup.sh (SETUP_SKIP_CARGO=1: no Rust here), owned by root.
 # PIP_CERT (optional, build time only): a CA bundle that pip is to trust, for a network whose proxy
-# re-signs TLS; CI mounts the host's bundle there (buildah bud -v). Nothing of it stays in the image.
+# re-signs TLS; CI mounts the host's bundle on /mnt (buildah bud -v). Nothing of it stays in the image.
 ARG PIP_CERT
 COPY scripts/setup.sh scripts/requirements.txt /opt/orchestrate/scripts/
 RUN if [ -n "${PIP_CERT:-}" ]; then export PIP_CERT; else unset PIP_CERT; fi \
- && PIP_NO_CACHE_DIR=1 SETUP_SKIP_CARGO=1 bash /opt/orchestrate/scripts/setup.sh
-RUN groupadd --gid "${GID}" orchestrate \
- && useradd --uid "${UID}" --gid "${GID}" --create-home --shell /bin/sh orchestrate \
- && mkdir -p /app \
- && chown orchestrate:orchestrate /app
-WORKDIR /app
+ && PIP_NO_CACHE_DIR=1 SETUP_SKIP_CARGO=1 bash /opt/orchestrate/scripts/setup.sh \
+ && rm -rf /tmp/hsperfdata_*
 COPY specs /app/specs
-# The binary embeds the Python drivers and the templates; it finds the interpreter here.
-ENV ORCHESTRATE_PYTHON=/opt/orchestrate/.venv/bin/python
 USER orchestrate
-ENTRYPOINT ["/usr/local/bin/orchestrate"]
-CMD ["run", "--spec", "specs/vineyard.json"]
 
 # --- prebuilt: the binary from the build context (CI) ----------------------------------------------
 FROM runtime AS prebuilt

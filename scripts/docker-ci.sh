@@ -101,11 +101,18 @@ fi
 # --- the image ---------------------------------------------------------------------------------------
 t=$SECONDS
 log "building $IMAGE (Dockerfile --target prebuilt, BASE_IMAGE=$BASE)"
-# pip in the build trusts the host's CA bundle (a proxy that re-signs TLS is in it), mounted for the
-# RUN steps only; the Dockerfile's PIP_CERT argument points pip at it.
+# pip in the build trusts the host's CA bundle (a proxy that re-signs TLS is in it): a copy in a folder
+# mounted over the image's empty /mnt for the RUN steps only (an existing folder, so no mount point is
+# left in the image); the Dockerfile's PIP_CERT argument points pip at it.
 CA=()
 host_ca="${PIP_CERT:-/etc/ssl/certs/ca-certificates.crt}"
-if [ -r "$host_ca" ]; then CA=(-v "$host_ca:/tmp/host-ca.crt:ro" --build-arg PIP_CERT=/tmp/host-ca.crt); fi
+if [ -r "$host_ca" ]; then
+    cadir="$(mktemp -d "$DIR/tmp/ca.XXXXXX")"
+    SCRATCH+=("$cadir")
+    cp "$host_ca" "$cadir/ca-certificates.crt"
+    chmod 0755 "$cadir"
+    CA=(-v "$cadir:/mnt:ro" --build-arg PIP_CERT=/mnt/ca-certificates.crt)
+fi
 "${B[@]}" bud --isolation chroot --layers --pull=never --target prebuilt "${CA[@]}" \
     --build-arg BASE_IMAGE="$BASE" -t "$IMAGE" -f Dockerfile . >"$DIR/tmp/bud.log" 2>&1 ||
     { tail -n 40 "$DIR/tmp/bud.log" >&2; die "buildah bud failed (log above)"; }
@@ -126,7 +133,9 @@ compilers="$(find "$mnt"/usr/bin "$mnt"/usr/local/bin "$mnt"/bin \
     \( -name gcc -o -name 'gcc-[0-9]*' -o -name cc -o -name c++ -o -name 'g++*' -o -name 'clang*' \
        -o -name rustc -o -name cargo -o -name 'x86_64-linux-gnu-gcc*' \) 2>/dev/null || true)"
 [ -d "$mnt/usr/lib/gcc" ] && compilers+=" $(find "$mnt/usr/lib/gcc" -name cc1 2>/dev/null)"
+leftovers="$(cd "$mnt" && ls -A tmp mnt 2>/dev/null | grep -v ':$' | grep . || true)"
 "${B[@]}" umount "$c" >/dev/null
+[ -z "$leftovers" ] || die "the build left files in the image's /tmp or /mnt: $leftovers"
 [ -z "${compilers// /}" ] || die "a compiler is in the image: ${compilers//$mnt/}"
 log "no compiler in the image (gcc, cc, c++, clang, rustc, cargo, cc1: none)"
 log "$("${R[@]}" java -version 2>&1 | head -n 1); $("${R[@]}" sh -c '"$ORCHESTRATE_PYTHON" --version') at \$ORCHESTRATE_PYTHON=$("${R[@]}" sh -c 'echo $ORCHESTRATE_PYTHON')"

@@ -15,3 +15,4 @@ cargo test --release
 if [ -f scripts/reproduce.sh ]; then
     bash scripts/reproduce.sh --quick
 fi
+bash scripts/docker-ci.sh  # the Docker image built and run inside it (a loud SKIPPED line where buildah cannot run)
