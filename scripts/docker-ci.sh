@@ -118,6 +118,9 @@ fi
     { tail -n 40 "$DIR/tmp/bud.log" >&2; die "buildah bud failed (log above)"; }
 grep -E '^STEP|^COMMIT|Using cache' "$DIR/tmp/bud.log" | sed 's/^/docker-ci:   /' >&2 || true
 log "image built in $((SECONDS - t))s"
+# The image this tag replaced (another binary) is dangling now; the cached layers are not.
+pruned="$("${B[@]}" rmi --prune 2>/dev/null | wc -l || true)"
+[ "$pruned" = 0 ] || log "removed $pruned dangling image(s) of earlier runs"
 "${B[@]}" images "$IMAGE" >&2
 
 c="$("${B[@]}" from --pull=never "$IMAGE")"
