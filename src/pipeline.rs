@@ -11,7 +11,7 @@ use crate::model::{RetryModel, prism};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
 use crate::report::{self, ParetoReport, Preference};
-use crate::search::exact::{self, ExactFront};
+use crate::search::exact::{self, ExactFront, Exceeded};
 use crate::search::front;
 use crate::search::nsga2::{self, Nsga2Config};
 use crate::search::{Evaluator, ParetoSet, SearchKind};
@@ -237,8 +237,11 @@ fn finish(
     dir.write("model.props", prism::evochecker_properties(p_succ)?)?;
 
     let mut checker = make_checker(config.checker, config)?;
-    let (set, stats, exact) = stages.time("S4", || search(&model, checker.as_mut(), config, p_succ))?;
-    let quality = front::quality(&set.solutions, Some(&exact.solutions), p_succ);
+    let (set, stats, reference) = stages.time("S4", || search(&model, checker.as_mut(), config, p_succ))?;
+    let quality = merge(
+        json!(front::quality(&set.solutions, reference.front.as_ref().ok().map(|f| &f.solutions[..]), p_succ)),
+        json!({ "exact_front": reference.describe() }),
+    );
     for (key, value) in [
         ("evaluations", json!(stats.evaluations)),
         ("cache_hits", json!(stats.cache_hits)),
@@ -298,16 +301,39 @@ fn merge(mut a: Value, b: Value) -> Value {
     a
 }
 
-/// Runs the configured search; also returns the exact front of the plan, the yardstick of run.json.
+/// The exact front of the plan (made distinct), the yardstick of run.json's quality, or why it was
+/// given up, and the time it took.
+pub struct Reference {
+    pub front: std::result::Result<ExactFront, Exceeded>,
+    pub seconds: f64,
+}
+
+impl Reference {
+    fn compute(model: &RetryModel, budget: exact::Budget) -> Reference {
+        let start = Instant::now();
+        let front = exact::pareto_front(model, budget).map(ExactFront::distinct);
+        Reference { front, seconds: start.elapsed().as_secs_f64() }
+    }
+
+    /// For run.json: how many points in how long, or why skipped.
+    pub fn describe(&self) -> String {
+        match &self.front {
+            Ok(f) => format!("computed: {} points in {:.3} s", f.solutions.len(), self.seconds),
+            Err(e) => format!("skipped: {e}"),
+        }
+    }
+}
+
+/// Runs the configured search; also returns the reference front (within `exact::REFERENCE_BUDGET`,
+/// or the search's own front for `--search exact`, which fails beyond `exact::SEARCH_BUDGET`).
 pub fn search(
     model: &RetryModel,
     checker: &mut dyn Checker,
     config: &SearchConfig,
     p_succ: f64,
-) -> Result<(ParetoSet, crate::search::EvaluationStats, ExactFront)> {
-    let exact = exact::pareto_front(model);
+) -> Result<(ParetoSet, crate::search::EvaluationStats, Reference)> {
     let mut evaluator = Evaluator::new(model, checker, config.composition);
-    let set = match config.search {
+    let (set, reference) = match config.search {
         SearchKind::Nsga2 => {
             let bar = progress_bar(config.progress, config.nsga2.evaluations as u64);
             let population = nsga2::run(&mut evaluator, p_succ, &config.nsga2, &mut |done, total| {
@@ -315,15 +341,19 @@ pub fn search(
                 bar.set_position(done);
             })?;
             bar.finish_and_clear();
-            ParetoSet::from_solutions(&population, p_succ)
+            (ParetoSet::from_solutions(&population, p_succ), Reference::compute(model, exact::REFERENCE_BUDGET))
         }
         SearchKind::Exact => {
+            let reference = Reference::compute(model, exact::SEARCH_BUDGET);
+            let front = reference.front.as_ref().map_err(|e| {
+                Error::invalid("--search exact", format!("the exact front was given up: {e}; use --search nsga2"))
+            })?;
             // The dynamic programme decides the front; the checker verifies every point, and a
             // disagreement beyond 1e-9 is an error (re-filtering verified values would let rounding
             // noise drop exact ties).
-            let vectors: Vec<Vec<u32>> = exact.solutions.iter().map(|s| s.attempts.clone()).collect();
+            let vectors: Vec<Vec<u32>> = front.solutions.iter().map(|s| s.attempts.clone()).collect();
             let verified = evaluator.evaluate(&vectors)?;
-            for (v, e) in verified.iter().zip(&exact.solutions) {
+            for (v, e) in verified.iter().zip(&front.solutions) {
                 if (v.probability_of_success - e.probability_of_success).abs() > 1e-9
                     || (v.expected_cost - e.expected_cost).abs() > 1e-9
                 {
@@ -335,14 +365,17 @@ pub fn search(
                 }
             }
             let mut points: Vec<(crate::search::Solution, u64)> =
-                verified.into_iter().zip(exact.merged.iter().copied()).collect();
+                verified.into_iter().zip(front.merged.iter().copied()).collect();
             points.sort_by(|(a, _), (b, _)| crate::search::compare_solutions(a, b, p_succ));
             let (solutions, merged) = points.into_iter().unzip();
-            ParetoSet { mission_probability_of_success: p_succ, solutions, merged }
+            (ParetoSet { mission_probability_of_success: p_succ, solutions, merged }, reference)
         }
-        SearchKind::Exhaustive => ParetoSet::from_solutions(&exact::exhaustive(&mut evaluator, 1_000_000)?, p_succ),
+        SearchKind::Exhaustive => {
+            let all = exact::exhaustive(&mut evaluator, 1_000_000)?;
+            (ParetoSet::from_solutions(&all, p_succ), Reference::compute(model, exact::REFERENCE_BUDGET))
+        }
     };
-    Ok((set, evaluator.stats, exact))
+    Ok((set, evaluator.stats, reference))
 }
 
 fn evaluator_name(config: &SearchConfig) -> &'static str {

@@ -100,7 +100,12 @@ fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
     let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&vectors).unwrap();
     assert_close(&a, &b, "vineyard");
     // And on every point of the exact front.
-    let front: Vec<Vec<u32>> = exact::pareto_front(&model).solutions.into_iter().map(|s| s.attempts).collect();
+    let front: Vec<Vec<u32>> = exact::pareto_front(&model, exact::REFERENCE_BUDGET)
+        .unwrap()
+        .solutions
+        .into_iter()
+        .map(|s| s.attempts)
+        .collect();
     let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&front).unwrap();
     let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&front).unwrap();
     assert_close(&a, &b, "vineyard front");
@@ -183,7 +188,7 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         }
     }
     for (name, model) in &missions {
-        let front = exact::pareto_front(model);
+        let front = exact::pareto_front(model, exact::REFERENCE_BUDGET).unwrap();
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(model, &mut native, Composition::PerAgent);
         let all = exact::exhaustive(&mut evaluator, 1_000_000).unwrap();
@@ -222,8 +227,12 @@ fn the_exact_front_weakly_dominates_nsga2_on_the_vineyard_plan() {
     use orchestrate::search::nsga2::{Nsga2Config, run};
     let mission = mission("vineyard");
     let model = RetryModel::new(&mission, &example3()).unwrap();
-    let exact: Vec<(f64, f64)> =
-        exact::pareto_front(&model).solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+    let exact: Vec<(f64, f64)> = exact::pareto_front(&model, exact::REFERENCE_BUDGET)
+        .unwrap()
+        .solutions
+        .iter()
+        .map(|s| (s.probability_of_success, s.expected_cost))
+        .collect();
     for seed in 1..=5 {
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(&model, &mut native, Composition::PerAgent);

@@ -4,23 +4,44 @@
 //! to Final or Fail. A move of distance d gives (P_{i+1}, d + E_{i+1}). A task with success p, cost c
 //! and at most n attempts succeeds with q = 1 - (1-p)^n; it makes 1 + (1-p) + ... + (1-p)^(n-1)
 //! attempts on average and, with probability (1-p)^n, one more costed give-up step, so
-//! (P_i, E_i) = (q P_{i+1}, c (sum_{k<n} (1-p)^k + (1-p)^n) + q E_{i+1}). The mission composes agents
-//! exactly: P is the product and E the sum (the agents share nothing).
+//! (P_i, E_i) = (q P_{i+1}, c (sum_{k<n} (1-p)^k + (1-p)^n) + q E_{i+1}), each in closed form, so an
+//! evaluation costs O(steps) whatever the bounds. The mission composes agents exactly: P is the
+//! product and E the sum (the agents share nothing).
 
 use super::{Checker, Measure, Query, Scope};
 use crate::error::Result;
 use crate::model::{AgentModel, RetryModel, StepKind};
 
-/// Probability of success and expected cost of one task with `n` attempts at most.
+/// Probability of success and expected cost of one task with `n` attempts at most, in O(1) whatever
+/// `n`: the attempts and the give-up step sum to sum_{k<=n} (1-p)^k = success(p, n + 1) / p.
 pub fn task_measure(p: f64, cost: f64, n: u32) -> (f64, f64) {
-    let f = 1.0 - p;
-    let mut fail = 1.0; // (1-p)^k
-    let mut attempts = 0.0;
-    for _ in 0..n {
-        attempts += fail;
-        fail *= f;
+    let attempts = if p > 0.0 { success(p, n as f64 + 1.0) / p } else { n as f64 + 1.0 };
+    (success(p, n as f64), cost * attempts)
+}
+
+/// 1 - (1-p)^m as -expm1(m ln(1-p)): accurate where 1 - p rounds (a tiny p), exactly 1 at p = 1 and
+/// once (1-p)^m falls below rounding, and non-decreasing in m.
+fn success(p: f64, m: f64) -> f64 {
+    -(m * (-p).ln_1p()).exp_m1()
+}
+
+/// The bounds of a task worth trying, 1..=useful, where `max` attempts are allowed: from the least n
+/// whose success rounds to 1, every larger bound has exactly its (P, E) (both are functions of
+/// success(p, n) and success(p, n + 1)), so those `max - useful` vectors are ties; with p = 0 every
+/// bound above 1 only adds cost. Returns (useful, the number of bounds tied with it).
+pub fn useful_bounds(p: f64, max: u32) -> (u32, u32) {
+    if p <= 0.0 {
+        return (1, 1);
     }
-    (1.0 - fail, cost * (attempts + fail))
+    if success(p, max as f64) < 1.0 {
+        return (max, 1);
+    }
+    let (mut lo, mut hi) = (0u32, max); // success(lo) < 1 (or lo = 0), success(hi) == 1
+    while hi - lo > 1 {
+        let mid = lo + (hi - lo) / 2;
+        if success(p, mid as f64) < 1.0 { lo = mid } else { hi = mid }
+    }
+    (hi, max - hi + 1)
 }
 
 /// P and E of one agent's chain for its own bounds (indexed like `agent.genes`).
@@ -42,50 +63,52 @@ pub fn agent_measure(agent: &AgentModel, bounds: &[u32]) -> (f64, f64) {
 
 /// The size of one agent's DTMC as Storm builds it from model.pm: the action counter, one
 /// failed-attempts counter per task (kept after the task ends), Final and Fail absorbing with a self-loop.
+/// Counts saturate at u64::MAX (huge bounds).
 pub fn agent_size(agent: &AgentModel, bounds: &[u32]) -> AgentSize {
     let first = agent.genes.start;
     // `live` counts the distinct counter valuations with which the agent reaches the current action.
     let (mut live, mut states, mut transitions, mut fails) = (1u64, 0u64, 0u64, 0u64);
     for step in &agent.steps {
         match &step.kind {
+            // A move, or a certain task (it never fails): one state, one transition.
             StepKind::Move { .. } => {
-                states += live;
-                transitions += live;
+                states = states.saturating_add(live);
+                transitions = transitions.saturating_add(live);
             }
-            // A certain task never fails: one state, one transition.
             StepKind::Task { probability, .. } if *probability >= 1.0 => {
-                states += live;
-                transitions += live;
+                states = states.saturating_add(live);
+                transitions = transitions.saturating_add(live);
             }
             StepKind::Task { gene, .. } => {
                 let n = bounds[gene - first] as u64;
                 // x = 0..n-1 attempt with two branches; x = n gives up.
-                states += live * (n + 1);
-                transitions += live * (2 * n + 1);
-                fails += live;
-                live *= n;
+                states = states.saturating_add(live.saturating_mul(n + 1));
+                transitions = transitions.saturating_add(live.saturating_mul(2 * n + 1));
+                fails = fails.saturating_add(live);
+                live = live.saturating_mul(n);
             }
         }
     }
-    let absorbing = live + fails;
-    AgentSize { states: states + absorbing, transitions: transitions + absorbing, absorbing }
+    let absorbing = live.saturating_add(fails);
+    AgentSize {
+        states: states.saturating_add(absorbing),
+        transitions: transitions.saturating_add(absorbing),
+        absorbing,
+    }
 }
 
 /// The interleaving product's size without building it: states multiply; a product state has the
 /// moves of each live agent plus one merged self-loop when some agent has stopped.
+/// Saturating at u128::MAX.
 pub fn product_size(sizes: &[AgentSize]) -> (u128, u128) {
-    let states: u128 = sizes.iter().map(|s| s.states as u128).product();
-    let live: u128 = sizes.iter().map(|s| (s.states - s.absorbing) as u128).product();
-    let moves: u128 = sizes
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let others: u128 =
-                sizes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.states as u128).product();
-            (s.transitions - s.absorbing) as u128 * others
-        })
-        .sum();
-    (states, moves + (states - live))
+    let product = |xs: &mut dyn Iterator<Item = u64>| xs.fold(1u128, |a, x| a.saturating_mul(x as u128));
+    let states = product(&mut sizes.iter().map(|s| s.states));
+    let live = product(&mut sizes.iter().map(|s| s.states - s.absorbing));
+    let moves = sizes.iter().enumerate().fold(0u128, |sum, (i, s)| {
+        let others = product(&mut sizes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.states));
+        sum.saturating_add(((s.transitions - s.absorbing) as u128).saturating_mul(others))
+    });
+    (states, moves.saturating_add(states - live))
 }
 
 /// The size of one agent's chain, with its absorbing (Final or Fail) states counted apart.

@@ -4,7 +4,7 @@
 //! checks ("check"). Queries are spread over the workers and run concurrently under tokio. A failed or
 //! timed-out check is retried once on a fresh worker; a second failure is an error, never a value.
 
-use super::{Checker, Measure, Query, Scope};
+use super::{Checker, Measure, Query, Scope, native};
 use crate::error::{Error, Result};
 use crate::model::RetryModel;
 use crate::model::prism::{Dialect, STORM_PROPERTIES, render};
@@ -185,6 +185,44 @@ fn fingerprint(text: &str) -> u64 {
     h.finish()
 }
 
+/// The most states a model sent to Storm may have: its explicit build holds every state and
+/// transition in memory (a failed-attempts counter per task makes an agent's chain grow with the
+/// product of its bounds).
+pub const MAX_STATES: u64 = 10_000_000;
+
+/// Refuses, before Storm builds it, a model larger than [`MAX_STATES`], from its analytic size.
+fn refuse_too_large(model: &RetryModel, query: &Query) -> Result<()> {
+    let agents: Vec<usize> = match query.scope {
+        Scope::Agent(i) => vec![i],
+        Scope::Mission => crate::model::prism::all_agents(model),
+    };
+    let offset = agents.first().map_or(0, |&i| model.agents[i].genes.start);
+    let sizes: Vec<_> = agents
+        .iter()
+        .map(|&i| {
+            let genes = model.agents[i].genes.clone();
+            native::agent_size(&model.agents[i], &query.attempts[genes.start - offset..genes.end - offset])
+        })
+        .collect();
+    let states = native::product_size(&sizes).0;
+    if states <= MAX_STATES as u128 {
+        return Ok(());
+    }
+    let what = match query.scope {
+        Scope::Agent(i) => format!("agent {}'s chain", model.agents[i].agent),
+        Scope::Mission => "the mission's product".to_string(),
+    };
+    let states = if states >= u64::MAX as u128 { format!("at least {}", u64::MAX) } else { states.to_string() };
+    Err(Error::invalid(
+        "--checker storm",
+        format!(
+            "{what} has {states} states at bounds {:?}, above the limit of {MAX_STATES} states Storm is asked to \
+             build; use --checker native (closed form) or smaller number_of_retries",
+            query.attempts
+        ),
+    ))
+}
+
 /// Runs one worker's share of jobs; on a failure, restarts the worker and retries that job once.
 async fn run_share(
     slot: &mut Option<Worker>,
@@ -225,6 +263,9 @@ impl Checker for StormChecker {
     }
 
     fn check(&mut self, model: &RetryModel, queries: &[Query]) -> Result<Vec<Measure>> {
+        for q in queries {
+            refuse_too_large(model, q)?;
+        }
         let n = self.workers.len();
         let mut shares: Vec<Vec<(usize, Job)>> = (0..n).map(|_| Vec::new()).collect();
         for (i, q) in queries.iter().enumerate() {

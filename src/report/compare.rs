@@ -1,6 +1,7 @@
 //! `orchestrate compare A.json B.json`: two Pareto fronts side by side (hypervolume, IGD, dominance).
 
 use super::ParetoReport;
+use crate::search::dominance;
 use crate::search::front::{hypervolume, igd, reference_cost};
 use serde::Serialize;
 
@@ -30,11 +31,10 @@ fn points(r: &ParetoReport) -> Vec<(f64, f64)> {
     r.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect()
 }
 
-/// Whether each point of `other` is weakly dominated by a point of `front` (max P, min E), with a
-/// tolerance for the checkers' rounding.
+/// Whether each point of `other` is weakly dominated by a point of `front` (max P, min E), up to the
+/// tolerance of `dominance`.
 pub fn weakly_dominates(front: &[(f64, f64)], other: &[(f64, f64)]) -> bool {
-    const EPS: f64 = 1e-9;
-    other.iter().all(|&(p, e)| front.iter().any(|&(q, f)| q >= p - EPS && f <= e + EPS))
+    other.iter().all(|&x| front.iter().any(|&f| dominance::weakly_dominates(f, x)))
 }
 
 /// The least expected cost with which mixing two vertices of a Pareto curve (randomised schedulers, as
@@ -55,9 +55,12 @@ fn mixed_cost(vertices: &[(f64, f64)], p: f64) -> f64 {
     best
 }
 
-/// Whether each point is weakly dominated by a mix of the curve's vertices (with a tolerance).
+/// Whether each point is weakly dominated by a mix of the curve's vertices (up to the tolerance of
+/// `dominance`).
 pub fn mixtures_weakly_dominate(vertices: &[(f64, f64)], points: &[(f64, f64)]) -> bool {
-    points.iter().all(|&(p, e)| mixed_cost(vertices, p - 1e-9) <= e + 1e-9)
+    points
+        .iter()
+        .all(|&(p, e)| dominance::weakly_dominates((p, mixed_cost(vertices, p - dominance::P_TOLERANCE)), (p, e)))
 }
 
 /// The curve's boundary, densely sampled between consecutive vertices (for its hypervolume).

@@ -261,6 +261,9 @@ fn action_label(step: &Step) -> String {
     }
 }
 
+/// Retry slots drawn per action at most.
+const SLOTS_DRAWN: u32 = 50;
+
 /// The plan as a per-agent timeline, one box per attempt (one time unit each), moves and tasks in two
 /// colours. With `attempts_by_action` (the deployed bounds, one per plan action, 1 for a move) each action
 /// also shows its remaining retry slots, lighter, after the attempts `schedule` gives it, and the
@@ -286,7 +289,8 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
             ));
         }
         Some(bounds) => {
-            let slots: Vec<u32> = bounds.iter().zip(&made).map(|(&b, &m)| b.max(m as u32)).collect();
+            // A huge bound would lay out (and draw) one box per slot: draw at most SLOTS_DRAWN.
+            let slots: Vec<u32> = bounds.iter().zip(&made).map(|(&b, &m)| b.min(SLOTS_DRAWN).max(m as u32)).collect();
             laid_out = Schedule::new(plan, &slots);
             &laid_out
         }
@@ -312,6 +316,11 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
     );
     out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(w), f(h));
     let title = match attempts_by_action {
+        Some(bounds) if bounds.iter().any(|&b| b > SLOTS_DRAWN) => format!(
+            "Timeline: {} actions, makespan {} with every retry slot used (at most {SLOTS_DRAWN} drawn per action)",
+            plan.actions.len(),
+            shown.makespan
+        ),
         Some(_) => {
             format!("Timeline: {} actions, makespan {} with every retry slot used", plan.actions.len(), shown.makespan)
         }

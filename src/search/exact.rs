@@ -10,11 +10,76 @@
 //! Rounding can make a strictly dominated value tie its dominator later, and the exhaustive front keeps
 //! every vector of a tie. So that `merged` counts those vectors too, a dominated value is dropped only
 //! when it is too far from its dominator, in P or in E, for the rounding still to come to close the gap.
+//!
+//! The work is bounded: each task's bounds stop where its success rounds to 1 (larger bounds tie, see
+//! `useful_bounds`, and are counted, not enumerated), memory stays proportional to the largest front
+//! kept, and a [`Budget`] in points and seconds gives up with [`Exceeded`] instead of running away.
 
 use super::{Evaluator, Solution, front};
-use crate::checker::native::task_measure;
+use crate::checker::native::{task_measure, useful_bounds};
 use crate::error::{Error, Result};
 use crate::model::{AgentModel, Attempts, RetryModel, StepKind};
+use std::time::{Duration, Instant};
+
+/// How large a front, and how long, the exact front may take before it is given up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// Points any front (per agent step, or of the agents so far) may keep.
+    pub points: usize,
+    pub time: Duration,
+}
+
+/// The yardstick of run.json's quality: small, so that a large mission's run is not held up by it.
+pub const REFERENCE_BUDGET: Budget = Budget { points: 1_000_000, time: Duration::from_secs(5) };
+
+/// `--search exact`, which the user asked for: the same points, more time.
+pub const SEARCH_BUDGET: Budget = Budget { points: 1_000_000, time: Duration::from_secs(300) };
+
+/// Why the exact front was given up.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exceeded {
+    pub budget: Budget,
+    /// The points of the front that ran over, or kept when the time ran out.
+    pub points: usize,
+    pub seconds: f64,
+}
+
+impl std::fmt::Display for Exceeded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.points > self.budget.points {
+            write!(
+                f,
+                "points budget {} exceeded ({} points) after {:.3} s",
+                self.budget.points, self.points, self.seconds
+            )
+        } else {
+            write!(
+                f,
+                "time budget {} s exceeded ({} points) after {:.3} s",
+                self.budget.time.as_secs_f64(),
+                self.points,
+                self.seconds
+            )
+        }
+    }
+}
+
+/// A budget being spent.
+struct Meter {
+    budget: Budget,
+    start: Instant,
+}
+
+impl Meter {
+    /// Whether a front of `points` may go on.
+    fn check(&self, points: usize) -> std::result::Result<(), Exceeded> {
+        let elapsed = self.start.elapsed();
+        if points > self.budget.points || elapsed > self.budget.time {
+            return Err(Exceeded { budget: self.budget, points, seconds: elapsed.as_secs_f64() });
+        }
+        Ok(())
+    }
+}
 
 /// The exact front, by decreasing P and increasing E (the order `sort_solutions` gives it for any p_succ).
 #[derive(Debug, Clone, PartialEq)]
@@ -64,14 +129,16 @@ fn prune<T>(entries: Vec<Entry<T>>, slack: (f64, f64)) -> Vec<Entry<T>> {
 }
 
 /// Every (left, right) combination, joined to (P, E, count) and pruned, witnessed by its two indices.
-/// Pruning as it collects keeps the product of two large fronts out of memory; it drops only entries
-/// that one final pruning would drop too, and keeps the first witness of each tie.
+/// Pruning as it collects keeps the product of two large fronts out of memory (a few times the
+/// budget's points at most); it drops only entries that one final pruning would drop too, and keeps
+/// the first witness of each tie.
 fn product<A, B>(
     left: &[Entry<A>],
     right: &[B],
     slack: (f64, f64),
+    meter: &Meter,
     join: impl Fn(&Entry<A>, &B) -> (f64, f64, u64),
-) -> Vec<Entry<(usize, usize)>> {
+) -> std::result::Result<Vec<Entry<(usize, usize)>>, Exceeded> {
     let mut out = Vec::new();
     let mut prune_at = PRUNE_AT;
     for (i, l) in left.iter().enumerate() {
@@ -81,29 +148,52 @@ fn product<A, B>(
         }));
         if out.len() > prune_at {
             out = prune(out, slack);
+            meter.check(out.len())?;
             // At least as many new candidates as survivors before the next pruning: linearithmic overall.
             prune_at = prune_at.max(2 * out.len());
         }
+        meter.check(0)?;
     }
-    prune(out, slack)
+    let out = prune(out, slack);
+    meter.check(out.len())?;
+    Ok(out)
+}
+
+/// A task's useful bounds n with their (q, c) and how many bounds each stands for (see `useful_bounds`).
+fn bound_measures(model: &RetryModel, task: &StepKind, meter: &Meter) -> std::result::Result<Vec<Bound>, Exceeded> {
+    let StepKind::Task { probability, cost, gene, .. } = task else { return Ok(Vec::new()) };
+    let (useful, ties) = useful_bounds(*probability, model.genes[*gene].max_attempts);
+    meter.check(useful as usize)?;
+    Ok((1..=useful)
+        .map(|n| Bound {
+            n,
+            measure: task_measure(*probability, *cost, n),
+            count: if n == useful { ties as u64 } else { 1 },
+        })
+        .collect())
+}
+
+struct Bound {
+    n: u32,
+    measure: (f64, f64),
+    count: u64,
 }
 
 /// The front of one agent's chain, witnesses indexed like `agent.genes`. `later` counts the mission
 /// products still to come once the agent is done (its own and the later agents').
-fn agent_front(model: &RetryModel, agent: &AgentModel, later: usize, e_max: f64) -> Vec<Entry<Attempts>> {
+fn agent_front(
+    agent: &AgentModel,
+    bounds: &[Vec<Bound>],
+    later: usize,
+    e_max: f64,
+    meter: &Meter,
+) -> std::result::Result<Vec<Entry<Attempts>>, Exceeded> {
     let first = agent.genes.start;
-    let measures = |probability: f64, cost: f64, gene: usize| -> Vec<(u32, (f64, f64))> {
-        (1..=model.genes[gene].max_attempts).map(|n| (n, task_measure(probability, cost, n))).collect()
-    };
     // Before step s: how many tasks, and the least product of their q.
     let (mut tasks_before, mut scale_before) = (vec![0], vec![1.0]);
-    for step in &agent.steps {
-        let (tasks, scale) = match &step.kind {
-            StepKind::Move { .. } => (0, 1.0),
-            StepKind::Task { probability, cost, gene, .. } => {
-                (1, measures(*probability, *cost, *gene).iter().map(|(_, (q, _))| *q).fold(1.0, f64::min))
-            }
-        };
+    for (step, bounds) in agent.steps.iter().zip(bounds) {
+        let tasks = usize::from(matches!(step.kind, StepKind::Task { .. }));
+        let scale = bounds.iter().map(|b| b.measure.0).fold(1.0, f64::min);
         tasks_before.push(tasks_before.last().unwrap() + tasks);
         scale_before.push(scale_before.last().unwrap() * scale);
     }
@@ -114,41 +204,55 @@ fn agent_front(model: &RetryModel, agent: &AgentModel, later: usize, e_max: f64)
             StepKind::Move { distance, .. } => {
                 prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack)
             }
-            StepKind::Task { probability, cost, gene, .. } => {
-                let bounds = measures(*probability, *cost, *gene);
-                product(&suffix, &bounds, slack, |x, &(_, (q, c))| (x.p * q, c + q * x.e, x.count))
+            StepKind::Task { gene, .. } => {
+                let bounds = &bounds[s];
+                let join = |x: &Entry<Attempts>, b: &Bound| {
+                    let (q, c) = b.measure;
+                    (x.p * q, c + q * x.e, x.count.saturating_mul(b.count))
+                };
+                product(&suffix, bounds, slack, meter, join)?
                     .into_iter()
                     .map(|x| {
                         let (i, j) = x.witness;
                         let mut witness = suffix[i].witness.clone();
-                        witness[gene - first] = bounds[j].0;
+                        witness[gene - first] = bounds[j].n;
                         Entry { p: x.p, e: x.e, count: x.count, witness }
                     })
                     .collect()
             }
         };
     }
-    suffix
+    Ok(suffix)
 }
 
-/// The exact Pareto front of the model's attempt vectors under the per-agent composition.
-pub fn pareto_front(model: &RetryModel) -> ExactFront {
-    // No E exceeds all distances plus, per task, the cost of max_attempts attempts and a give-up.
+/// The exact Pareto front of the model's attempt vectors under the per-agent composition, unless it
+/// exceeds `budget`.
+pub fn pareto_front(model: &RetryModel, budget: Budget) -> std::result::Result<ExactFront, Exceeded> {
+    let meter = Meter { budget, start: Instant::now() };
+    // Per agent, per step: the useful bounds of a task (none for a move).
+    let bounds: Vec<Vec<Vec<Bound>>> = model
+        .agents
+        .iter()
+        .map(|a| a.steps.iter().map(|step| bound_measures(model, &step.kind, &meter)).collect())
+        .collect::<std::result::Result<_, _>>()?;
+    // No E exceeds all distances plus, per task, its costliest useful bound.
     let e_max: f64 = model
         .agents
         .iter()
-        .flat_map(|a| &a.steps)
-        .map(|step| match &step.kind {
+        .zip(&bounds)
+        .flat_map(|(a, b)| a.steps.iter().zip(b))
+        .map(|(step, bounds)| match &step.kind {
             StepKind::Move { distance, .. } => *distance,
-            StepKind::Task { cost, gene, .. } => cost * (model.genes[*gene].max_attempts as f64 + 1.0),
+            StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
         })
         .sum();
     let mut mission = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: vec![0; model.genes.len()] }];
-    for (k, agent) in model.agents.iter().enumerate() {
+    for (k, (agent, bounds)) in model.agents.iter().zip(&bounds).enumerate() {
         let later = model.agents.len() - k;
-        let own = agent_front(model, agent, later, e_max);
+        let own = agent_front(agent, bounds, later, e_max, &meter)?;
         let slack = slack(later - 1, later - 1, 1.0, e_max);
-        mission = product(&mission, &own, slack, |m, a| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count)))
+        let join = |m: &Entry<Attempts>, a: &Entry<Attempts>| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count));
+        mission = product(&mission, &own, slack, &meter, join)?
             .into_iter()
             .map(|x| {
                 let (i, j) = x.witness;
@@ -159,12 +263,29 @@ pub fn pareto_front(model: &RetryModel) -> ExactFront {
             .collect();
     }
     // The last pruning had no slack, so every entry left is a front point.
-    ExactFront {
+    Ok(ExactFront {
         merged: mission.iter().map(|x| x.count).collect(),
         solutions: mission
             .into_iter()
             .map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e })
             .collect(),
+    })
+}
+
+impl ExactFront {
+    /// The reported front (`front::distinct`): each point's count takes in those of the points it
+    /// stands for.
+    pub fn distinct(self) -> ExactFront {
+        let points: Vec<(Solution, u64)> = self.solutions.into_iter().zip(self.merged).collect();
+        let kept = front::distinct(
+            points,
+            |(s, _)| s.value(),
+            |keeper, (_, gone)| {
+                keeper.1 = keeper.1.saturating_add(gone);
+            },
+        );
+        let (solutions, merged) = kept.into_iter().unzip();
+        ExactFront { solutions, merged }
     }
 }
 

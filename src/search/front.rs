@@ -1,12 +1,14 @@
-//! Pareto fronts for (max P, min E): the non-dominated filter every search's solutions go through, and
+//! Pareto fronts for (max P, min E): the non-dominated filter every search's solutions go through
+//! (exact on the floating-point values, then made distinct up to the tolerance of [`dominance`]), and
 //! the quality indicators (hypervolume, IGD) that compare a searched front with the exact one.
 //! Values must not be NaN (checkers never answer NaN).
 
 use super::Solution;
+use super::dominance::{self, Value};
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
 
-/// Orders floats as `<` and `==` do (so as `Solution::dominates` does): -0.0 == 0.0.
+/// Orders floats as `<` and `==` do: -0.0 == 0.0.
 fn cmp(a: f64, b: f64) -> Ordering {
     (a + 0.0).total_cmp(&(b + 0.0))
 }
@@ -39,13 +41,36 @@ pub(super) fn pareto_sweep<T>(mut items: Vec<T>, value: impl Fn(&T) -> (f64, f64
     items.into_iter().zip(keep).filter_map(|(x, kept)| kept.then_some(x)).collect()
 }
 
-/// The solutions no other solution dominates, one per attempt vector (its first occurrence), ordered by
-/// decreasing P, increasing E, then attempt vector. Equal (P, E) with different vectors are all kept.
+/// The reported front of some solutions: one per attempt vector, exactly non-dominated, then made
+/// [`distinct`] (of exact ties, the least attempt vector stays). Ordered by decreasing P and E.
 pub fn non_dominated(solutions: &[Solution]) -> Vec<Solution> {
-    let mut distinct: Vec<&Solution> = solutions.iter().collect();
-    distinct.sort_by(|a, b| a.attempts.cmp(&b.attempts));
-    distinct.dedup_by(|later, earlier| later.attempts == earlier.attempts);
-    pareto_sweep(distinct, |s| (s.probability_of_success, s.expected_cost), (0.0, 0.0)).into_iter().cloned().collect()
+    let mut vectors: Vec<&Solution> = solutions.iter().collect();
+    vectors.sort_by(|a, b| a.attempts.cmp(&b.attempts));
+    vectors.dedup_by(|later, earlier| later.attempts == earlier.attempts);
+    let front = pareto_sweep(vectors, |s| s.value(), (0.0, 0.0));
+    distinct(front, |s| s.value(), |_, _| ()).into_iter().cloned().collect()
+}
+
+/// The points of an exactly non-dominated front, ordered by decreasing P (as `pareto_sweep` leaves
+/// it), that no other point equals or dominates up to the tolerance of [`dominance`]: a point goes
+/// into the last one kept when that one weakly dominates it within the tolerance, and replaces it
+/// when as likely within the tolerance and cheaper beyond it; `absorb(keeper, gone)` sees both. The
+/// points kept are pairwise trade-offs beyond the tolerance in both objectives, so one pass suffices
+/// (a replacement is a trade-off with the point before the one it replaced). O(n).
+pub(super) fn distinct<T>(front: Vec<T>, value: impl Fn(&T) -> Value, mut absorb: impl FnMut(&mut T, T)) -> Vec<T> {
+    let mut kept: Vec<T> = Vec::with_capacity(front.len());
+    for mut y in front {
+        let last = kept.last().map(|x| (value(x), value(&y)));
+        match last {
+            Some((x, v)) if dominance::weakly_dominates(x, v) => absorb(kept.last_mut().expect("a last point"), y),
+            Some((x, v)) if dominance::weakly_dominates(v, x) => {
+                absorb(&mut y, kept.pop().expect("a last point"));
+                kept.push(y);
+            }
+            _ => kept.push(y),
+        }
+    }
+    kept
 }
 
 /// The area of the (P, E) region that the points with P >= p_ref and E <= e_ref dominate, bounded by

@@ -1,6 +1,7 @@
 //! S4: the search for attempt bounds. Every search evaluates vectors through an [`Evaluator`], which
 //! composes the checker's answers (per agent or monolithic) and caches them.
 
+pub mod dominance;
 pub mod exact;
 pub mod front;
 pub mod nsga2;
@@ -24,11 +25,13 @@ impl Solution {
         self.probability_of_success >= mission_probability_of_success
     }
 
-    /// Pareto dominance for (max P, min E).
+    pub fn value(&self) -> dominance::Value {
+        (self.probability_of_success, self.expected_cost)
+    }
+
+    /// Pareto dominance for (max P, min E), up to the tolerance of [`dominance`].
     pub fn dominates(&self, other: &Solution) -> bool {
-        let (p, e, q, f) =
-            (self.probability_of_success, self.expected_cost, other.probability_of_success, other.expected_cost);
-        p >= q && e <= f && (p > q || e < f)
+        dominance::dominates(self.value(), other.value())
     }
 
     /// Constrained domination (Deb): a feasible solution dominates an infeasible one; of two infeasible
@@ -37,7 +40,7 @@ impl Solution {
         match (self.feasible(p_succ), other.feasible(p_succ)) {
             (true, false) => true,
             (false, true) => false,
-            (false, false) => self.probability_of_success > other.probability_of_success,
+            (false, false) => dominance::higher_p(self.probability_of_success, other.probability_of_success),
             (true, true) => self.dominates(other),
         }
     }

@@ -1,4 +1,5 @@
-use super::exact::{ExactFront, exhaustive, pareto_front};
+use super::dominance;
+use super::exact::{Budget, ExactFront, exhaustive};
 use super::front::{hypervolume, igd, non_dominated, quality, reference_cost};
 use super::nsga2::{Nsga2Config, offspring, run, survivors};
 use super::*;
@@ -7,6 +8,11 @@ use crate::model::{AgentModel, Gene, ModelStep, StepKind};
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+/// The exact front with the reference budget.
+fn pareto_front(model: &RetryModel) -> ExactFront {
+    super::exact::pareto_front(model, super::exact::REFERENCE_BUDGET).unwrap()
+}
 
 fn solution(attempts: &[u32], p: f64, e: f64) -> Solution {
     Solution { attempts: attempts.to_vec(), probability_of_success: p, expected_cost: e }
@@ -81,7 +87,8 @@ fn nsga2(model: &RetryModel, p_succ: f64, config: &Nsga2Config) -> (Vec<Solution
 fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
     let all = evaluate_all(model);
     assert_eq!(all.len() as u128, model.space_size());
-    let front = ParetoSet::from_solutions(&all, 0.0).solutions;
+    let mut front = super::front::pareto_sweep(all.clone(), |s| s.value(), (0.0, 0.0));
+    front.sort_by(|a, b| compare_solutions(a, b, 0.0));
     let mut groups: Vec<(f64, f64, Vec<Attempts>)> = Vec::new();
     for s in front {
         match groups.last_mut() {
@@ -92,6 +99,7 @@ fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
         }
     }
     let ExactFront { solutions, merged } = pareto_front(model);
+    let merged_total: u64 = merged.iter().sum();
     assert_eq!(solutions.len(), groups.len(), "front sizes");
     assert_eq!(merged.len(), solutions.len());
     for ((s, &count), (p, e, vectors)) in solutions.iter().zip(&merged).zip(&groups) {
@@ -101,6 +109,25 @@ fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
         );
         assert!(!counts || count == vectors.len() as u64, "{count} vectors at ({p}, {e}), not {}", vectors.len());
         assert!(vectors.contains(&s.attempts), "{:?} does not reach ({p}, {e})", s.attempts);
+    }
+    // The reported fronts: the exact one made distinct, and the exhaustive set's, point for point.
+    let reported = ExactFront { solutions, merged }.distinct();
+    let brute = ParetoSet::from_solutions(&all, 0.0).solutions;
+    assert_eq!(reported.solutions.len(), brute.len(), "reported sizes");
+    for (s, b) in reported.solutions.iter().zip(&brute) {
+        assert_eq!(s.value(), b.value());
+    }
+    assert_eq!(reported.merged.iter().sum::<u64>(), merged_total, "every front vector stands for a reported point");
+    assert_distinct(&brute);
+}
+
+/// No solution equals or dominates another up to the tolerance.
+fn assert_distinct(solutions: &[Solution]) {
+    for (i, a) in solutions.iter().enumerate() {
+        for b in &solutions[i + 1..] {
+            assert!(!dominance::weakly_dominates(a.value(), b.value()), "{a:?} covers {b:?}");
+            assert!(!dominance::weakly_dominates(b.value(), a.value()), "{b:?} covers {a:?}");
+        }
     }
 }
 
@@ -143,14 +170,22 @@ fn solutions_strategy() -> impl Strategy<Value = Vec<Solution>> {
 proptest! {
     #[test]
     fn non_dominated_matches_brute_force(solutions in solutions_strategy()) {
+        // Values k/5 and integers lie far apart beyond the tolerance: one solution per non-dominated
+        // value, the least attempt vector of its first occurrences.
         let mut distinct: Vec<&Solution> = Vec::new();
         for s in &solutions {
             if !distinct.iter().any(|d| d.attempts == s.attempts) {
                 distinct.push(s);
             }
         }
-        let mut expected: Vec<Solution> =
-            distinct.iter().filter(|s| !distinct.iter().any(|o| o.dominates(s))).map(|s| (*s).clone()).collect();
+        let mut expected: Vec<Solution> = Vec::new();
+        for s in distinct.iter().filter(|s| !distinct.iter().any(|o| o.dominates(s))) {
+            match expected.iter_mut().find(|x| x.value() == s.value()) {
+                Some(x) if s.attempts < x.attempts => *x = (*s).clone(),
+                Some(_) => {}
+                None => expected.push((*s).clone()),
+            }
+        }
         let mut got = non_dominated(&solutions);
         let by_vector = |a: &Solution, b: &Solution| a.attempts.cmp(&b.attempts);
         expected.sort_by(by_vector);
@@ -171,14 +206,31 @@ proptest! {
 }
 
 #[test]
-fn non_dominated_keeps_ties_and_zero_signs() {
+fn non_dominated_merges_ties_and_zero_signs() {
     let front = non_dominated(&[
-        solution(&[1], 0.5, 0.0),
         solution(&[2], 0.5, -0.0),
+        solution(&[1], 0.5, 0.0),
         solution(&[1], 0.9, 9.0),
         solution(&[3], 0.4, 0.0),
     ]);
-    assert_eq!(front, vec![solution(&[1], 0.5, 0.0), solution(&[2], 0.5, -0.0)]);
+    assert_eq!(front, vec![solution(&[1], 0.5, 0.0)], "the least vector of a tie; the first occurrence of a vector");
+}
+
+/// The vineyard's solutions 3 and 4 (one product in two orders): the cheaper one stays, and a
+/// chain of points each within the tolerance of the next keeps points that are trade-offs beyond it.
+#[test]
+fn non_dominated_within_the_tolerance() {
+    let front = non_dominated(&[
+        solution(&[3], 0.999898990099354, 34.1615),
+        solution(&[4], 0.999898990099344, 34.1605),
+        solution(&[5], 0.9, 30.0),
+    ]);
+    assert_eq!(front.iter().map(|s| s.attempts[0]).collect::<Vec<_>>(), vec![4, 5]);
+    let chain: Vec<Solution> =
+        (0..10).map(|k| solution(&[k], 0.5 + k as f64 * 0.6e-12, 1.0 + k as f64 * 0.6e-9)).collect();
+    let kept = non_dominated(&chain);
+    assert_eq!(kept.iter().map(|s| s.attempts[0]).collect::<Vec<_>>(), vec![9, 7, 5, 3, 1]);
+    assert_distinct(&kept);
 }
 
 #[test]
@@ -379,10 +431,7 @@ fn exact_front_weakly_dominates_nsga2() {
         for seed in 1..=5 {
             let (population, _, _) = nsga2(&model, 0.5, &Nsga2Config { seed, ..Nsga2Config::default() });
             for s in &population {
-                let equal = |x: &Solution| {
-                    x.probability_of_success == s.probability_of_success && x.expected_cost == s.expected_cost
-                };
-                assert!(exact.iter().any(|x| x.dominates(s) || equal(x)), "seed {seed}: {s:?}");
+                assert!(exact.iter().any(|x| dominance::weakly_dominates(x.value(), s.value())), "seed {seed}: {s:?}");
             }
         }
     }
@@ -398,4 +447,77 @@ fn exhaustive_enumerates_each_vector_once_within_the_limit() {
     let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
     assert!(matches!(exhaustive(&mut evaluator, model.space_size() - 1), Err(Error::Invalid { .. })));
     assert_eq!(evaluator.stats.evaluations, 0);
+}
+
+/// Agents of up to three steps with bounds up to 3, high and certain probabilities among them.
+fn agents_strategy() -> impl Strategy<Value = Vec<Vec<S>>> {
+    let p = prop_oneof![Just(1.0), Just(0.5), Just(0.99), Just(0.999999), 0.01..1.0f64];
+    let step = prop_oneof![
+        (0.0..20.0f64).prop_map(S::Move),
+        (p, 0.1..10.0f64, 1u32..=3).prop_map(|(p, c, n)| S::Task(p, c, n))
+    ];
+    prop::collection::vec(prop::collection::vec(step, 0..=3), 1..=3)
+}
+
+/// The reported set of every attempt vector of the agents, as values.
+fn reported_values(agents: &[Vec<S>]) -> Vec<(f64, f64)> {
+    let front = ParetoSet::from_solutions(&evaluate_all(&model(agents)), 0.0).solutions;
+    assert_distinct(&front);
+    front.iter().map(Solution::value).collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    /// The Evaluator multiplies per-agent P in the model's agent order: another order rounds
+    /// differently but reports the same points, up to the tolerance.
+    #[test]
+    fn the_order_of_the_agents_never_changes_the_reported_set(agents in agents_strategy()) {
+        let forward = reported_values(&agents);
+        let backward = reported_values(&agents.iter().rev().cloned().collect::<Vec<_>>());
+        prop_assert_eq!(forward.len(), backward.len(), "{:?} vs {:?}", forward, backward);
+        for (a, b) in forward.iter().zip(&backward) {
+            prop_assert!(dominance::equal(*a, *b), "{:?} vs {:?}", a, b);
+        }
+    }
+
+    /// Noise below the tolerance on well-separated values changes nothing but the values.
+    #[test]
+    fn noise_below_the_tolerance_is_merged(solutions in solutions_strategy(), noise in prop::collection::vec(-1e-13..1e-13f64, 40)) {
+        let noisy: Vec<Solution> = solutions
+            .iter()
+            .zip(&noise)
+            .map(|(s, d)| solution(&s.attempts, s.probability_of_success * (1.0 + d), s.expected_cost + d))
+            .collect();
+        let (clean, noisy) = (non_dominated(&solutions), non_dominated(&noisy));
+        assert_distinct(&noisy);
+        prop_assert_eq!(clean.len(), noisy.len());
+        for (a, b) in clean.iter().zip(&noisy) {
+            prop_assert!(dominance::equal(a.value(), b.value()), "{:?} vs {:?}", a, b);
+        }
+    }
+}
+
+#[test]
+fn the_budget_gives_up_instead_of_running_away() {
+    let big = model(&[vec![S::Task(0.3, 1.0, 2000), S::Task(0.4, 2.0, 2000)], vec![S::Task(1e-7, 1.0, 1_000_000_000)]]);
+    let tight = Budget { points: 1000, time: std::time::Duration::from_secs(60) };
+    let e = super::exact::pareto_front(&big, tight).unwrap_err();
+    assert!(e.points > 1000 && e.to_string().starts_with("points budget 1000 exceeded"), "{e}");
+    let no_time = Budget { points: 1_000_000, time: std::time::Duration::ZERO };
+    assert!(super::exact::pareto_front(&big, no_time).unwrap_err().to_string().starts_with("time budget 0 s"));
+}
+
+/// A bound of 10^9 on a likely task is clamped where its success rounds to 1, and the tail counted.
+#[test]
+fn huge_bounds_are_clamped_exactly() {
+    let huge = model(&[vec![S::Task(0.9, 1.0, 1_000_000_000), S::Move(2.0)], vec![S::Task(0.5, 3.0, 4)]]);
+    let front = pareto_front(&huge);
+    let (useful, ties) = crate::checker::native::useful_bounds(0.9, 1_000_000_000);
+    let small = model(&[vec![S::Task(0.9, 1.0, useful), S::Move(2.0)], vec![S::Task(0.5, 3.0, 4)]]);
+    let reference = pareto_front(&small);
+    assert_eq!(front.solutions, reference.solutions);
+    let top = front.solutions.iter().zip(&front.merged).filter(|(s, _)| s.attempts[0] == useful);
+    for ((_, &count), &small_count) in top.zip(reference.merged.iter()) {
+        assert_eq!(count, small_count * ties as u64);
+    }
 }

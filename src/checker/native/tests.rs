@@ -145,3 +145,45 @@ fn mission_scope_composes_agents() {
     assert!((m[0].probability - 0.99 * 0.8).abs() < 1e-15);
     assert_eq!(m[0].states, m[1].states * m[2].states);
 }
+
+/// The closed form against the sum it replaces, and O(1) at a bound of 10^9.
+#[test]
+fn task_measure_is_the_geometric_sum_in_constant_time() {
+    for &(p, n) in &[(0.5, 1), (0.5, 7), (0.99, 3), (1.0, 5), (0.0, 4), (1e-9, 1000), (0.3, 200)] {
+        let f: f64 = 1.0 - p;
+        let sum: f64 = (0..=n).map(|k| f.powi(k)).sum();
+        let (q, e) = task_measure(p, 2.0, n as u32);
+        assert!((q - (1.0 - f.powi(n))).abs() < 1e-12, "p {p} n {n}: {q}");
+        assert!((e - 2.0 * sum).abs() < 1e-9 * sum, "p {p} n {n}: {e} vs {}", 2.0 * sum);
+    }
+    let (q, e) = task_measure(0.25, 3.0, 1_000_000_000);
+    assert_eq!((q, e), (1.0, 12.0), "saturated at (1, c / p)");
+}
+
+#[test]
+fn useful_bounds_end_where_success_rounds_to_one() {
+    for &(p, max) in &[(0.5, 1_000_000_000u32), (0.99, 20), (0.9, 1_000_000_000), (1e-6, 1_000)] {
+        let (useful, ties) = useful_bounds(p, max);
+        assert_eq!(useful as u64 + ties as u64, max as u64 + 1);
+        let at = |n: u32| task_measure(p, 1.0, n);
+        if useful < max {
+            assert_eq!(at(useful).0, 1.0);
+            assert!(useful == 1 || at(useful - 1).0 < 1.0, "p {p}: the least such bound");
+            assert_eq!(at(useful), at(max), "p {p}: every larger bound ties");
+            assert_eq!(at(useful), at(useful + 1));
+        } else {
+            assert!(at(max).0 < 1.0);
+        }
+    }
+    assert_eq!(useful_bounds(1.0, 5), (1, 5), "a certain task needs one attempt");
+    assert_eq!(useful_bounds(0.0, 5), (1, 1), "a hopeless one only costs more with more");
+    assert_eq!(useful_bounds(0.5, 1_000_000_000).0, 54);
+}
+
+#[test]
+fn sizes_saturate_at_huge_bounds() {
+    let (a, _) = agent("r", &[Some((0.5, 1.0, u32::MAX)), Some((0.5, 1.0, u32::MAX)), Some((0.5, 1.0, u32::MAX))], 0);
+    let size = agent_size(&a, &[u32::MAX; 3]);
+    assert_eq!(size.states, u64::MAX);
+    assert_eq!(product_size(&[size, size, size]).0, u128::MAX);
+}
