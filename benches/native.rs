@@ -26,7 +26,9 @@ fn benches(c: &mut Criterion) {
             Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(black_box(&attempts)).unwrap()
         })
     });
-    c.bench_function("exact Pareto front (vineyard)", |b| b.iter(|| exact::pareto_front(black_box(&model))));
+    c.bench_function("exact Pareto front (vineyard)", |b| {
+        b.iter(|| exact::pareto_front(black_box(&model), exact::SEARCH_BUDGET))
+    });
 }
 
 criterion_group!(native, benches);

@@ -143,17 +143,16 @@ fn generated(dir: &Path) {
             let planner_s = start.elapsed().as_secs_f64();
             let model = RetryModel::new(&mission, &plan).unwrap();
             let front_s = mean(5, || {
-                exact::pareto_front(&model);
+                let _ = exact::pareto_front(&model, exact::SEARCH_BUDGET);
             });
-            let front = exact::pareto_front(&model);
+            let points = match exact::pareto_front(&model, exact::SEARCH_BUDGET) {
+                Ok(front) => front.solutions.len().to_string(),
+                Err(e) => format!("skipped: {e}"),
+            };
             let max = model.max_attempts();
             let sizes: Vec<_> = model.agents.iter().map(|a| agent_size(a, &max[a.genes.clone()])).collect();
             let (states, _) = product_size(&sizes);
-            println!(
-                "| {tasks} | 4 | {seed} | {planner_s:.2} | {front_s:.4} | {} | {:.3e} |",
-                front.solutions.len(),
-                states as f64
-            );
+            println!("| {tasks} | 4 | {seed} | {planner_s:.2} | {front_s:.4} | {points} | {:.3e} |", states as f64);
         }
     }
     println!();
