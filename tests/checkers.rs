@@ -192,21 +192,26 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(model, &mut native, Composition::PerAgent);
         let all = exact::exhaustive(&mut evaluator, 1_000_000).unwrap();
+        // The exact front counts every vector that reaches each of its points.
+        let points: std::collections::HashSet<(u64, u64)> =
+            front.solutions.iter().map(|s| (s.probability_of_success.to_bits(), s.expected_cost.to_bits())).collect();
+        let vectors = all
+            .iter()
+            .filter(|s| points.contains(&(s.probability_of_success.to_bits(), s.expected_cost.to_bits())))
+            .count() as u64;
+        // Both reported fronts (made distinct up to the tolerance) agree point for point.
         let brute = orchestrate::search::ParetoSet::from_solutions(&all, 0.95);
-        // Exhaustive search keeps every optimal vector; exact keeps one per point and counts the rest.
-        let mut b: Vec<(f64, f64)> =
-            brute.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        let reported = front.clone().distinct();
+        let value = |s: &orchestrate::search::Solution| (s.probability_of_success, s.expected_cost);
+        let mut b: Vec<(f64, f64)> = brute.solutions.iter().map(value).collect();
         b.sort_by(|x, y| x.partial_cmp(y).unwrap());
-        let vectors = b.len() as u64;
-        b.dedup();
-        let mut a: Vec<(f64, f64)> =
-            front.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        let mut a: Vec<(f64, f64)> = reported.solutions.iter().map(value).collect();
         a.sort_by(|x, y| x.partial_cmp(y).unwrap());
         assert_eq!(a.len(), b.len(), "{name}: point count");
         for (x, y) in a.iter().zip(&b) {
             assert!((x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12, "{name}: {x:?} vs {y:?}");
         }
-        assert_eq!(front.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
+        assert_eq!(reported.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
     }
 }
 

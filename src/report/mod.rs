@@ -30,7 +30,8 @@ pub struct ReportedSolution {
     pub probability_of_success: f64,
     pub expected_cost: f64,
     pub feasible: bool,
-    /// Attempt vectors with exactly these values that the exact search merged into this one.
+    /// Attempt vectors of the exact front that the exact search merged into this one (with these values,
+    /// or equal or dominated within the tolerance).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub merged: Option<u64>,
     pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,

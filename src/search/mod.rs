@@ -155,14 +155,15 @@ impl<'a> Evaluator<'a> {
 pub struct ParetoSet {
     pub mission_probability_of_success: f64,
     pub solutions: Vec<Solution>,
-    /// Attempt vectors merged into an identical front point (exact search on huge sets), per solution.
+    /// Per solution, the exact front's attempt vectors it stands for (exact search): those with its
+    /// values, and those it equals or dominates within the tolerance.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub merged: Vec<u64>,
 }
 
 impl ParetoSet {
-    /// The distinct (by attempt vector) solutions that no other solution Pareto-dominates, ordered
-    /// feasible first, then by decreasing P and increasing E. (Constrained domination steers the GA;
+    /// The reported front of some solutions (`front::non_dominated`: no two equal or dominating one
+    /// another within the tolerance), ordered feasible first, then by decreasing P and increasing E. (Constrained domination steers the GA;
     /// the set keeps the whole front and marks feasibility, so nothing below p_succ passes as feasible.)
     pub fn from_solutions(solutions: &[Solution], p_succ: f64) -> ParetoSet {
         let mut kept = front::non_dominated(solutions);
