@@ -77,13 +77,9 @@ fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
     let o =
         orchestrate(&["generate", "--tasks", "30", "--agents", "6", "--seed", "1", "--out", spec.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let (run, _, _) = planned(dir.path(), &read_json(&spec), "enhsp");
     let out = dir.path().join("out");
-    let args = ["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--planner", "enhsp"];
-    let o = orchestrate_bounded(
-        &[&args[..], &["--checker", "native", "--search", "nsga2"]].concat(),
-        Duration::from_secs(120),
-        4 * GIB,
-    );
+    let o = synthesize(&run, &out, &["--checker", "native", "--search", "nsga2"], 4 * GIB);
     assert!(o.status.success(), "{}", stderr(&o));
     let run = read_json(&out.join("run.json"));
     let status = run["quality"]["exact_front"].as_str().unwrap();
@@ -93,8 +89,20 @@ fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
     assert!(run["stages"]["S4"]["seconds"].as_f64().unwrap() < 30.0, "{run}");
 }
 
-/// An earlier run's folder for m2 with r1 allowed 10^9 attempts at its t3 tasks (both in the plan),
-/// planned here without a memory limit (the JVM reserves more address space than the limits below).
+/// An earlier run's folder (spec.json, plan.json) for a spec, planned here by `engine` without a
+/// memory limit (the JVM reserves more address space than the limits below allow).
+fn planned(dir: &Path, spec: &Value, engine: &str) -> (PathBuf, Mission, Plan) {
+    let folder = dir.join("planned");
+    std::fs::create_dir_all(&folder).unwrap();
+    std::fs::write(folder.join("spec.json"), spec.to_string()).unwrap();
+    let mission = Mission::parse("planned", &spec.to_string()).unwrap();
+    let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
+    let plan = orchestrate::planner::solve(&pddl, dir, engine, Duration::from_secs(120)).unwrap();
+    std::fs::write(folder.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
+    (folder, mission, plan)
+}
+
+/// m2 with r1 allowed 10^9 attempts at its t3 tasks (both in the plan), planned.
 fn huge_run(dir: &Path) -> (PathBuf, Mission, Plan) {
     let mut v = read_json(&spec("m2"));
     for t in v["agents"][1]["tasks"].as_array_mut().unwrap() {
@@ -102,14 +110,7 @@ fn huge_run(dir: &Path) -> (PathBuf, Mission, Plan) {
             t["number_of_retries"] = 1_000_000_000.into();
         }
     }
-    let folder = dir.join("planned");
-    std::fs::create_dir_all(&folder).unwrap();
-    std::fs::write(folder.join("spec.json"), v.to_string()).unwrap();
-    let mission = Mission::parse("huge", &v.to_string()).unwrap();
-    let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-    let plan = orchestrate::planner::solve(&pddl, dir, "enhsp-opt", Duration::from_secs(120)).unwrap();
-    std::fs::write(folder.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
-    (folder, mission, plan)
+    planned(dir, &v, "enhsp-opt")
 }
 
 /// `orchestrate synthesize --run RUN --out OUT EXTRA...` within 120 s and `memory`.
