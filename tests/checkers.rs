@@ -100,7 +100,12 @@ fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
     let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&vectors).unwrap();
     assert_close(&a, &b, "vineyard");
     // And on every point of the exact front.
-    let front: Vec<Vec<u32>> = exact::pareto_front(&model).solutions.into_iter().map(|s| s.attempts).collect();
+    let front: Vec<Vec<u32>> = exact::pareto_front(&model, exact::REFERENCE_BUDGET)
+        .unwrap()
+        .solutions
+        .into_iter()
+        .map(|s| s.attempts)
+        .collect();
     let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&front).unwrap();
     let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&front).unwrap();
     assert_close(&a, &b, "vineyard front");
@@ -183,25 +188,30 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         }
     }
     for (name, model) in &missions {
-        let front = exact::pareto_front(model);
+        let front = exact::pareto_front(model, exact::REFERENCE_BUDGET).unwrap();
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(model, &mut native, Composition::PerAgent);
         let all = exact::exhaustive(&mut evaluator, 1_000_000).unwrap();
+        // The exact front counts every vector that reaches each of its points.
+        let points: std::collections::HashSet<(u64, u64)> =
+            front.solutions.iter().map(|s| (s.probability_of_success.to_bits(), s.expected_cost.to_bits())).collect();
+        let vectors = all
+            .iter()
+            .filter(|s| points.contains(&(s.probability_of_success.to_bits(), s.expected_cost.to_bits())))
+            .count() as u64;
+        // Both reported fronts (made distinct up to the tolerance) agree point for point.
         let brute = orchestrate::search::ParetoSet::from_solutions(&all, 0.95);
-        // Exhaustive search keeps every optimal vector; exact keeps one per point and counts the rest.
-        let mut b: Vec<(f64, f64)> =
-            brute.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        let reported = front.clone().distinct();
+        let value = |s: &orchestrate::search::Solution| (s.probability_of_success, s.expected_cost);
+        let mut b: Vec<(f64, f64)> = brute.solutions.iter().map(value).collect();
         b.sort_by(|x, y| x.partial_cmp(y).unwrap());
-        let vectors = b.len() as u64;
-        b.dedup();
-        let mut a: Vec<(f64, f64)> =
-            front.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        let mut a: Vec<(f64, f64)> = reported.solutions.iter().map(value).collect();
         a.sort_by(|x, y| x.partial_cmp(y).unwrap());
         assert_eq!(a.len(), b.len(), "{name}: point count");
         for (x, y) in a.iter().zip(&b) {
             assert!((x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12, "{name}: {x:?} vs {y:?}");
         }
-        assert_eq!(front.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
+        assert_eq!(reported.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
     }
 }
 
@@ -222,8 +232,12 @@ fn the_exact_front_weakly_dominates_nsga2_on_the_vineyard_plan() {
     use orchestrate::search::nsga2::{Nsga2Config, run};
     let mission = mission("vineyard");
     let model = RetryModel::new(&mission, &example3()).unwrap();
-    let exact: Vec<(f64, f64)> =
-        exact::pareto_front(&model).solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+    let exact: Vec<(f64, f64)> = exact::pareto_front(&model, exact::REFERENCE_BUDGET)
+        .unwrap()
+        .solutions
+        .iter()
+        .map(|s| (s.probability_of_success, s.expected_cost))
+        .collect();
     for seed in 1..=5 {
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(&model, &mut native, Composition::PerAgent);

@@ -1,6 +1,7 @@
 //! S4: the search for attempt bounds. Every search evaluates vectors through an [`Evaluator`], which
 //! composes the checker's answers (per agent or monolithic) and caches them.
 
+pub mod dominance;
 pub mod exact;
 pub mod front;
 pub mod nsga2;
@@ -24,11 +25,13 @@ impl Solution {
         self.probability_of_success >= mission_probability_of_success
     }
 
-    /// Pareto dominance for (max P, min E).
+    pub fn value(&self) -> dominance::Value {
+        (self.probability_of_success, self.expected_cost)
+    }
+
+    /// Pareto dominance for (max P, min E), up to the tolerance of [`dominance`].
     pub fn dominates(&self, other: &Solution) -> bool {
-        let (p, e, q, f) =
-            (self.probability_of_success, self.expected_cost, other.probability_of_success, other.expected_cost);
-        p >= q && e <= f && (p > q || e < f)
+        dominance::dominates(self.value(), other.value())
     }
 
     /// Constrained domination (Deb): a feasible solution dominates an infeasible one; of two infeasible
@@ -37,7 +40,7 @@ impl Solution {
         match (self.feasible(p_succ), other.feasible(p_succ)) {
             (true, false) => true,
             (false, true) => false,
-            (false, false) => self.probability_of_success > other.probability_of_success,
+            (false, false) => dominance::higher_p(self.probability_of_success, other.probability_of_success),
             (true, true) => self.dominates(other),
         }
     }
@@ -152,14 +155,15 @@ impl<'a> Evaluator<'a> {
 pub struct ParetoSet {
     pub mission_probability_of_success: f64,
     pub solutions: Vec<Solution>,
-    /// Attempt vectors merged into an identical front point (exact search on huge sets), per solution.
+    /// Per solution, the exact front's attempt vectors it stands for (exact search): those with its
+    /// values, and those it equals or dominates within the tolerance.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub merged: Vec<u64>,
 }
 
 impl ParetoSet {
-    /// The distinct (by attempt vector) solutions that no other solution Pareto-dominates, ordered
-    /// feasible first, then by decreasing P and increasing E. (Constrained domination steers the GA;
+    /// The reported front of some solutions (`front::non_dominated`: no two equal or dominating one
+    /// another within the tolerance), ordered feasible first, then by decreasing P and increasing E. (Constrained domination steers the GA;
     /// the set keeps the whole front and marks feasibility, so nothing below p_succ passes as feasible.)
     pub fn from_solutions(solutions: &[Solution], p_succ: f64) -> ParetoSet {
         let mut kept = front::non_dominated(solutions);
