@@ -158,6 +158,51 @@ fn generated(dir: &Path) {
     println!();
 }
 
+/// Missions past the paper's scale through the binary, as a user runs them: the run must stay bounded
+/// (the exact front of run.json is skipped past its budget). Peak memory is the largest process of the
+/// run (orchestrate, a Storm worker or ENHSP's JVM), from the kernel's accounting of waited children.
+fn large(dir: &Path) {
+    println!("| generated mission | checker | whole run s | S2 s | S4 s | exact front for run.json | peak RSS MB |");
+    println!("|---|---|---:|---:|---:|---|---:|");
+    for (tasks, agents) in [(30, 6)] {
+        let g = Generation { tasks, agents, seed: 1, width: 3, height: 3 };
+        let spec = dir.join(format!("g{tasks}x{agents}.json"));
+        std::fs::write(&spec, pipeline::to_json(&generate(&g).unwrap()).unwrap()).unwrap();
+        for checker in ["native", "storm"] {
+            let out = dir.join(format!("large-{tasks}-{checker}"));
+            let start = Instant::now();
+            let status = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
+                .args(["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()])
+                .args(["--planner", "enhsp", "--checker", checker])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .status()
+                .unwrap();
+            let whole = start.elapsed().as_secs_f64();
+            // SAFETY: getrusage fills the struct it is given.
+            let peak_kb = unsafe {
+                let mut usage: libc::rusage = std::mem::zeroed();
+                libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage);
+                usage.ru_maxrss
+            };
+            if !status.success() {
+                println!("| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |");
+                continue;
+            }
+            let run: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+            println!(
+                "| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | {:.1} | {:.1} | {} | {} |",
+                run["stages"]["S2"]["seconds"].as_f64().unwrap(),
+                s4_seconds(&out),
+                run["quality"]["exact_front"].as_str().unwrap_or("-"),
+                peak_kb / 1024
+            );
+        }
+    }
+    println!();
+}
+
 fn main() {
     let dir = tempfile::tempdir().unwrap();
     let run = example3_run(dir.path());
@@ -172,4 +217,6 @@ fn main() {
     }
     println!("## Exact front of generated missions (4 agents; plans by ENHSP's satisficing search)\n");
     generated(dir.path());
+    println!("## Past the paper's scale: `run` on a generated mission (ENHSP's satisficing search)\n");
+    large(dir.path());
 }
