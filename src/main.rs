@@ -7,6 +7,7 @@ use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::pipeline::{self, PlannerConfig, SearchConfig, Target};
+use orchestrate::planner::PlannerMode;
 use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
@@ -40,6 +41,10 @@ enum Command {
         /// Seconds the planner may take.
         #[arg(long, default_value = "300", value_parser = parse_seconds)]
         planner_timeout: Duration,
+        /// psucc: least travel among the plans whose best P reaches p_succ; paper: the paper's
+        /// cost-only planning.
+        #[arg(long, value_enum, default_value_t = PlannerMode::Psucc)]
+        planner_mode: PlannerMode,
         #[command(flatten)]
         search: SearchArgs,
     },
@@ -248,9 +253,9 @@ fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
 
 fn execute(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { spec, out, planner, planner_timeout, search } => {
+        Command::Run { spec, out, planner, planner_timeout, planner_mode, search } => {
             let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
-            let planner = PlannerConfig { engine: planner, timeout: planner_timeout };
+            let planner = PlannerConfig { engine: planner, timeout: planner_timeout, mode: planner_mode };
             let outcome = pipeline::run(&spec, target, &planner, &search.config())?;
             print_outcome(&outcome, search.json)
         }
@@ -293,7 +298,7 @@ fn execute(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Adapt { run, events, deploy, prefer, checker, planner, planner_timeout, json } => {
-            let planner = PlannerConfig { engine: planner, timeout: planner_timeout };
+            let planner = PlannerConfig { engine: planner, timeout: planner_timeout, ..PlannerConfig::default() };
             let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
             config.search.checker = checker;
             config.search.preference = prefer;

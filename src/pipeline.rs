@@ -16,7 +16,9 @@ use crate::search::exact::{self, ExactFront};
 use crate::search::front;
 use crate::search::nsga2::{self, Nsga2Config};
 use crate::search::{Evaluator, ParetoSet, SearchKind};
+use crate::planner::PlannerMode;
 use crate::spec::Mission;
+use crate::spec::psucc::{self, Budget};
 use crate::{pddl, planner};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -56,13 +58,17 @@ impl Default for SearchConfig {
 pub struct PlannerConfig {
     pub engine: String,
     pub timeout: Duration,
+    pub mode: PlannerMode,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        PlannerConfig { engine: "enhsp-opt".into(), timeout: Duration::from_secs(300) }
+        PlannerConfig { engine: "enhsp-opt".into(), timeout: Duration::from_secs(300), mode: PlannerMode::default() }
     }
 }
+
+/// Re-solves with a tightened budget after a plan at the rounding edge, at most.
+const TIGHTENINGS: u32 = 3;
 
 pub struct Outcome {
     pub out: PathBuf,
@@ -148,19 +154,67 @@ pub fn run(
         "spec": spec_path.display().to_string(),
         "planner": planner_config.engine,
         "planner_timeout_s": planner_config.timeout.as_secs_f64(),
+        "planner_mode": planner_config.mode,
     });
     finish(&mission, &plan, dir, config, stages, run_config)
 }
 
 /// S1-S2 into `dir`: domain.pddl, problem.pddl, plan.txt, plan.json; the plan is replayed against the
-/// mission before anything trusts it.
+/// mission before anything trusts it. In psucc mode a mission no allocation can make reach p_succ
+/// stops before S1 (exit 5); then the cost-only problem is solved first, since a least-travel plan
+/// whose best P (closed form) reaches p_succ is also a least-travel plan of the budgeted problem, and
+/// keeping it keeps the paper mode's choice among equal plans. Else the budgeted problem is solved,
+/// its plan checked by the closed form again (the planner sums rounded logarithms, so it may accept a
+/// plan a few ulps short of p_succ), and the budget tightened after such a plan. The files left are
+/// those of the plan kept; run.json's S2 lists every solve.
 pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages) -> Result<Plan> {
-    let pddl = stages.time("S1", || pddl::render_pddl(mission))?;
+    let plan = match config.mode {
+        PlannerMode::Paper => solve(mission, dir, config, stages, None)?,
+        PlannerMode::Psucc => {
+            psucc::check_reachable(mission)?;
+            let p_succ = mission.requirements.mission_probability_of_success;
+            let budget = Budget::new(mission);
+            let (mut solves, mut seconds) = (Vec::new(), 0.0);
+            let mut bound = None;
+            let plan = loop {
+                let plan = solve(mission, dir, config, stages, bound.as_ref())?;
+                let best = psucc::probability_of(mission, plan.tasks());
+                let took = stages.0["S2"]["seconds"].as_f64().unwrap_or(0.0);
+                seconds += took;
+                solves.push(json!({
+                    "risk_bound": bound.as_ref().map(|b: &Budget| b.bound),
+                    "seconds": took,
+                    "best_probability_of_success": best,
+                }));
+                if best >= p_succ {
+                    break plan;
+                }
+                // The cost-only solve, then the budget and at most TIGHTENINGS tighter ones.
+                let tightenings = solves.len() - 1;
+                if tightenings > TIGHTENINGS as usize {
+                    return Err(Error::Planner(format!(
+                        "the plan within risk {} has best P = {best:.17} < {p_succ}",
+                        budget.tightened(mission, TIGHTENINGS).bound
+                    )));
+                }
+                bound = Some(budget.tightened(mission, tightenings as u32));
+            };
+            stages.add("S2", "seconds", json!(seconds));
+            stages.add("S2", "solves", Value::Array(solves));
+            plan
+        }
+    };
+    dir.write("plan.txt", plan.to_text())?;
+    dir.write("plan.json", to_json(&plan)?)?;
+    Ok(plan)
+}
+
+/// S1-S2 once, with the budget if any; the plan is replayed.
+fn solve(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages, budget: Option<&Budget>) -> Result<Plan> {
+    let pddl = stages.time("S1", || pddl::render_pddl_with(mission, budget))?;
     let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, config.timeout))?;
     plan.replay(mission)
         .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
-    dir.write("plan.txt", plan.to_text())?;
-    dir.write("plan.json", to_json(&plan)?)?;
     Ok(plan)
 }
 

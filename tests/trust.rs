@@ -6,7 +6,6 @@ mod common;
 
 use common::*;
 use serde_json::{Value, json};
-use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -289,34 +288,6 @@ fn awkward_ids(v: &mut Value) {
         text = text.replace(from, to);
     }
     *v = serde_json::from_str(&text).unwrap();
-}
-
-/// (reported (P, E), closed-form (P, E)) of each solution.
-type Checked = ((f64, f64), (f64, f64));
-
-fn closed_form_of(out: &Path, mission: &orchestrate::spec::Mission) -> Vec<Checked> {
-    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
-    plan.replay(mission).unwrap();
-    let pareto: Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
-    pareto["solutions"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| {
-            let bounds: BTreeMap<String, BTreeMap<String, u32>> =
-                serde_json::from_value(s["max_attempts"].clone()).unwrap();
-            let got = (s["probability_of_success"].as_f64().unwrap(), s["expected_cost"].as_f64().unwrap());
-            (got, closed_form(mission, &plan, &bounds))
-        })
-        .collect()
-}
-
-fn assert_close(pairs: &[Checked]) {
-    assert!(!pairs.is_empty());
-    for &((p, e), (q, f)) in pairs {
-        assert!((p - q).abs() <= 1e-9 * q.abs().max(1.0), "P {p} vs closed form {q}");
-        assert!((e - f).abs() <= 1e-9 * f.abs().max(1.0), "E {e} vs closed form {f}");
-    }
 }
 
 #[test]

@@ -543,8 +543,9 @@ impl Adaptation {
         stages.extend(["S1", "S2"]);
         let plan = match pipeline::plan_mission(&mission, &dir, &self.config.planner, &mut Stages::default()) {
             Ok(plan) => plan,
-            // A proof that no plan exists is an answer; a timeout or a crash is a failure (an error).
-            Err(e @ Error::Unsolvable { .. }) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
+            // A proof that no plan exists, or that no allocation reaches p_succ, is an answer; a timeout
+            // or a crash is a failure (an error).
+            Err(e @ (Error::Unsolvable { .. } | Error::NoFeasible(_))) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
             Err(e) => return Err(e),
         };
         stages.extend(["S3", "S4"]);

@@ -2,6 +2,7 @@
 
 use crate::error::Result;
 use crate::spec::Mission;
+use crate::spec::psucc::Budget;
 use crate::spec::symbols::{Symbols, quoted};
 use crate::template::{number, render};
 use serde::Serialize;
@@ -23,8 +24,9 @@ struct Occupancy<'a> {
     count: usize,
 }
 
+/// A number of one agent and one task (PSuccess, risk).
 #[derive(Serialize)]
-struct PSuccess<'a> {
+struct PairValue<'a> {
     agent: &'a str,
     task: &'a str,
     value: String,
@@ -51,9 +53,15 @@ struct AgentView<'a> {
 
 const DOMAIN_NAME: &str = "hybrid_mission";
 
-/// Renders domain.pddl and problem.pddl. Gamma (C4) is part of the domain's do_task precondition.
-/// Objects are named by their [`Symbols`]; the problem's header lists the ids renamed.
+/// Renders the paper's cost-only domain.pddl and problem.pddl. Gamma (C4) is part of the domain's
+/// do_task precondition. Objects are named by their [`Symbols`]; the problem's header lists the ids renamed.
 pub fn render_pddl(mission: &Mission) -> Result<Pddl> {
+    render_pddl_with(mission, None)
+}
+
+/// As [`render_pddl`], and with a budget also the p_succ-aware parts: the risk fluent that do_task
+/// increases, the per-(agent, task) risks and the goal that bounds their sum.
+pub fn render_pddl_with(mission: &Mission, budget: Option<&Budget>) -> Result<Pddl> {
     let symbols = Symbols::new(mission);
     let domain = render(
         "domain.pddl.j2",
@@ -62,13 +70,14 @@ pub fn render_pddl(mission: &Mission) -> Result<Pddl> {
             mission => quoted(&mission.name),
             domain => DOMAIN_NAME,
             gamma => number(mission.requirements.min_assignment_probability),
+            budget => budget.is_some(),
         },
     )?;
-    let problem = render_problem(mission, &symbols)?;
+    let problem = render_problem(mission, &symbols, budget)?;
     Ok(Pddl { domain, problem, symbols })
 }
 
-fn render_problem(mission: &Mission, symbols: &Symbols) -> Result<String> {
+fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&Budget>) -> Result<String> {
     let occupancy: Vec<Occupancy> = mission
         .locations
         .iter()
@@ -77,17 +86,10 @@ fn render_problem(mission: &Mission, symbols: &Symbols) -> Result<String> {
             count: mission.agents.iter().filter(|a| &a.location == l).count(),
         })
         .collect();
-    let p_success: Vec<PSuccess> = mission
-        .agents
-        .iter()
-        .flat_map(|a| {
-            mission.tasks.iter().map(move |t| PSuccess {
-                agent: symbols.agent(&a.id),
-                task: symbols.task(&t.id),
-                value: number(mission.capability(&a.id, &t.id).map_or(0.0, |c| c.probability_of_success)),
-            })
-        })
-        .collect();
+    let p_success = per_pair(mission, symbols, |a, t| {
+        mission.capability(a, t).map_or(0.0, |c| c.probability_of_success)
+    });
+    let risks = budget.map_or_else(Vec::new, |b| per_pair(mission, symbols, |a, t| b.risk(mission, a, t)));
     let paths: Vec<PathView> = mission
         .paths
         .iter()
@@ -123,8 +125,20 @@ fn render_problem(mission: &Mission, symbols: &Symbols) -> Result<String> {
             paths => crate::template::value(&paths),
             occupancy => crate::template::value(&occupancy),
             p_success => crate::template::value(&p_success),
+            risks => crate::template::value(&risks),
+            budget => budget.map(|b| number(b.bound)),
         },
     )
+}
+
+/// `value` of every agent and task, agents first, in the mission's order.
+fn per_pair<'a>(mission: &'a Mission, symbols: &'a Symbols, value: impl Fn(&str, &str) -> f64) -> Vec<PairValue<'a>> {
+    mission
+        .agents
+        .iter()
+        .flat_map(|a| mission.tasks.iter().map(move |t| (a, t)))
+        .map(|(a, t)| PairValue { agent: symbols.agent(&a.id), task: symbols.task(&t.id), value: number(value(&a.id, &t.id)) })
+        .collect()
 }
 
 /// A PDDL name from a mission name ("m1", "vineyard-rq2" -> "vineyard_rq2").

@@ -41,6 +41,14 @@ impl Plan {
         self.actions.iter().filter(|a| a.agent == agent).collect()
     }
 
+    /// (agent, task) of every task the plan does, in plan order.
+    pub fn tasks(&self) -> impl Iterator<Item = (&str, &str)> {
+        self.actions.iter().filter_map(|a| match &a.step {
+            Step::Do { task, .. } => Some((a.agent.as_str(), task.as_str())),
+            Step::Move { .. } => None,
+        })
+    }
+
     /// The SequentialPlan text, as unified-planning prints it.
     pub fn to_text(&self) -> String {
         let mut out = String::from("SequentialPlan:\n");

@@ -9,6 +9,17 @@ use serde::Deserialize;
 use std::path::Path;
 use std::time::Duration;
 
+/// What S2 plans for.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum PlannerMode {
+    /// Least travel among the plans whose best P reaches p_succ (a risk budget in the PDDL).
+    #[default]
+    Psucc,
+    /// The paper's cost-only domain: least travel, p_succ left to S4.
+    Paper,
+}
+
 /// Engines the driver may be asked for, pinned by name (never discovered by problem kind).
 pub const ENGINES: [&str; 2] = ["enhsp-opt", "enhsp"];
 

@@ -10,6 +10,7 @@ use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
 use std::path::Path as FsPath;
 use symbols::quoted;
 
+pub mod psucc;
 pub mod symbols;
 
 /// The JSON document as written by a user (after trimming ids). Unknown keys are ignored.

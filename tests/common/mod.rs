@@ -83,3 +83,31 @@ pub fn run_folder(dir: &Path, spec_name: &str, plan: &Plan) -> PathBuf {
     std::fs::write(input.join("plan.json"), serde_json::to_string(plan).unwrap()).unwrap();
     input
 }
+
+/// (reported (P, E), closed-form (P, E)) of each solution.
+pub type Checked = ((f64, f64), (f64, f64));
+
+pub fn closed_form_of(out: &Path, mission: &orchestrate::spec::Mission) -> Vec<Checked> {
+    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
+    plan.replay(mission).unwrap();
+    let pareto: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    pareto["solutions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| {
+            let bounds: BTreeMap<String, BTreeMap<String, u32>> =
+                serde_json::from_value(s["max_attempts"].clone()).unwrap();
+            let got = (s["probability_of_success"].as_f64().unwrap(), s["expected_cost"].as_f64().unwrap());
+            (got, closed_form(mission, &plan, &bounds))
+        })
+        .collect()
+}
+
+pub fn assert_close(pairs: &[Checked]) {
+    assert!(!pairs.is_empty());
+    for &((p, e), (q, f)) in pairs {
+        assert!((p - q).abs() <= 1e-9 * q.abs().max(1.0), "P {p} vs closed form {q}");
+        assert!((e - f).abs() <= 1e-9 * f.abs().max(1.0), "E {e} vs closed form {f}");
+    }
+}

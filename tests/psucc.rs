@@ -1,0 +1,103 @@
+//! p_succ-aware planning (`--planner-mode psucc`, the default), through the real binary and ENHSP: a
+//! mission whose least-travel plan cannot reach p_succ gets another allocation that can, and a mission
+//! no allocation can make reach p_succ stops before planning with the best reachable P.
+
+mod common;
+
+use common::*;
+use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
+
+/// Robot r1 (PSuccess 0.8, one attempt) starts one step from l3, worker w1 (0.99, two attempts) five:
+/// least travel gives r1 both tasks at l3, best P 0.8^2 = 0.64; w1 reaches 0.9999^2.
+fn spec_file(dir: &Path, p_succ: f64) -> PathBuf {
+    let spec = json!({
+        "locations": [
+            {"id": "l1", "coordinates": {"x": 0, "y": 0}},
+            {"id": "l2", "coordinates": {"x": 1, "y": 0}},
+            {"id": "l3", "coordinates": {"x": 2, "y": 0}}
+        ],
+        "paths": [
+            {"start_location": "l1", "end_location": "l3", "distance": 5},
+            {"start_location": "l2", "end_location": "l3", "distance": 1}
+        ],
+        "tasks": [{"id": "k", "instances": [{"id": "ta", "location": "l3"}, {"id": "tb", "location": "l3"}]}],
+        "agents": [
+            {"id": "r1", "type": "robot", "initial_location": "l2",
+             "tasks": [{"type": "k", "probability_of_success": 0.8, "cost": 1, "number_of_retries": 1}]},
+            {"id": "w1", "type": "worker", "initial_location": "l1",
+             "tasks": [{"type": "k", "probability_of_success": 0.99, "cost": 2, "number_of_retries": 2}]}
+        ],
+        "constraints": {"mission_probability_of_success": p_succ, "min_assignment_probability": 0.5}
+    });
+    let path = dir.join(format!("mission-{p_succ}.json"));
+    std::fs::write(&path, spec.to_string()).unwrap();
+    path
+}
+
+fn run(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"];
+    args.extend(extra);
+    orchestrate(&args)
+}
+
+#[test]
+fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = spec_file(dir.path(), 0.9);
+    let mission = orchestrate::spec::Mission::load(&spec).unwrap();
+
+    let paper = run(&spec, &dir.path().join("paper"), &["--planner-mode", "paper"]);
+    assert_eq!(paper.status.code(), Some(5), "{}", String::from_utf8_lossy(&paper.stderr));
+    let paper_plan = orchestrate::plan::Plan::load(&dir.path().join("paper/plan.json")).unwrap();
+    assert!(paper_plan.actions.iter().all(|a| a.agent == "r1"), "{paper_plan:?}");
+
+    let out = dir.path().join("psucc");
+    let o = run(&spec, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
+    plan.replay(&mission).unwrap();
+    // r1's factor 0.8 alone is below p_succ, so w1 does both tasks.
+    assert!(plan.actions.iter().all(|a| a.agent == "w1"), "{plan:?}");
+
+    let checked = closed_form_of(&out, &mission);
+    assert_close(&checked);
+    let pareto: Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    let feasible: Vec<&Checked> =
+        checked.iter().zip(pareto["solutions"].as_array().unwrap()).filter(|(_, s)| s["feasible"] == true).map(|(c, _)| c).collect();
+    assert!(!feasible.is_empty());
+    assert!(feasible.iter().all(|(_, (p, _))| *p >= 0.9), "{feasible:?}");
+    // The best vector is w1's two attempts at each task.
+    let best = feasible.iter().map(|(_, (p, _))| *p).fold(0.0, f64::max);
+    assert!((best - (1.0 - 0.01f64 * 0.01).powi(2)).abs() < 1e-12);
+
+    let run_json: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run_json["config"]["planner_mode"], "psucc");
+    // The cost-only solve first, then the budgeted one, bound -ln(0.9).
+    let solves = run_json["stages"]["S2"]["solves"].as_array().unwrap();
+    assert_eq!(solves.len(), 2, "{solves:?}");
+    assert_eq!(solves[0]["risk_bound"], Value::Null);
+    assert_eq!(solves[1]["risk_bound"].as_f64().unwrap(), -(0.9f64.ln()));
+    assert!(std::fs::read_to_string(out.join("problem.pddl")).unwrap().contains("(<= (risk) 0.10536051565782628)"));
+}
+
+#[test]
+fn a_p_succ_no_allocation_reaches_stops_before_planning_with_the_best_p() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = spec_file(dir.path(), 0.9999);
+    let out = dir.path().join("out");
+    let o = run(&spec, &out, &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(5), "{stderr}");
+    assert!(!stderr.contains("[S1]") && !stderr.contains("[S2]"), "{stderr}");
+    // Each task's best agent is w1: 1 - 0.01^2 (r1: 1 - 0.2).
+    let factor = (1.0 - 0.01f64.powi(2)).max(0.8);
+    let best = factor * factor;
+    assert!(
+        stderr.contains(&format!(
+            "no allocation can reach P >= 0.9999: the best is P = {best:.9} (limited by \"ta\" 0.9999, \"tb\" 0.9999)"
+        )),
+        "{stderr}"
+    );
+    assert!(!out.exists());
+}
