@@ -148,6 +148,7 @@ pub fn run(
         let dir = OutputDir::create(&target.out, target.force, &[spec_path])?;
         Ok((mission, text, dir))
     })?;
+    check_reachable(&mission, planner_config)?;
     let plan = plan_mission(&mission, &dir, planner_config, &mut stages)?;
     dir.write("spec.json", &spec_text)?;
     let run_config = json!({
@@ -159,9 +160,17 @@ pub fn run(
     finish(&mission, &plan, dir, config, stages, run_config)
 }
 
+/// In psucc mode, exit 5 (NoFeasible) when no allocation can make the mission reach p_succ, with the
+/// best reachable P; callers check this before S1, so that such a mission is never planned.
+pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> {
+    match config.mode {
+        PlannerMode::Paper => Ok(()),
+        PlannerMode::Psucc => psucc::check_reachable(mission),
+    }
+}
+
 /// S1-S2 into `dir`: domain.pddl, problem.pddl, plan.txt, plan.json; the plan is replayed against the
-/// mission before anything trusts it. In psucc mode a mission no allocation can make reach p_succ
-/// stops before S1 (exit 5); then the cost-only problem is solved first, since a least-travel plan
+/// mission before anything trusts it. In psucc mode the cost-only problem is solved first, since a least-travel plan
 /// whose best P (closed form) reaches p_succ is also a least-travel plan of the budgeted problem, and
 /// keeping it keeps the paper mode's choice among equal plans. Else the budgeted problem is solved,
 /// its plan checked by the closed form again (the planner sums rounded logarithms, so it may accept a
@@ -171,7 +180,6 @@ pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, 
     let plan = match config.mode {
         PlannerMode::Paper => solve(mission, dir, config, stages, None)?,
         PlannerMode::Psucc => {
-            psucc::check_reachable(mission)?;
             let p_succ = mission.requirements.mission_probability_of_success;
             let budget = Budget::new(mission);
             let (mut solves, mut seconds) = (Vec::new(), 0.0);

@@ -5,7 +5,8 @@ mod common;
 
 use common::*;
 use orchestrate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Change, Decision, DecisionKind, Event, parse_events};
-use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::planner::PlannerMode;
 use orchestrate::plan::Step;
 use orchestrate::report::ParetoReport;
 use orchestrate::search::SearchKind;
@@ -121,15 +122,23 @@ fn c2_beyond_every_plan_of_the_set_replans_and_the_exact_search_meets_it() {
 #[test]
 fn c2_that_no_plan_can_meet_is_recorded_as_no_plan() {
     let exact = SearchConfig { search: SearchKind::Exact, ..AdaptConfig::default().search };
-    let mut adaptation = open(AdaptConfig { search: exact, ..AdaptConfig::default() });
-    let before = adaptation.plan().clone();
-    let d = adaptation.apply(&Event { time: 0, change: Change::MissionProbability { value: 1.0 } }).unwrap();
-    assert_eq!(d.decision, DecisionKind::NoPlan);
-    assert_eq!(d.stages, ["S0", "S1", "S2", "S3", "S4"]);
-    assert_eq!((d.probability_of_success, d.expected_cost), (None, None));
-    assert!(d.reason.unwrap().contains("P >= 1"));
-    assert_eq!(adaptation.plan(), &before);
-    assert_eq!(adaptation.log().decisions.len(), 1);
+    // p_succ-aware A3 (the default) knows before S1 that no allocation reaches P = 1; the paper's
+    // cost-only A3 plans, synthesises, and finds no feasible solution.
+    for (mode, stages, reason) in [
+        (PlannerMode::Psucc, &["S0"][..], "no allocation can reach P >= 1: the best is P = "),
+        (PlannerMode::Paper, &["S0", "S1", "S2", "S3", "S4"][..], "no solution of the new plan reaches P >= 1"),
+    ] {
+        let planner = PlannerConfig { mode, ..PlannerConfig::default() };
+        let mut adaptation = open(AdaptConfig { search: exact.clone(), planner, ..AdaptConfig::default() });
+        let before = adaptation.plan().clone();
+        let d = adaptation.apply(&Event { time: 0, change: Change::MissionProbability { value: 1.0 } }).unwrap();
+        assert_eq!(d.decision, DecisionKind::NoPlan);
+        assert_eq!(d.stages, stages);
+        assert_eq!((d.probability_of_success, d.expected_cost), (None, None));
+        assert!(d.reason.as_ref().unwrap().contains(reason), "{d:?}");
+        assert_eq!(adaptation.plan(), &before);
+        assert_eq!(adaptation.log().decisions.len(), 1);
+    }
 }
 
 #[test]

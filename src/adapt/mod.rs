@@ -534,6 +534,9 @@ impl Adaptation {
         if let Some(why) = unallocatable(&mission) {
             return Ok((DecisionKind::NoPlan, Some(why)));
         }
+        if let Err(e) = pipeline::check_reachable(&mission, &self.config.planner) {
+            return Ok((DecisionKind::NoPlan, Some(e.to_string())));
+        }
         let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
         let target = match &self.config.work_dir {
             Some(dir) => dir.join(format!("a3-t{time}")),
@@ -543,9 +546,8 @@ impl Adaptation {
         stages.extend(["S1", "S2"]);
         let plan = match pipeline::plan_mission(&mission, &dir, &self.config.planner, &mut Stages::default()) {
             Ok(plan) => plan,
-            // A proof that no plan exists, or that no allocation reaches p_succ, is an answer; a timeout
-            // or a crash is a failure (an error).
-            Err(e @ (Error::Unsolvable { .. } | Error::NoFeasible(_))) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
+            // A proof that no plan exists is an answer; a timeout or a crash is a failure (an error).
+            Err(e @ Error::Unsolvable { .. }) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
             Err(e) => return Err(e),
         };
         stages.extend(["S3", "S4"]);
