@@ -25,3 +25,14 @@ fn occupancy_counts_agents_sharing_the_start() {
     assert!(pddl.problem.contains("(= (p_success worker1 t3l9) 0.99)"));
     assert!(pddl.domain.contains("(>= (p_success ?a ?t) 0.5)"));
 }
+
+#[test]
+fn m1_budgeted_domain_and_problem_snapshots() {
+    let m1 = mission("m1");
+    let pddl = render_pddl_with(&m1, Some(&Budget::new(&m1))).unwrap();
+    insta::assert_snapshot!("m1_psucc_domain", pddl.domain);
+    insta::assert_snapshot!("m1_psucc_problem", pddl.problem);
+    // One attempt each: risk(r1, t3l4) = -ln 0.97, the goal bounds the risk by -ln 0.95.
+    assert!(pddl.problem.contains(&format!("(= (neg_log_best r1 t3l4) {})", number(-(0.97f64.ln())))));
+    assert!(pddl.problem.contains(&format!("(<= (risk) {})))", number(-(0.95f64.ln())))));
+}
