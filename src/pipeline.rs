@@ -11,12 +11,12 @@ use crate::model::{RetryModel, prism};
 pub use crate::output::{OutputDir, to_json};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
+use crate::planner::PlannerMode;
 use crate::report::{self, ParetoReport, Preference};
 use crate::search::exact::{self, ExactFront};
 use crate::search::front;
 use crate::search::nsga2::{self, Nsga2Config};
 use crate::search::{Evaluator, ParetoSet, SearchKind};
-use crate::planner::PlannerMode;
 use crate::spec::Mission;
 use crate::spec::psucc::{self, Budget};
 use crate::{pddl, planner};
@@ -218,7 +218,13 @@ pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, 
 }
 
 /// S1-S2 once, with the budget if any; the plan is replayed.
-fn solve(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages, budget: Option<&Budget>) -> Result<Plan> {
+fn solve(
+    mission: &Mission,
+    dir: &OutputDir,
+    config: &PlannerConfig,
+    stages: &mut Stages,
+    budget: Option<&Budget>,
+) -> Result<Plan> {
     let pddl = stages.time("S1", || pddl::render_pddl_with(mission, budget))?;
     let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, config.timeout))?;
     plan.replay(mission)

@@ -63,8 +63,12 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
     let checked = closed_form_of(&out, &mission);
     assert_close(&checked);
     let pareto: Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
-    let feasible: Vec<&Checked> =
-        checked.iter().zip(pareto["solutions"].as_array().unwrap()).filter(|(_, s)| s["feasible"] == true).map(|(c, _)| c).collect();
+    let feasible: Vec<&Checked> = checked
+        .iter()
+        .zip(pareto["solutions"].as_array().unwrap())
+        .filter(|(_, s)| s["feasible"] == true)
+        .map(|(c, _)| c)
+        .collect();
     assert!(!feasible.is_empty());
     assert!(feasible.iter().all(|(_, (p, _))| *p >= 0.9), "{feasible:?}");
     // The best vector is w1's two attempts at each task.

@@ -86,9 +86,8 @@ fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&Budget>)
             count: mission.agents.iter().filter(|a| &a.location == l).count(),
         })
         .collect();
-    let p_success = per_pair(mission, symbols, |a, t| {
-        mission.capability(a, t).map_or(0.0, |c| c.probability_of_success)
-    });
+    let p_success =
+        per_pair(mission, symbols, |a, t| mission.capability(a, t).map_or(0.0, |c| c.probability_of_success));
     let risks = budget.map_or_else(Vec::new, |b| per_pair(mission, symbols, |a, t| b.risk(mission, a, t)));
     let paths: Vec<PathView> = mission
         .paths
@@ -137,7 +136,11 @@ fn per_pair<'a>(mission: &'a Mission, symbols: &'a Symbols, value: impl Fn(&str,
         .agents
         .iter()
         .flat_map(|a| mission.tasks.iter().map(move |t| (a, t)))
-        .map(|(a, t)| PairValue { agent: symbols.agent(&a.id), task: symbols.task(&t.id), value: number(value(&a.id, &t.id)) })
+        .map(|(a, t)| PairValue {
+            agent: symbols.agent(&a.id),
+            task: symbols.task(&t.id),
+            value: number(value(&a.id, &t.id)),
+        })
         .collect()
 }
 

@@ -10,9 +10,9 @@ use crate::template::number;
 
 /// 1 - (1 - p)^R for the agent and task (0 if the agent has no capability for it).
 pub fn best_factor(mission: &Mission, agent: &str, task: &str) -> f64 {
-    mission.capability(agent, task).map_or(0.0, |c| {
-        1.0 - (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX))
-    })
+    mission
+        .capability(agent, task)
+        .map_or(0.0, |c| 1.0 - (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX)))
 }
 
 /// The best P of an allocation, given as (agent, task) pairs.
@@ -89,9 +89,9 @@ impl Budget {
     /// 0, whose risk is infinite) is written as bound + 1: risks are never negative, so that excludes
     /// the same plans and keeps every number finite.
     pub fn risk(&self, mission: &Mission, agent: &str, task: &str) -> f64 {
-        let failure = mission.capability(agent, task).map_or(1.0, |c| {
-            (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX))
-        });
+        let failure = mission
+            .capability(agent, task)
+            .map_or(1.0, |c| (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX)));
         // -ln(1 - failure), accurate when failure is small.
         let risk = -(-failure).ln_1p();
         if risk <= self.bound { risk.max(0.0) } else { self.bound + 1.0 }
@@ -116,12 +116,15 @@ mod tests {
 
     /// A line of locations l0..l3, agents at l0 (l3 cut off when `island`), tasks t1@l1, t2@l2, t3@l3.
     fn mission(p: [[f64; 3]; 3], retries: [u32; 3], gamma: f64, p_succ: f64, island: bool) -> Mission {
-        let locations: Vec<_> = (0..4).map(|i| json!({"id": format!("l{i}"), "coordinates": {"x": i, "y": 0}})).collect();
+        let locations: Vec<_> =
+            (0..4).map(|i| json!({"id": format!("l{i}"), "coordinates": {"x": i, "y": 0}})).collect();
         let paths: Vec<_> = (0..if island { 2 } else { 3 })
             .map(|i| json!({"start_location": format!("l{i}"), "end_location": format!("l{}", i + 1), "distance": 1}))
             .collect();
         let tasks: Vec<_> = (1..=3)
-            .map(|i| json!({"id": format!("k{i}"), "instances": [{"id": format!("t{i}"), "location": format!("l{i}")}]}))
+            .map(
+                |i| json!({"id": format!("k{i}"), "instances": [{"id": format!("t{i}"), "location": format!("l{i}")}]}),
+            )
             .collect();
         let agents: Vec<_> = (0..3)
             .map(|a| {

@@ -90,7 +90,8 @@ pub type Checked = ((f64, f64), (f64, f64));
 pub fn closed_form_of(out: &Path, mission: &orchestrate::spec::Mission) -> Vec<Checked> {
     let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
     plan.replay(mission).unwrap();
-    let pareto: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    let pareto: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
     pareto["solutions"]
         .as_array()
         .unwrap()
