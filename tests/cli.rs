@@ -91,7 +91,9 @@ fn no_feasible_solution_exits_5_and_keeps_the_files() {
     let dir = tempfile::tempdir().unwrap();
     let spec = write_spec(dir.path(), "strict", |v| v["constraints"]["mission_probability_of_success"] = 1.0.into());
     let out = dir.path().join("out");
-    let o = run(&spec, &out, &["--checker", "native", "--json"], &[]);
+    // The paper's cost-only planning, so that S4 is what finds no solution (the default mode knows
+    // before S1 that no allocation reaches P = 1: tests/psucc.rs).
+    let o = run(&spec, &out, &["--checker", "native", "--json", "--planner-mode", "paper"], &[]);
     assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(stderr(&o).contains("no solution reaches P >= 1"), "{}", stderr(&o));
     let report = orchestrate::report::ParetoReport::load(&out.join("pareto.json")).unwrap();
