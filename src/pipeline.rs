@@ -170,22 +170,28 @@ pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> 
 }
 
 /// S1-S2 into `dir`: domain.pddl, problem.pddl, plan.txt, plan.json; the plan is replayed against the
-/// mission before anything trusts it. In psucc mode the cost-only problem is solved first, since a least-travel plan
-/// whose best P (closed form) reaches p_succ is also a least-travel plan of the budgeted problem, and
-/// keeping it keeps the paper mode's choice among equal plans. Else the budgeted problem is solved,
+/// mission before anything trusts it. In psucc mode the cost-only problem is solved first, since a
+/// least-travel plan whose best P (closed form) reaches p_succ is also a least-travel plan of the
+/// budgeted problem, and keeping it keeps the paper mode's choice among equal plans. Else the budgeted problem is solved,
 /// its plan checked by the closed form again (the planner sums rounded logarithms, so it may accept a
 /// plan a few ulps short of p_succ), and the budget tightened after such a plan. The files left are
-/// those of the plan kept; run.json's S2 lists every solve.
+/// those of the plan kept; run.json's S2 lists every solve. The planner's timeout bounds all solves.
 pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages) -> Result<Plan> {
     let plan = match config.mode {
-        PlannerMode::Paper => solve(mission, dir, config, stages, None)?,
+        PlannerMode::Paper => solve(mission, dir, config, config.timeout, stages, None)?,
         PlannerMode::Psucc => {
+            let deadline = Instant::now() + config.timeout;
             let p_succ = mission.requirements.mission_probability_of_success;
             let budget = Budget::new(mission);
             let (mut solves, mut seconds) = (Vec::new(), 0.0);
             let mut bound = None;
             let plan = loop {
-                let plan = solve(mission, dir, config, stages, bound.as_ref())?;
+                let left = deadline.saturating_duration_since(Instant::now());
+                // A timeout names the planner's whole timeout, which all solves share.
+                let plan = solve(mission, dir, config, left, stages, bound.as_ref()).map_err(|e| match e {
+                    Error::Timeout { what, .. } => Error::Timeout { what, seconds: config.timeout.as_secs_f64() },
+                    e => e,
+                })?;
                 let best = psucc::probability_of(mission, plan.tasks());
                 let took = stages.0["S2"]["seconds"].as_f64().unwrap_or(0.0);
                 seconds += took;
@@ -222,11 +228,12 @@ fn solve(
     mission: &Mission,
     dir: &OutputDir,
     config: &PlannerConfig,
+    timeout: Duration,
     stages: &mut Stages,
     budget: Option<&Budget>,
 ) -> Result<Plan> {
     let pddl = stages.time("S1", || pddl::render_pddl_with(mission, budget))?;
-    let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, config.timeout))?;
+    let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, timeout))?;
     plan.replay(mission)
         .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
     Ok(plan)
