@@ -11,12 +11,14 @@ use crate::model::{RetryModel, prism};
 pub use crate::output::{OutputDir, to_json};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
+use crate::planner::PlannerMode;
 use crate::report::{self, ParetoReport, Preference};
 use crate::search::exact::{self, ExactFront, Exceeded};
 use crate::search::front;
 use crate::search::nsga2::{self, Nsga2Config};
 use crate::search::{Evaluator, ParetoSet, SearchKind};
 use crate::spec::Mission;
+use crate::spec::psucc::{self, Budget};
 use crate::{pddl, planner};
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
@@ -56,13 +58,17 @@ impl Default for SearchConfig {
 pub struct PlannerConfig {
     pub engine: String,
     pub timeout: Duration,
+    pub mode: PlannerMode,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        PlannerConfig { engine: "enhsp-opt".into(), timeout: Duration::from_secs(300) }
+        PlannerConfig { engine: "enhsp-opt".into(), timeout: Duration::from_secs(300), mode: PlannerMode::default() }
     }
 }
+
+/// Re-solves with a tightened budget after a plan at the rounding edge, at most.
+const TIGHTENINGS: u32 = 3;
 
 pub struct Outcome {
     pub out: PathBuf,
@@ -142,25 +148,94 @@ pub fn run(
         let dir = OutputDir::create(&target.out, target.force, &[spec_path])?;
         Ok((mission, text, dir))
     })?;
+    check_reachable(&mission, planner_config)?;
     let plan = plan_mission(&mission, &dir, planner_config, &mut stages)?;
     dir.write("spec.json", &spec_text)?;
     let run_config = json!({
         "spec": spec_path.display().to_string(),
         "planner": planner_config.engine,
         "planner_timeout_s": planner_config.timeout.as_secs_f64(),
+        "planner_mode": planner_config.mode,
     });
     finish(&mission, &plan, dir, config, stages, run_config)
 }
 
+/// In psucc mode, exit 5 (NoFeasible) when no allocation can make the mission reach p_succ, with the
+/// best reachable P; callers check this before S1, so that such a mission is never planned.
+pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> {
+    match config.mode {
+        PlannerMode::Paper => Ok(()),
+        PlannerMode::Psucc => psucc::check_reachable(mission),
+    }
+}
+
 /// S1-S2 into `dir`: domain.pddl, problem.pddl, plan.txt, plan.json; the plan is replayed against the
-/// mission before anything trusts it.
+/// mission before anything trusts it. In psucc mode the cost-only problem is solved first, since a
+/// least-travel plan whose best P (closed form) reaches p_succ is also a least-travel plan of the
+/// budgeted problem, and keeping it keeps the paper mode's choice among equal plans. Else the budgeted problem is solved,
+/// its plan checked by the closed form again (the planner sums rounded logarithms, so it may accept a
+/// plan a few ulps short of p_succ), and the budget tightened after such a plan. The files left are
+/// those of the plan kept; run.json's S2 lists every solve. The planner's timeout bounds all solves.
 pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages) -> Result<Plan> {
-    let pddl = stages.time("S1", || pddl::render_pddl(mission))?;
-    let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, config.timeout))?;
-    plan.replay(mission)
-        .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
+    let plan = match config.mode {
+        PlannerMode::Paper => solve(mission, dir, config, config.timeout, stages, None)?,
+        PlannerMode::Psucc => {
+            let deadline = Instant::now() + config.timeout;
+            let p_succ = mission.requirements.mission_probability_of_success;
+            let budget = Budget::new(mission);
+            let (mut solves, mut seconds) = (Vec::new(), 0.0);
+            let mut bound = None;
+            let plan = loop {
+                let left = deadline.saturating_duration_since(Instant::now());
+                // A timeout names the planner's whole timeout, which all solves share.
+                let plan = solve(mission, dir, config, left, stages, bound.as_ref()).map_err(|e| match e {
+                    Error::Timeout { what, .. } => Error::Timeout { what, seconds: config.timeout.as_secs_f64() },
+                    e => e,
+                })?;
+                let best = psucc::probability_of(mission, plan.tasks());
+                let took = stages.0["S2"]["seconds"].as_f64().unwrap_or(0.0);
+                seconds += took;
+                solves.push(json!({
+                    "risk_bound": bound.as_ref().map(|b: &Budget| b.bound),
+                    "seconds": took,
+                    "best_probability_of_success": best,
+                }));
+                if best >= p_succ {
+                    break plan;
+                }
+                // The cost-only solve, then the budget and at most TIGHTENINGS tighter ones.
+                let tightenings = solves.len() - 1;
+                if tightenings > TIGHTENINGS as usize {
+                    return Err(Error::Planner(format!(
+                        "the plan within risk {} has best P = {best:.17} < {p_succ}",
+                        budget.tightened(mission, TIGHTENINGS).bound
+                    )));
+                }
+                bound = Some(budget.tightened(mission, tightenings as u32));
+            };
+            stages.add("S2", "seconds", json!(seconds));
+            stages.add("S2", "solves", Value::Array(solves));
+            plan
+        }
+    };
     dir.write("plan.txt", plan.to_text())?;
     dir.write("plan.json", to_json(&plan)?)?;
+    Ok(plan)
+}
+
+/// S1-S2 once, with the budget if any; the plan is replayed.
+fn solve(
+    mission: &Mission,
+    dir: &OutputDir,
+    config: &PlannerConfig,
+    timeout: Duration,
+    stages: &mut Stages,
+    budget: Option<&Budget>,
+) -> Result<Plan> {
+    let pddl = stages.time("S1", || pddl::render_pddl_with(mission, budget))?;
+    let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, timeout))?;
+    plan.replay(mission)
+        .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
     Ok(plan)
 }
 

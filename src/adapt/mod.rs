@@ -534,6 +534,9 @@ impl Adaptation {
         if let Some(why) = unallocatable(&mission) {
             return Ok((DecisionKind::NoPlan, Some(why)));
         }
+        if let Err(e) = pipeline::check_reachable(&mission, &self.config.planner) {
+            return Ok((DecisionKind::NoPlan, Some(e.to_string())));
+        }
         let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
         let target = match &self.config.work_dir {
             Some(dir) => dir.join(format!("a3-t{time}")),
