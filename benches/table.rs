@@ -186,7 +186,9 @@ fn large(dir: &Path) {
                 usage.ru_maxrss
             };
             if !status.success() {
-                println!("| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |");
+                println!(
+                    "| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |"
+                );
                 continue;
             }
             let run: serde_json::Value =

@@ -14,15 +14,18 @@ use std::time::{Duration, Instant};
 
 /// The binary under a wall-clock limit and an address-space limit (`prlimit --as`: killed past the
 /// first, refused memory past the second), so that a run-away run fails the test instead of hanging it.
-fn orchestrate_bounded(args: &[&str], limit: Duration, memory: u64) -> Output {
-    let mut command = Command::new("prlimit");
-    command
-        .arg(format!("--as={memory}"))
-        .arg("--")
-        .arg(env!("CARGO_BIN_EXE_orchestrate"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+fn orchestrate_bounded(args: &[&str], limit: Duration, memory: Option<u64>) -> Output {
+    // ENHSP's JVM reserves address space by the machine's memory and fails under an address-space
+    // limit, so only runs that do not plan take one.
+    let mut command = match memory {
+        Some(bytes) => {
+            let mut c = Command::new("prlimit");
+            c.arg(format!("--as={bytes}")).arg("--").arg(env!("CARGO_BIN_EXE_orchestrate"));
+            c
+        }
+        None => Command::new(env!("CARGO_BIN_EXE_orchestrate")),
+    };
+    command.args(args).stdout(Stdio::piped()).stderr(Stdio::piped());
     let mut child = command.spawn().unwrap();
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
@@ -116,7 +119,7 @@ fn huge_run(dir: &Path) -> (PathBuf, Mission, Plan) {
 /// `orchestrate synthesize --run RUN --out OUT EXTRA...` within 120 s and `memory`.
 fn synthesize(run: &Path, out: &Path, extra: &[&str], memory: u64) -> Output {
     let args = [&["synthesize", "--run", run.to_str().unwrap(), "--out", out.to_str().unwrap()][..], extra].concat();
-    orchestrate_bounded(&args, Duration::from_secs(120), memory)
+    orchestrate_bounded(&args, Duration::from_secs(120), Some(memory))
 }
 
 #[test]
@@ -165,7 +168,7 @@ fn vineyard_fronts_hold_no_two_solutions_within_the_tolerance() {
     for extra in [&[][..], &["--checker", "native", "--search", "exact"][..]] {
         let out = dir.path().join(format!("out{}", extra.len()));
         let args = [&["run", "--spec", vineyard.to_str().unwrap(), "--out", out.to_str().unwrap()][..], extra].concat();
-        let o = orchestrate_bounded(&args, Duration::from_secs(300), 4 * GIB);
+        let o = orchestrate_bounded(&args, Duration::from_secs(300), None);
         assert!(o.status.success(), "{}", stderr(&o));
         assert_distinct(&format!("vineyard {extra:?}"), &values(&read_json(&out.join("pareto.json"))));
     }
