@@ -24,6 +24,16 @@ pub enum Scope {
     Mission,
 }
 
+impl Scope {
+    /// The indices of the model's agents the scope covers.
+    pub fn agents(self, model: &crate::model::RetryModel) -> Vec<usize> {
+        match self {
+            Scope::Agent(i) => vec![i],
+            Scope::Mission => crate::model::prism::all_agents(model),
+        }
+    }
+}
+
 /// A check: the scope and its bounds (the agent's own genes for `Agent`, all genes for `Mission`).
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Query {

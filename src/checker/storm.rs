@@ -143,10 +143,8 @@ impl StormChecker {
     }
 
     fn job(&mut self, model: &RetryModel, query: &Query) -> Result<Job> {
-        let agents = match query.scope {
-            Scope::Agent(i) => vec![i],
-            Scope::Mission => crate::model::prism::all_agents(model),
-        };
+        let agents = query.scope.agents(model);
+        refuse_too_large(model, query, &agents)?;
         let genes: Vec<usize> = agents.iter().flat_map(|&i| model.agents[i].genes.clone()).collect();
         // Render once per scope and model: comparing the scope's part of the model (by reference, on
         // this hot path) is far cheaper than rendering it, and a changed model (adaptation) gets a new
@@ -198,11 +196,7 @@ fn fingerprint(text: &str) -> u64 {
 pub const MAX_STATES: u64 = 10_000_000;
 
 /// Refuses, before Storm builds it, a model larger than [`MAX_STATES`], from its analytic size.
-fn refuse_too_large(model: &RetryModel, query: &Query) -> Result<()> {
-    let agents: Vec<usize> = match query.scope {
-        Scope::Agent(i) => vec![i],
-        Scope::Mission => crate::model::prism::all_agents(model),
-    };
+fn refuse_too_large(model: &RetryModel, query: &Query, agents: &[usize]) -> Result<()> {
     let offset = agents.first().map_or(0, |&i| model.agents[i].genes.start);
     let sizes: Vec<_> = agents
         .iter()
@@ -270,9 +264,6 @@ impl Checker for StormChecker {
     }
 
     fn check(&mut self, model: &RetryModel, queries: &[Query]) -> Result<Vec<Measure>> {
-        for q in queries {
-            refuse_too_large(model, q)?;
-        }
         let n = self.workers.len();
         let mut shares: Vec<Vec<(usize, Job)>> = (0..n).map(|_| Vec::new()).collect();
         for (i, q) in queries.iter().enumerate() {
