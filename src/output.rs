@@ -59,7 +59,6 @@ impl OutputDir {
     /// target is at every moment either the old folder or the new one.
     pub fn commit(mut self) -> Result<PathBuf> {
         let temp = self.temp.take().expect("an uncommitted folder");
-        check_target(&self.target, true, &[])?;
         let aside = if self.target.exists() {
             if !self.force && !is_ours(&self.target) && !is_empty_dir(&self.target) {
                 return Err(Error::invalid(
