@@ -20,8 +20,9 @@ pub fn task_measure(p: f64, cost: f64, n: u32) -> (f64, f64) {
 }
 
 /// 1 - (1-p)^m as -expm1(m ln(1-p)): accurate where 1 - p rounds (a tiny p), exactly 1 at p = 1 and
-/// once (1-p)^m falls below rounding, and non-decreasing in m.
-fn success(p: f64, m: f64) -> f64 {
+/// once (1-p)^m falls below rounding, and non-decreasing in m. The one form of a task's success, so
+/// that every stage that decides on it (the p_succ pre-check, S2's check, S4) rounds alike.
+pub fn success(p: f64, m: f64) -> f64 {
     -(m * (-p).ln_1p()).exp_m1()
 }
 

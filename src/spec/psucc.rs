@@ -5,14 +5,13 @@
 //! p_succ-aware PDDL (S1), whose plans S2 checks again by this closed form.
 
 use super::{Mission, reachable_from};
+use crate::checker::native::success;
 use crate::error::{Error, Result};
 use crate::template::number;
 
 /// 1 - (1 - p)^R for the agent and task (0 if the agent has no capability for it).
 pub fn best_factor(mission: &Mission, agent: &str, task: &str) -> f64 {
-    mission
-        .capability(agent, task)
-        .map_or(0.0, |c| 1.0 - (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX)))
+    mission.capability(agent, task).map_or(0.0, |c| success(c.probability_of_success, f64::from(c.max_attempts)))
 }
 
 /// The best P of an allocation, given as (agent, task) pairs.
@@ -80,7 +79,6 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// Infinite when p_succ is 0, where every plan meets it (S2 then never renders the budget).
     pub fn new(mission: &Mission) -> Budget {
         Budget { bound: -mission.requirements.mission_probability_of_success.ln() }
     }
@@ -89,9 +87,10 @@ impl Budget {
     /// 0, whose risk is infinite) is written as bound + 1: risks are never negative, so that excludes
     /// the same plans and keeps every number finite.
     pub fn risk(&self, mission: &Mission, agent: &str, task: &str) -> f64 {
+        // (1 - p)^R in the form of native::success, whose complement it is.
         let failure = mission
             .capability(agent, task)
-            .map_or(1.0, |c| (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX)));
+            .map_or(1.0, |c| (f64::from(c.max_attempts) * (-c.probability_of_success).ln_1p()).exp());
         // -ln(1 - failure), accurate when failure is small.
         let risk = -(-failure).ln_1p();
         if risk <= self.bound { risk.max(0.0) } else { self.bound + 1.0 }
