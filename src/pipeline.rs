@@ -93,12 +93,20 @@ pub fn make_checker(kind: CheckerKind, config: &SearchConfig) -> Result<Box<dyn 
 pub struct Stages(serde_json::Map<String, Value>);
 
 impl Stages {
+    /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
+    /// counts every run).
     fn time<T>(&mut self, name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
         stage_note(name);
         let start = Instant::now();
         let out = f()?;
-        self.0.insert(name.into(), json!({ "seconds": start.elapsed().as_secs_f64() }));
+        let seconds = self.seconds(name) + start.elapsed().as_secs_f64();
+        self.0.insert(name.into(), json!({ "seconds": seconds }));
         Ok(out)
+    }
+
+    /// The seconds a stage has taken so far (0 if it never ran).
+    fn seconds(&self, name: &str) -> f64 {
+        self.0.get(name).and_then(|s| s["seconds"].as_f64()).unwrap_or(0.0)
     }
 
     fn add(&mut self, name: &str, key: &str, value: Value) {
@@ -183,21 +191,20 @@ pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, 
             let deadline = Instant::now() + config.timeout;
             let p_succ = mission.requirements.mission_probability_of_success;
             let budget = Budget::new(mission);
-            let (mut solves, mut seconds) = (Vec::new(), 0.0);
+            let mut solves = Vec::new();
             let mut bound = None;
             let plan = loop {
                 let left = deadline.saturating_duration_since(Instant::now());
+                let before = stages.seconds("S2");
                 // A timeout names the planner's whole timeout, which all solves share.
                 let plan = solve(mission, dir, config, left, stages, bound.as_ref()).map_err(|e| match e {
                     Error::Timeout { what, .. } => Error::Timeout { what, seconds: config.timeout.as_secs_f64() },
                     e => e,
                 })?;
                 let best = psucc::probability_of(mission, plan.tasks());
-                let took = stages.0["S2"]["seconds"].as_f64().unwrap_or(0.0);
-                seconds += took;
                 solves.push(json!({
                     "risk_bound": bound.as_ref().map(|b: &Budget| b.bound),
-                    "seconds": took,
+                    "seconds": stages.seconds("S2") - before,
                     "best_probability_of_success": best,
                 }));
                 if best >= p_succ {
@@ -213,7 +220,6 @@ pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, 
                 }
                 bound = Some(budget.tightened(mission, tightenings as u32));
             };
-            stages.add("S2", "seconds", json!(seconds));
             stages.add("S2", "solves", Value::Array(solves));
             plan
         }
