@@ -39,14 +39,9 @@ struct PathView<'a> {
     distance: String,
 }
 
+/// A task or an agent, and its location (an agent's at the start).
 #[derive(Serialize)]
-struct TaskView<'a> {
-    id: &'a str,
-    location: &'a str,
-}
-
-#[derive(Serialize)]
-struct AgentView<'a> {
+struct Placed<'a> {
     id: &'a str,
     location: &'a str,
 }
@@ -98,15 +93,15 @@ fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&Budget>)
             distance: number(p.distance),
         })
         .collect();
-    let tasks: Vec<TaskView> = mission
+    let tasks: Vec<Placed> = mission
         .tasks
         .iter()
-        .map(|t| TaskView { id: symbols.task(&t.id), location: symbols.location(&t.location) })
+        .map(|t| Placed { id: symbols.task(&t.id), location: symbols.location(&t.location) })
         .collect();
-    let agents: Vec<AgentView> = mission
+    let agents: Vec<Placed> = mission
         .agents
         .iter()
-        .map(|a| AgentView { id: symbols.agent(&a.id), location: symbols.location(&a.location) })
+        .map(|a| Placed { id: symbols.agent(&a.id), location: symbols.location(&a.location) })
         .collect();
     let locations: Vec<&str> = mission.locations.iter().map(|l| symbols.location(l)).collect();
     let renamed: Vec<String> = symbols.renamed().iter().map(|(s, id)| format!("{s} = {}", quoted(id))).collect();
