@@ -155,7 +155,12 @@ fn run_once(knowledge: &Adaptation, adaptive: bool, rng: &mut ChaCha8Rng) -> Res
             });
             let time = a.start + s.actions[i].attempts.last().expect("an attempt");
             let event = Event { time, change: Change::TaskFailure { agent: agent.to_string(), task: task.clone() } };
-            if matches!(a.apply(&event)?.decision, DecisionKind::A1 | DecisionKind::A2 | DecisionKind::A3) {
+            // A decision that failed (its checker erred) is an error here, not a run without adaptation.
+            let decision = match a.apply_reporting(&event)? {
+                (_, Some(failure)) => return Err(failure),
+                (decision, None) => decision,
+            };
+            if matches!(decision.decision, DecisionKind::A1 | DecisionKind::A2 | DecisionKind::A3) {
                 adaptations += 1;
             }
             bounds.clone_from(&a.deployed().max_attempts);
