@@ -516,8 +516,12 @@ fn huge_bounds_are_clamped_exactly() {
     let small = model(&[vec![S::Task(0.9, 1.0, useful), S::Move(2.0)], vec![S::Task(0.5, 3.0, 4)]]);
     let reference = pareto_front(&small);
     assert_eq!(front.solutions, reference.solutions);
-    let top = front.solutions.iter().zip(&front.merged).filter(|(s, _)| s.attempts[0] == useful);
-    for ((_, &count), &small_count) in top.zip(reference.merged.iter()) {
-        assert_eq!(count, small_count * ties as u64);
+    // Point for point: a point at the useful bound stands for `ties` vectors of the huge model.
+    let mut at_useful = 0;
+    for ((s, &count), &small_count) in front.solutions.iter().zip(&front.merged).zip(&reference.merged) {
+        let expected = if s.attempts[0] == useful { small_count * ties as u64 } else { small_count };
+        assert_eq!(count, expected, "{s:?}");
+        at_useful += usize::from(s.attempts[0] == useful);
     }
+    assert!(at_useful > 0, "no point at the useful bound: the clamp is untested");
 }
