@@ -160,7 +160,7 @@ fn generated(dir: &Path) {
 
 /// Missions past the paper's scale through the binary, as a user runs them: the run must stay bounded
 /// (the exact front of run.json is skipped past its budget). Peak memory is the largest process of the
-/// run (orchestrate, a Storm worker or ENHSP's JVM), from the kernel's accounting of waited children.
+/// run (orchestrate, a Storm worker or ENHSP's JVM), from the kernel's accounting of that run.
 fn large(dir: &Path) {
     println!("| generated mission | checker | whole run s | S2 s | S4 s | exact front for run.json | peak RSS MB |");
     println!("|---|---|---:|---:|---:|---|---:|");
@@ -171,24 +171,24 @@ fn large(dir: &Path) {
         for checker in ["native", "storm"] {
             let out = dir.join(format!("large-{tasks}-{checker}"));
             let start = Instant::now();
-            let status = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
+            #[allow(clippy::zombie_processes)] // reaped by wait4 below
+            let child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
                 .args(["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()])
                 .args(["--planner", "enhsp", "--checker", checker])
                 .stdout(std::process::Stdio::null())
                 .stderr(std::process::Stdio::null())
-                .status()
+                .spawn()
                 .unwrap();
+            // wait4 (not Child::wait) reports this run alone: the largest of orchestrate and the descendants it waited for.
+            let (mut status, mut usage) = (0, unsafe { std::mem::zeroed::<libc::rusage>() });
+            // SAFETY: waits for our own child, filling the two values it is given.
+            unsafe {
+                libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage);
+            }
             let whole = start.elapsed().as_secs_f64();
-            // SAFETY: getrusage fills the struct it is given.
-            let peak_kb = unsafe {
-                let mut usage: libc::rusage = std::mem::zeroed();
-                libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage);
-                usage.ru_maxrss
-            };
-            if !status.success() {
-                println!(
-                    "| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |"
-                );
+            let peak_kb = usage.ru_maxrss;
+            if !(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0) {
+                println!("| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |");
                 continue;
             }
             let run: serde_json::Value =
