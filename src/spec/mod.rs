@@ -349,11 +349,15 @@ impl Spec {
 }
 
 /// serde_json appends " at line L column C" to data errors; the path already says where.
+/// Rust's type names are said as a user reads the spec: "expected f64" is "expected a number".
 fn strip_position(message: &str) -> String {
-    match message.rfind(" at line ") {
-        Some(i) => message[..i].to_string(),
-        None => message.to_string(),
-    }
+    let message = match message.rfind(" at line ") {
+        Some(i) => &message[..i],
+        None => message,
+    };
+    message
+        .replace("expected f64", "expected a number")
+        .replace("expected u32", "expected a whole number from 0 to 4294967295")
 }
 
 /// Checks that ids are unique and representable, returning the place of the first offender. Any text

@@ -244,3 +244,19 @@ fn the_shipped_specs_are_valid() {
         assert_eq!(m.locations.len(), if name == "m2" { 6 } else { 9 });
     }
 }
+
+#[test]
+fn type_errors_name_json_types_not_rust_ones() {
+    let mut v = base();
+    v["agents"][1]["tasks"][0]["probability_of_success"] = json!("high");
+    assert_eq!(
+        error(&v),
+        "agents[1].tasks[0].probability_of_success: invalid type: string \"high\", expected a number"
+    );
+    v = base();
+    v["agents"][0]["tasks"][0]["number_of_retries"] = json!(2.5);
+    assert_eq!(
+        error(&v),
+        "agents[0].tasks[0].number_of_retries: invalid type: floating point `2.5`, expected a whole number from 0 to 4294967295"
+    );
+}
