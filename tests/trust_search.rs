@@ -27,16 +27,31 @@ fn orchestrate_bounded(args: &[&str], limit: Duration, memory: Option<u64>) -> O
     };
     command.args(args).stdout(Stdio::piped()).stderr(Stdio::piped());
     let mut child = command.spawn().unwrap();
+    // Drain both pipes while waiting, so that a talkative run cannot block on a full pipe.
+    let drain = |pipe: Option<Box<dyn std::io::Read + Send>>| {
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            if let Some(mut p) = pipe {
+                std::io::Read::read_to_end(&mut p, &mut bytes).unwrap();
+            }
+            bytes
+        })
+    };
+    let out = drain(child.stdout.take().map(|p| Box::new(p) as _));
+    let err = drain(child.stderr.take().map(|p| Box::new(p) as _));
     let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
         if start.elapsed() > limit {
             child.kill().unwrap();
-            let o = child.wait_with_output().unwrap();
-            panic!("{args:?} ran past {limit:?}: {}", String::from_utf8_lossy(&o.stderr));
+            child.wait().unwrap();
+            panic!("{args:?} ran past {limit:?}: {}", String::from_utf8_lossy(&err.join().unwrap()));
         }
         std::thread::sleep(Duration::from_millis(100));
-    }
-    child.wait_with_output().unwrap()
+    };
+    Output { status, stdout: out.join().unwrap(), stderr: err.join().unwrap() }
 }
 
 const GIB: u64 = 1 << 30;
