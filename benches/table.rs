@@ -188,7 +188,9 @@ fn large(dir: &Path) {
             let whole = start.elapsed().as_secs_f64();
             let peak_kb = usage.ru_maxrss;
             if !(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0) {
-                println!("| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |");
+                println!(
+                    "| {tasks} tasks, {agents} agents, seed 1 | {checker} | {whole:.1} | failed: {status} | | | |"
+                );
                 continue;
             }
             let run: serde_json::Value =
