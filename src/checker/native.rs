@@ -198,6 +198,16 @@ impl Checker for NativeChecker {
     }
 }
 
+/// The states and transitions of the chain a query checks (one agent's, or the product), from the
+/// analytic sizes, without building it.
+pub fn query_size(model: &RetryModel, query: &Query) -> (u128, u128) {
+    let sizes: Vec<_> = match query.scope {
+        Scope::Agent(i) => vec![agent_size(&model.agents[i], &query.attempts)],
+        Scope::Mission => model.agents.iter().map(|a| agent_size(a, &query.attempts[a.genes.clone()])).collect(),
+    };
+    product_size(&sizes)
+}
+
 fn measure(model: &RetryModel, query: &Query) -> Measure {
     match query.scope {
         Scope::Agent(i) => {

@@ -144,7 +144,7 @@ impl StormChecker {
 
     fn job(&mut self, model: &RetryModel, query: &Query) -> Result<Job> {
         let agents = query.scope.agents(model);
-        refuse_too_large(model, query, &agents)?;
+        refuse_too_large(model, query)?;
         let genes: Vec<usize> = agents.iter().flat_map(|&i| model.agents[i].genes.clone()).collect();
         // Render once per scope and model: comparing the scope's part of the model (by reference, on
         // this hot path) is far cheaper than rendering it, and a changed model (adaptation) gets a new
@@ -196,16 +196,8 @@ fn fingerprint(text: &str) -> u64 {
 pub const MAX_STATES: u64 = 10_000_000;
 
 /// Refuses, before Storm builds it, a model larger than [`MAX_STATES`], from its analytic size.
-fn refuse_too_large(model: &RetryModel, query: &Query, agents: &[usize]) -> Result<()> {
-    let offset = agents.first().map_or(0, |&i| model.agents[i].genes.start);
-    let sizes: Vec<_> = agents
-        .iter()
-        .map(|&i| {
-            let genes = model.agents[i].genes.clone();
-            native::agent_size(&model.agents[i], &query.attempts[genes.start - offset..genes.end - offset])
-        })
-        .collect();
-    let states = native::product_size(&sizes).0;
+fn refuse_too_large(model: &RetryModel, query: &Query) -> Result<()> {
+    let (states, _) = native::query_size(model, query);
     if states <= MAX_STATES as u128 {
         return Ok(());
     }
