@@ -36,7 +36,7 @@ enum Command {
         #[command(flatten)]
         out: OutArgs,
         /// Planner engine, pinned by name.
-        #[arg(long, default_value = "enhsp-opt")]
+        #[arg(long, default_value = "enhsp-opt", value_parser = clap::builder::PossibleValuesParser::new(orchestrate::planner::ENGINES))]
         planner: String,
         /// Seconds the planner may take.
         #[arg(long, default_value = "300", value_parser = parse_seconds)]
