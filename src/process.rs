@@ -54,7 +54,9 @@ impl Tree {
     }
 
     /// A command in this tree, in a process group of its own (so a terminal's Ctrl-C reaches
-    /// orchestrate, which ends the tree, and not the drivers behind its back).
+    /// orchestrate, which ends the tree, and not the drivers behind its back). No death signal here:
+    /// the planner driver must outlive orchestrate's death long enough to end its JVM (driver_io.py);
+    /// only a process with no children of its own, a Storm worker, asks for one.
     pub fn command(&self, program: impl AsRef<std::ffi::OsStr>) -> tokio::process::Command {
         let mut command = tokio::process::Command::new(program);
         command.env(TREE_VARIABLE, &self.token).process_group(0).kill_on_drop(true);
