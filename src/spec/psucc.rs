@@ -87,10 +87,9 @@ impl Budget {
     /// 0, whose risk is infinite) is written as bound + 1: risks are never negative, so that excludes
     /// the same plans and keeps every number finite.
     pub fn risk(&self, mission: &Mission, agent: &str, task: &str) -> f64 {
-        // (1 - p)^R in the form of native::success, whose complement it is.
         let failure = mission
             .capability(agent, task)
-            .map_or(1.0, |c| (f64::from(c.max_attempts) * (-c.probability_of_success).ln_1p()).exp());
+            .map_or(1.0, |c| (1.0 - c.probability_of_success).powi(c.max_attempts.try_into().unwrap_or(i32::MAX)));
         // -ln(1 - failure), accurate when failure is small.
         let risk = -(-failure).ln_1p();
         if risk <= self.bound { risk.max(0.0) } else { self.bound + 1.0 }
