@@ -10,6 +10,7 @@ use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
 use orchestrate::pipeline::{self, SearchConfig};
 use orchestrate::plan::Plan;
+use orchestrate::planner::Engine;
 use orchestrate::report::compare::{mixture_boundary, mixtures_weakly_dominate};
 use orchestrate::search::front::{hypervolume, reference_cost};
 use orchestrate::search::nsga2::Nsga2Config;
@@ -37,11 +38,11 @@ fn geo_mean_sd(xs: &[f64]) -> (f64, f64) {
     (m.exp(), sd.exp())
 }
 
-fn plan(mission: &Mission, engine: &str, timeout: Duration) -> orchestrate::Result<(Plan, f64)> {
+fn plan(mission: &Mission, engine: Engine, timeout: Duration) -> orchestrate::Result<(Plan, f64)> {
     let dir = tempfile::tempdir().map_err(|e| orchestrate::Error::io("tempdir", e))?;
     let pddl = orchestrate::pddl::render_pddl(mission)?;
     let start = Instant::now();
-    let plan = orchestrate::planner::solve(&pddl, dir.path(), engine, timeout)?;
+    let plan = orchestrate::planner::solve(&pddl, dir.path(), engine, timeout)?.plan;
     Ok((plan, start.elapsed().as_secs_f64()))
 }
 
@@ -107,7 +108,7 @@ fn rq1(quick: bool, out: &mut String) {
             bounded_cost: None,
         };
         let base = run_baseline(&mission, &config).expect("baseline");
-        let (plan, planner_s) = plan(&mission, "enhsp-opt", Duration::from_secs(300)).expect("plan");
+        let (plan, planner_s) = plan(&mission, Engine::EnhspOpt, Duration::from_secs(300)).expect("plan");
         let model = RetryModel::new(&mission, &plan).unwrap();
         let ((ps, pt), (ms, mt)) = sizes(&model);
         let mut storm = StormChecker::new(2, Duration::from_secs(300)).unwrap();
@@ -243,7 +244,7 @@ fn rq3(quick: bool, out: &mut String) {
         for seed in 1..=missions as u64 {
             let g = Generation { tasks, agents, seed, width: 3, height: 3 };
             let mission = Mission::from_spec(&format!("g{tasks}x{agents}s{seed}"), &generate(&g).unwrap()).unwrap();
-            let Ok((plan, planner_s)) = plan(&mission, "enhsp", Duration::from_secs(120)) else { continue };
+            let Ok((plan, planner_s)) = plan(&mission, Engine::Enhsp, Duration::from_secs(120)) else { continue };
             let model = RetryModel::new(&mission, &plan).unwrap();
             let mut native = NativeChecker;
             let p_succ = mission.requirements.mission_probability_of_success;

@@ -38,9 +38,10 @@ def _kill_tree():
             pass
 
 
-def end_tree_with_parent(folder=None):
+def end_tree_with_parent(folder=None, lines=None):
     """End this driver's whole tree when orchestrate goes (its end of our stdin closes, however it died),
-    and remove `folder` (the drivers' own, which orchestrate can no longer remove)."""
+    and remove `folder` (the drivers' own, which orchestrate can no longer remove). With a queue as
+    `lines`, the lines read on the way (a worker's requests) are put on it."""
     import shutil
     import threading
 
@@ -49,9 +50,17 @@ def end_tree_with_parent(folder=None):
     parent = os.getppid()
 
     def watch():
+        pending = b""
         try:
-            while os.read(0, 65536):
-                pass
+            while True:
+                chunk = os.read(0, 65536)
+                if not chunk:
+                    break
+                if lines is not None:
+                    pending += chunk
+                    *whole, pending = pending.split(b"\n")
+                    for line in whole:
+                        lines.put(line.decode("utf-8", "replace"))
         except OSError:
             pass
         _kill_tree()

@@ -1,43 +1,34 @@
 #!/usr/bin/env python3
-"""Solve a PDDL domain/problem pair with a named unified-planning engine.
+"""A long-lived planner worker: solves PDDL domain/problem pairs with engines pinned by name, through
+unified-planning, one JSON request per line on stdin, one JSON reply per line on stdout.
 
-Usage:
-    plan.py --domain D.pddl --problem P.pddl --engine NAME [--timeout S]
+Request:  {"id": 1, "domain": "D.pddl", "problem": "P.pddl", "engine": "symk-opt", "timeout": 30.0}
+Replies (each with the request's "id"; "kind" is machine-readable):
+    {"kind": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
+     "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23}
+    {"kind": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_PROVEN", "reason": "...", "seconds": ...}
+    {"kind": "timeout" | "memout" | "error", "engine": NAME, "planner_status": ..., "reason": "..."}
+    {"kind": "missing_dependency", "reason": "No module named ..."}
 
-Prints exactly one JSON object on stdout and exits 0 once it has been
-printed.  Everything else (planner logs, library warnings, native output)
-goes to stderr.  Shapes:
-
-    {"status": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
-     "plan_text": "...", "actions": [{"name": "move", "parameters": [...]}, ...],
-     "seconds": 1.23}
-    {"status": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_...", "reason": "..."}
-    {"status": "error", "reason": "..."}
-    {"status": "missing_dependency", "reason": "No module named ..."}
+"seconds" is the engine's own solve (unified-planning's solve call), without this worker's start.
+Everything else (planner logs, library warnings, native output) goes to stderr. When orchestrate goes
+(stdin closes), the worker ends its whole tree (a running JVM or SymK search too).
 """
 
-import argparse
 import json
 import os
+import queue
 import sys
 import time
 
 from driver_io import end_tree_with_parent, protect_stdout  # noqa: E402  (a file beside this one)
 
 _OUT = protect_stdout()
-end_tree_with_parent(os.path.dirname(os.path.abspath(__file__)))
+_REQUESTS = queue.Queue()
+end_tree_with_parent(os.path.dirname(os.path.abspath(__file__)), _REQUESTS)
 
-
-def emit(obj):
-    _OUT.write(json.dumps(obj) + "\n")
-    _OUT.flush()
-    sys.exit(0)
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        self.print_usage(sys.stderr)
-        emit({"status": "error", "reason": "bad arguments: " + message})
+# The package of each engine orchestrate may ask for, pinned by name (never discovered by problem kind).
+ENGINES = {"symk-opt": "up_symk", "enhsp-opt": "up_enhsp", "enhsp": "up_enhsp"}
 
 
 def _log_text(result, limit=4000):
@@ -77,76 +68,81 @@ def _param_str(p):
     return str(p)
 
 
-def main():
-    parser = _Parser(description=__doc__.splitlines()[0])
-    parser.add_argument("--domain", required=True)
-    parser.add_argument("--problem", required=True)
-    parser.add_argument("--engine", required=True)
-    parser.add_argument("--timeout", type=float, default=None)
-    args = parser.parse_args()
-
-    try:
-        import unified_planning  # noqa: F401
-        import up_enhsp  # noqa: F401
-        from unified_planning.io import PDDLReader
-        from unified_planning.shortcuts import OneshotPlanner, get_environment
-        from unified_planning.engines import PlanGenerationResultStatus as St
-    except ImportError as e:
-        emit({"status": "missing_dependency", "reason": str(e)})
-
+def _ready(engine):
+    """None if the engine can run here, else the reply that says what is missing."""
+    import importlib
     import shutil
-    if shutil.which("java") is None:
-        emit({"status": "missing_dependency",
-              "reason": "java not found (ENHSP needs Java 17+: apt-get install openjdk-17-jre-headless)"})
 
-    _exact_numbers()
-    engine = args.engine
+    if engine not in ENGINES:
+        return {"kind": "error", "engine": engine,
+                "reason": f"unknown engine {engine!r} (pinned: {', '.join(ENGINES)})"}
     try:
-        env = get_environment()
-        env.credits_stream = None
-        reader = PDDLReader(env)
-        problem = reader.parse_problem(args.domain, args.problem)
-    except Exception as e:  # parse errors, missing files
-        emit({"status": "error", "engine": engine,
-              "reason": f"PDDL parse failed: {type(e).__name__}: {e}"})
+        importlib.import_module(ENGINES[engine])
+    except ImportError as e:
+        return {"kind": "missing_dependency", "reason": str(e)}
+    if ENGINES[engine] == "up_enhsp" and shutil.which("java") is None:
+        return {"kind": "missing_dependency",
+                "reason": "java not found (ENHSP needs Java 17+: apt-get install openjdk-17-jre-headless)"}
+    return None
 
+
+def solve(request):
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import OneshotPlanner, get_environment
+    from unified_planning.engines import PlanGenerationResultStatus as St
+
+    engine = request.get("engine", "")
+    missing = _ready(engine)
+    if missing:
+        return missing
+    try:
+        problem = PDDLReader(get_environment()).parse_problem(request["domain"], request["problem"])
+    except Exception as e:  # parse errors, missing files
+        return {"kind": "error", "engine": engine, "reason": f"PDDL parse failed: {type(e).__name__}: {e}"}
+    t0 = time.perf_counter()
     try:
         with OneshotPlanner(name=engine) as planner:
-            t0 = time.perf_counter()
-            result = planner.solve(problem, timeout=args.timeout)
-            seconds = time.perf_counter() - t0
-    except Exception as e:  # unknown engine, unsupported problem kind, java missing
-        reason = f"{type(e).__name__}: {e}"
-        try:
-            known = list(env.factory.engines)
-            if engine not in known:
-                reason = (f"unknown engine {engine!r} (installed: "
-                          + ", ".join(n for n in known if "enhsp" in n) + ")")
-        except Exception:
-            pass
-        emit({"status": "error", "engine": engine, "reason": reason})
-
+            result = planner.solve(problem, timeout=request.get("timeout"))
+    except Exception as e:  # unsupported problem kind, an engine that crashed
+        return {"kind": "error", "engine": engine, "reason": f"{type(e).__name__}: {e}"}
+    seconds = time.perf_counter() - t0
     status = result.status
     if status in (St.SOLVED_SATISFICING, St.SOLVED_OPTIMALLY) and result.plan is not None:
-        plan = result.plan
-        actions = [{"name": ai.action.name,
-                    "parameters": [_param_str(p) for p in ai.actual_parameters]}
-                   for ai in plan.actions]
-        emit({"status": "solved", "engine": engine, "planner_status": status.name,
-              "plan_text": str(plan), "actions": actions, "seconds": seconds})
-
+        actions = [{"name": ai.action.name, "parameters": [_param_str(p) for p in ai.actual_parameters]}
+                   for ai in result.plan.actions]
+        return {"kind": "solved", "engine": engine, "planner_status": status.name, "actions": actions,
+                "seconds": seconds}
     log = _log_text(result)
-    reason = status.name + (": " + log if log else "")
-    # Only a proof (or an exhausted search) is "unsolvable"; a crash or memory-out is an error.
-    unsolvable = status in (St.UNSOLVABLE_PROVEN, St.UNSOLVABLE_INCOMPLETELY)
-    emit({"status": "unsolvable" if unsolvable else "error", "engine": engine,
-          "planner_status": status.name, "reason": reason, "seconds": seconds})
+    # unified-planning's own statuses, so that orchestrate tells a proof from a crash or a memory-out.
+    kind = {St.UNSOLVABLE_PROVEN: "unsolvable", St.UNSOLVABLE_INCOMPLETELY: "unsolvable",
+            St.TIMEOUT: "timeout", St.MEMOUT: "memout"}.get(status, "error")
+    return {"kind": kind, "engine": engine, "planner_status": status.name,
+            "reason": status.name + (": " + log if log else ""), "seconds": seconds}
+
+
+def main():
+    try:
+        import unified_planning  # noqa: F401
+        from unified_planning.shortcuts import get_environment
+        get_environment().credits_stream = None
+        _exact_numbers()
+        ready = None
+    except ImportError as e:
+        ready = {"kind": "missing_dependency", "reason": str(e)}
+    while True:
+        line = _REQUESTS.get()
+        if not line.strip():
+            continue
+        request = {}
+        try:
+            request = json.loads(line)
+            reply = ready or solve(request)
+        except Exception as e:  # last resort: still one JSON reply
+            reply = {"kind": "error", "reason": f"{type(e).__name__}: {e}"}
+        reply["id"] = request.get("id") if isinstance(request, dict) else None
+        _OUT.write(json.dumps(reply) + "\n")
+        _OUT.flush()
 
 
 if __name__ == "__main__":
-    try:
-        main()
-    except SystemExit:
-        raise
-    except BaseException as e:  # last resort: still one JSON object
-        emit({"status": "error", "reason": f"{type(e).__name__}: {e}"})
+    main()

@@ -20,6 +20,7 @@ pub mod report;
 pub mod search;
 pub mod simulate;
 pub mod spec;
+pub mod stages;
 pub mod template;
 
 pub use error::{Error, Result};

@@ -6,8 +6,8 @@ use orchestrate::adapt::{AdaptConfig, Adaptation, Monitor, read_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::pipeline::{self, PlannerConfig, SearchConfig, Target};
-use orchestrate::planner::PlannerMode;
+use orchestrate::pipeline::{self, SearchConfig, Target};
+use orchestrate::planner::{Engine, PlannerConfig, PlannerMode};
 use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
 use orchestrate::search::SearchKind;
 use orchestrate::search::nsga2::Nsga2Config;
@@ -35,16 +35,8 @@ enum Command {
         spec: PathBuf,
         #[command(flatten)]
         out: OutArgs,
-        /// Planner engine, pinned by name.
-        #[arg(long, default_value = "enhsp-opt", value_parser = clap::builder::PossibleValuesParser::new(orchestrate::planner::ENGINES))]
-        planner: String,
-        /// Seconds the planner may take.
-        #[arg(long, default_value = "300", value_parser = parse_seconds)]
-        planner_timeout: Duration,
-        /// psucc: least travel among the plans whose best P reaches p_succ; paper: the paper's
-        /// cost-only planning.
-        #[arg(long, value_enum, default_value_t = PlannerMode::Psucc)]
-        planner_mode: PlannerMode,
+        #[command(flatten)]
+        planner: PlannerArgs,
         #[command(flatten)]
         search: SearchArgs,
     },
@@ -103,12 +95,9 @@ enum Command {
         /// Checker for A2 and A3.
         #[arg(long, value_enum, default_value_t = CheckerKind::Native)]
         checker: CheckerKind,
-        /// Planner engine of A3, pinned by name.
-        #[arg(long, default_value = "enhsp-opt", value_parser = clap::builder::PossibleValuesParser::new(orchestrate::planner::ENGINES))]
-        planner: String,
-        /// Seconds A3's planner may take.
-        #[arg(long, default_value = "300", value_parser = parse_seconds)]
-        planner_timeout: Duration,
+        /// A3's planner.
+        #[command(flatten)]
+        planner: PlannerArgs,
         /// Print adaptation.json on stdout (file mode).
         #[arg(long)]
         json: bool,
@@ -153,6 +142,37 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+}
+
+/// S1-S2: the engine and how long it may take.
+#[derive(Args)]
+struct PlannerArgs {
+    /// Planner engine, pinned by name; auto is symk-opt, or enhsp-opt where distances are not whole
+    /// after scaling by a power of ten.
+    #[arg(long, value_enum, default_value_t = Engine::Auto)]
+    planner: Engine,
+    /// Seconds all of the planner's solves may take.
+    #[arg(long, default_value = "300", value_parser = parse_seconds)]
+    planner_timeout: Duration,
+    /// psucc: least travel among the plans whose best P reaches p_succ; paper: the paper's
+    /// cost-only planning.
+    #[arg(long, value_enum, default_value_t = PlannerMode::Psucc)]
+    planner_mode: PlannerMode,
+    /// Anytime: the best plan found in this many seconds (a quick plan first), proven optimal or with
+    /// its gap to a lower bound; replaces --planner-timeout.
+    #[arg(long, value_parser = parse_seconds)]
+    planner_budget: Option<Duration>,
+}
+
+impl PlannerArgs {
+    fn config(&self) -> PlannerConfig {
+        PlannerConfig {
+            engine: self.planner,
+            timeout: self.planner_timeout,
+            mode: self.planner_mode,
+            budget: self.planner_budget,
+        }
+    }
 }
 
 /// Where `run` writes.
@@ -253,10 +273,9 @@ fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
 
 fn execute(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { spec, out, planner, planner_timeout, planner_mode, search } => {
+        Command::Run { spec, out, planner, search } => {
             let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
-            let planner = PlannerConfig { engine: planner, timeout: planner_timeout, mode: planner_mode };
-            let outcome = pipeline::run(&spec, target, &planner, &search.config())?;
+            let outcome = pipeline::run(&spec, target, &planner.config(), &search.config())?;
             print_outcome(&outcome, search.json)
         }
         Command::Synthesize { run, out, force, search } => {
@@ -297,8 +316,8 @@ fn execute(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Adapt { run, events, deploy, prefer, checker, planner, planner_timeout, json } => {
-            let planner = PlannerConfig { engine: planner, timeout: planner_timeout, ..PlannerConfig::default() };
+        Command::Adapt { run, events, deploy, prefer, checker, planner, json } => {
+            let planner = planner.config();
             let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
             config.search.checker = checker;
             config.search.preference = prefer;

@@ -11,15 +11,16 @@ use crate::model::{RetryModel, prism};
 pub use crate::output::{OutputDir, to_json};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
-use crate::planner::PlannerMode;
+use crate::planner::{Planner, PlannerConfig, PlannerMode};
 use crate::report::{self, ParetoReport, Preference};
 use crate::search::exact::{self, ExactFront, Exceeded};
 use crate::search::front;
 use crate::search::nsga2::{self, Nsga2Config};
 use crate::search::{Evaluator, ParetoSet, SearchKind};
 use crate::spec::Mission;
-use crate::spec::psucc::{self, Budget};
-use crate::{pddl, planner};
+use crate::planner;
+use crate::spec::psucc;
+use crate::stages::Stages;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -53,23 +54,6 @@ impl Default for SearchConfig {
     }
 }
 
-/// How S1-S2 run.
-#[derive(Debug, Clone)]
-pub struct PlannerConfig {
-    pub engine: String,
-    pub timeout: Duration,
-    pub mode: PlannerMode,
-}
-
-impl Default for PlannerConfig {
-    fn default() -> Self {
-        PlannerConfig { engine: "enhsp-opt".into(), timeout: Duration::from_secs(300), mode: PlannerMode::default() }
-    }
-}
-
-/// Re-solves with a tightened budget after a plan at the rounding edge, at most.
-const TIGHTENINGS: u32 = 3;
-
 pub struct Outcome {
     pub out: PathBuf,
     pub report: ParetoReport,
@@ -86,45 +70,6 @@ pub fn make_checker(kind: CheckerKind, config: &SearchConfig) -> Result<Box<dyn 
         CheckerKind::Storm => Box::new(StormChecker::new(config.workers, config.checker_timeout)?),
         CheckerKind::Native => Box::new(NativeChecker),
     })
-}
-
-/// Seconds and counts per stage, for run.json.
-#[derive(Default)]
-pub struct Stages(serde_json::Map<String, Value>);
-
-impl Stages {
-    /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
-    /// counts every run).
-    fn time<T>(&mut self, name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
-        stage_note(name);
-        let start = Instant::now();
-        let out = f()?;
-        let seconds = self.seconds(name) + start.elapsed().as_secs_f64();
-        self.0.insert(name.into(), json!({ "seconds": seconds }));
-        Ok(out)
-    }
-
-    /// The seconds a stage has taken so far (0 if it never ran).
-    fn seconds(&self, name: &str) -> f64 {
-        self.0.get(name).and_then(|s| s["seconds"].as_f64()).unwrap_or(0.0)
-    }
-
-    fn add(&mut self, name: &str, key: &str, value: Value) {
-        if let Some(Value::Object(m)) = self.0.get_mut(name) {
-            m.insert(key.into(), value);
-        }
-    }
-}
-
-fn stage_note(name: &str) {
-    let what = match name {
-        "S0" => "reading and validating the spec",
-        "S1" => "rendering the PDDL domain and problem",
-        "S2" => "solving with the planner",
-        "S3" => "building the retry model",
-        _ => "searching attempt bounds with the model checker",
-    };
-    eprintln!("[{name}] {what}");
 }
 
 /// Where a run writes: the folder, and whether it may replace a folder orchestrate did not write.
@@ -157,15 +102,19 @@ pub fn run(
         Ok((mission, text, dir))
     })?;
     check_reachable(&mission, planner_config)?;
-    let plan = plan_mission(&mission, &dir, planner_config, &mut stages)?;
+    let mut planner = Planner::new();
+    let planned = planner::plan_mission(&mission, planner_config, &mut planner, &dir, &mut stages)?;
+    drop(planner);
     dir.write("spec.json", &spec_text)?;
     let run_config = json!({
         "spec": spec_path.display().to_string(),
         "planner": planner_config.engine,
         "planner_timeout_s": planner_config.timeout.as_secs_f64(),
+        "planner_budget_s": planner_config.budget.map(|b| b.as_secs_f64()),
         "planner_mode": planner_config.mode,
     });
-    finish(&mission, &plan, dir, config, stages, run_config)
+    stages.add("S2", "planner", planned.describe());
+    finish(&mission, &planned.plan, dir, config, stages, run_config)
 }
 
 /// In psucc mode, exit 5 (NoFeasible) when no allocation can make the mission reach p_succ, with the
@@ -175,74 +124,6 @@ pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> 
         PlannerMode::Paper => Ok(()),
         PlannerMode::Psucc => psucc::check_reachable(mission),
     }
-}
-
-/// S1-S2 into `dir`: domain.pddl, problem.pddl, plan.txt, plan.json; the plan is replayed against the
-/// mission before anything trusts it. In psucc mode the cost-only problem is solved first, since a
-/// least-travel plan whose best P (closed form) reaches p_succ is also a least-travel plan of the
-/// budgeted problem, and keeping it keeps the paper mode's choice among equal plans. Else the budgeted problem is solved,
-/// its plan checked by the closed form again (the planner sums rounded logarithms, so it may accept a
-/// plan a few ulps short of p_succ), and the budget tightened after such a plan. The files left are
-/// those of the plan kept; run.json's S2 lists every solve. The planner's timeout bounds all solves.
-pub fn plan_mission(mission: &Mission, dir: &OutputDir, config: &PlannerConfig, stages: &mut Stages) -> Result<Plan> {
-    let plan = match config.mode {
-        PlannerMode::Paper => solve(mission, dir, config, config.timeout, stages, None)?,
-        PlannerMode::Psucc => {
-            let deadline = Instant::now() + config.timeout;
-            let p_succ = mission.requirements.mission_probability_of_success;
-            let budget = Budget::new(mission);
-            let mut solves = Vec::new();
-            let mut bound = None;
-            let plan = loop {
-                let left = deadline.saturating_duration_since(Instant::now());
-                let before = stages.seconds("S2");
-                // A timeout names the planner's whole timeout, which all solves share.
-                let plan = solve(mission, dir, config, left, stages, bound.as_ref()).map_err(|e| match e {
-                    Error::Timeout { what, .. } => Error::Timeout { what, seconds: config.timeout.as_secs_f64() },
-                    e => e,
-                })?;
-                let best = psucc::probability_of(mission, plan.tasks());
-                solves.push(json!({
-                    "risk_bound": bound.as_ref().map(|b: &Budget| b.bound),
-                    "seconds": stages.seconds("S2") - before,
-                    "best_probability_of_success": best,
-                }));
-                if best >= p_succ {
-                    break plan;
-                }
-                // The cost-only solve, then the budget and at most TIGHTENINGS tighter ones.
-                let tightenings = solves.len() - 1;
-                if tightenings > TIGHTENINGS as usize {
-                    return Err(Error::Planner(format!(
-                        "the plan within risk {} has best P = {best:.17} < {p_succ}",
-                        budget.tightened(mission, TIGHTENINGS).bound
-                    )));
-                }
-                bound = Some(budget.tightened(mission, tightenings as u32));
-            };
-            stages.add("S2", "solves", Value::Array(solves));
-            plan
-        }
-    };
-    dir.write("plan.txt", plan.to_text())?;
-    dir.write("plan.json", to_json(&plan)?)?;
-    Ok(plan)
-}
-
-/// S1-S2 once, with the budget if any; the plan is replayed.
-fn solve(
-    mission: &Mission,
-    dir: &OutputDir,
-    config: &PlannerConfig,
-    timeout: Duration,
-    stages: &mut Stages,
-    budget: Option<&Budget>,
-) -> Result<Plan> {
-    let pddl = stages.time("S1", || pddl::render_pddl_with(mission, budget))?;
-    let plan = stages.time("S2", || planner::solve(&pddl, dir.path(), &config.engine, timeout))?;
-    plan.replay(mission)
-        .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
-    Ok(plan)
 }
 
 /// S3-S4 from an earlier run's spec.json and plan.json, into a new folder.

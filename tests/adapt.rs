@@ -5,9 +5,9 @@ mod common;
 
 use common::*;
 use orchestrate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Change, Decision, DecisionKind, Event, parse_events};
-use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::pipeline::{self, SearchConfig};
 use orchestrate::plan::Step;
-use orchestrate::planner::PlannerMode;
+use orchestrate::planner::{PlannerConfig, PlannerMode};
 use orchestrate::report::ParetoReport;
 use orchestrate::search::SearchKind;
 use std::path::{Path, PathBuf};

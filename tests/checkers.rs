@@ -172,10 +172,11 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         let plan = orchestrate::planner::solve(
             &orchestrate::pddl::render_pddl(&m).unwrap(),
             dir.path(),
-            "enhsp-opt",
+            orchestrate::planner::Engine::EnhspOpt,
             Duration::from_secs(120),
         )
-        .unwrap();
+        .unwrap()
+        .plan;
         missions.push((name.into(), RetryModel::new(&m, &plan).unwrap()));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(3);

@@ -6,7 +6,8 @@ use common::*;
 use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::model::RetryModel;
-use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::planner::{Engine, PlannerConfig};
 use orchestrate::plan::{Plan, Step};
 use orchestrate::report::{ParetoReport, attempts_of};
 use orchestrate::search::Evaluator;
@@ -136,7 +137,7 @@ fn per_agent_and_monolithic_agree() {
         let mission = mission(name);
         let dir = tempfile::tempdir().unwrap();
         let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-        let plan = orchestrate::planner::solve(&pddl, dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
+        let plan = orchestrate::planner::solve(&pddl, dir.path(), Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
         plan.replay(&mission).unwrap();
         let model = RetryModel::new(&mission, &plan).unwrap();
         let max = model.max_attempts();
@@ -191,7 +192,7 @@ fn synthesize_with_each_checker_agrees_on_the_exact_front() {
     let dir = tempfile::tempdir().unwrap();
     let mission = mission("m3");
     let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-    let plan = orchestrate::planner::solve(&pddl, dir.path(), "enhsp-opt", Duration::from_secs(120)).unwrap();
+    let plan = orchestrate::planner::solve(&pddl, dir.path(), Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
     let run = run_folder(dir.path(), "m3", &plan);
     let mut reports = Vec::new();
     for checker in [CheckerKind::Native, CheckerKind::Storm] {

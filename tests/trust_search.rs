@@ -95,7 +95,7 @@ fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
     let o =
         orchestrate(&["generate", "--tasks", "30", "--agents", "6", "--seed", "1", "--out", spec.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let (run, _, _) = planned(dir.path(), &read_json(&spec), "enhsp");
+    let (run, _, _) = planned(dir.path(), &read_json(&spec), orchestrate::planner::Engine::Enhsp);
     let out = dir.path().join("out");
     let o = synthesize(&run, &out, &["--checker", "native", "--search", "nsga2"], 4 * GIB);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -109,13 +109,13 @@ fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
 
 /// An earlier run's folder (spec.json, plan.json) for a spec, planned here by `engine` without a
 /// memory limit (the JVM reserves more address space than the limits below allow).
-fn planned(dir: &Path, spec: &Value, engine: &str) -> (PathBuf, Mission, Plan) {
+fn planned(dir: &Path, spec: &Value, engine: orchestrate::planner::Engine) -> (PathBuf, Mission, Plan) {
     let folder = dir.join("planned");
     std::fs::create_dir_all(&folder).unwrap();
     std::fs::write(folder.join("spec.json"), spec.to_string()).unwrap();
     let mission = Mission::parse("planned", &spec.to_string()).unwrap();
     let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-    let plan = orchestrate::planner::solve(&pddl, dir, engine, Duration::from_secs(120)).unwrap();
+    let plan = orchestrate::planner::solve(&pddl, dir, engine, Duration::from_secs(120)).unwrap().plan;
     std::fs::write(folder.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
     (folder, mission, plan)
 }
@@ -128,7 +128,7 @@ fn huge_run(dir: &Path) -> (PathBuf, Mission, Plan) {
             t["number_of_retries"] = 1_000_000_000.into();
         }
     }
-    planned(dir, &v, "enhsp-opt")
+    planned(dir, &v, orchestrate::planner::Engine::EnhspOpt)
 }
 
 /// `orchestrate synthesize --run RUN --out OUT EXTRA...` within 120 s and `memory`.

@@ -56,7 +56,9 @@ use crate::checker::CheckerKind;
 use crate::error::{Error, Result};
 use crate::model::RetryModel;
 use crate::pipeline::to_json;
-use crate::pipeline::{self, OutputDir, PlannerConfig, SearchConfig, Stages};
+use crate::pipeline::{self, OutputDir, SearchConfig};
+use crate::planner::{Planner, PlannerConfig};
+use crate::stages::Stages;
 use crate::plan::{Plan, Step};
 use crate::report::{ParetoReport, ReportedSolution, attempts_of};
 use crate::search::Solution;
@@ -166,6 +168,8 @@ pub struct Adaptation {
     time: Option<u32>,
     received: usize,
     log: AdaptationLog,
+    /// A3's planner worker, kept between re-plans.
+    planner: Planner,
 }
 
 impl Adaptation {
@@ -213,6 +217,7 @@ impl Adaptation {
             time: None,
             received: 0,
             log: AdaptationLog::default(),
+            planner: Planner::new(),
         })
     }
 
@@ -544,8 +549,10 @@ impl Adaptation {
         };
         let dir = OutputDir::new(&target)?;
         stages.extend(["S1", "S2"]);
-        let plan = match pipeline::plan_mission(&mission, &dir, &self.config.planner, &mut Stages::default()) {
-            Ok(plan) => plan,
+        let planned =
+            crate::planner::plan_mission(&mission, &self.config.planner, &mut self.planner, &dir, &mut Stages::default());
+        let plan = match planned {
+            Ok(planned) => planned.plan,
             // A proof that no plan exists is an answer; a timeout or a crash is a failure (an error).
             Err(e @ Error::Unsolvable { .. }) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
             Err(e) => return Err(e),

@@ -1,4 +1,7 @@
-//! S1: the PDDL2.1 numeric domain and problem of a mission, rendered from templates/.
+//! S1: the PDDL2.1 numeric domain and problem of a mission, rendered from templates/, and (classical)
+//! the same mission for engines without numeric fluents.
+
+pub mod classical;
 
 use crate::error::Result;
 use crate::spec::Mission;
@@ -33,20 +36,20 @@ struct PairValue<'a> {
 }
 
 #[derive(Serialize)]
-struct PathView<'a> {
-    from: &'a str,
-    to: &'a str,
-    distance: String,
+pub(crate) struct PathView<'a> {
+    pub from: &'a str,
+    pub to: &'a str,
+    pub distance: String,
 }
 
 /// A task or an agent, and its location (an agent's at the start).
 #[derive(Serialize)]
-struct Placed<'a> {
+pub(crate) struct Placed<'a> {
     id: &'a str,
     location: &'a str,
 }
 
-const DOMAIN_NAME: &str = "hybrid_mission";
+pub(crate) const DOMAIN_NAME: &str = "hybrid_mission";
 
 /// Renders the paper's cost-only domain.pddl and problem.pddl. Gamma (C4) is part of the domain's
 /// do_task precondition. Objects are named by their [`Symbols`]; the problem's header lists the ids renamed.
@@ -93,26 +96,17 @@ fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&Budget>)
             distance: number(p.distance),
         })
         .collect();
-    let tasks: Vec<Placed> = mission
-        .tasks
-        .iter()
-        .map(|t| Placed { id: symbols.task(&t.id), location: symbols.location(&t.location) })
-        .collect();
-    let agents: Vec<Placed> = mission
-        .agents
-        .iter()
-        .map(|a| Placed { id: symbols.agent(&a.id), location: symbols.location(&a.location) })
-        .collect();
+    let tasks = placed_tasks(mission, symbols);
+    let agents = placed_agents(mission, symbols);
     let locations: Vec<&str> = mission.locations.iter().map(|l| symbols.location(l)).collect();
-    let renamed: Vec<String> = symbols.renamed().iter().map(|(s, id)| format!("{s} = {}", quoted(id))).collect();
     render(
         "problem.pddl.j2",
         PROBLEM_TEMPLATE,
         minijinja::context! {
             mission => quoted(&mission.name),
             domain => DOMAIN_NAME,
-            problem => format!("{}_problem", sanitize(&mission.name)),
-            renamed => renamed,
+            problem => problem_name(mission),
+            renamed => renamed(symbols),
             locations => crate::template::value(&locations),
             tasks => crate::template::value(&tasks),
             agents => crate::template::value(&agents),
@@ -137,6 +131,25 @@ fn per_pair<'a>(mission: &'a Mission, symbols: &'a Symbols, value: impl Fn(&str,
             value: number(value(&a.id, &t.id)),
         })
         .collect()
+}
+
+/// The tasks, each at its location.
+pub(crate) fn placed_tasks<'a>(mission: &'a Mission, symbols: &'a Symbols) -> Vec<Placed<'a>> {
+    mission.tasks.iter().map(|t| Placed { id: symbols.task(&t.id), location: symbols.location(&t.location) }).collect()
+}
+
+/// The agents, each at its start.
+pub(crate) fn placed_agents<'a>(mission: &'a Mission, symbols: &'a Symbols) -> Vec<Placed<'a>> {
+    mission.agents.iter().map(|a| Placed { id: symbols.agent(&a.id), location: symbols.location(&a.location) }).collect()
+}
+
+/// The header's list of objects named other than in the spec.
+pub(crate) fn renamed(symbols: &Symbols) -> Vec<String> {
+    symbols.renamed().iter().map(|(s, id)| format!("{s} = {}", quoted(id))).collect()
+}
+
+pub(crate) fn problem_name(mission: &Mission) -> String {
+    format!("{}_problem", sanitize(&mission.name))
 }
 
 /// A PDDL name from a mission name ("m1", "vineyard-rq2" -> "vineyard_rq2").

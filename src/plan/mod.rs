@@ -49,6 +49,17 @@ impl Plan {
         })
     }
 
+    /// The distance the plan's moves cover (a move along no path counts nothing: replay refuses it).
+    pub fn travel(&self, mission: &Mission) -> f64 {
+        self.actions
+            .iter()
+            .filter_map(|a| match &a.step {
+                Step::Move { from, to } => mission.distance(from, to),
+                Step::Do { .. } => None,
+            })
+            .sum()
+    }
+
     /// The SequentialPlan text, as unified-planning prints it.
     pub fn to_text(&self) -> String {
         let mut out = String::from("SequentialPlan:\n");

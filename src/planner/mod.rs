@@ -1,16 +1,22 @@
-//! S2: solve the PDDL with a named unified-planning engine (ENHSP) in a Python subprocess.
+//! S2: solve the PDDL with an engine pinned by name, through unified-planning in a long-lived Python
+//! worker (worker.rs), and the planning procedures over it (plan.rs): p_succ-aware, anytime.
+
+pub mod bound;
+mod plan;
+mod worker;
+
+pub use plan::{PlannerConfig, Planned, SolveRecord, plan_mission};
+pub use worker::Planner;
 
 use crate::error::{Error, Result};
-use crate::pddl::Pddl;
 use crate::plan::{Action, Plan, Step};
-use crate::python::{self, Driver};
+use crate::python;
+use crate::spec::Mission;
 use crate::spec::symbols::{Kind, Symbols};
-use serde::Deserialize;
-use std::path::Path;
-use std::time::Duration;
+use serde::{Deserialize, Serialize};
 
 /// What S2 plans for.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PlannerMode {
     /// Least travel among the plans whose best P reaches p_succ (a risk budget in the PDDL).
@@ -20,18 +26,104 @@ pub enum PlannerMode {
     Paper,
 }
 
-/// Engines the driver may be asked for, pinned by name (never discovered by problem kind).
-pub const ENGINES: [&str; 2] = ["enhsp-opt", "enhsp"];
+/// Which PDDL an engine reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Encoding {
+    /// PDDL2.1 with numeric fluents (templates/domain.pddl.j2), as the paper.
+    Numeric,
+    /// Classical PDDL with integer action costs (templates/classical-domain.pddl.j2).
+    Classical,
+}
 
+/// The planning engines, pinned by name (scripts/plan.py maps each to its package).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+pub enum Engine {
+    /// symk-opt, or enhsp-opt for a mission whose distances are not whole numbers after scaling.
+    #[default]
+    #[serde(rename = "auto")]
+    Auto,
+    /// SymK's optimal symbolic bidirectional search on the classical encoding.
+    #[value(name = "symk-opt")]
+    #[serde(rename = "symk-opt")]
+    SymkOpt,
+    /// ENHSP's optimal A* on the numeric encoding (the paper's planner).
+    #[value(name = "enhsp-opt")]
+    #[serde(rename = "enhsp-opt")]
+    EnhspOpt,
+    /// ENHSP's satisficing greedy search on the numeric encoding: fast, travel not minimal.
+    #[value(name = "enhsp")]
+    #[serde(rename = "enhsp")]
+    Enhsp,
+}
+
+impl Engine {
+    pub fn name(self) -> &'static str {
+        match self {
+            Engine::Auto => "auto",
+            Engine::SymkOpt => "symk-opt",
+            Engine::EnhspOpt => "enhsp-opt",
+            Engine::Enhsp => "enhsp",
+        }
+    }
+
+    pub fn encoding(self) -> Encoding {
+        match self {
+            Engine::SymkOpt => Encoding::Classical,
+            _ => Encoding::Numeric,
+        }
+    }
+
+    /// Whether a plan the engine reports solved optimally is proven least travel.
+    pub fn optimal(self) -> bool {
+        matches!(self, Engine::SymkOpt | Engine::EnhspOpt)
+    }
+
+    /// The engine `auto` stands for on this mission: SymK is the fastest optimal engine here (see the
+    /// README's planner table) but takes integer costs only.
+    pub fn resolve(self, mission: &Mission) -> Engine {
+        match self {
+            Engine::Auto if crate::pddl::classical::integer_costs(mission).is_ok() => Engine::SymkOpt,
+            Engine::Auto => Engine::EnhspOpt,
+            e => e,
+        }
+    }
+}
+
+impl std::fmt::Display for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A plan and how its engine found it.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub plan: Plan,
+    pub engine: Engine,
+    /// The engine proved it has least travel (unified-planning's SOLVED_OPTIMALLY).
+    pub proven_optimal: bool,
+    /// The engine's own solve, as the worker measured it.
+    pub solve_seconds: f64,
+    /// The rest of the request's wall time: the worker's start (first request), PDDL parsing, pipes.
+    pub overhead_seconds: f64,
+}
+
+/// One solve in a worker of its own, which ends with it.
+pub fn solve(pddl: &crate::pddl::Pddl, dir: &std::path::Path, engine: Engine, timeout: std::time::Duration) -> Result<Solution> {
+    Planner::new().solve(pddl, dir, engine, timeout)
+}
+
+/// The worker's reply (scripts/plan.py), by its machine-readable kind.
 #[derive(Debug, Deserialize)]
-struct DriverAnswer {
-    status: String,
-    #[serde(default)]
-    engine: String,
-    #[serde(default)]
-    reason: String,
-    #[serde(default)]
-    actions: Vec<DriverAction>,
+#[serde(tag = "kind", rename_all = "snake_case")]
+enum Reply {
+    Solved { planner_status: String, actions: Vec<DriverAction>, seconds: f64 },
+    Unsolvable { reason: String },
+    Timeout,
+    Memout { reason: String },
+    Error { reason: String },
+    MissingDependency { reason: String },
 }
 
 #[derive(Debug, Deserialize)]
@@ -40,76 +132,36 @@ struct DriverAction {
     parameters: Vec<String>,
 }
 
-/// Writes the PDDL into `dir`, runs the engine with a timeout and parses its plan.
-pub fn solve(pddl: &Pddl, dir: &Path, engine: &str, timeout: Duration) -> Result<Plan> {
-    if !ENGINES.contains(&engine) {
-        return Err(Error::invalid(
-            "--planner",
-            format!("unknown engine \"{engine}\" (known: {})", ENGINES.join(", ")),
-        ));
-    }
-    let domain = dir.join("domain.pddl");
-    let problem = dir.join("problem.pddl");
-    crate::error::write(&domain, &pddl.domain)?;
-    crate::error::write(&problem, &pddl.problem)?;
-    let output = run_driver(&domain, &problem, engine, timeout)?;
-    parse_answer(&output, engine, &pddl.symbols)
+/// A solved reply: the plan in the mission's ids, whether it is proven optimal, the solve's seconds.
+struct Answer {
+    plan: Plan,
+    proven_optimal: bool,
+    seconds: f64,
 }
 
-fn run_driver(domain: &Path, problem: &Path, engine: &str, timeout: Duration) -> Result<String> {
-    let python = python::interpreter();
-    let script = python::driver(Driver::Plan)?;
-    let tree = crate::process::Tree::new();
-    python::block_on(async {
-        let mut child = tree
-            .command(&python)
-            .arg(&script)
-            .arg("--domain")
-            .arg(domain)
-            .arg("--problem")
-            .arg(problem)
-            .arg("--engine")
-            .arg(engine)
-            // The driver ends its tree (ENHSP's JVM) when this pipe closes: when orchestrate dies.
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
-        let _alive = child.stdin.take();
-        let output = tokio::time::timeout(timeout, child.wait_with_output())
-            .await
-            .map_err(|_| Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })?
-            .map_err(|e| Error::Planner(format!("waiting for the planner: {e}")))?;
-        let stdout = String::from_utf8_lossy(&output.stdout).to_string();
-        if !output.status.success() && stdout.trim().is_empty() {
-            let stderr = String::from_utf8_lossy(&output.stderr);
-            return Err(python::failed(&python, output.status, &stderr));
+/// Turns a worker's reply into a Plan of the mission's ids (the planner speaks in `symbols`); an
+/// unsolvable problem, a missing package, a time-out, a memory-out and an engine error each become their
+/// own error.
+fn parse_reply(line: &str, engine: Engine, symbols: &Symbols, timeout: std::time::Duration) -> Result<Answer> {
+    let reply: Reply = serde_json::from_str(line.trim())
+        .map_err(|e| Error::Planner(format!("unreadable worker reply ({e}): {}", line.trim())))?;
+    let (planner_status, actions, seconds) = match reply {
+        Reply::Solved { planner_status, actions, seconds } => (planner_status, actions, seconds),
+        Reply::Unsolvable { reason } => return Err(Error::Unsolvable { reason }),
+        Reply::Timeout => {
+            return Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() });
         }
-        Ok(stdout)
+        Reply::Memout { reason } => return Err(Error::Planner(format!("{engine} ran out of memory: {reason}"))),
+        Reply::Error { reason } => return Err(Error::Planner(reason)),
+        Reply::MissingDependency { reason } => return Err(python::missing(reason)),
+    };
+    let actions =
+        actions.iter().enumerate().map(|(index, a)| parse_action(index, a, symbols)).collect::<Result<Vec<_>>>()?;
+    Ok(Answer {
+        plan: Plan { planner: engine.to_string(), actions },
+        proven_optimal: engine.optimal() && planner_status == "SOLVED_OPTIMALLY",
+        seconds,
     })
-    // Dropping the tree ends whatever the driver left running: ENHSP's JVM after a timeout or error.
-}
-
-/// Turns the driver's JSON into a Plan of the mission's ids (the planner speaks in `symbols`); an
-/// unsolvable problem, a missing package or a driver error each become their own error.
-pub fn parse_answer(stdout: &str, engine: &str, symbols: &Symbols) -> Result<Plan> {
-    let answer: DriverAnswer = serde_json::from_str(stdout.trim())
-        .map_err(|e| Error::Planner(format!("unreadable driver output ({e}): {}", stdout.trim())))?;
-    match answer.status.as_str() {
-        "solved" => {}
-        "unsolvable" => return Err(Error::Unsolvable { reason: answer.reason }),
-        "missing_dependency" => return Err(python::missing(answer.reason)),
-        _ => return Err(Error::Planner(answer.reason)),
-    }
-    let actions = answer
-        .actions
-        .iter()
-        .enumerate()
-        .map(|(index, a)| parse_action(index, a, symbols))
-        .collect::<Result<Vec<_>>>()?;
-    let planner = if answer.engine.is_empty() { engine.to_string() } else { answer.engine };
-    Ok(Plan { planner, actions })
 }
 
 fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Action> {
@@ -118,7 +170,10 @@ fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Act
     let id = |kind: Kind, i: usize| symbols.id(kind, &p[i]).map(str::to_string).ok_or_else(bad);
     let step = match (a.name.to_ascii_lowercase().as_str(), p.len()) {
         ("move" | "move_from_shared", 3) => Step::Move { from: id(Kind::Location, 1)?, to: id(Kind::Location, 2)? },
-        ("do_task", 3) => Step::Do { task: id(Kind::Task, 1)?, location: id(Kind::Location, 2)? },
+        // do_risky_task's last two parameters are levels of the classical risk budget.
+        ("do_task", 3) | ("do_risky_task", 5) => {
+            Step::Do { task: id(Kind::Task, 1)?, location: id(Kind::Location, 2)? }
+        }
         _ => return Err(bad()),
     };
     Ok(Action { index, agent: id(Kind::Agent, 0)?, step })

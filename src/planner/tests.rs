@@ -1,5 +1,6 @@
 use super::*;
 use crate::spec::Mission;
+use std::time::Duration;
 
 /// The symbols of the vineyard mission, whose ids are all symbols already.
 fn vineyard() -> Symbols {
@@ -7,37 +8,57 @@ fn vineyard() -> Symbols {
     Symbols::new(&Mission::load(&path).unwrap())
 }
 
+fn parse(line: &str, engine: Engine, symbols: &Symbols) -> Result<Answer> {
+    parse_reply(line, engine, symbols, Duration::from_secs(7))
+}
+
 #[test]
-fn parses_a_solved_answer_into_plan_order() {
-    let out = r#"{"status": "solved", "engine": "enhsp-opt", "actions": [
+fn parses_a_solved_reply_into_plan_order() {
+    let out = r#"{"kind": "solved", "id": 1, "planner_status": "SOLVED_OPTIMALLY", "seconds": 0.5, "actions": [
         {"name": "move_from_shared", "parameters": ["worker2", "l1", "l4"]},
         {"name": "do_task", "parameters": ["worker2", "t1l4", "l4"]},
+        {"name": "do_risky_task", "parameters": ["worker2", "t3l4", "l4", "risk_0", "risk_3"]},
         {"name": "move", "parameters": ["worker2", "l4", "l7"]}]}"#;
-    let plan = parse_answer(out, "enhsp-opt", &vineyard()).unwrap();
-    assert_eq!(plan.planner, "enhsp-opt");
-    assert_eq!(plan.actions.len(), 3);
+    let answer = parse(out, Engine::SymkOpt, &vineyard()).unwrap();
+    let plan = answer.plan;
+    assert_eq!((plan.planner.as_str(), answer.proven_optimal, answer.seconds), ("symk-opt", true, 0.5));
+    assert_eq!(plan.actions.len(), 4);
     assert_eq!(plan.actions[0].step, Step::Move { from: "l1".into(), to: "l4".into() });
     assert_eq!(plan.actions[1].step, Step::Do { task: "t1l4".into(), location: "l4".into() });
-    assert_eq!(plan.actions[2].index, 2);
+    assert_eq!(plan.actions[2].step, Step::Do { task: "t3l4".into(), location: "l4".into() });
+    assert_eq!(plan.actions[3].index, 3);
+    // A satisficing engine proves nothing, whatever it says.
+    let satisficing = out.replace("SOLVED_OPTIMALLY", "SOLVED_SATISFICING");
+    assert!(!parse(&satisficing, Engine::SymkOpt, &vineyard()).unwrap().proven_optimal);
+    assert!(!parse(out, Engine::Enhsp, &vineyard()).unwrap().proven_optimal);
 }
 
 #[test]
-fn each_failure_has_its_exit_code() {
-    let code = |out: &str| parse_answer(out, "enhsp", &vineyard()).unwrap_err().exit_code();
-    assert_eq!(code(r#"{"status": "unsolvable", "reason": "UNSOLVABLE_PROVEN"}"#), 3);
-    assert_eq!(code(r#"{"status": "missing_dependency", "reason": "No module named up_enhsp"}"#), 2);
-    assert_eq!(code(r#"{"status": "error", "reason": "parse error"}"#), 6);
+fn each_kind_of_reply_has_its_exit_code() {
+    let code = |out: &str| parse(out, Engine::Enhsp, &vineyard()).err().unwrap().exit_code();
+    assert_eq!(code(r#"{"kind": "unsolvable", "reason": "UNSOLVABLE_PROVEN"}"#), 3);
+    assert_eq!(code(r#"{"kind": "missing_dependency", "reason": "No module named up_enhsp"}"#), 2);
+    assert_eq!(code(r#"{"kind": "timeout", "reason": "TIMEOUT"}"#), 4);
+    assert_eq!(code(r#"{"kind": "memout", "reason": "MEMOUT"}"#), 6);
+    assert_eq!(code(r#"{"kind": "error", "reason": "parse error"}"#), 6);
     assert_eq!(code("not json"), 6);
-    assert_eq!(code(r#"{"status": "solved", "actions": [{"name": "fly", "parameters": ["a"]}]}"#), 6);
+    let solved = |actions: &str| {
+        format!(r#"{{"kind": "solved", "planner_status": "SOLVED_SATISFICING", "seconds": 1, "actions": {actions}}}"#)
+    };
+    assert_eq!(code(&solved(r#"[{"name": "fly", "parameters": ["a"]}]"#)), 6);
     // A name the problem never declared.
-    assert_eq!(code(r#"{"status": "solved", "actions": [{"name": "move", "parameters": ["r9", "l1", "l2"]}]}"#), 6);
+    assert_eq!(code(&solved(r#"[{"name": "move", "parameters": ["r9", "l1", "l2"]}]"#)), 6);
 }
 
 #[test]
-fn unknown_engines_are_refused_before_running() {
-    let pddl = Pddl { domain: String::new(), problem: String::new(), symbols: Symbols::default() };
-    let e = solve(&pddl, std::path::Path::new("/nonexistent"), "fast-downward", Duration::from_secs(1)).unwrap_err();
-    assert_eq!(e.to_string(), "--planner: unknown engine \"fast-downward\" (known: enhsp-opt, enhsp)");
+fn auto_is_symk_where_distances_scale_to_integers() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/m2.json");
+    let text = std::fs::read_to_string(path).unwrap();
+    let whole = Mission::parse("m2", &text).unwrap();
+    assert_eq!(Engine::Auto.resolve(&whole), Engine::SymkOpt);
+    assert_eq!(Engine::EnhspOpt.resolve(&whole), Engine::EnhspOpt);
+    let third = Mission::parse("m2", &text.replacen("\"distance\": 1", "\"distance\": 0.3333333333333333", 1)).unwrap();
+    assert_eq!(Engine::Auto.resolve(&third), Engine::EnhspOpt);
 }
 
 #[test]
@@ -50,11 +71,11 @@ fn symbols_map_back_to_the_ids_of_the_spec() {
     assert_eq!((w, l), ("worker1", "module2"));
     // ENHSP prints names in upper case at times.
     let out = format!(
-        r#"{{"status": "solved", "actions": [{{"name": "MOVE", "parameters": ["{}", "l2", "{}"]}}]}}"#,
+        r#"{{"kind": "solved", "planner_status": "SOLVED_SATISFICING", "seconds": 1, "actions": [{{"name": "MOVE", "parameters": ["{}", "l2", "{}"]}}]}}"#,
         w.to_uppercase(),
         l
     );
-    let plan = parse_answer(&out, "enhsp", &symbols).unwrap();
+    let plan = parse(&out, Engine::Enhsp, &symbols).unwrap().plan;
     assert_eq!(plan.actions[0].agent, "Worker 1");
     assert_eq!(plan.actions[0].step, Step::Move { from: "l2".into(), to: "module".into() });
 }
