@@ -6,8 +6,9 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, CheckerKind, Composition, Query, Scope};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
-use orchestrate::pipeline::{self, PlannerConfig, SearchConfig};
+use orchestrate::pipeline::{self, SearchConfig};
 use orchestrate::plan::Plan;
+use orchestrate::planner::PlannerConfig;
 use orchestrate::search::exact;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Evaluator, SearchKind};
@@ -98,7 +99,7 @@ fn end_to_end(dir: &Path, run: &Path) {
         println!("| {label} | {:.3} |", s4_seconds(&out));
     }
     println!();
-    println!("| `run` end to end on specs/vineyard.json (S0-S4, ENHSP enhsp-opt) | whole run s | S2 s | S4 s |");
+    println!("| `run` end to end on specs/vineyard.json (S0-S4, the default planner) | whole run s | S2 s | S4 s |");
     println!("|---|---:|---:|---:|");
     for (checker, search) in [
         (CheckerKind::Storm, SearchKind::Nsga2),
@@ -133,8 +134,9 @@ fn generated(dir: &Path) {
             let work = dir.join(format!("g{tasks}-{seed}"));
             std::fs::create_dir_all(&work).unwrap();
             let start = Instant::now();
-            let plan: Plan = match orchestrate::planner::solve(&pddl, &work, "enhsp", Duration::from_secs(120)) {
-                Ok(p) => p,
+            let engine = orchestrate::planner::Engine::Enhsp;
+            let plan: Plan = match orchestrate::planner::solve(&pddl, &work, engine, Duration::from_secs(120)) {
+                Ok(s) => s.plan,
                 Err(e) => {
                     println!("| {tasks} | 4 | {seed} | {e} | | | |");
                     continue;

@@ -5,12 +5,13 @@ unified-planning, one JSON request per line on stdin, one JSON reply per line on
 Request:  {"id": 1, "domain": "D.pddl", "problem": "P.pddl", "engine": "symk-opt", "timeout": 30.0}
 Replies (each with the request's "id"; "kind" is machine-readable):
     {"kind": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
-     "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23}
+     "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23, "peak_rss_kb": 430000}
     {"kind": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_PROVEN", "reason": "...", "seconds": ...}
     {"kind": "timeout" | "memout" | "error", "engine": NAME, "planner_status": ..., "reason": "..."}
     {"kind": "missing_dependency", "reason": "No module named ..."}
 
-"seconds" is the engine's own solve (unified-planning's solve call), without this worker's start.
+"seconds" is the engine's own solve (unified-planning's solve call), without this worker's start;
+"peak_rss_kb" the largest resident memory of the engine processes this worker has run (JVM, SymK).
 Everything else (planner logs, library warnings, native output) goes to stderr. When orchestrate goes
 (stdin closes), the worker ends its whole tree (a running JVM or SymK search too).
 """
@@ -68,6 +69,13 @@ def _param_str(p):
     return str(p)
 
 
+def _engine_peak_kb():
+    """The largest resident set of the processes this worker waited for (the engines, and theirs)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+
+
 def _ready(engine):
     """None if the engine can run here, else the reply that says what is missing."""
     import importlib
@@ -111,7 +119,7 @@ def solve(request):
         actions = [{"name": ai.action.name, "parameters": [_param_str(p) for p in ai.actual_parameters]}
                    for ai in result.plan.actions]
         return {"kind": "solved", "engine": engine, "planner_status": status.name, "actions": actions,
-                "seconds": seconds}
+                "seconds": seconds, "peak_rss_kb": _engine_peak_kb()}
     log = _log_text(result)
     # unified-planning's own statuses, so that orchestrate tells a proof from a crash or a memory-out.
     kind = {St.UNSOLVABLE_PROVEN: "unsolvable", St.UNSOLVABLE_INCOMPLETELY: "unsolvable",

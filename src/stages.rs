@@ -42,4 +42,3 @@ fn stage_note(name: &str) {
     };
     eprintln!("[{name}] {what}");
 }
-

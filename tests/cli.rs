@@ -72,7 +72,7 @@ fn a_planner_timeout_exits_4() {
     let out = dir.path().join("out");
     let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner-timeout", "0.5"], &[]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
-    assert!(stderr(&o).contains("the planner enhsp-opt timed out after 0.5 s"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the planner symk-opt timed out after 0.5 s"), "{}", stderr(&o));
     assert!(!out.exists());
 }
 
@@ -118,13 +118,13 @@ fn json_output_is_pareto_json() {
 
 #[test]
 fn a_missing_java_exits_2_naming_the_package() {
-    // The venv's Python, but a PATH without java.
+    // The venv's Python, but a PATH without java, which ENHSP needs.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let o = run(
         spec("m2").to_str().unwrap(),
         &out,
-        &[],
+        &["--planner", "enhsp-opt"],
         &[("PATH", "/nonexistent"), ("ORCHESTRATE_PYTHON", root().join(".venv/bin/python").to_str().unwrap())],
     );
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));

@@ -7,8 +7,8 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::model::RetryModel;
 use orchestrate::pipeline::{self, SearchConfig};
-use orchestrate::planner::{Engine, PlannerConfig};
 use orchestrate::plan::{Plan, Step};
+use orchestrate::planner::{Engine, PlannerConfig};
 use orchestrate::report::{ParetoReport, attempts_of};
 use orchestrate::search::Evaluator;
 use std::collections::{BTreeMap, HashMap};
@@ -137,7 +137,8 @@ fn per_agent_and_monolithic_agree() {
         let mission = mission(name);
         let dir = tempfile::tempdir().unwrap();
         let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-        let plan = orchestrate::planner::solve(&pddl, dir.path(), Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
+        let plan =
+            orchestrate::planner::solve(&pddl, dir.path(), Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
         plan.replay(&mission).unwrap();
         let model = RetryModel::new(&mission, &plan).unwrap();
         let max = model.max_attempts();

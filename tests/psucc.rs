@@ -52,37 +52,55 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
     let paper_plan = orchestrate::plan::Plan::load(&dir.path().join("paper/plan.json")).unwrap();
     assert!(paper_plan.actions.iter().all(|a| a.agent == "r1"), "{paper_plan:?}");
 
-    let out = dir.path().join("psucc");
-    let o = run(&spec, &out, &[]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
-    plan.replay(&mission).unwrap();
-    // r1's factor 0.8 alone is below p_succ, so w1 does both tasks.
-    assert!(plan.actions.iter().all(|a| a.agent == "w1"), "{plan:?}");
+    // The default (SymK, classical: p_succ in units of risk) and ENHSP-opt (numeric: the risk fluent).
+    for engine in ["auto", "enhsp-opt"] {
+        let out = dir.path().join(format!("psucc-{engine}"));
+        let o = run(&spec, &out, &["--planner", engine]);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
+        plan.replay(&mission).unwrap();
+        // r1's factor 0.8 alone is below p_succ, so w1 does both tasks.
+        assert!(plan.actions.iter().all(|a| a.agent == "w1"), "{plan:?}");
 
-    let checked = closed_form_of(&out, &mission);
-    assert_close(&checked);
-    let pareto: Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
-    let feasible: Vec<&Checked> = checked
-        .iter()
-        .zip(pareto["solutions"].as_array().unwrap())
-        .filter(|(_, s)| s["feasible"] == true)
-        .map(|(c, _)| c)
-        .collect();
-    assert!(!feasible.is_empty());
-    assert!(feasible.iter().all(|(_, (p, _))| *p >= 0.9), "{feasible:?}");
-    // The best vector is w1's two attempts at each task.
-    let best = feasible.iter().map(|(_, (p, _))| *p).fold(0.0, f64::max);
-    assert!((best - (1.0 - 0.01f64 * 0.01).powi(2)).abs() < 1e-12);
+        let checked = closed_form_of(&out, &mission);
+        assert_close(&checked);
+        let pareto: Value = serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+        let feasible: Vec<&Checked> = checked
+            .iter()
+            .zip(pareto["solutions"].as_array().unwrap())
+            .filter(|(_, s)| s["feasible"] == true)
+            .map(|(c, _)| c)
+            .collect();
+        assert!(!feasible.is_empty());
+        assert!(feasible.iter().all(|(_, (p, _))| *p >= 0.9), "{feasible:?}");
+        // The best vector is w1's two attempts at each task.
+        let best = feasible.iter().map(|(_, (p, _))| *p).fold(0.0, f64::max);
+        assert!((best - (1.0 - 0.01f64 * 0.01).powi(2)).abs() < 1e-12);
 
-    let run_json: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
-    assert_eq!(run_json["config"]["planner_mode"], "psucc");
-    // The cost-only solve first, then the budgeted one, bound -ln(0.9).
-    let solves = run_json["stages"]["S2"]["solves"].as_array().unwrap();
-    assert_eq!(solves.len(), 2, "{solves:?}");
-    assert_eq!(solves[0]["risk_bound"], Value::Null);
-    assert_eq!(solves[1]["risk_bound"].as_f64().unwrap(), -(0.9f64.ln()));
-    assert!(std::fs::read_to_string(out.join("problem.pddl")).unwrap().contains("(<= (risk) 0.10536051565782628)"));
+        let run_json: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+        assert_eq!(run_json["config"]["planner_mode"], "psucc");
+        let planner = &run_json["stages"]["S2"]["planner"];
+        // w1 travels 5 to l3: the least travel of any plan that reaches p_succ, proven.
+        assert_eq!((planner["travel"].as_f64(), planner["proven_optimal"].as_bool()), (Some(5.0), Some(true)));
+        assert_eq!(planner["gap"].as_f64(), Some(0.0));
+        // The cost-only solve first (r1 does both, best P 0.64), then p_succ in the PDDL.
+        let solves = planner["solves"].as_array().unwrap();
+        assert_eq!(solves.len(), 2, "{solves:?}");
+        assert_eq!(solves[0]["constraint"], json!({"kind": "cost_only"}));
+        assert!((solves[0]["best_probability_of_success"].as_f64().unwrap() - 0.64).abs() < 1e-12);
+        let problem = std::fs::read_to_string(out.join("problem.pddl")).unwrap();
+        if engine == "auto" {
+            assert_eq!(solves[1]["engine"], "symk-opt");
+            // Rounded down, a relaxation whose least-travel plan reaches p_succ: proven optimal. r1's risk
+            // -ln 0.8 alone exceeds the budget -ln 0.9, and w1's rounds down to no unit.
+            assert_eq!(solves[1]["constraint"], json!({"kind": "risk_units", "units": 64, "rounding": "down"}));
+            assert!(problem.contains("(may_do w1 ta)") && !problem.contains("(may_do r1 ta)"), "{problem}");
+        } else {
+            assert_eq!(solves[1]["constraint"]["kind"], "risk_budget");
+            assert_eq!(solves[1]["constraint"]["bound"].as_f64().unwrap(), -(0.9f64.ln()));
+            assert!(problem.contains("(<= (risk) 0.10536051565782628)"));
+        }
+    }
 }
 
 #[test]

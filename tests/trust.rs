@@ -160,12 +160,12 @@ fn wait_for(limit: Duration, mut done: impl FnMut() -> bool) -> bool {
     done()
 }
 
-/// A run of the vineyard marked for `marked`, with a private TMPDIR, its output in `dir/out`.
-fn marked_run(dir: &Path, mark: &str, extra: &[&str]) -> Command {
+/// A run of `spec_path` marked for `marked`, with a private TMPDIR, its output in `dir/out`.
+fn marked_run(dir: &Path, spec_path: &Path, mark: &str, extra: &[&str]) -> Command {
     let tmp = dir.join("tmp");
     std::fs::create_dir_all(&tmp).unwrap();
     let mut c = bin();
-    c.args(["run", "--spec", spec("vineyard").to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()])
+    c.args(["run", "--spec", spec_path.to_str().unwrap(), "--out", dir.join("out").to_str().unwrap()])
         .args(extra)
         .env("ORCHESTRATE_TEST_MARK", mark)
         .env("TMPDIR", &tmp)
@@ -184,33 +184,54 @@ fn assert_nothing_left(dir: &Path, mark: &str, files_too: bool) {
     }
 }
 
+/// A generated mission that keeps SymK's search busy for seconds, written into `dir`.
+fn large_mission(dir: &Path) -> PathBuf {
+    let large = dir.join("g20x4.json");
+    let o =
+        bin().args(["generate", "--tasks", "20", "--agents", "4", "--out", large.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    large
+}
+
 #[test]
-fn a_planner_timeout_ends_the_jvm_and_leaves_no_file() {
-    let dir = tempfile::tempdir().unwrap();
-    let mark = format!("timeout-{}", std::process::id());
-    let o = marked_run(dir.path(), &mark, &["--planner-timeout", "1.5"]).output().unwrap();
-    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
-    assert_nothing_left(dir.path(), &mark, true);
+fn a_planner_timeout_ends_the_engine_and_leaves_no_file() {
+    let scratch = tempfile::tempdir().unwrap();
+    for (engine, spec_path) in [("enhsp-opt", spec("vineyard")), ("symk-opt", large_mission(scratch.path()))] {
+        let dir = tempfile::tempdir().unwrap();
+        let mark = format!("timeout-{engine}-{}", std::process::id());
+        let o = marked_run(dir.path(), &spec_path, &mark, &["--planner", engine, "--planner-timeout", "3"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(4), "{engine}: {}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("the planner {engine} timed out after 3 s")), "{}", stderr(&o));
+        assert_nothing_left(dir.path(), &mark, true);
+    }
 }
 
 #[test]
 fn a_signal_during_planning_ends_every_process() {
-    for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130), (libc::SIGKILL, 137)] {
-        let dir = tempfile::tempdir().unwrap();
-        let mark = format!("signal-{signal}-{}", std::process::id());
-        let mut child = marked_run(dir.path(), &mark, &[]).spawn().unwrap();
-        let java = wait_for(Duration::from_secs(60), || marked(&mark).iter().any(|(_, c)| c == "java"));
-        assert!(java, "ENHSP's JVM never started: {:?}", marked(&mark));
-        // SAFETY: a signal to our own child.
-        unsafe {
-            libc::kill(child.id() as libc::pid_t, signal);
+    // ENHSP's JVM runs in a session of its own; SymK's search is a grandchild of the worker (a 20-task
+    // mission keeps it busy for seconds).
+    let scratch = tempfile::tempdir().unwrap();
+    let large = large_mission(scratch.path());
+    for (engine, process, spec_path) in [("enhsp-opt", "java", spec("vineyard")), ("symk-opt", "downward", large)] {
+        for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130), (libc::SIGKILL, 137)] {
+            let dir = tempfile::tempdir().unwrap();
+            let mark = format!("signal-{engine}-{signal}-{}", std::process::id());
+            let mut child = marked_run(dir.path(), &spec_path, &mark, &["--planner", engine]).spawn().unwrap();
+            let started = wait_for(Duration::from_secs(60), || marked(&mark).iter().any(|(_, c)| c == process));
+            assert!(started, "{engine}'s {process} never started: {:?}", marked(&mark));
+            // SAFETY: a signal to our own child.
+            unsafe {
+                libc::kill(child.id() as libc::pid_t, signal);
+            }
+            let status = child.wait().unwrap();
+            use std::os::unix::process::ExitStatusExt;
+            let got = status.code().or(status.signal().map(|s| 128 + s));
+            assert_eq!(got, Some(code), "{engine}, signal {signal}");
+            // SIGKILL gives orchestrate no chance to tidy its files; its processes must end all the same.
+            assert_nothing_left(dir.path(), &mark, signal != libc::SIGKILL);
         }
-        let status = child.wait().unwrap();
-        use std::os::unix::process::ExitStatusExt;
-        let got = status.code().or(status.signal().map(|s| 128 + s));
-        assert_eq!(got, Some(code), "signal {signal}");
-        // SIGKILL gives orchestrate no chance to tidy its files; its processes must end all the same.
-        assert_nothing_left(dir.path(), &mark, signal != libc::SIGKILL);
     }
 }
 
@@ -223,7 +244,7 @@ fn a_signal_during_an_a3_replan_ends_every_process() {
     native("synthesize", &input, &run_dir);
     let mark = format!("a3-{}", std::process::id());
     let mut child = bin()
-        .args(["adapt", "--run", run_dir.to_str().unwrap(), "--events", "-"])
+        .args(["adapt", "--run", run_dir.to_str().unwrap(), "--events", "-", "--planner", "enhsp-opt"])
         .env("ORCHESTRATE_TEST_MARK", &mark)
         .stdin(Stdio::piped())
         .stdout(Stdio::null())

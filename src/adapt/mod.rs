@@ -57,12 +57,12 @@ use crate::error::{Error, Result};
 use crate::model::RetryModel;
 use crate::pipeline::to_json;
 use crate::pipeline::{self, OutputDir, SearchConfig};
-use crate::planner::{Planner, PlannerConfig};
-use crate::stages::Stages;
 use crate::plan::{Plan, Step};
+use crate::planner::{Planner, PlannerConfig};
 use crate::report::{ParetoReport, ReportedSolution, attempts_of};
 use crate::search::Solution;
 use crate::spec::{Mission, ProbabilityOverride, check_fraction};
+use crate::stages::Stages;
 use progress::{Phase, Snapshot, unallocatable};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -219,6 +219,11 @@ impl Adaptation {
             log: AdaptationLog::default(),
             planner: Planner::new(),
         })
+    }
+
+    /// Takes over another adaptation's planner worker (warm: no Python start at the next A3).
+    pub fn reuse_planner(&mut self, from: &mut Adaptation) {
+        std::mem::swap(&mut self.planner, &mut from.planner);
     }
 
     pub fn mission(&self) -> &Mission {
@@ -549,8 +554,13 @@ impl Adaptation {
         };
         let dir = OutputDir::new(&target)?;
         stages.extend(["S1", "S2"]);
-        let planned =
-            crate::planner::plan_mission(&mission, &self.config.planner, &mut self.planner, &dir, &mut Stages::default());
+        let planned = crate::planner::plan_mission(
+            &mission,
+            &self.config.planner,
+            &mut self.planner,
+            &dir,
+            &mut Stages::default(),
+        );
         let plan = match planned {
             Ok(planned) => planned.plan,
             // A proof that no plan exists is an answer; a timeout or a crash is a failure (an error).

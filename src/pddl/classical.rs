@@ -180,7 +180,11 @@ pub fn render_classical(mission: &Mission, units: Option<Units>) -> Result<Pddl>
         .paths
         .iter()
         .zip(&costs)
-        .map(|(p, c)| PathView { from: symbols.location(&p.from), to: symbols.location(&p.to), distance: c.to_string() })
+        .map(|(p, c)| PathView {
+            from: symbols.location(&p.from),
+            to: symbols.location(&p.to),
+            distance: c.to_string(),
+        })
         .collect();
     let empty: Vec<&str> = mission
         .locations

@@ -140,7 +140,11 @@ pub(crate) fn placed_tasks<'a>(mission: &'a Mission, symbols: &'a Symbols) -> Ve
 
 /// The agents, each at its start.
 pub(crate) fn placed_agents<'a>(mission: &'a Mission, symbols: &'a Symbols) -> Vec<Placed<'a>> {
-    mission.agents.iter().map(|a| Placed { id: symbols.agent(&a.id), location: symbols.location(&a.location) }).collect()
+    mission
+        .agents
+        .iter()
+        .map(|a| Placed { id: symbols.agent(&a.id), location: symbols.location(&a.location) })
+        .collect()
 }
 
 /// The header's list of objects named other than in the spec.

@@ -5,7 +5,7 @@ pub mod bound;
 mod plan;
 mod worker;
 
-pub use plan::{PlannerConfig, Planned, SolveRecord, plan_mission};
+pub use plan::{Planned, PlannerConfig, SolveRecord, plan_mission};
 pub use worker::Planner;
 
 use crate::error::{Error, Result};
@@ -107,10 +107,17 @@ pub struct Solution {
     pub solve_seconds: f64,
     /// The rest of the request's wall time: the worker's start (first request), PDDL parsing, pipes.
     pub overhead_seconds: f64,
+    /// The largest resident memory of the engine processes the worker has run so far, in KiB.
+    pub engine_peak_kb: u64,
 }
 
 /// One solve in a worker of its own, which ends with it.
-pub fn solve(pddl: &crate::pddl::Pddl, dir: &std::path::Path, engine: Engine, timeout: std::time::Duration) -> Result<Solution> {
+pub fn solve(
+    pddl: &crate::pddl::Pddl,
+    dir: &std::path::Path,
+    engine: Engine,
+    timeout: std::time::Duration,
+) -> Result<Solution> {
     Planner::new().solve(pddl, dir, engine, timeout)
 }
 
@@ -118,12 +125,26 @@ pub fn solve(pddl: &crate::pddl::Pddl, dir: &std::path::Path, engine: Engine, ti
 #[derive(Debug, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum Reply {
-    Solved { planner_status: String, actions: Vec<DriverAction>, seconds: f64 },
-    Unsolvable { reason: String },
+    Solved {
+        planner_status: String,
+        actions: Vec<DriverAction>,
+        seconds: f64,
+        #[serde(default)]
+        peak_rss_kb: u64,
+    },
+    Unsolvable {
+        reason: String,
+    },
     Timeout,
-    Memout { reason: String },
-    Error { reason: String },
-    MissingDependency { reason: String },
+    Memout {
+        reason: String,
+    },
+    Error {
+        reason: String,
+    },
+    MissingDependency {
+        reason: String,
+    },
 }
 
 #[derive(Debug, Deserialize)]
@@ -137,6 +158,7 @@ struct Answer {
     plan: Plan,
     proven_optimal: bool,
     seconds: f64,
+    peak_rss_kb: u64,
 }
 
 /// Turns a worker's reply into a Plan of the mission's ids (the planner speaks in `symbols`); an
@@ -145,8 +167,10 @@ struct Answer {
 fn parse_reply(line: &str, engine: Engine, symbols: &Symbols, timeout: std::time::Duration) -> Result<Answer> {
     let reply: Reply = serde_json::from_str(line.trim())
         .map_err(|e| Error::Planner(format!("unreadable worker reply ({e}): {}", line.trim())))?;
-    let (planner_status, actions, seconds) = match reply {
-        Reply::Solved { planner_status, actions, seconds } => (planner_status, actions, seconds),
+    let (planner_status, actions, seconds, peak_rss_kb) = match reply {
+        Reply::Solved { planner_status, actions, seconds, peak_rss_kb } => {
+            (planner_status, actions, seconds, peak_rss_kb)
+        }
         Reply::Unsolvable { reason } => return Err(Error::Unsolvable { reason }),
         Reply::Timeout => {
             return Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() });
@@ -161,6 +185,7 @@ fn parse_reply(line: &str, engine: Engine, symbols: &Symbols, timeout: std::time
         plan: Plan { planner: engine.to_string(), actions },
         proven_optimal: engine.optimal() && planner_status == "SOLVED_OPTIMALLY",
         seconds,
+        peak_rss_kb,
     })
 }
 

@@ -75,6 +75,7 @@ pub struct SolveRecord {
     pub travel: f64,
     pub best_probability_of_success: f64,
     pub proven_optimal: bool,
+    pub engine_peak_kb: u64,
 }
 
 /// The plan S2 keeps and what is known of it.
@@ -158,10 +159,8 @@ impl Planning<'_> {
             (Encoding::Classical, _) => render_classical(mission, None),
         })?;
         let (planner, dir) = (&mut *self.planner, self.dir);
-        let solution = self
-            .stages
-            .time("S2", || planner.solve(&pddl, dir.path(), engine, left))
-            .map_err(|e| match e {
+        let solution =
+            self.stages.time("S2", || planner.solve(&pddl, dir.path(), engine, left)).map_err(|e| match e {
                 Error::Timeout { .. } => self.timed_out(engine),
                 e => e,
             })?;
@@ -173,7 +172,9 @@ impl Planning<'_> {
         let best = psucc::probability_of(mission, solution.plan.tasks());
         let relaxation = matches!(
             constraint,
-            Constraint::CostOnly | Constraint::RiskBudget { .. } | Constraint::RiskUnits { rounding: Rounding::Down, .. }
+            Constraint::CostOnly
+                | Constraint::RiskBudget { .. }
+                | Constraint::RiskUnits { rounding: Rounding::Down, .. }
         );
         if solution.proven_optimal && relaxation {
             self.lower_bound = self.lower_bound.max(travel);
@@ -187,6 +188,7 @@ impl Planning<'_> {
             travel,
             best_probability_of_success: best,
             proven_optimal: solution.proven_optimal,
+            engine_peak_kb: solution.engine_peak_kb,
         });
         let reaches = best >= mission.requirements.mission_probability_of_success;
         Ok(Candidate { solution, pddl, travel, reaches })

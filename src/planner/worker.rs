@@ -94,7 +94,7 @@ impl Planner {
             // Whatever the engine left running goes with the worker's tree.
             self.worker = None;
         }
-        let Answer { plan, proven_optimal, seconds } = answer?;
+        let Answer { plan, proven_optimal, seconds, peak_rss_kb } = answer?;
         let wall = start.elapsed().as_secs_f64();
         Ok(Solution {
             plan,
@@ -102,6 +102,7 @@ impl Planner {
             proven_optimal,
             solve_seconds: seconds,
             overhead_seconds: (wall - seconds).max(0.0),
+            engine_peak_kb: peak_rss_kb,
         })
     }
 }

@@ -1,0 +1,115 @@
+//! The planner table (run by scripts/bench.sh --planners): per engine, the engine's own solve time, the
+//! worker's overhead, the engines' peak memory, the plan's travel and whether it is proven optimal, on
+//! generated missions; then A3's latency on the vineyard with a warm worker. Not a test: nothing here
+//! asserts a time. Each cell is solved cost-only (the paper's problem), in a fresh worker.
+
+use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
+use orchestrate::generate::{Generation, generate};
+use orchestrate::pddl::classical::render_classical;
+use orchestrate::pddl::render_pddl;
+use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::planner::{Encoding, Engine, Planner};
+use orchestrate::spec::Mission;
+use std::collections::HashSet;
+use std::path::Path;
+use std::time::Duration;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// (tasks, agents) of the generated missions, seed 1, the vineyard's 3x3 grid.
+const MISSIONS: [(usize, usize); 11] =
+    [(8, 2), (8, 4), (10, 4), (12, 2), (12, 4), (12, 6), (16, 5), (20, 4), (25, 5), (30, 6), (30, 2)];
+
+fn planners(dir: &Path, limit: Duration) {
+    println!(
+        "Cost-only (the paper's problem), seed 1, a limit of {} s a solve; an engine that timed out on a mission is skipped on the larger ones with as many agents or more.\n",
+        limit.as_secs()
+    );
+    println!("| tasks | agents | engine | solve s | overhead s | engine peak MB | travel | proven optimal |");
+    println!("|---:|---:|---|---:|---:|---:|---:|---|");
+    let mut timed_out: HashSet<(Engine, usize, usize)> = HashSet::new();
+    for (tasks, agents) in MISSIONS {
+        let g = Generation { tasks, agents, seed: 1, width: 3, height: 3 };
+        let mission = Mission::from_spec(&format!("g{tasks}x{agents}"), &generate(&g).unwrap()).unwrap();
+        for engine in [Engine::SymkOpt, Engine::EnhspOpt, Engine::Enhsp] {
+            let row = format!("| {tasks} | {agents} | {engine} |");
+            if timed_out.iter().any(|&(e, t, a)| e == engine && t <= tasks && a <= agents) {
+                println!("{row} skipped | | | | |");
+                continue;
+            }
+            let pddl = match engine.encoding() {
+                Encoding::Numeric => render_pddl(&mission),
+                Encoding::Classical => render_classical(&mission, None),
+            }
+            .unwrap();
+            let work = dir.join(format!("g{tasks}x{agents}-{engine}"));
+            std::fs::create_dir_all(&work).unwrap();
+            match Planner::new().solve(&pddl, &work, engine, limit) {
+                Ok(s) => {
+                    s.plan.replay(&mission).unwrap();
+                    println!(
+                        "{row} {:.2} | {:.2} | {} | {} | {} |",
+                        s.solve_seconds,
+                        s.overhead_seconds,
+                        s.engine_peak_kb / 1024,
+                        s.plan.travel(&mission),
+                        if s.proven_optimal { "yes" } else { "no" }
+                    );
+                }
+                Err(orchestrate::Error::Timeout { .. }) => {
+                    timed_out.insert((engine, tasks, agents));
+                    println!("{row} > {} | | | | |", limit.as_secs());
+                }
+                Err(e) => println!("{row} failed: {e} | | | | |"),
+            }
+        }
+    }
+    println!();
+}
+
+/// The RQ2 events on the paper's Example 3 plan: the A3 decision's latency, its planner warm (the
+/// Adaptation keeps its worker) after a first A3 that started it.
+fn a3_latency(dir: &Path) {
+    let input = dir.join("example3");
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::copy(root().join("specs/vineyard.json"), input.join("spec.json")).unwrap();
+    std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
+    let run = dir.join("example3-run");
+    pipeline::synthesize(&input, &run, &SearchConfig::default()).unwrap();
+    let events =
+        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
+    println!("| A3 on the vineyard (RQ2 events, Example 3 plan, native checker) | engine | latency ms |");
+    println!("|---|---|---:|");
+    for engine in [Engine::Auto, Engine::EnhspOpt] {
+        let mut config = AdaptConfig::default();
+        config.planner.engine = engine;
+        let mut adaptation = Adaptation::open(&run, config.clone()).unwrap();
+        // The first pass starts the worker; the second re-runs the same events on the same adaptation's
+        // warm worker (a fresh Adaptation from the run, its planner moved over).
+        let cold: Vec<_> = events.iter().map(|e| adaptation.apply(e).unwrap()).collect();
+        let mut warm_adaptation = Adaptation::open(&run, config).unwrap();
+        warm_adaptation.reuse_planner(&mut adaptation);
+        let warm: Vec<_> = events.iter().map(|e| warm_adaptation.apply(e).unwrap()).collect();
+        for (label, decisions) in [("first A3 (worker starts)", cold), ("A3, warm worker", warm)] {
+            for d in decisions.iter().filter(|d| d.stages.contains(&"S1".to_string())) {
+                println!(
+                    "| {label}, t = {} | {} | {:.0} |",
+                    d.time,
+                    engine.resolve(adaptation.mission()),
+                    d.latency_ms
+                );
+            }
+        }
+    }
+    println!();
+}
+
+fn main() {
+    let dir = tempfile::tempdir().unwrap();
+    println!("## Planners on generated missions\n");
+    planners(dir.path(), Duration::from_secs(120));
+    println!("## A3 latency\n");
+    a3_latency(dir.path());
+}
