@@ -37,7 +37,7 @@ pub enum Encoding {
 }
 
 /// The planning engines, pinned by name (scripts/plan.py maps each to its package).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 pub enum Engine {
     /// symk-opt, or enhsp-opt for a mission whose distances are not whole numbers after scaling.
     #[default]
