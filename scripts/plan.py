@@ -129,6 +129,10 @@ def solve(request):
 
 
 def main():
+    # Fast Downward's driver (SymK) writes output.sas into the working folder: each worker gets a folder
+    # of its own (in its tree's TMPDIR), so that runs side by side never read each other's task.
+    import tempfile
+    os.chdir(tempfile.mkdtemp(prefix="plan-worker-"))
     try:
         import unified_planning  # noqa: F401
         from unified_planning.shortcuts import get_environment

@@ -98,3 +98,32 @@ fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
     // The files left are the kept plan's: the classical problem SymK solved.
     assert!(std::fs::read_to_string(out.join("problem.pddl")).unwrap().contains("(:metric minimize (total-cost))"));
 }
+
+/// Fast Downward's driver (under SymK) writes its task file into the working folder: two runs started
+/// side by side from one folder must each plan their own mission.
+#[test]
+fn runs_side_by_side_in_one_folder_plan_their_own_missions() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs: Vec<_> = ["m1", "m2", "m3"]
+        .iter()
+        .map(|name| {
+            let child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
+                .args(["run", "--spec", common::spec(name).to_str().unwrap(), "--out", name])
+                .args(["--checker", "native", "--planner-mode", "paper"])
+                .current_dir(dir.path())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap();
+            (name, child)
+        })
+        .collect();
+    for (name, child) in runs {
+        let o = child.wait_with_output().unwrap();
+        // M1's plan has no feasible solution (exit 5), with its files.
+        assert!(matches!(o.status.code(), Some(0 | 5)), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let mission = common::mission(name);
+        let plan = orchestrate::plan::Plan::load(&dir.path().join(name).join("plan.json")).unwrap();
+        plan.replay(&mission).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}

@@ -11,6 +11,11 @@ use std::path::{Path, PathBuf};
 /// Robot r1 (PSuccess 0.8, one attempt) starts one step from l3, worker w1 (0.99, two attempts) five:
 /// least travel gives r1 both tasks at l3, best P 0.8^2 = 0.64; w1 reaches 0.9999^2.
 fn spec_file(dir: &Path, p_succ: f64) -> PathBuf {
+    spec_with_robot(dir, 0.8, p_succ)
+}
+
+/// As [`spec_file`], with the robot's PSuccess `robot`.
+fn spec_with_robot(dir: &Path, robot: f64, p_succ: f64) -> PathBuf {
     let spec = json!({
         "locations": [
             {"id": "l1", "coordinates": {"x": 0, "y": 0}},
@@ -24,13 +29,13 @@ fn spec_file(dir: &Path, p_succ: f64) -> PathBuf {
         "tasks": [{"id": "k", "instances": [{"id": "ta", "location": "l3"}, {"id": "tb", "location": "l3"}]}],
         "agents": [
             {"id": "r1", "type": "robot", "initial_location": "l2",
-             "tasks": [{"type": "k", "probability_of_success": 0.8, "cost": 1, "number_of_retries": 1}]},
+             "tasks": [{"type": "k", "probability_of_success": robot, "cost": 1, "number_of_retries": 1}]},
             {"id": "w1", "type": "worker", "initial_location": "l1",
              "tasks": [{"type": "k", "probability_of_success": 0.99, "cost": 2, "number_of_retries": 2}]}
         ],
         "constraints": {"mission_probability_of_success": p_succ, "min_assignment_probability": 0.5}
     });
-    let path = dir.join(format!("mission-{p_succ}.json"));
+    let path = dir.join(format!("mission-{robot}-{p_succ}.json"));
     std::fs::write(&path, spec.to_string()).unwrap();
     path
 }
@@ -101,6 +106,50 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
             assert!(problem.contains("(<= (risk) 0.10536051565782628)"));
         }
     }
+}
+
+/// r1's PSuccess 0.9486 is just below sqrt(0.9): its risk -ln 0.9486 is 32.06 of the 64 units of
+/// -ln 0.9, so rounded down r1 may do both tasks (64 units) though 0.9486^2 = 0.8998 < 0.9, and rounded
+/// up it may not (66). SymK's conservative plan (w1 does both, travel 5) has a gap to the relaxed
+/// optimum (1), which ENHSP-opt's exact budget closes: proven.
+#[test]
+fn a_gap_left_by_rounding_is_closed_by_the_exact_budget() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = spec_with_robot(dir.path(), 0.9486, 0.9);
+    let mission = orchestrate::spec::Mission::load(&spec).unwrap();
+    let out = dir.path().join("out");
+    let o = run(&spec, &out, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
+    plan.replay(&mission).unwrap();
+    assert!(plan.actions.iter().all(|a| a.agent == "w1"), "{plan:?}");
+    let run_json: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let planner = &run_json["stages"]["S2"]["planner"];
+    let solves = planner["solves"].as_array().unwrap();
+    let kinds: Vec<(&str, &str, Option<&str>)> = solves
+        .iter()
+        .map(|s| {
+            (
+                s["engine"].as_str().unwrap(),
+                s["constraint"]["kind"].as_str().unwrap(),
+                s["constraint"]["rounding"].as_str(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            ("symk-opt", "cost_only", None),
+            ("symk-opt", "risk_units", Some("down")),
+            ("symk-opt", "risk_units", Some("up")),
+            ("enhsp-opt", "risk_budget", None)
+        ]
+    );
+    // Rounded down, r1 does both: travel 1, best P 0.9486^2 below p_succ.
+    assert_eq!(solves[1]["travel"].as_f64(), Some(1.0));
+    assert!((solves[1]["best_probability_of_success"].as_f64().unwrap() - 0.9486f64.powi(2)).abs() < 1e-12);
+    assert_eq!((planner["travel"].as_f64(), planner["lower_bound"].as_f64()), (Some(5.0), Some(5.0)));
+    assert_eq!(planner["proven_optimal"].as_bool(), Some(true));
 }
 
 #[test]

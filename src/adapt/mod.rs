@@ -221,6 +221,11 @@ impl Adaptation {
         })
     }
 
+    /// Starts A3's planner worker now (if A3 may run), rather than at the first re-plan.
+    pub fn start_planner(&mut self) -> Result<()> {
+        if self.config.replan { self.planner.start() } else { Ok(()) }
+    }
+
     /// Takes over another adaptation's planner worker (warm: no Python start at the next A3).
     pub fn reuse_planner(&mut self, from: &mut Adaptation) {
         std::mem::swap(&mut self.planner, &mut from.planner);

@@ -49,6 +49,9 @@ impl Monitor {
     /// Live mode: one event per line of `input`, each decision written to `output` as a JSON line once
     /// it is saved; a refused line is reported on `errors`, changes nothing, and the loop reads on.
     pub fn follow(&mut self, input: impl BufRead, mut output: impl Write, mut errors: impl Write) -> Result<()> {
+        // Events come when they come: the planner worker loads while the first ones are awaited, so
+        // that an A3 costs its solve.
+        self.adaptation.start_planner()?;
         let (mut refused, mut first_refused) = (0, None);
         for line in input.lines() {
             let line = line.map_err(|e| Error::io("stdin", e))?;

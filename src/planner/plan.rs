@@ -170,12 +170,12 @@ impl Planning<'_> {
             .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
         let travel = solution.plan.travel(mission);
         let best = psucc::probability_of(mission, solution.plan.tasks());
-        let relaxation = matches!(
-            constraint,
-            Constraint::CostOnly
-                | Constraint::RiskBudget { .. }
-                | Constraint::RiskUnits { rounding: Rounding::Down, .. }
-        );
+        // A tightened budget restricts the problem, so only the untightened one bounds travel below.
+        let relaxation = match constraint {
+            Constraint::CostOnly | Constraint::RiskUnits { rounding: Rounding::Down, .. } => true,
+            Constraint::RiskBudget { bound } => bound >= Budget::new(mission).bound,
+            Constraint::RiskUnits { rounding: Rounding::Up, .. } => false,
+        };
         if solution.proven_optimal && relaxation {
             self.lower_bound = self.lower_bound.max(travel);
         }
@@ -211,12 +211,24 @@ impl Planning<'_> {
                 return Ok(relaxed);
             }
             let up = Units::for_mission(self.mission, Rounding::Up);
-            match self.solve(engine, Constraint::RiskUnits { units: up.units, rounding: up.rounding }) {
-                Ok(c) if c.reaches => return Ok(c),
-                Ok(_) | Err(Error::Unsolvable { .. }) => {}
-                Err(e) => return Err(e),
+            let mut conservative =
+                match self.solve(engine, Constraint::RiskUnits { units: up.units, rounding: up.rounding }) {
+                    Ok(c) if c.reaches => Some(c),
+                    Ok(_) | Err(Error::Unsolvable { .. }) => None,
+                    Err(e) => return Err(e),
+                };
+            let proven = self.lower_bound;
+            if let Some(c) = conservative.take_if(|c| c.travel <= proven) {
+                return Ok(c);
             }
-            return self.risk_budget(Engine::EnhspOpt);
+            // The exact budget closes the gap if ENHSP-opt can in the time left; else the conservative
+            // plan stands, with its gap.
+            return match (self.risk_budget(Engine::EnhspOpt), conservative) {
+                (Ok(exact), Some(c)) => Ok(if c.travel <= exact.travel { c } else { exact }),
+                (Ok(exact), None) => Ok(exact),
+                (Err(Error::Timeout { .. }), Some(c)) => Ok(c),
+                (Err(e), _) => Err(e),
+            };
         }
         self.risk_budget(engine)
     }
@@ -243,11 +255,8 @@ impl Planning<'_> {
     fn anytime(&mut self, engine: Engine, mode: PlannerMode, budget: Duration) -> Result<Candidate> {
         let end = self.deadline;
         self.deadline = Instant::now() + budget / 2;
-        let quick = match self.procedure(Engine::Enhsp, mode) {
-            Ok(c) => Some(c),
-            Err(Error::Timeout { .. }) => None,
-            Err(e) => return Err(e),
-        };
+        // The quick plan is a head start: whatever stops it, the engine's own procedure decides.
+        let quick = self.procedure(Engine::Enhsp, mode).ok();
         self.deadline = end;
         if engine == Engine::Enhsp {
             return quick.ok_or_else(|| self.timed_out(engine));

@@ -53,12 +53,37 @@ impl Planner {
         Planner::default()
     }
 
+    /// Starts the worker now, so that its Python and unified-planning are loaded before the first
+    /// solve needs them (an adaptation session's first A3).
+    pub fn start(&mut self) -> Result<()> {
+        self.runtime()?;
+        let Planner { runtime: Some(runtime), worker } = self else { unreachable!("built by runtime()") };
+        if worker.is_none() {
+            *worker = Some(runtime.block_on(async { Worker::start() })?);
+        }
+        Ok(())
+    }
+
+    /// Builds the runtime of every exchange on first use.
+    fn runtime(&mut self) -> Result<()> {
+        if self.runtime.is_none() {
+            let runtime = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
+            self.runtime = Some(runtime);
+        }
+        Ok(())
+    }
+
     /// Writes the PDDL into `dir` (domain.pddl, problem.pddl), solves it with `engine` (resolved, not
     /// auto) within `timeout`, and maps the plan back to the mission's ids.
     pub fn solve(&mut self, pddl: &Pddl, dir: &Path, engine: Engine, timeout: Duration) -> Result<Solution> {
         if engine == Engine::Auto {
             return Err(Error::Internal("the planner was asked for \"auto\", not an engine".into()));
         }
+        // Absolute: the worker runs in a folder of its own.
+        let dir = std::path::absolute(dir).map_err(|e| Error::io(dir, e))?;
         let domain = dir.join("domain.pddl");
         let problem = dir.join("problem.pddl");
         crate::error::write(&domain, &pddl.domain)?;
@@ -69,14 +94,8 @@ impl Planner {
             "engine": engine.name(),
         });
         let start = Instant::now();
-        if self.runtime.is_none() {
-            let runtime = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
-            self.runtime = Some(runtime);
-        }
-        let Planner { runtime: Some(runtime), worker } = self else { unreachable!("built above") };
+        self.runtime()?;
+        let Planner { runtime: Some(runtime), worker } = self else { unreachable!("built by runtime()") };
         let line = runtime.block_on(async {
             if worker.is_none() {
                 *worker = Some(Worker::start()?);
