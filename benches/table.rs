@@ -6,9 +6,10 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, CheckerKind, Composition, Query, Scope};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
-use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::pipeline;
 use orchestrate::plan::Plan;
 use orchestrate::planner::PlannerConfig;
+use orchestrate::search::SearchConfig;
 use orchestrate::search::exact;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Evaluator, SearchKind};
@@ -169,7 +170,7 @@ fn large(dir: &Path) {
     for (tasks, agents) in [(30, 6)] {
         let g = Generation { tasks, agents, seed: 1, width: 3, height: 3 };
         let spec = dir.join(format!("g{tasks}x{agents}.json"));
-        std::fs::write(&spec, pipeline::to_json(&generate(&g).unwrap()).unwrap()).unwrap();
+        std::fs::write(&spec, orchestrate::output::to_json(&generate(&g).unwrap()).unwrap()).unwrap();
         for checker in ["native", "storm"] {
             let out = dir.join(format!("large-{tasks}-{checker}"));
             let start = Instant::now();

@@ -8,10 +8,11 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Composition};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
-use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::pipeline;
 use orchestrate::plan::Plan;
 use orchestrate::planner::Engine;
 use orchestrate::report::compare::{mixture_boundary, mixtures_weakly_dominate};
+use orchestrate::search::SearchConfig;
 use orchestrate::search::front::{hypervolume, reference_cost};
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{ParetoSet, SearchKind};
@@ -63,7 +64,7 @@ fn search(
 ) -> (ParetoSet, f64) {
     let config = SearchConfig { search, nsga2, composition: Composition::PerAgent, ..SearchConfig::default() };
     let start = Instant::now();
-    let (set, _, _) = pipeline::search(model, checker, &config, p_succ).expect("search");
+    let (set, _, _) = orchestrate::search::synthesis::run(model, checker, &config, p_succ).expect("search");
     (set, start.elapsed().as_secs_f64())
 }
 

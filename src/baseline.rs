@@ -101,19 +101,19 @@ fn unsolved(status: BaselineStatus, started: Instant) -> BaselineResult {
 pub fn write_baseline(
     mission: &crate::spec::Mission,
     config: &BaselineConfig,
-    target: &crate::pipeline::Target,
+    target: &crate::output::Target,
 ) -> Result<(BaselineResult, std::path::PathBuf)> {
     let dir = crate::output::OutputDir::create(&target.out, target.force, &[])?;
     if beyond_limit(mission, config) {
         let result = unsolved(BaselineStatus::TooLarge, Instant::now());
-        dir.write("pareto-baseline.json", crate::pipeline::to_json(&result)?)?;
+        dir.write("pareto-baseline.json", crate::output::to_json(&result)?)?;
         return Ok((result, dir.commit()?));
     }
     let program = full_mdp(mission)?;
     dir.write("mdp.pm", &program)?;
     dir.write("mdp.props", property(config.bounded_cost) + "\n")?;
     let result = check_program(program, config)?;
-    dir.write("pareto-baseline.json", crate::pipeline::to_json(&result)?)?;
+    dir.write("pareto-baseline.json", crate::output::to_json(&result)?)?;
     Ok((result, dir.commit()?))
 }
 

@@ -16,6 +16,7 @@ pub mod plan;
 pub mod planner;
 pub mod process;
 pub mod python;
+pub mod record;
 pub mod report;
 pub mod search;
 pub mod simulate;

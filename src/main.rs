@@ -6,11 +6,12 @@ use orchestrate::adapt::{AdaptConfig, Adaptation, Monitor, read_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::pipeline::{self, SearchConfig, Target};
+use orchestrate::output::{Target, to_json};
+use orchestrate::pipeline;
 use orchestrate::planner::{Engine, PlannerConfig, PlannerMode};
-use orchestrate::report::{ParetoReport, Preference, compare, summary_table};
-use orchestrate::search::SearchKind;
+use orchestrate::report::{ParetoReport, compare, summary_table};
 use orchestrate::search::nsga2::Nsga2Config;
+use orchestrate::search::{Preference, SearchConfig, SearchKind};
 use orchestrate::simulate::{SimulationConfig, simulate};
 use orchestrate::spec::Mission;
 use std::path::PathBuf;
@@ -263,7 +264,7 @@ impl SearchArgs {
 
 fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
     if json {
-        print!("{}", pipeline::to_json(&outcome.report)?);
+        print!("{}", to_json(&outcome.report)?);
     } else {
         print!("{}", summary_table(&outcome.report));
         println!("files: {}", outcome.out.display());
@@ -298,7 +299,7 @@ fn execute(cli: Cli) -> Result<()> {
             let config = BaselineConfig { max_states, timeout, bounded_cost };
             let (result, out) = write_baseline(&mission, &config, &Target { out, force })?;
             if json {
-                print!("{}", pipeline::to_json(&result)?);
+                print!("{}", to_json(&result)?);
             } else {
                 println!(
                     "baseline for {}: {}, {:.3} s",
@@ -337,7 +338,7 @@ fn execute(cli: Cli) -> Result<()> {
             // The report and the table show the decisions kept, also when the session ends in an error.
             orchestrate::report::html::write_report(&run)?;
             if json {
-                print!("{}", pipeline::to_json(monitor.log())?);
+                print!("{}", to_json(monitor.log())?);
             } else if !live {
                 print!("{}", monitor.log().table());
             }
@@ -347,7 +348,7 @@ fn execute(cli: Cli) -> Result<()> {
             let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
             let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive })?;
             if json {
-                print!("{}", pipeline::to_json(&report)?);
+                print!("{}", to_json(&report)?);
             } else {
                 let level = confidence * 100.0;
                 println!("{runs} simulated executions of the deployed plan (intervals at {level}%):");
@@ -386,7 +387,7 @@ fn execute(cli: Cli) -> Result<()> {
             let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
             let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
             if json {
-                print!("{}", pipeline::to_json(&c)?)
+                print!("{}", to_json(&c)?)
             } else {
                 print!("{}", c.table())
             }
@@ -394,7 +395,7 @@ fn execute(cli: Cli) -> Result<()> {
         }
         Command::Generate { tasks, agents, seed, grid, out } => {
             let spec = generate(&Generation { tasks, agents, seed, width: grid.0, height: grid.1 })?;
-            let text = pipeline::to_json(&spec)?;
+            let text = to_json(&spec)?;
             match out {
                 Some(path) => orchestrate::error::write(&path, text),
                 None => {

@@ -195,6 +195,13 @@ pub fn file_name(name: &str) -> String {
     if out.is_empty() { "mission".to_string() } else { out }
 }
 
+/// Reads one of our JSON files back (run.json, pareto.json, plan.json, ...); what does not parse is
+/// the input error of that file, with serde's place in it.
+pub fn from_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = crate::error::read_to_string(path)?;
+    serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+}
+
 /// Pretty JSON with a final newline, as every output file is written.
 pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
     serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
@@ -239,5 +246,19 @@ mod tests {
         assert!(!input.exists());
         let leftovers: Vec<_> = std::fs::read_dir(root.path()).unwrap().flatten().map(|e| e.file_name()).collect();
         assert_eq!(leftovers.len(), 2, "{leftovers:?}");
+    }
+}
+
+/// Where a run writes: the folder, and whether it may replace a folder orchestrate did not write.
+#[derive(Debug, Clone)]
+pub struct Target {
+    pub out: PathBuf,
+    pub force: bool,
+}
+
+impl<P: AsRef<Path>> From<P> for Target {
+    /// A folder that only orchestrate's own output may occupy.
+    fn from(out: P) -> Target {
+        Target { out: out.as_ref().to_path_buf(), force: false }
     }
 }

@@ -1,44 +1,56 @@
-//! Seconds and counts per stage (S0-S4) for run.json, and the note on stderr as each stage starts.
+//! The stages S0-S4: the seconds each took (for run.json), and the line on stderr as each starts.
 
 use crate::error::Result;
-use serde_json::{Value, json};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::time::Instant;
 
-/// Seconds and counts per stage, for run.json.
-#[derive(Default)]
-pub struct Stages(pub serde_json::Map<String, Value>);
+/// A stage of the pipeline, in the paper's names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Stage {
+    S0,
+    S1,
+    S2,
+    S3,
+    S4,
+}
 
-impl Stages {
-    /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
-    /// counts every run).
-    pub fn time<T>(&mut self, name: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
-        stage_note(name);
-        let start = Instant::now();
-        let out = f()?;
-        let seconds = self.seconds(name) + start.elapsed().as_secs_f64();
-        self.0.insert(name.into(), json!({ "seconds": seconds }));
-        Ok(out)
-    }
-
-    /// The seconds a stage has taken so far (0 if it never ran).
-    pub fn seconds(&self, name: &str) -> f64 {
-        self.0.get(name).and_then(|s| s["seconds"].as_f64()).unwrap_or(0.0)
-    }
-
-    pub fn add(&mut self, name: &str, key: &str, value: Value) {
-        if let Some(Value::Object(m)) = self.0.get_mut(name) {
-            m.insert(key.into(), value);
+impl Stage {
+    /// What the stage does, for its line on stderr.
+    fn doing(self) -> &'static str {
+        match self {
+            Stage::S0 => "reading and validating the spec",
+            Stage::S1 => "rendering the PDDL domain and problem",
+            Stage::S2 => "solving with the planner",
+            Stage::S3 => "building the retry model",
+            Stage::S4 => "searching attempt bounds with the model checker",
         }
     }
 }
 
-fn stage_note(name: &str) {
-    let what = match name {
-        "S0" => "reading and validating the spec",
-        "S1" => "rendering the PDDL domain and problem",
-        "S2" => "solving with the planner",
-        "S3" => "building the retry model",
-        _ => "searching attempt bounds with the model checker",
-    };
-    eprintln!("[{name}] {what}");
+impl std::fmt::Display for Stage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{self:?}")
+    }
+}
+
+/// Seconds per stage, in stage order.
+#[derive(Debug, Clone, Default)]
+pub struct Stages(BTreeMap<Stage, f64>);
+
+impl Stages {
+    /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
+    /// counts every run).
+    pub fn time<T>(&mut self, stage: Stage, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        eprintln!("[{stage}] {}", stage.doing());
+        let start = Instant::now();
+        let out = f()?;
+        *self.0.entry(stage).or_default() += start.elapsed().as_secs_f64();
+        Ok(out)
+    }
+
+    /// The stages that ran, with their seconds.
+    pub fn ran(&self) -> impl Iterator<Item = (Stage, f64)> + '_ {
+        self.0.iter().map(|(s, t)| (*s, *t))
+    }
 }

@@ -5,10 +5,11 @@ mod common;
 
 use common::*;
 use orchestrate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Change, Decision, DecisionKind, Event, parse_events};
-use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::pipeline;
 use orchestrate::plan::Step;
 use orchestrate::planner::{PlannerConfig, PlannerMode};
 use orchestrate::report::ParetoReport;
+use orchestrate::search::SearchConfig;
 use orchestrate::search::SearchKind;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -6,11 +6,12 @@ use common::*;
 use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::model::RetryModel;
-use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::pipeline;
 use orchestrate::plan::{Plan, Step};
 use orchestrate::planner::{Engine, PlannerConfig};
 use orchestrate::report::{ParetoReport, attempts_of};
 use orchestrate::search::Evaluator;
+use orchestrate::search::SearchConfig;
 use std::collections::{BTreeMap, HashMap};
 use std::time::Duration;
 

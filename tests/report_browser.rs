@@ -66,14 +66,16 @@ fn output_folder() -> tempfile::TempDir {
         ],
     };
     let run = json!({
-        "config": {"checker": "native", "search": "exact"},
+        "mission": "hand",
+        "config": {"synthesized_from": "hand", "checker": "native", "composition": "per-agent", "search": "exact",
+                   "population": 30, "evaluations": 150, "preference": "cost"},
         "seed": 7,
         "versions": {"orchestrate": "0.1.0", "planner": "hand"},
         "stages": {
             "S0": {"seconds": 0.0012}, "S1": {"seconds": 0.004}, "S2": {"seconds": 1.25}, "S3": {"seconds": 0.02},
-            "S4": {"seconds": 3.5, "evaluations": 4321, "cache_hits": 17, "states": 96, "transitions": 180}
+            "S4": {"seconds": 3.5, "evaluations": 4321, "cache_hits": 17, "checks": 40, "states": 96, "transitions": 180}
         },
-        "quality": {"hypervolume": 0.8125}
+        "quality": {"hypervolume": 0.8125, "exact_front": "computed: 4 points in 0.001 s"}
     });
     let adaptation = json!({"decisions": [{
         "time": 3, "change": "t2 <failed> twice", "decision": "A2", "stages": ["S3", "S4"],

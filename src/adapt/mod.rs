@@ -42,24 +42,23 @@
 //!   C1 of a task not being attempted then, a C4 for a capability the agent lacks) are errors naming
 //!   `events[i]` (i counts the events given to the adaptation) and change nothing.
 
-mod log;
 mod monitor;
 mod progress;
 #[cfg(test)]
 mod tests;
 
-pub use log::{AdaptationLog, Decision, DecisionKind, StageError};
+pub use crate::record::{AdaptationLog, Decision, DecisionKind, StageError};
 pub use monitor::Monitor;
 pub(crate) use progress::timeline;
 
 use crate::checker::CheckerKind;
 use crate::error::{Error, Result};
 use crate::model::RetryModel;
-use crate::pipeline::to_json;
-use crate::pipeline::{self, OutputDir, SearchConfig};
+use crate::output::{OutputDir, to_json};
 use crate::plan::{Plan, Step};
 use crate::planner::{Planner, PlannerConfig};
 use crate::report::{ParetoReport, ReportedSolution, attempts_of};
+use crate::search::SearchConfig;
 use crate::search::Solution;
 use crate::spec::{Mission, ProbabilityOverride, check_fraction};
 use crate::stages::Stages;
@@ -521,8 +520,8 @@ impl Adaptation {
     /// S4 on a model with the configured search and checker, as a report (with the selected solution).
     fn synthesise(&self, model: &RetryModel, p_succ: f64) -> Result<ParetoReport> {
         let config = &self.config.search;
-        let mut checker = pipeline::make_checker(config.checker, config)?;
-        let (set, _, _) = pipeline::search(model, checker.as_mut(), config, p_succ)?;
+        let mut checker = crate::checker::make(config.checker, config.workers, config.checker_timeout)?;
+        let (set, _, _) = crate::search::synthesis::run(model, checker.as_mut(), config, p_succ)?;
         Ok(ParetoReport::new(
             &self.mission.name,
             model,
@@ -549,7 +548,7 @@ impl Adaptation {
         if let Some(why) = unallocatable(&mission) {
             return Ok((DecisionKind::NoPlan, Some(why)));
         }
-        if let Err(e) = pipeline::check_reachable(&mission, &self.config.planner) {
+        if let Err(e) = crate::planner::check_reachable(&mission, &self.config.planner) {
             return Ok((DecisionKind::NoPlan, Some(e.to_string())));
         }
         let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;

@@ -47,7 +47,8 @@ pub trait Checker {
     /// Checks every query (a checker may run them in parallel); the answers come back in order.
     fn check(&mut self, model: &RetryModel, queries: &[Query]) -> Result<Vec<Measure>>;
     /// Tool versions for run.json.
-    fn versions(&mut self) -> Result<serde_json::Value>;
+    /// The checker's name and version (and its libraries'), for run.json.
+    fn versions(&mut self) -> Result<std::collections::BTreeMap<String, String>>;
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -65,4 +66,18 @@ pub enum Composition {
     PerAgent,
     /// The whole interleaving product, as the paper checked it.
     Monolithic,
+}
+
+/// The checker of a kind: Storm with `workers` worker processes and a timeout per check, or the
+/// native one.
+pub fn make(kind: CheckerKind, workers: usize, timeout: std::time::Duration) -> Result<Box<dyn Checker>> {
+    Ok(match kind {
+        CheckerKind::Storm => Box::new(storm::StormChecker::new(workers, timeout)?),
+        CheckerKind::Native => Box::new(native::NativeChecker),
+    })
+}
+
+/// Storm workers by default: one per core, at most four (more only wait for the search).
+pub fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(2, |n| n.get().min(4))
 }

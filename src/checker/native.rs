@@ -193,8 +193,8 @@ impl Checker for NativeChecker {
         Ok(queries.iter().map(|q| measure(model, q)).collect())
     }
 
-    fn versions(&mut self) -> Result<serde_json::Value> {
-        Ok(serde_json::json!({ "native": env!("CARGO_PKG_VERSION") }))
+    fn versions(&mut self) -> Result<std::collections::BTreeMap<String, String>> {
+        Ok([("native".to_string(), env!("CARGO_PKG_VERSION").to_string())].into())
     }
 }
 

@@ -277,7 +277,7 @@ impl Checker for StormChecker {
         Ok(measures.into_iter().map(|m| m.expect("every query answered")).collect())
     }
 
-    fn versions(&mut self) -> Result<Value> {
+    fn versions(&mut self) -> Result<std::collections::BTreeMap<String, String>> {
         let timeout = self.timeout;
         let slot = &mut self.workers[0];
         self.runtime.block_on(async {
@@ -285,7 +285,8 @@ impl Checker for StormChecker {
                 *slot = Some(Worker::start().await?);
             }
             let answer = slot.as_mut().expect("worker started").call(json!({"op": "version"}), timeout).await?;
-            Ok(json!({"stormpy": answer["stormpy"], "storm": answer["storm"]}))
+            let version = |key: &str| answer[key].as_str().unwrap_or("unknown").to_string();
+            Ok([("stormpy".to_string(), version("stormpy")), ("storm".to_string(), version("storm"))].into())
         })
     }
 }

@@ -21,7 +21,7 @@ const MAX_DECIMALS: usize = 6;
 const MAX_SCALED: u64 = 1_000_000;
 
 /// Whether p_succ's units of risk are rounded down or up.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Rounding {
     /// A relaxation: every plan reaching p_succ is within the budget, so its optimum bounds travel below.

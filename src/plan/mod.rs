@@ -73,8 +73,7 @@ impl Plan {
     }
 
     pub fn load(path: &std::path::Path) -> Result<Plan> {
-        let text = crate::error::read_to_string(path)?;
-        serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+        crate::output::from_json(path)
     }
 
     /// Replays the plan from the mission's initial state and checks C1-C5: every move along a path from

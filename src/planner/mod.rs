@@ -5,7 +5,7 @@ pub mod bound;
 mod plan;
 mod worker;
 
-pub use plan::{Planned, PlannerConfig, SolveRecord, plan_mission};
+pub use plan::{Planned, PlannerConfig, PlannerRecord, SolveRecord, check_reachable, plan_mission};
 pub use worker::Planner;
 
 use crate::error::{Error, Result};
@@ -27,7 +27,7 @@ pub enum PlannerMode {
 }
 
 /// Which PDDL an engine reads.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Encoding {
     /// PDDL2.1 with numeric fluents (templates/domain.pddl.j2), as the paper.

@@ -23,8 +23,8 @@ use crate::pddl::classical::{Rounding, Units, render_classical};
 use crate::plan::Plan;
 use crate::spec::Mission;
 use crate::spec::psucc::{self, Budget};
-use crate::stages::Stages;
-use serde::Serialize;
+use crate::stages::{Stage, Stages};
+use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
 /// How S1-S2 run.
@@ -53,7 +53,7 @@ impl Default for PlannerConfig {
 const TIGHTENINGS: u32 = 3;
 
 /// What one solve asked for.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Constraint {
     /// Least travel, p_succ not part of the problem.
@@ -65,7 +65,7 @@ pub enum Constraint {
 }
 
 /// One solve, for run.json.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SolveRecord {
     pub engine: Engine,
     pub encoding: Encoding,
@@ -94,29 +94,42 @@ impl Planned {
         self.travel <= self.lower_bound * (1.0 + 1e-12) + 1e-12
     }
 
-    /// The engine's own solve time, over every solve.
-    pub fn solve_seconds(&self) -> f64 {
+    fn solve_seconds(&self) -> f64 {
         self.solves.iter().map(|s| s.solve_seconds).sum()
     }
 
-    /// The worker's start, parsing and pipes, over every solve.
-    pub fn overhead_seconds(&self) -> f64 {
+    fn overhead_seconds(&self) -> f64 {
         self.solves.iter().map(|s| s.overhead_seconds).sum()
     }
 
     /// run.json's record of S2.
-    pub fn describe(&self) -> serde_json::Value {
-        serde_json::json!({
-            "engine": self.engine,
-            "proven_optimal": self.proven_optimal(),
-            "travel": self.travel,
-            "lower_bound": self.lower_bound,
-            "gap": self.travel - self.lower_bound,
-            "solve_seconds": self.solve_seconds(),
-            "overhead_seconds": self.overhead_seconds(),
-            "solves": self.solves,
-        })
+    pub fn record(&self) -> PlannerRecord {
+        PlannerRecord {
+            engine: self.engine,
+            proven_optimal: self.proven_optimal(),
+            travel: self.travel,
+            lower_bound: self.lower_bound,
+            gap: self.travel - self.lower_bound,
+            solve_seconds: self.solve_seconds(),
+            overhead_seconds: self.overhead_seconds(),
+            solves: self.solves.clone(),
+        }
     }
+}
+
+/// S2 in run.json: the engine that made the plan kept, what is proven of it, and every solve.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlannerRecord {
+    pub engine: Engine,
+    pub proven_optimal: bool,
+    pub travel: f64,
+    pub lower_bound: f64,
+    pub gap: f64,
+    /// The engines' own solve time, over every solve.
+    pub solve_seconds: f64,
+    /// The worker's start, parsing and pipes, over every solve.
+    pub overhead_seconds: f64,
+    pub solves: Vec<SolveRecord>,
 }
 
 /// One planning of a mission: its solves share the deadline and the worker.
@@ -148,7 +161,7 @@ impl Planning<'_> {
             return Err(self.timed_out(engine));
         }
         let mission = self.mission;
-        let pddl = self.stages.time("S1", || match (engine.encoding(), constraint) {
+        let pddl = self.stages.time(Stage::S1, || match (engine.encoding(), constraint) {
             (Encoding::Numeric, Constraint::RiskBudget { bound }) => {
                 crate::pddl::render_pddl_with(mission, Some(&Budget { bound }))
             }
@@ -160,7 +173,7 @@ impl Planning<'_> {
         })?;
         let (planner, dir) = (&mut *self.planner, self.dir);
         let solution =
-            self.stages.time("S2", || planner.solve(&pddl, dir.path(), engine, left)).map_err(|e| match e {
+            self.stages.time(Stage::S2, || planner.solve(&pddl, dir.path(), engine, left)).map_err(|e| match e {
                 Error::Timeout { .. } => self.timed_out(engine),
                 e => e,
             })?;
@@ -267,6 +280,15 @@ impl Planning<'_> {
             (Err(Error::Timeout { .. }), Some(quick)) => Ok(quick),
             (Err(e), _) => Err(e),
         }
+    }
+}
+
+/// In psucc mode, exit 5 (NoFeasible) when no allocation can make the mission reach p_succ, with the
+/// best reachable P; callers check this before S1, so that such a mission is never planned.
+pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> {
+    match config.mode {
+        PlannerMode::Paper => Ok(()),
+        PlannerMode::Psucc => psucc::check_reachable(mission),
     }
 }
 

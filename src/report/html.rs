@@ -2,14 +2,13 @@
 //! the stage timings, the adaptation log). CSS and SVG are inline, so opening it fetches nothing.
 
 use super::{ParetoReport, ReportedSolution, svg};
-use crate::adapt::AdaptationLog;
 use crate::checker::{CheckerKind, Composition};
 use crate::error::{Error, Result};
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
+use crate::record::{AdaptationLog, RunRecord};
 use crate::search::SearchKind;
 use serde::Serialize;
-use serde::de::DeserializeOwned;
 use serde_json::Value;
 use std::path::Path;
 
@@ -60,11 +59,11 @@ struct Row {
 pub fn write_report(dir: &Path) -> Result<()> {
     let full = ParetoReport::load(&dir.join("pareto.json"))?;
     let plan = Plan::load(&dir.join("plan.json"))?;
-    let run: Value = load(&dir.join("run.json"))?;
+    let run = RunRecord::load(&dir.join("run.json"))?;
     let schedule_path = dir.join("schedule.json");
-    let schedule = if schedule_path.exists() { Some(load(&schedule_path)?) } else { None };
+    let schedule = if schedule_path.exists() { Some(crate::output::from_json(&schedule_path)?) } else { None };
     let adaptation_path = dir.join("adaptation.json");
-    let adaptation = if adaptation_path.exists() { Some(load(&adaptation_path)?) } else { None };
+    let adaptation = if adaptation_path.exists() { Some(crate::output::from_json(&adaptation_path)?) } else { None };
     write_report_of(dir, &full, &plan, &run, schedule, adaptation.as_ref())
 }
 
@@ -73,7 +72,7 @@ pub fn write_report_of(
     dir: &Path,
     full: &ParetoReport,
     plan: &Plan,
-    run: &Value,
+    run: &RunRecord,
     schedule: Option<Schedule>,
     adaptation: Option<&AdaptationLog>,
 ) -> Result<()> {
@@ -143,11 +142,6 @@ fn displayed(full: &ParetoReport) -> ParetoReport {
     report
 }
 
-fn load<T: DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = crate::error::read_to_string(path)?;
-    serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
-}
-
 /// The solution's bound for each plan action, in plan order (a move is tried once).
 fn action_bounds(plan: &Plan, solution: &ReportedSolution) -> Result<Vec<u32>> {
     plan.actions
@@ -209,44 +203,53 @@ fn bound_rows(report: &ParetoReport, agents: &[(String, Vec<String>)]) -> Vec<Ro
         .collect()
 }
 
-/// One row per stage of run.json: its seconds, then whatever counts it records (S4's evaluations...).
-fn stage_table(run: &Value) -> Table {
-    let stages = run.get("stages").and_then(Value::as_object).cloned().unwrap_or_default();
-    let mut columns: Vec<String> = vec!["seconds".into()];
-    for entry in stages.values().filter_map(Value::as_object) {
-        for key in entry.keys() {
-            if !columns.contains(key) {
-                columns.push(key.clone());
-            }
-        }
-    }
-    let rows = stages
+/// One row per stage of run.json: its seconds, S2's engine and travel, S4's counts.
+fn stage_table(run: &RunRecord) -> Table {
+    let columns = [
+        "stage",
+        "seconds",
+        "engine",
+        "travel",
+        "proven optimal",
+        "evaluations",
+        "cache hits",
+        "checks",
+        "states",
+        "transitions",
+    ];
+    let rows = run
+        .stages
         .iter()
-        .map(|(name, entry)| {
-            let mut cells = vec![name.clone()];
-            cells.extend(columns.iter().map(|c| entry.get(c).map(text).unwrap_or_default()));
+        .map(|(stage, r)| {
+            let mut cells = vec![stage.to_string(), short(r.seconds)];
+            cells.extend(match &r.planner {
+                Some(p) => [p.engine.to_string(), short(p.travel), p.proven_optimal.to_string()],
+                None => Default::default(),
+            });
+            cells.extend(match &r.counts {
+                Some(c) => [c.evaluations, c.cache_hits, c.checks, c.states, c.transitions].map(|n| n.to_string()),
+                None => Default::default(),
+            });
             Row { class: "", cells }
         })
         .collect();
-    columns.insert(0, "stage".into());
-    Table { columns, rows }
+    Table { columns: columns.map(String::from).to_vec(), rows }
 }
 
-/// run.json's entries other than the stages: each object as its own list, the loose values as "run".
-fn run_details(run: &Value) -> Vec<(String, Vec<(String, String)>)> {
-    let Some(run) = run.as_object() else { return Vec::new() };
-    let mut loose = Vec::new();
-    let mut details = Vec::new();
-    for (key, value) in run.iter().filter(|(k, _)| *k != "stages") {
-        match value.as_object() {
-            Some(entries) => details.push((key.clone(), entries.iter().map(|(k, v)| (k.clone(), text(v))).collect())),
-            None => loose.push((key.clone(), text(value))),
-        }
-    }
-    if !loose.is_empty() {
-        details.insert(0, ("run".into(), loose));
-    }
-    details
+/// run.json's entries other than the stages: the run's own, then config, versions and quality, each
+/// as a list of keys and values.
+fn run_details(run: &RunRecord) -> Vec<(String, Vec<(String, String)>)> {
+    let entries = |value: serde_json::Value| match value {
+        Value::Object(map) => map.iter().map(|(k, v)| (k.clone(), text(v))).collect(),
+        other => vec![(String::new(), text(&other))],
+    };
+    let section = |name: &str, value: serde_json::Result<Value>| (name.to_string(), entries(value.unwrap_or_default()));
+    vec![
+        ("run".into(), vec![("mission".into(), run.mission.clone()), ("seed".into(), run.seed.to_string())]),
+        section("config", serde_json::to_value(&run.config)),
+        section("versions", serde_json::to_value(&run.versions)),
+        section("quality", serde_json::to_value(&run.quality)),
+    ]
 }
 
 fn adaptation_table(adaptation: &AdaptationLog) -> Table {

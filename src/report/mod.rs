@@ -7,7 +7,7 @@ pub mod svg;
 use crate::checker::{CheckerKind, Composition};
 use crate::error::{Error, Result};
 use crate::model::RetryModel;
-use crate::search::{ParetoSet, SearchKind, Solution};
+use crate::search::{ParetoSet, Preference, SearchKind};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -35,38 +35,6 @@ pub struct ReportedSolution {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub merged: Option<u64>,
     pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
-}
-
-/// Which feasible plan to deploy.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
-pub enum Preference {
-    /// Least expected cost; ties broken by higher probability.
-    #[default]
-    Cost,
-    /// Highest probability of success; ties broken by lower cost.
-    Probability,
-}
-
-impl Preference {
-    /// The index of the preferred feasible solution, if any.
-    pub fn select(self, solutions: &[Solution], p_succ: f64) -> Option<usize> {
-        solutions
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| s.feasible(p_succ))
-            .min_by(|(_, a), (_, b)| match self {
-                Preference::Cost => a
-                    .expected_cost
-                    .total_cmp(&b.expected_cost)
-                    .then(b.probability_of_success.total_cmp(&a.probability_of_success)),
-                Preference::Probability => b
-                    .probability_of_success
-                    .total_cmp(&a.probability_of_success)
-                    .then(a.expected_cost.total_cmp(&b.expected_cost)),
-            })
-            .map(|(i, _)| i)
-    }
 }
 
 /// The bounds of a vector keyed by agent and task.
@@ -129,8 +97,7 @@ impl ParetoReport {
     }
 
     pub fn load(path: &Path) -> Result<ParetoReport> {
-        let text = crate::error::read_to_string(path)?;
-        serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+        crate::output::from_json(path)
     }
 }
 

@@ -5,6 +5,9 @@ pub mod dominance;
 pub mod exact;
 pub mod front;
 pub mod nsga2;
+pub mod synthesis;
+
+pub use synthesis::{Reference, SearchConfig};
 
 use crate::checker::{Checker, Composition, Measure, Query, Scope};
 use crate::error::{Error, Result};
@@ -192,5 +195,37 @@ pub fn compare_solutions(a: &Solution, b: &Solution, p_succ: f64) -> std::cmp::O
         .then(a.expected_cost.total_cmp(&b.expected_cost))
         .then(a.attempts.cmp(&b.attempts))
 }
+/// Which feasible plan to deploy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Preference {
+    /// Least expected cost; ties broken by higher probability.
+    #[default]
+    Cost,
+    /// Highest probability of success; ties broken by lower cost.
+    Probability,
+}
+
+impl Preference {
+    /// The index of the preferred feasible solution, if any.
+    pub fn select(self, solutions: &[Solution], p_succ: f64) -> Option<usize> {
+        solutions
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.feasible(p_succ))
+            .min_by(|(_, a), (_, b)| match self {
+                Preference::Cost => a
+                    .expected_cost
+                    .total_cmp(&b.expected_cost)
+                    .then(b.probability_of_success.total_cmp(&a.probability_of_success)),
+                Preference::Probability => b
+                    .probability_of_success
+                    .total_cmp(&a.probability_of_success)
+                    .then(a.expected_cost.total_cmp(&b.expected_cost)),
+            })
+            .map(|(i, _)| i)
+    }
+}
+
 #[cfg(test)]
 mod tests;

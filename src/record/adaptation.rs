@@ -1,7 +1,7 @@
 //! adaptation.json: the decisions of one adaptation session, their atomic saving and their text table.
 
 use crate::error::{Error, Result};
-use crate::pipeline::to_json;
+use crate::output::to_json;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
