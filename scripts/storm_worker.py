@@ -6,8 +6,9 @@ line per request on stdout (flushed), until EOF.  Nothing else is ever
 written to stdout: fd 1 is pointed at stderr at start-up, so Storm's own
 native log lines (which go to stdout) land on stderr.
 
-Requests (every reply echoes "id"; failures are {"id":N,"ok":false,"error":msg}
-and the worker keeps running):
+Requests (every reply echoes "id"; failures are {"id":N,"ok":false,"kind":K,"error":msg}
+with K machine-readable: "too_large", "missing_dependency", "bad_request" (a malformed request,
+an unknown key, constant or label) or "error" (Storm failed); the worker keeps running):
 
   {"id":1,"op":"version"}
       -> {"id":1,"ok":true,"stormpy":"2.0.0","storm":"2.0.0","storm_long":"...",
@@ -25,7 +26,7 @@ and the worker keeps running):
      points: Pareto-optimal vertices of Storm's under-approximation (achievable),
      sorted by the first objective; over_points: vertices of the
      over-approximation.  If the model exceeds max_states:
-      -> {"id":4,"ok":false,"error":"too large: more than N states"}
+      -> {"id":4,"ok":false,"kind":"too_large","error":"too large: more than N states"}
      If the multi(...) query has a single quantitative objective (others are
      bounds) the reply is {"ok":true,"value":v,...} instead of points.
   {"id":5,"op":"unload","key":K} -> {"id":5,"ok":true}
@@ -61,7 +62,11 @@ except ImportError as _e:  # reported on every request
 
 
 class RequestError(Exception):
-    pass
+    """A request the worker refuses; `kind` says why, for orchestrate to act on without reading prose."""
+
+    def __init__(self, message, kind="bad_request"):
+        super().__init__(message)
+        self.kind = kind
 
 
 def make_environment():
@@ -221,7 +226,7 @@ class Worker:
         model = _dev.build_sparse_model[float](_dev.SymbolicModelDescription(prog),
                                                options, explore)
         if model.nr_states > max_states or model.labeling.contains_label("unexplored"):
-            raise RequestError(f"too large: more than {max_states} states")
+            raise RequestError(f"too large: more than {max_states} states", "too_large")
         if model.model_type not in (stormpy.models.ModelType.MDP, stormpy.models.ModelType.MA):
             raise RequestError(f"multi-objective queries need an MDP, got {model.model_type.name}")
 
@@ -252,7 +257,7 @@ class Worker:
             if not isinstance(req, dict):
                 raise RequestError("request must be a JSON object")
             if _IMPORT_ERROR is not None:
-                raise RequestError("missing_dependency: " + _IMPORT_ERROR)
+                raise RequestError("missing_dependency: " + _IMPORT_ERROR, "missing_dependency")
             op = req.get("op")
             fn = getattr(self, f"op_{op}", None) if isinstance(op, str) else None
             if fn is None:
@@ -261,8 +266,10 @@ class Worker:
             reply.update(fn(req))
             return reply
         except Exception as e:
-            msg = str(e) if isinstance(e, RequestError) else f"{type(e).__name__}: {e}"
-            return {"id": rid, "ok": False, "error": msg.strip() or type(e).__name__}
+            refused = isinstance(e, RequestError)
+            msg = str(e) if refused else f"{type(e).__name__}: {e}"
+            return {"id": rid, "ok": False, "kind": e.kind if refused else "error",
+                    "error": msg.strip() or type(e).__name__}
 
 
 def _vertices(polytope, eps=1e-9):
@@ -315,7 +322,7 @@ def serve():
         try:
             req = json.loads(line)
         except ValueError as e:
-            _write({"id": None, "ok": False, "error": f"bad JSON: {e}"})
+            _write({"id": None, "ok": False, "kind": "bad_request", "error": f"bad JSON: {e}"})
             continue
         _write(worker.handle(req))
     return 0
@@ -442,7 +449,7 @@ def selftest():
     r = w.handle({"id": 6, "op": "pareto", "program": _SELFTEST_MDP,
                   "property": 'multi(Pmax=? [ F "success" ], R{"cost"}min=? [ F "done" ])',
                   "max_states": 3})
-    good = r.get("ok") is False and r.get("error", "").startswith("too large")
+    good = r.get("ok") is False and r.get("kind") == "too_large"
     ok &= good
     log(f"pareto max_states=3: {r} -> {'OK' if good else 'FAIL'}")
 

@@ -50,6 +50,24 @@ pub struct BaselineResult {
     pub points: Vec<BaselinePoint>,
 }
 
+impl BaselineResult {
+    /// The text `orchestrate baseline` prints: status and time, the MDP's size, the front's vertices.
+    pub fn summary(&self, mission: &str) -> String {
+        let mut out = format!(
+            "baseline for {mission}: {}, {:.3} s\n",
+            serde_json::to_value(self.status).unwrap_or_default(),
+            self.seconds
+        );
+        if let (Some(s), Some(t)) = (self.states, self.transitions) {
+            out.push_str(&format!("full MDP: {s} states, {t} transitions\n"));
+        }
+        for p in &self.points {
+            out.push_str(&format!("  P = {:.9}  E = {:.6}\n", p.probability_of_success, p.expected_cost));
+        }
+        out
+    }
+}
+
 /// The multi-objective property the baseline checks.
 pub fn property(bounded_cost: Option<u32>) -> String {
     let cost = match bounded_cost {
@@ -132,9 +150,7 @@ fn check_program(program: String, config: &BaselineConfig) -> Result<BaselineRes
     match call_once(request, config.timeout) {
         Ok(answer) => solved(&answer),
         Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout, started)),
-        Err(Error::Checker(message)) if message.starts_with("too large") => {
-            Ok(unsolved(BaselineStatus::TooLarge, started))
-        }
+        Err(Error::TooLarge(_)) => Ok(unsolved(BaselineStatus::TooLarge, started)),
         Err(e) => Err(e),
     }
 }

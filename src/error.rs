@@ -1,10 +1,25 @@
 //! The one error type of the library, and the exit code each kind maps to.
-//!
-//! Exit codes (documented in the README):
-//! 1 internal or I/O error, 2 invalid input or missing environment, 3 planning problem unsolvable,
-//! 4 a subprocess timed out, 5 no feasible solution, 6 the model checker failed.
 
 use std::path::PathBuf;
+
+/// The exit codes, documented in the README's table: the one place that numbers them.
+pub mod exit {
+    pub const SUCCESS: i32 = 0;
+    /// An internal or I/O error.
+    pub const INTERNAL: i32 = 1;
+    /// Invalid input (the message names the place), a bad flag, a missing environment.
+    pub const INVALID: i32 = 2;
+    /// The planner proved the problem unsolvable.
+    pub const UNSOLVABLE: i32 = 3;
+    /// A subprocess timed out.
+    pub const TIMEOUT: i32 = 4;
+    /// No solution (or, planning p_succ-aware, no allocation) reaches p_succ.
+    pub const NO_FEASIBLE: i32 = 5;
+    /// The planner or the model checker failed.
+    pub const TOOL_FAILED: i32 = 6;
+    /// Stopped by a signal: 128 + the signal (129 SIGHUP, 130 SIGINT, 143 SIGTERM).
+    pub const SIGNALLED: i32 = 128;
+}
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -28,11 +43,32 @@ pub enum Error {
     #[error("model checker: {0}")]
     Checker(String),
 
+    /// Storm stopped building a model past its state limit.
+    #[error("model checker: {0}")]
+    TooLarge(String),
+
     #[error("planner: {0}")]
     Planner(String),
 
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
+
+    /// One of our JSON files (run.json, pareto.json, ...) that does not read back.
+    #[error("{place}: {source}")]
+    Json { place: String, source: serde_json::Error },
+
+    #[error("cannot write JSON: {0}")]
+    Serialize(#[from] serde_json::Error),
+
+    #[error("template {name}: {source}")]
+    Template { name: String, source: minijinja::Error },
+
+    /// A pipe to a worker (Storm's) broke.
+    #[error("{what}: {source}")]
+    Pipe { what: String, source: std::io::Error },
+
+    #[error("tokio runtime: {0}")]
+    Runtime(#[source] std::io::Error),
 
     #[error("{0}")]
     Internal(String),
@@ -49,12 +85,18 @@ impl Error {
 
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Io { .. } | Error::Internal(_) => 1,
-            Error::Invalid { .. } | Error::Environment { .. } => 2,
-            Error::Unsolvable { .. } => 3,
-            Error::Timeout { .. } => 4,
-            Error::NoFeasible(_) => 5,
-            Error::Checker(_) | Error::Planner(_) => 6,
+            Error::Io { .. }
+            | Error::Internal(_)
+            | Error::Serialize(_)
+            | Error::Template { .. }
+            | Error::Runtime(_) => exit::INTERNAL,
+            Error::Invalid { .. } | Error::Json { .. } | Error::Environment { .. } | Error::TooLarge(_) => {
+                exit::INVALID
+            }
+            Error::Unsolvable { .. } => exit::UNSOLVABLE,
+            Error::Timeout { .. } => exit::TIMEOUT,
+            Error::NoFeasible(_) => exit::NO_FEASIBLE,
+            Error::Checker(_) | Error::Planner(_) | Error::Pipe { .. } => exit::TOOL_FAILED,
         }
     }
 }

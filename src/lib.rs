@@ -3,6 +3,18 @@
 //! Data flows one way through typed stages (see ARCHITECTURE in the README):
 //! spec (S0) -> pddl (S1) -> planner (S2) -> plan -> model (S3) -> search with a checker (S4) -> report.
 
+/// Display as the value the command line takes (`per-agent`, `nsga2`): the name a user reads.
+macro_rules! display_as_flag_value {
+    ($($t:ty),* $(,)?) => {$(
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                let value = clap::ValueEnum::to_possible_value(self).expect("every variant is a flag value");
+                f.write_str(value.get_name())
+            }
+        }
+    )*};
+}
+
 pub mod adapt;
 pub mod baseline;
 pub mod checker;

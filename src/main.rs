@@ -31,118 +31,145 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// S0-S4: plan a mission and synthesise its Pareto set of verified retry policies.
-    Run {
-        #[arg(long)]
-        spec: PathBuf,
-        #[command(flatten)]
-        out: OutArgs,
-        #[command(flatten)]
-        planner: PlannerArgs,
-        #[command(flatten)]
-        search: SearchArgs,
-    },
+    Run(RunArgs),
     /// S3-S4 only, from the spec and plan of an earlier run (no planner call).
-    Synthesize {
-        /// The earlier run's output folder.
-        #[arg(long)]
-        run: PathBuf,
-        /// Output folder [default: <run>-<checker>-<search>]
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace the output folder even if orchestrate did not write it.
-        #[arg(long)]
-        force: bool,
-        #[command(flatten)]
-        search: SearchArgs,
-    },
+    Synthesize(SynthesizeArgs),
     /// The full-MDP baseline: Storm's multi-objective Pareto curve over every allocation and bound.
-    Baseline {
-        #[arg(long)]
-        spec: PathBuf,
-        /// Output folder [default: out/<spec file stem>-baseline]
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Replace the output folder even if orchestrate did not write it.
-        #[arg(long)]
-        force: bool,
-        /// Stop with "too large" past this many states.
-        #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
-        max_states: u64,
-        /// Stop with "timeout" after this many seconds.
-        #[arg(long, default_value = "600", value_parser = parse_seconds)]
-        timeout: Duration,
-        /// Use the paper's bounded cumulative cost C<=K instead of the reachability reward.
-        #[arg(long)]
-        bounded_cost: Option<u32>,
-        /// Print pareto-baseline.json on stdout.
-        #[arg(long)]
-        json: bool,
-    },
+    Baseline(BaselineArgs),
     /// Run-time adaptation (Algorithm 1): apply monitored changes to a run's deployed plan.
-    Adapt {
-        /// The run's output folder.
-        #[arg(long)]
-        run: PathBuf,
-        /// Events: a JSON array or JSON lines file, or `-` for JSON lines on stdin (one decision
-        /// printed per event as it arrives). A file stops at its first bad event; stdin reads past bad
-        /// lines and exits 2 at the end.
-        #[arg(long)]
-        events: String,
-        /// Deploy this solution of pareto.json at the start [default: pareto.json's deployed].
-        #[arg(long)]
-        deploy: Option<usize>,
-        #[arg(long, value_enum, default_value_t = Preference::Cost)]
-        prefer: Preference,
-        /// Checker for A2 and A3.
-        #[arg(long, value_enum, default_value_t = CheckerKind::Native)]
-        checker: CheckerKind,
-        /// A3's planner.
-        #[command(flatten)]
-        planner: PlannerArgs,
-        /// Print adaptation.json on stdout (file mode).
-        #[arg(long)]
-        json: bool,
-    },
+    Adapt(AdaptArgs),
     /// Monte Carlo execution of the deployed plan, beside its verified P and E.
-    Simulate {
-        #[arg(long)]
-        run: PathBuf,
-        #[arg(long, default_value = "10000", value_parser = parse_count::<1, 1_000_000_000>)]
-        runs: usize,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        #[arg(long, default_value_t = 0.999, value_parser = parse_confidence)]
-        confidence: f64,
-        /// Feed each failure to the adaptation loop (C1) and report both executions.
-        #[arg(long)]
-        adaptive: bool,
-        #[arg(long)]
-        json: bool,
-    },
+    Simulate(SimulateArgs),
     /// Rebuild pareto.svg and report.html of an output folder.
-    Report { dir: PathBuf },
+    Report(ReportArgs),
     /// Compare two Pareto fronts (pareto.json files): hypervolume, IGD, dominance.
-    Compare {
-        a: PathBuf,
-        b: PathBuf,
-        #[arg(long)]
-        json: bool,
-    },
+    Compare(CompareArgs),
     /// Write an RQ3-style random mission spec (vineyard grid, task types t1-t3, agents at l1).
-    Generate {
-        #[arg(long)]
-        tasks: usize,
-        #[arg(long)]
-        agents: usize,
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Grid size as WxH.
-        #[arg(long, default_value = "3x3", value_parser = parse_grid)]
-        grid: (usize, usize),
-        /// Spec file to write [default: stdout].
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Generate(GenerateArgs),
+}
+
+#[derive(Args)]
+struct RunArgs {
+    #[arg(long)]
+    spec: PathBuf,
+    #[command(flatten)]
+    out: OutArgs,
+    #[command(flatten)]
+    planner: PlannerArgs,
+    #[command(flatten)]
+    search: SearchArgs,
+}
+
+#[derive(Args)]
+struct SynthesizeArgs {
+    /// The earlier run's output folder.
+    #[arg(long)]
+    run: PathBuf,
+    /// Output folder [default: <run>-<checker>-<search>]
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace the output folder even if orchestrate did not write it.
+    #[arg(long)]
+    force: bool,
+    #[command(flatten)]
+    search: SearchArgs,
+}
+
+#[derive(Args)]
+struct BaselineArgs {
+    #[arg(long)]
+    spec: PathBuf,
+    /// Output folder [default: out/<spec file stem>-baseline]
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Replace the output folder even if orchestrate did not write it.
+    #[arg(long)]
+    force: bool,
+    /// Stop with "too large" past this many states.
+    #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+    max_states: u64,
+    /// Stop with "timeout" after this many seconds.
+    #[arg(long, default_value = "600", value_parser = parse_seconds)]
+    timeout: Duration,
+    /// Use the paper's bounded cumulative cost C<=K instead of the reachability reward.
+    #[arg(long)]
+    bounded_cost: Option<u32>,
+    /// Print pareto-baseline.json on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct AdaptArgs {
+    /// The run's output folder.
+    #[arg(long)]
+    run: PathBuf,
+    /// Events: a JSON array or JSON lines file, or `-` for JSON lines on stdin (one decision
+    /// printed per event as it arrives). A file stops at its first bad event; stdin reads past bad
+    /// lines and exits 2 at the end.
+    #[arg(long)]
+    events: String,
+    /// Deploy this solution of pareto.json at the start [default: pareto.json's deployed].
+    #[arg(long)]
+    deploy: Option<usize>,
+    #[arg(long, value_enum, default_value_t = Preference::Cost)]
+    prefer: Preference,
+    /// Checker for A2 and A3.
+    #[arg(long, value_enum, default_value_t = CheckerKind::Native)]
+    checker: CheckerKind,
+    /// A3's planner.
+    #[command(flatten)]
+    planner: PlannerArgs,
+    /// Print adaptation.json on stdout (file mode).
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    #[arg(long)]
+    run: PathBuf,
+    #[arg(long, default_value = "10000", value_parser = parse_count::<1, 1_000_000_000>)]
+    runs: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, default_value_t = 0.999, value_parser = parse_confidence)]
+    confidence: f64,
+    /// Feed each failure to the adaptation loop (C1) and report both executions.
+    #[arg(long)]
+    adaptive: bool,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct ReportArgs {
+    /// The output folder.
+    dir: PathBuf,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    a: PathBuf,
+    b: PathBuf,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct GenerateArgs {
+    #[arg(long)]
+    tasks: usize,
+    #[arg(long)]
+    agents: usize,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Grid size as WxH.
+    #[arg(long, default_value = "3x3", value_parser = parse_grid)]
+    grid: (usize, usize),
+    /// Spec file to write [default: stdout].
+    #[arg(long)]
+    out: Option<PathBuf>,
 }
 
 /// S1-S2: the engine and how long it may take.
@@ -256,7 +283,7 @@ impl SearchArgs {
             nsga2: Nsga2Config { population: self.population, evaluations: self.evaluations, seed: self.seed },
             preference: self.prefer,
             checker_timeout: self.checker_timeout,
-            workers: 2,
+            workers: orchestrate::checker::default_workers(),
             progress: true,
         }
     }
@@ -274,135 +301,126 @@ fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
 
 fn execute(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run { spec, out, planner, search } => {
-            let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
-            let outcome = pipeline::run(&spec, target, &planner.config(), &search.config())?;
-            print_outcome(&outcome, search.json)
-        }
-        Command::Synthesize { run, out, force, search } => {
-            let out = out.unwrap_or_else(|| {
-                let folder = run.canonicalize().unwrap_or_else(|_| run.clone());
-                let name = folder.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-                let name = format!("{name}-{:?}-{:?}", search.checker, search.search).to_lowercase();
-                folder.with_file_name(orchestrate::output::file_name(&name))
-            });
-            let outcome = pipeline::synthesize(&run, Target { out, force }, &search.config())?;
-            print_outcome(&outcome, search.json)
-        }
-        Command::Baseline { spec, out, force, max_states, timeout, bounded_cost, json } => {
-            let mission = Mission::load(&spec)?;
-            let out = out.unwrap_or_else(|| {
-                let mut p = pipeline::default_out(&spec).into_os_string();
-                p.push("-baseline");
-                PathBuf::from(p)
-            });
-            let config = BaselineConfig { max_states, timeout, bounded_cost };
-            let (result, out) = write_baseline(&mission, &config, &Target { out, force })?;
-            if json {
-                print!("{}", to_json(&result)?);
-            } else {
-                println!(
-                    "baseline for {}: {}, {:.3} s",
-                    mission.name,
-                    serde_json::to_value(result.status).unwrap_or_default(),
-                    result.seconds
-                );
-                if let (Some(s), Some(t)) = (result.states, result.transitions) {
-                    println!("full MDP: {s} states, {t} transitions");
-                }
-                for p in &result.points {
-                    println!("  P = {:.9}  E = {:.6}", p.probability_of_success, p.expected_cost);
-                }
-                println!("files: {}", out.display());
-            }
+        Command::Run(args) => run_command(args),
+        Command::Synthesize(args) => synthesize_command(args),
+        Command::Baseline(args) => baseline_command(args),
+        Command::Adapt(args) => adapt_command(args),
+        Command::Simulate(args) => simulate_command(args),
+        Command::Report(args) => report_command(args),
+        Command::Compare(args) => compare_command(args),
+        Command::Generate(args) => generate_command(args),
+    }
+}
+
+/// `orchestrate run`: S0-S4.
+fn run_command(RunArgs { spec, out, planner, search }: RunArgs) -> Result<()> {
+    let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
+    let outcome = pipeline::run(&spec, target, &planner.config(), &search.config())?;
+    print_outcome(&outcome, search.json)
+}
+
+/// `orchestrate synthesize`: S3-S4 from an earlier run.
+fn synthesize_command(SynthesizeArgs { run, out, force, search }: SynthesizeArgs) -> Result<()> {
+    let out = out.unwrap_or_else(|| {
+        let folder = run.canonicalize().unwrap_or_else(|_| run.clone());
+        let name = folder.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = format!("{name}-{}-{}", search.checker, search.search);
+        folder.with_file_name(orchestrate::output::file_name(&name))
+    });
+    let outcome = pipeline::synthesize(&run, Target { out, force }, &search.config())?;
+    print_outcome(&outcome, search.json)
+}
+
+/// `orchestrate baseline`: the full-MDP baseline.
+fn baseline_command(
+    BaselineArgs { spec, out, force, max_states, timeout, bounded_cost, json }: BaselineArgs,
+) -> Result<()> {
+    let mission = Mission::load(&spec)?;
+    let out = out.unwrap_or_else(|| {
+        let mut p = pipeline::default_out(&spec).into_os_string();
+        p.push("-baseline");
+        PathBuf::from(p)
+    });
+    let config = BaselineConfig { max_states, timeout, bounded_cost };
+    let (result, out) = write_baseline(&mission, &config, &Target { out, force })?;
+    if json {
+        print!("{}", to_json(&result)?);
+    } else {
+        print!("{}", result.summary(&mission.name));
+        println!("files: {}", out.display());
+    }
+    Ok(())
+}
+
+/// `orchestrate adapt`: run-time adaptation.
+fn adapt_command(AdaptArgs { run, events, deploy, prefer, checker, planner, json }: AdaptArgs) -> Result<()> {
+    let planner = planner.config();
+    let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
+    config.search.checker = checker;
+    config.search.preference = prefer;
+    let live = events == "-";
+    // A file is read and split before the session starts, so a missing or unparsable one leaves
+    // the run's adaptation.json alone.
+    let file = if live {
+        None
+    } else {
+        Some(read_events(&orchestrate::error::read_to_string(std::path::Path::new(&events))?)?)
+    };
+    let mut monitor = Monitor::open(&run, config)?;
+    let status = match file {
+        None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr()),
+        Some(events) => monitor.replay(events),
+    };
+    // The report and the table show the decisions kept, also when the session ends in an error.
+    orchestrate::report::html::write_report(&run)?;
+    if json {
+        print!("{}", to_json(monitor.log())?);
+    } else if !live {
+        print!("{}", monitor.log().table());
+    }
+    status
+}
+
+/// `orchestrate simulate`: Monte Carlo executions.
+fn simulate_command(SimulateArgs { run, runs, seed, confidence, adaptive, json }: SimulateArgs) -> Result<()> {
+    let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
+    let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive })?;
+    if json {
+        print!("{}", to_json(&report)?);
+    } else {
+        print!("{}", report.summary(confidence));
+    }
+    Ok(())
+}
+
+/// `orchestrate report`: report.html again.
+fn report_command(ReportArgs { dir }: ReportArgs) -> Result<()> {
+    orchestrate::report::html::write_report(&dir)?;
+    println!("{}", dir.join("report.html").display());
+    Ok(())
+}
+
+/// `orchestrate compare`: two fronts side by side.
+fn compare_command(CompareArgs { a, b, json }: CompareArgs) -> Result<()> {
+    let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
+    let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
+    if json {
+        print!("{}", to_json(&c)?)
+    } else {
+        print!("{}", c.table())
+    }
+    Ok(())
+}
+
+/// `orchestrate generate`: a random mission spec.
+fn generate_command(GenerateArgs { tasks, agents, seed, grid, out }: GenerateArgs) -> Result<()> {
+    let spec = generate(&Generation { tasks, agents, seed, width: grid.0, height: grid.1 })?;
+    let text = to_json(&spec)?;
+    match out {
+        Some(path) => orchestrate::error::write(&path, text),
+        None => {
+            print!("{text}");
             Ok(())
-        }
-        Command::Adapt { run, events, deploy, prefer, checker, planner, json } => {
-            let planner = planner.config();
-            let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
-            config.search.checker = checker;
-            config.search.preference = prefer;
-            let live = events == "-";
-            // A file is read and split before the session starts, so a missing or unparsable one leaves
-            // the run's adaptation.json alone.
-            let file = if live {
-                None
-            } else {
-                Some(read_events(&orchestrate::error::read_to_string(std::path::Path::new(&events))?)?)
-            };
-            let mut monitor = Monitor::open(&run, config)?;
-            let status = match file {
-                None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr()),
-                Some(events) => monitor.replay(events),
-            };
-            // The report and the table show the decisions kept, also when the session ends in an error.
-            orchestrate::report::html::write_report(&run)?;
-            if json {
-                print!("{}", to_json(monitor.log())?);
-            } else if !live {
-                print!("{}", monitor.log().table());
-            }
-            status
-        }
-        Command::Simulate { run, runs, seed, confidence, adaptive, json } => {
-            let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
-            let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive })?;
-            if json {
-                print!("{}", to_json(&report)?);
-            } else {
-                let level = confidence * 100.0;
-                println!("{runs} simulated executions of the deployed plan (intervals at {level}%):");
-                println!(
-                    "  success rate {:.6} in [{:.6}, {:.6}]; verified P = {:.9}",
-                    report.success_rate,
-                    report.success_interval[0],
-                    report.success_interval[1],
-                    report.verified_probability
-                );
-                println!(
-                    "  mean cost    {:.6} in [{:.6}, {:.6}]; verified E = {:.9}",
-                    report.mean_cost, report.cost_interval[0], report.cost_interval[1], report.verified_cost
-                );
-                if let Some(a) = &report.adaptive {
-                    println!(
-                        "  with adaptation: success rate {:.6} in [{:.6}, {:.6}], mean cost {:.6} in [{:.6}, {:.6}], {} adaptations",
-                        a.success_rate,
-                        a.success_interval[0],
-                        a.success_interval[1],
-                        a.mean_cost,
-                        a.cost_interval[0],
-                        a.cost_interval[1],
-                        a.adaptations
-                    );
-                }
-            }
-            Ok(())
-        }
-        Command::Report { dir } => {
-            orchestrate::report::html::write_report(&dir)?;
-            println!("{}", dir.join("report.html").display());
-            Ok(())
-        }
-        Command::Compare { a, b, json } => {
-            let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
-            let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
-            if json {
-                print!("{}", to_json(&c)?)
-            } else {
-                print!("{}", c.table())
-            }
-            Ok(())
-        }
-        Command::Generate { tasks, agents, seed, grid, out } => {
-            let spec = generate(&Generation { tasks, agents, seed, width: grid.0, height: grid.1 })?;
-            let text = to_json(&spec)?;
-            match out {
-                Some(path) => orchestrate::error::write(&path, text),
-                None => {
-                    print!("{text}");
-                    Ok(())
-                }
-            }
         }
     }
 }

@@ -199,12 +199,12 @@ pub fn file_name(name: &str) -> String {
 /// the input error of that file, with serde's place in it.
 pub fn from_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = crate::error::read_to_string(path)?;
-    serde_json::from_str(&text).map_err(|e| Error::invalid(path.display().to_string(), e.to_string()))
+    serde_json::from_str(&text).map_err(|source| Error::Json { place: path.display().to_string(), source })
 }
 
 /// Pretty JSON with a final newline, as every output file is written.
 pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
-    serde_json::to_string_pretty(value).map(|s| s + "\n").map_err(|e| Error::Internal(e.to_string()))
+    Ok(serde_json::to_string_pretty(value)? + "\n")
 }
 
 #[cfg(test)]

@@ -81,7 +81,12 @@ pub fn synthesize(run_dir: &Path, target: impl Into<Target>, config: &SearchConf
 /// The mission name an earlier run recorded in its (small) run.json, else the folder's name (a folder
 /// assembled by hand holds only spec.json and plan.json).
 fn previous_mission_name(run_dir: &Path) -> String {
-    let recorded = RunRecord::load(&run_dir.join("run.json")).ok().map(|run| run.mission);
+    /// Only the name is needed, from a run.json of any version.
+    #[derive(serde::Deserialize)]
+    struct Named {
+        mission: String,
+    }
+    let recorded = crate::output::from_json::<Named>(&run_dir.join("run.json")).ok().map(|run| run.mission);
     recorded.unwrap_or_else(|| {
         let folder = run_dir.canonicalize().unwrap_or_else(|_| run_dir.to_path_buf());
         folder.file_name().and_then(|n| n.to_str()).unwrap_or("mission").to_string()

@@ -172,7 +172,7 @@ fn at_exit_and_signals() {
                         STOPPING.store(true, Ordering::SeqCst);
                         eprintln!("orchestrate: stopped by signal {signal}; ending the subprocesses");
                         clean_up();
-                        std::process::exit(128 + signal);
+                        std::process::exit(crate::error::exit::SIGNALLED + signal);
                     }
                 });
             }

@@ -88,9 +88,5 @@ pub fn failed(python: &Path, status: std::process::ExitStatus, stderr: &str) -> 
 /// Runs one subprocess exchange to completion on a single-threaded runtime (the planner, one Storm
 /// request); the pooled Storm checker keeps its own multi-threaded runtime.
 pub fn block_on<T>(exchange: impl std::future::Future<Output = Result<T>>) -> Result<T> {
-    tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?
-        .block_on(exchange)
+    tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(Error::Runtime)?.block_on(exchange)
 }

@@ -60,6 +60,39 @@ pub struct AdaptiveReport {
     pub adaptations: u64,
 }
 
+impl SimulationReport {
+    /// The text `orchestrate simulate` prints: each rate and mean with its interval at `confidence`,
+    /// beside the verified values.
+    pub fn summary(&self, confidence: f64) -> String {
+        let mut out = format!(
+            "{} simulated executions of the deployed plan (intervals at {}%):\n",
+            self.runs,
+            confidence * 100.0
+        );
+        out.push_str(&format!(
+            "  success rate {:.6} in [{:.6}, {:.6}]; verified P = {:.9}\n",
+            self.success_rate, self.success_interval[0], self.success_interval[1], self.verified_probability
+        ));
+        out.push_str(&format!(
+            "  mean cost    {:.6} in [{:.6}, {:.6}]; verified E = {:.9}\n",
+            self.mean_cost, self.cost_interval[0], self.cost_interval[1], self.verified_cost
+        ));
+        if let Some(a) = &self.adaptive {
+            out.push_str(&format!(
+                "  with adaptation: success rate {:.6} in [{:.6}, {:.6}], mean cost {:.6} in [{:.6}, {:.6}], {} adaptations\n",
+                a.success_rate,
+                a.success_interval[0],
+                a.success_interval[1],
+                a.mean_cost,
+                a.cost_interval[0],
+                a.cost_interval[1],
+                a.adaptations
+            ));
+        }
+        out
+    }
+}
+
 /// Simulates the deployed plan of an adaptation that has received no event yet.
 pub fn simulate(knowledge: &Adaptation, config: &SimulationConfig) -> Result<SimulationReport> {
     if config.runs < 2 {
@@ -201,7 +234,8 @@ impl Summary {
 }
 
 /// The standard normal quantile: Acklam's rational approximation (relative error 1.2e-9), then one
-/// Halley step on the exact CDF, which brings it to double precision.
+/// Halley step on the exact CDF, which brings it to double precision. Hand-written rather than
+/// statrs 0.18, whose CDF is off by 1.1e-12 at z = 1.96 (tests/simulate.rs asks for 1e-14).
 pub fn normal_quantile(p: f64) -> f64 {
     const A: [f64; 6] = [
         -3.969683028665376e1,

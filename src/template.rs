@@ -10,10 +10,11 @@ pub fn render(name: &str, source: &str, context: minijinja::Value) -> Result<Str
         .lstrip_blocks(true)
         .keep_trailing_newline(true)
         .build()
-        .map_err(|e| Error::Internal(format!("template syntax: {e}")))?;
+        .map_err(|source| Error::Template { name: name.to_string(), source })?;
     env.set_syntax(syntax);
-    env.add_template(name, source).map_err(|e| Error::Internal(format!("template {name}: {e}")))?;
-    env.get_template(name).and_then(|t| t.render(context)).map_err(|e| Error::Internal(format!("template {name}: {e}")))
+    let failed = |source| Error::Template { name: name.to_string(), source };
+    env.add_template(name, source).map_err(failed)?;
+    env.get_template(name).and_then(|t| t.render(context)).map_err(failed)
 }
 
 /// Formats a finite number in its shortest exact form (`1`, `0.99`, `0.00005`), never in exponent form

@@ -60,7 +60,7 @@ impl Monitor {
                 Ok(Some((decision, failure))) => {
                     // Saved before it is printed: whoever has read a decision finds it in the file.
                     self.keep(failure)?;
-                    let text = serde_json::to_string(&decision).map_err(|e| Error::Internal(e.to_string()))?;
+                    let text = serde_json::to_string(&decision)?;
                     writeln!(output, "{text}").and_then(|_| output.flush()).map_err(|e| Error::io("stdout", e))?;
                 }
                 Err(e) => {

@@ -415,7 +415,7 @@ fn a_stage_failing_after_the_change_is_no_plan_with_its_error_and_the_change_sta
 fn decision_names_are_those_of_adaptation_json() {
     use DecisionKind::*;
     for kind in [None, A1, A2, A3, NoPlan] {
-        assert_eq!(serde_json::to_value(kind).unwrap(), kind.name());
+        assert_eq!(serde_json::to_value(kind).unwrap(), kind.to_string());
     }
 }
 

@@ -81,3 +81,5 @@ pub fn make(kind: CheckerKind, workers: usize, timeout: std::time::Duration) -> 
 pub fn default_workers() -> usize {
     std::thread::available_parallelism().map_or(2, |n| n.get().min(4))
 }
+
+display_as_flag_value!(CheckerKind, Composition);

@@ -16,6 +16,16 @@ use std::time::Duration;
 use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader, Lines};
 use tokio::process::{Child, ChildStdin, ChildStdout};
 
+/// Why the worker refused a request (its reply's "kind", scripts/storm_worker.py).
+#[derive(Debug, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum Refusal {
+    TooLarge,
+    MissingDependency,
+    BadRequest,
+    Error,
+}
+
 struct Worker {
     child: Child,
     /// Ends the worker's process tree when the worker goes.
@@ -56,13 +66,19 @@ impl Worker {
         request["id"] = json!(id);
         let line = format!("{request}\n");
         let exchange = async {
-            self.stdin.write_all(line.as_bytes()).await.map_err(|e| Error::Checker(format!("worker stdin: {e}")))?;
-            self.stdin.flush().await.map_err(|e| Error::Checker(format!("worker stdin: {e}")))?;
+            self.stdin
+                .write_all(line.as_bytes())
+                .await
+                .map_err(|source| Error::Pipe { what: "the Storm worker's stdin".into(), source })?;
+            self.stdin
+                .flush()
+                .await
+                .map_err(|source| Error::Pipe { what: "the Storm worker's stdin".into(), source })?;
             let answer = self
                 .stdout
                 .next_line()
                 .await
-                .map_err(|e| Error::Checker(format!("worker stdout: {e}")))?
+                .map_err(|source| Error::Pipe { what: "the Storm worker's stdout".into(), source })?
                 .ok_or_else(|| Error::Checker("the Storm worker exited".into()))?;
             serde_json::from_str::<Value>(&answer)
                 .map_err(|e| Error::Checker(format!("worker answered {answer:?}: {e}")))
@@ -75,10 +91,11 @@ impl Worker {
         }
         if answer["ok"] != json!(true) {
             let message = answer["error"].as_str().unwrap_or("unknown error").to_string();
-            if message.starts_with("missing_dependency") {
-                return Err(python::missing(message));
-            }
-            return Err(Error::Checker(message));
+            return Err(match serde_json::from_value(answer["kind"].clone()).unwrap_or(Refusal::Error) {
+                Refusal::MissingDependency => python::missing(message),
+                Refusal::TooLarge => Error::TooLarge(message),
+                Refusal::BadRequest | Refusal::Error => Error::Checker(message),
+            });
         }
         Ok(answer)
     }
@@ -133,7 +150,7 @@ impl StormChecker {
             .worker_threads(workers.max(1))
             .enable_all()
             .build()
-            .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
+            .map_err(Error::Runtime)?;
         Ok(StormChecker {
             runtime,
             workers: (0..workers.max(1)).map(|_| None).collect(),

@@ -204,5 +204,7 @@ fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Act
     Ok(Action { index, agent: id(Kind::Agent, 0)?, step })
 }
 
+display_as_flag_value!(PlannerMode);
+
 #[cfg(test)]
 mod tests;

@@ -67,10 +67,7 @@ impl Planner {
     /// Builds the runtime of every exchange on first use.
     fn runtime(&mut self) -> Result<()> {
         if self.runtime.is_none() {
-            let runtime = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .map_err(|e| Error::Internal(format!("tokio runtime: {e}")))?;
+            let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(Error::Runtime)?;
             self.runtime = Some(runtime);
         }
         Ok(())

@@ -17,16 +17,11 @@ pub enum DecisionKind {
     NoPlan,
 }
 
-impl DecisionKind {
+impl std::fmt::Display for DecisionKind {
     /// The name adaptation.json gives it.
-    pub fn name(self) -> &'static str {
-        match self {
-            DecisionKind::None => "none",
-            DecisionKind::A1 => "A1",
-            DecisionKind::A2 => "A2",
-            DecisionKind::A3 => "A3",
-            DecisionKind::NoPlan => "no plan",
-        }
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = serde_json::to_value(self).ok().and_then(|v| v.as_str().map(str::to_string));
+        f.write_str(name.as_deref().unwrap_or("?"))
     }
 }
 
@@ -82,25 +77,17 @@ impl AdaptationLog {
         std::fs::rename(&temp, path).map_err(|e| Error::io(path, e))
     }
 
+    /// The columns of the log's table, text and HTML alike.
+    pub const COLUMNS: [&'static str; 7] =
+        ["time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms"];
+
     /// The log as a text table, one row per decision, then the reason or error of each "no plan".
     pub fn table(&self) -> String {
-        let mut out = format!(
-            "{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10}\n",
-            "time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms"
-        );
-        let value = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.6}"));
+        let [time, change, decision, stages, p, e, latency] = Self::COLUMNS;
+        let mut out = format!("{time:>5}  {change:<22} {decision:<8} {stages:<22} {p:>12} {e:>12} {latency:>10}\n");
         for d in &self.decisions {
-            let _ = writeln!(
-                out,
-                "{:>5}  {:<22} {:<8} {:<22} {:>12} {:>12} {:>10.3}",
-                d.time,
-                d.change,
-                d.decision.name(),
-                d.stages.join(","),
-                value(d.probability_of_success),
-                value(d.expected_cost),
-                d.latency_ms
-            );
+            let [time, change, decision, stages, p, e, latency] = d.cells();
+            let _ = writeln!(out, "{time:>5}  {change:<22} {decision:<8} {stages:<22} {p:>12} {e:>12} {latency:>10}");
         }
         for d in &self.decisions {
             if let Some(e) = &d.error {
@@ -110,5 +97,21 @@ impl AdaptationLog {
             }
         }
         out
+    }
+}
+
+impl Decision {
+    /// The decision's row of the log's table (see [`AdaptationLog::COLUMNS`]).
+    pub fn cells(&self) -> [String; 7] {
+        let value = |x: Option<f64>, decimals: usize| x.map_or("-".to_string(), |v| format!("{v:.decimals$}"));
+        [
+            self.time.to_string(),
+            self.change.clone(),
+            self.decision.to_string(),
+            self.stages.join(","),
+            value(self.probability_of_success, 9),
+            value(self.expected_cost, 6),
+            format!("{:.1}", self.latency_ms),
+        ]
     }
 }

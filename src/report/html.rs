@@ -253,25 +253,8 @@ fn run_details(run: &RunRecord) -> Vec<(String, Vec<(String, String)>)> {
 }
 
 fn adaptation_table(adaptation: &AdaptationLog) -> Table {
-    let columns = ["time", "change", "decision", "stages", "P[success]", "E[cost]", "latency (ms)"];
-    let number = |x: Option<f64>, decimals: usize| x.map(|x| format!("{x:.decimals$}")).unwrap_or_default();
-    let rows = adaptation
-        .decisions
-        .iter()
-        .map(|d| Row {
-            class: "",
-            cells: vec![
-                d.time.to_string(),
-                d.change.clone(),
-                text(&serde_json::to_value(d.decision).unwrap_or_default()),
-                d.stages.join(", "),
-                number(d.probability_of_success, 9),
-                number(d.expected_cost, 6),
-                number(Some(d.latency_ms), 1),
-            ],
-        })
-        .collect();
-    Table { columns: columns.map(String::from).to_vec(), rows }
+    let rows = adaptation.decisions.iter().map(|d| Row { class: "", cells: d.cells().to_vec() }).collect();
+    Table { columns: AdaptationLog::COLUMNS.map(String::from).to_vec(), rows }
 }
 
 /// A JSON value as table text: strings bare, lists comma-separated, numbers short, objects as JSON.

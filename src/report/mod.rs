@@ -126,7 +126,7 @@ pub fn evochecker_set(model: &RetryModel, set: &ParetoSet) -> String {
 /// A short table for stdout: the feasible solutions (or, if none, the best infeasible ones).
 pub fn summary_table(report: &ParetoReport) -> String {
     let mut out = format!(
-        "Pareto set for {} ({} solutions, {} feasible at P >= {}; checker {:?}, {:?}, search {:?})\n",
+        "Pareto set for {} ({} solutions, {} feasible at P >= {}; checker {}, {}, search {})\n",
         report.spec,
         report.solutions.len(),
         report.solutions.iter().filter(|s| s.feasible).count(),

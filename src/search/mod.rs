@@ -227,5 +227,7 @@ impl Preference {
     }
 }
 
+display_as_flag_value!(SearchKind, Preference);
+
 #[cfg(test)]
 mod tests;
