@@ -3,6 +3,24 @@
 //! Data flows one way through typed stages (see ARCHITECTURE in the README):
 //! spec (S0) -> pddl (S1) -> planner (S2) -> plan -> model (S3) -> search with a checker (S4) -> report.
 
+/// Asserts that `actual` is within `tolerance` of `expected` (absolutely), naming both: the tests' one
+/// comparison with a tolerance. An optional message follows, as assert!'s.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! assert_near {
+    ($actual:expr, $expected:expr, $tolerance:expr $(,)?) => {
+        $crate::assert_near!($actual, $expected, $tolerance, "")
+    };
+    ($actual:expr, $expected:expr, $tolerance:expr, $($message:tt)+) => {{
+        let (actual, expected, tolerance): (f64, f64, f64) = ($actual, $expected, $tolerance);
+        assert!(
+            (actual - expected).abs() <= tolerance,
+            "{actual} is not within {tolerance} of {expected}: {}",
+            format_args!($($message)+)
+        );
+    }};
+}
+
 /// Display as the value the command line takes (`per-agent`, `nsga2`): the name a user reads.
 macro_rules! display_as_flag_value {
     ($($t:ty),* $(,)?) => {$(

@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use orchestrate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Change, Decision, DecisionKind, Event, parse_events};
+use orchestrate::assert_near;
 use orchestrate::pipeline;
 use orchestrate::plan::Step;
 use orchestrate::planner::{PlannerConfig, PlannerMode};
@@ -57,8 +58,8 @@ fn assert_feasible(adaptation: &Adaptation, d: &Decision) {
 /// After an A3 the new plan starts afresh, so its P and E are the closed form's for its whole plan.
 fn assert_closed_form(adaptation: &Adaptation, d: &Decision) {
     let (p, e) = closed_form(adaptation.mission(), adaptation.plan(), &adaptation.deployed().max_attempts);
-    assert!((d.probability_of_success.unwrap() - p).abs() < 1e-12);
-    assert!((d.expected_cost.unwrap() - e).abs() < 1e-9);
+    assert_near!(d.probability_of_success.unwrap(), p, 1e-12);
+    assert_near!(d.expected_cost.unwrap(), e, 1e-9);
 }
 
 #[test]
@@ -226,8 +227,8 @@ fn assert_whole_plan_values(d: &Decision) {
     let report = ParetoReport::load(&run().join("pareto.json")).unwrap();
     let deployed = &report.solutions[report.deployed.unwrap()];
     let (p, e) = closed_form(&mission("vineyard"), &example3(), &deployed.max_attempts);
-    assert!((d.probability_of_success.unwrap() - p).abs() < 1e-9, "{d:?} vs P = {p}");
-    assert!((d.expected_cost.unwrap() - e).abs() < 1e-9, "{d:?} vs E = {e}");
+    assert_near!(d.probability_of_success.unwrap(), p, 1e-9, "{d:?} vs P = {p}");
+    assert_near!(d.expected_cost.unwrap(), e, 1e-9, "{d:?} vs E = {e}");
 }
 
 /// A timed-out A3: "no plan" after S0-S2, the error with exit code 4, no values, no reason.
@@ -331,8 +332,8 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
     assert_eq!(log.decisions.len(), 2);
     for (d, e) in log.decisions.iter().zip(&expected) {
         assert_eq!((d.time, &d.change, d.decision, &d.stages), (e.time, &e.change, e.decision, &e.stages));
-        assert!((d.probability_of_success.unwrap() - e.probability_of_success.unwrap()).abs() < 1e-9);
-        assert!((d.expected_cost.unwrap() - e.expected_cost.unwrap()).abs() < 1e-9);
+        assert_near!(d.probability_of_success.unwrap(), e.probability_of_success.unwrap(), 1e-9);
+        assert_near!(d.expected_cost.unwrap(), e.expected_cost.unwrap(), 1e-9);
     }
     assert_whole_plan_values(&log.decisions[0]);
     // The table shows the decisions kept: a header and two rows.

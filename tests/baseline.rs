@@ -9,6 +9,7 @@
 mod common;
 
 use common::*;
+use orchestrate::assert_near;
 use orchestrate::baseline::{BaselineConfig, BaselinePoint, BaselineResult, BaselineStatus, run_baseline};
 use std::time::Duration;
 
@@ -111,7 +112,7 @@ fn assert_front(result: &BaselineResult, policies: &[(f64, f64)]) {
         );
     }
     let pmax = policies.iter().map(|x| x.0).fold(0.0, f64::max);
-    assert!((front.last().unwrap().probability_of_success - pmax).abs() <= TOLERANCE, "Pmax {pmax}: {front:?}");
+    assert_near!(front.last().unwrap().probability_of_success, pmax, TOLERANCE, "Pmax {pmax}: {front:?}");
 }
 
 /// PSuccess, CostT and the largest bound of worker1 and r1 in a mission.
@@ -149,7 +150,8 @@ fn m1_front_is_the_hull_of_the_single_agent_policies() {
     // The robot alone (0.97^3) and the worker alone (0.99^3, at Pmax) are both on the front.
     let front: Vec<(f64, f64)> = result.points.iter().map(|x| (x.probability_of_success, x.expected_cost)).collect();
     assert_eq!(front.len(), 3, "{front:?}");
-    assert!((front[1].0 - 0.97f64.powi(3)).abs() <= TOLERANCE && (front[2].0 - 0.99f64.powi(3)).abs() <= TOLERANCE);
+    assert_near!(front[1].0, 0.97f64.powi(3), TOLERANCE);
+    assert_near!(front[2].0, 0.99f64.powi(3), TOLERANCE);
 }
 
 #[test]
@@ -167,8 +169,8 @@ fn m2_front_reaches_the_closed_form_pmax() {
     let s = 1.0 - 0.01f64.powi(3);
     let e = 5.0 * (1.0 + 0.01 + 0.0001) + 5.0 * 0.01f64.powi(3);
     let last = result.points.last().unwrap();
-    assert!((last.probability_of_success - s * s).abs() <= TOLERANCE, "{last:?}");
-    assert!((last.expected_cost - (1.0 + e + s * (2.0 + e))).abs() <= TOLERANCE, "{last:?}");
+    assert_near!(last.probability_of_success, s * s, TOLERANCE, "{last:?}");
+    assert_near!(last.expected_cost, (1.0 + e + s * (2.0 + e)), TOLERANCE, "{last:?}");
 }
 
 #[test]
@@ -184,8 +186,8 @@ fn the_bounded_cost_form_gives_the_same_front_when_the_bound_covers_every_missio
     assert_eq!(bounded.status, BaselineStatus::Solved);
     assert_eq!(bounded.points.len(), unbounded.points.len(), "{:?}", bounded.points);
     for (a, b) in bounded.points.iter().zip(&unbounded.points) {
-        assert!((a.probability_of_success - b.probability_of_success).abs() <= TOLERANCE, "{a:?} {b:?}");
-        assert!((a.expected_cost - b.expected_cost).abs() <= TOLERANCE * (1.0 + b.expected_cost), "{a:?} {b:?}");
+        assert_near!(a.probability_of_success, b.probability_of_success, TOLERANCE, "{a:?} {b:?}");
+        assert_near!(a.expected_cost, b.expected_cost, TOLERANCE * (1.0 + b.expected_cost), "{a:?} {b:?}");
     }
 }
 

@@ -3,6 +3,7 @@
 mod common;
 
 use common::*;
+use orchestrate::assert_near;
 use orchestrate::checker::native::{NativeChecker, agent_size, product_size};
 use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Composition, Query, Scope};
@@ -83,8 +84,8 @@ fn random_attempts(model: &RetryModel, rng: &mut ChaCha8Rng) -> Vec<u32> {
 fn assert_close(a: &[orchestrate::search::Solution], b: &[orchestrate::search::Solution], what: &str) {
     assert_eq!(a.len(), b.len());
     for (x, y) in a.iter().zip(b) {
-        assert!((x.probability_of_success - y.probability_of_success).abs() < 1e-9, "{what}: {x:?} vs {y:?}");
-        assert!((x.expected_cost - y.expected_cost).abs() < 1e-9, "{what}: {x:?} vs {y:?}");
+        assert_near!(x.probability_of_success, y.probability_of_success, 1e-9, "{what}: {x:?} vs {y:?}");
+        assert_near!(x.expected_cost, y.expected_cost, 1e-9, "{what}: {x:?} vs {y:?}");
     }
 }
 
@@ -152,10 +153,8 @@ fn native_equals_storm_monolithic_up_to_a_million_states() {
         let q = [Query { scope: Scope::Mission, attempts }];
         let s = storm.check(&model, &q).unwrap()[0];
         let n = native.check(&model, &q).unwrap()[0];
-        assert!(
-            (s.probability - n.probability).abs() < 1e-9 && (s.expected_cost - n.expected_cost).abs() < 1e-9,
-            "{s:?} vs {n:?}"
-        );
+        assert_near!(s.probability, n.probability, 1e-9, "{s:?} vs {n:?}");
+        assert_near!(s.expected_cost, n.expected_cost, 1e-9, "{s:?} vs {n:?}");
         assert_eq!((s.states as u128, s.transitions as u128), (states, transitions));
         largest = largest.max(states);
         checked += 1;
@@ -210,7 +209,8 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
         a.sort_by(|x, y| x.partial_cmp(y).unwrap());
         assert_eq!(a.len(), b.len(), "{name}: point count");
         for (x, y) in a.iter().zip(&b) {
-            assert!((x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12, "{name}: {x:?} vs {y:?}");
+            assert_near!(x.0, y.0, 1e-12, "{name}: {x:?} vs {y:?}");
+            assert_near!(x.1, y.1, 1e-12, "{name}: {x:?} vs {y:?}");
         }
         assert_eq!(reported.merged.iter().sum::<u64>(), vectors, "{name}: merged vectors");
     }
@@ -262,9 +262,7 @@ fn the_pinned_storm_solver_is_exact_to_1e_12() {
     for s in ours {
         let bounds = orchestrate::report::attempts_by_agent(&model, &s.attempts);
         let (p, e) = closed_form(&mission, &plan, &bounds);
-        assert!(
-            (s.probability_of_success - p).abs() < 1e-12 && (s.expected_cost - e).abs() < 1e-12,
-            "{s:?} vs {p} {e}"
-        );
+        assert_near!(s.probability_of_success, p, 1e-12, "{s:?} vs {p} {e}");
+        assert_near!(s.expected_cost, e, 1e-12, "{s:?} vs {p} {e}");
     }
 }

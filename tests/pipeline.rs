@@ -3,6 +3,7 @@
 mod common;
 
 use common::*;
+use orchestrate::assert_near;
 use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::model::RetryModel;
@@ -80,8 +81,8 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
     let mut seen_infeasible = false;
     for s in &report.solutions {
         let (p, e) = closed_form(&mission, &plan, &s.max_attempts);
-        assert!((s.probability_of_success - p).abs() < 1e-9, "P {} vs {p}", s.probability_of_success);
-        assert!((s.expected_cost - e).abs() < 1e-9, "E {} vs {e}", s.expected_cost);
+        assert_near!(s.probability_of_success, p, 1e-9, "P {} vs {p}", s.probability_of_success);
+        assert_near!(s.expected_cost, e, 1e-9, "E {} vs {e}", s.expected_cost);
         assert_eq!(s.feasible, s.probability_of_success >= 0.95);
         seen_infeasible |= !s.feasible;
         assert!(!(seen_infeasible && s.feasible), "feasible solutions come first");
@@ -127,8 +128,8 @@ fn assert_compositions_agree(model: &RetryModel, vectors: &[Vec<u32>]) {
     let a = Evaluator::new(model, &mut per_agent, Composition::PerAgent).evaluate(vectors).unwrap();
     let b = Evaluator::new(model, &mut monolithic, Composition::Monolithic).evaluate(vectors).unwrap();
     for (x, y) in a.iter().zip(&b) {
-        assert!((x.probability_of_success - y.probability_of_success).abs() < 1e-9, "{x:?} {y:?}");
-        assert!((x.expected_cost - y.expected_cost).abs() < 1e-9, "{x:?} {y:?}");
+        assert_near!(x.probability_of_success, y.probability_of_success, 1e-9, "{x:?} {y:?}");
+        assert_near!(x.expected_cost, y.expected_cost, 1e-9, "{x:?} {y:?}");
     }
 }
 
@@ -183,8 +184,8 @@ fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
     let theirs = rows(&front);
     assert_eq!(ours.len(), theirs.len());
     for (o, t) in ours.iter().zip(&theirs) {
-        assert!((o.probability_of_success - t[0]).abs() <= 0.0005 + 1e-12, "P {o:?} vs {t:?}");
-        assert!((o.expected_cost - t[1]).abs() <= 0.0005 + 1e-12, "E {o:?} vs {t:?}");
+        assert_near!(o.probability_of_success, t[0], 0.0005 + 1e-12, "P {o:?} vs {t:?}");
+        assert_near!(o.expected_cost, t[1], 0.0005 + 1e-12, "E {o:?} vs {t:?}");
     }
 }
 
@@ -207,7 +208,7 @@ fn synthesize_with_each_checker_agrees_on_the_exact_front() {
     assert_eq!(reports[0].solutions.len(), reports[1].solutions.len());
     for (a, b) in reports[0].solutions.iter().zip(&reports[1].solutions) {
         assert_eq!(attempts_of(&model, a).unwrap(), attempts_of(&model, b).unwrap());
-        assert!((a.probability_of_success - b.probability_of_success).abs() < 1e-9);
-        assert!((a.expected_cost - b.expected_cost).abs() < 1e-9);
+        assert_near!(a.probability_of_success, b.probability_of_success, 1e-9);
+        assert_near!(a.expected_cost, b.expected_cost, 1e-9);
     }
 }

@@ -2,6 +2,7 @@
 //! and the default (SymK on the classical encoding) finds the least travel that ENHSP-opt proves on
 //! the numeric one, on generated missions and on one with decimal distances and agents apart.
 
+use orchestrate::assert_near;
 use orchestrate::generate::{Generation, generate};
 use orchestrate::pddl::classical::render_classical;
 use orchestrate::pddl::render_pddl;
@@ -58,7 +59,7 @@ fn the_default_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() 
         let enhsp = solve(&mut planner, &mission, Engine::Enhsp);
         assert!(symk.proven_optimal && enhsp_opt.proven_optimal && !enhsp.proven_optimal, "{name}");
         let (least, theirs) = (symk.plan.travel(&mission), enhsp_opt.plan.travel(&mission));
-        assert!((least - theirs).abs() < 1e-9, "{name}: symk-opt travels {least}, enhsp-opt {theirs}");
+        assert_near!(least, theirs, 1e-9, "{name}: symk-opt travels {least}, enhsp-opt {theirs}");
         assert!(enhsp.plan.travel(&mission) >= least - 1e-9, "{name}: the satisficing plan beats the optimum");
         assert!(symk.solve_seconds > 0.0 && symk.overhead_seconds >= 0.0);
     }

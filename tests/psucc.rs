@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use orchestrate::assert_near;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -80,7 +81,7 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
         assert!(feasible.iter().all(|(_, (p, _))| *p >= 0.9), "{feasible:?}");
         // The best vector is w1's two attempts at each task.
         let best = feasible.iter().map(|(_, (p, _))| *p).fold(0.0, f64::max);
-        assert!((best - (1.0 - 0.01f64 * 0.01).powi(2)).abs() < 1e-12);
+        assert_near!(best, (1.0 - 0.01f64 * 0.01).powi(2), 1e-12);
 
         let run_json: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
         assert_eq!(run_json["config"]["planner_mode"], "psucc");
@@ -92,7 +93,7 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
         let solves = planner["solves"].as_array().unwrap();
         assert_eq!(solves.len(), 2, "{solves:?}");
         assert_eq!(solves[0]["constraint"], json!({"kind": "cost_only"}));
-        assert!((solves[0]["best_probability_of_success"].as_f64().unwrap() - 0.64).abs() < 1e-12);
+        assert_near!(solves[0]["best_probability_of_success"].as_f64().unwrap(), 0.64, 1e-12);
         let problem = std::fs::read_to_string(out.join("problem.pddl")).unwrap();
         if engine == "auto" {
             assert_eq!(solves[1]["engine"], "symk-opt");
@@ -147,7 +148,7 @@ fn a_gap_left_by_rounding_is_closed_by_the_exact_budget() {
     );
     // Rounded down, r1 does both: travel 1, best P 0.9486^2 below p_succ.
     assert_eq!(solves[1]["travel"].as_f64(), Some(1.0));
-    assert!((solves[1]["best_probability_of_success"].as_f64().unwrap() - 0.9486f64.powi(2)).abs() < 1e-12);
+    assert_near!(solves[1]["best_probability_of_success"].as_f64().unwrap(), 0.9486f64.powi(2), 1e-12);
     assert_eq!((planner["travel"].as_f64(), planner["lower_bound"].as_f64()), (Some(5.0), Some(5.0)));
     assert_eq!(planner["proven_optimal"].as_bool(), Some(true));
 }

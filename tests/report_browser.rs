@@ -1,6 +1,7 @@
 //! report.html from a hand-made output folder: the page's text, then (where chromium is installed) the
 //! page as a headless browser loads it, and proof that loading it makes no network request.
 
+use orchestrate::assert_near;
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::plan::{Action, Plan, Step};
 use orchestrate::report::html::write_report;
@@ -134,7 +135,7 @@ fn report_is_one_self_contained_page_with_both_charts() {
     assert_eq!(y1, y2, "horizontal");
     let (low, high) = (pts[0].3, pts[3].3);
     let expected = low + (0.9 - 0.80) / (0.99 - 0.80) * (high - low);
-    assert!((y1 - expected).abs() < 0.05, "p_succ line at y {y1}, expected {expected}");
+    assert_near!(y1, expected, 0.05, "p_succ line at y {y1}, expected {expected}");
     assert!(
         pts.iter().all(|&(_, feasible, _, cy)| feasible == (cy < y1)),
         "feasible points above the line, others below"

@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use orchestrate::adapt::{AdaptConfig, Adaptation};
+use orchestrate::assert_near;
 use orchestrate::checker::CheckerKind;
 use orchestrate::pipeline;
 use orchestrate::plan::{Action, Plan, Step};
@@ -33,7 +34,8 @@ fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     .unwrap();
     eprintln!("{}", serde_json::to_string_pretty(&report).unwrap());
     let (p, e) = closed_form(knowledge.mission(), knowledge.plan(), &knowledge.deployed().max_attempts);
-    assert!((report.verified_probability - p).abs() < 1e-12 && (report.verified_cost - e).abs() < 1e-9);
+    assert_near!(report.verified_probability, p, 1e-12);
+    assert_near!(report.verified_cost, e, 1e-9);
     assert!(inside(report.verified_probability, report.success_interval), "{report:?}");
     assert!(inside(report.verified_cost, report.cost_interval), "{report:?}");
     // The deployed plan gives each t3 task one attempt; A1 moves to plans with more after a failure.
@@ -84,7 +86,7 @@ fn one_task_matches_the_closed_form_with_and_without_adaptation() {
     assert!(inside(0.875, adaptive.success_interval) && inside(3.875, adaptive.cost_interval), "{adaptive:?}");
     let z = normal_quantile(0.9995);
     let half = z * (runs as f64 * 0.25).sqrt();
-    assert!((adaptive.adaptations as f64 - runs as f64 / 2.0).abs() < half, "{adaptive:?}");
+    assert_near!(adaptive.adaptations as f64, runs as f64 / 2.0, half, "{adaptive:?}");
     // The report serialises with exactly its keys.
     let json = serde_json::to_value(&report).unwrap();
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
@@ -134,7 +136,7 @@ fn the_normal_quantile_matches_known_values() {
     ];
     for (p, z) in known {
         let q = normal_quantile(p);
-        assert!((q - z).abs() < 1e-9 * z.abs().max(1.0), "{p}: {q} vs {z}");
-        assert!((normal_cdf(z) - p).abs() < 1e-14 * p.max(1e-3), "cdf({z}) = {} vs {p}", normal_cdf(z));
+        assert_near!(q, z, 1e-9 * z.abs().max(1.0), "{p}: {q} vs {z}");
+        assert_near!(normal_cdf(z), p, 1e-14 * p.max(1e-3), "cdf({z}) = {} vs {p}", normal_cdf(z));
     }
 }

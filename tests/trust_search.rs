@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use orchestrate::assert_near;
 use orchestrate::plan::Plan;
 use orchestrate::spec::Mission;
 use serde_json::Value;
@@ -150,8 +151,8 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
         let bounds: BTreeMap<String, BTreeMap<String, u32>> =
             serde_json::from_value(s["max_attempts"].clone()).unwrap();
         let (p, e) = closed_form(&mission, &plan, &bounds);
-        assert!((s["probability_of_success"].as_f64().unwrap() - p).abs() < 1e-9, "{s} vs P {p}");
-        assert!((s["expected_cost"].as_f64().unwrap() - e).abs() < 1e-9, "{s} vs E {e}");
+        assert_near!(s["probability_of_success"].as_f64().unwrap(), p, 1e-9, "{s} vs P {p}");
+        assert_near!(s["expected_cost"].as_f64().unwrap(), e, 1e-9, "{s} vs E {e}");
     }
     assert_distinct("huge, exact", &values(&pareto));
     assert!(values(&pareto).iter().any(|&(p, _)| p == 1.0), "a bound where success rounds to 1");

@@ -86,7 +86,7 @@ fn bound_of_x(a: &Adaptation) -> u32 {
 
 fn assert_close(actual: Option<f64>, expected: f64) {
     let actual = actual.unwrap();
-    assert!((actual - expected).abs() < 1e-12, "{actual} vs {expected}");
+    assert_near!(actual, expected, 1e-12, "{actual} vs {expected}");
 }
 
 #[test]

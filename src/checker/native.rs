@@ -11,19 +11,13 @@
 use super::{Checker, Measure, Query, Scope};
 use crate::error::Result;
 use crate::model::{AgentModel, RetryModel, StepKind};
+use crate::spec::psucc::success;
 
 /// Probability of success and expected cost of one task with `n` attempts at most, in O(1) whatever
 /// `n`: the attempts and the give-up step sum to sum_{k<=n} (1-p)^k = success(p, n + 1) / p.
 pub fn task_measure(p: f64, cost: f64, n: u32) -> (f64, f64) {
     let attempts = if p > 0.0 { success(p, n as f64 + 1.0) / p } else { n as f64 + 1.0 };
     (success(p, n as f64), cost * attempts)
-}
-
-/// 1 - (1-p)^m as -expm1(m ln(1-p)): accurate where 1 - p rounds (a tiny p), exactly 1 at p = 1 and
-/// once (1-p)^m falls below rounding, and non-decreasing in m. The one form of a task's success, so
-/// that every stage that decides on it (the p_succ pre-check, S2's check, S4) rounds alike.
-pub fn success(p: f64, m: f64) -> f64 {
-    -(m * (-p).ln_1p()).exp_m1()
 }
 
 /// The bounds of a task worth trying, 1..=useful, where `max` attempts are allowed: from the least n

@@ -38,8 +38,8 @@ fn the_published_front_is_reproduced_on_the_published_plan() {
     let model = RetryModel::new(&vineyard(), &example3()).unwrap();
     for (p, e, attempts) in REFERENCE {
         let (ours_p, ours_e) = evaluate(&model, &attempts);
-        assert!((ours_p - p).abs() <= 0.0005 + 1e-12, "{attempts:?}: P {ours_p} vs {p}");
-        assert!((ours_e - e).abs() <= 0.0005 + 1e-12, "{attempts:?}: E {ours_e} vs {e}");
+        assert_near!(ours_p, p, 0.0005 + 1e-12, "{attempts:?}: P {ours_p} vs {p}");
+        assert_near!(ours_e, e, 0.0005 + 1e-12, "{attempts:?}: E {ours_e} vs {e}");
     }
 }
 
@@ -68,7 +68,8 @@ fn closed_form_of_the_whole_mission() {
         p_total *= reach;
     }
     let (p, e) = evaluate(&model, &attempts);
-    assert!((p - p_total).abs() < 1e-12 && (e - e_total).abs() < 1e-12);
+    assert_near!(p, p_total, 1e-12);
+    assert_near!(e, e_total, 1e-12);
 }
 
 #[test]

@@ -135,6 +135,6 @@ mod tests {
         assert!(!mixtures_weakly_dominate(&curve, &[(0.5, 4.0)]));
         assert!(!weakly_dominates(&curve, &[(0.5, 5.0)]));
         let hv = crate::search::front::hypervolume(&mixture_boundary(&curve), 0.0, 10.0);
-        assert!((hv - 5.0).abs() < 0.01, "{hv}");
+        assert_near!(hv, 5.0, 0.01, "{hv}");
     }
 }

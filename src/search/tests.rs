@@ -103,10 +103,8 @@ fn assert_exact_matches_exhaustive(model: &RetryModel, counts: bool) {
     assert_eq!(solutions.len(), groups.len(), "front sizes");
     assert_eq!(merged.len(), solutions.len());
     for ((s, &count), (p, e, vectors)) in solutions.iter().zip(&merged).zip(&groups) {
-        assert!(
-            (s.probability_of_success - p).abs() <= 1e-12 && (s.expected_cost - e).abs() <= 1e-12,
-            "{s:?} vs ({p}, {e})"
-        );
+        assert_near!(s.probability_of_success, *p, 1e-12, "{s:?} vs ({p}, {e})");
+        assert_near!(s.expected_cost, *e, 1e-12, "{s:?} vs ({p}, {e})");
         assert!(!counts || count == vectors.len() as u64, "{count} vectors at ({p}, {e}), not {}", vectors.len());
         assert!(vectors.contains(&s.attempts), "{:?} does not reach ({p}, {e})", s.attempts);
     }
@@ -236,13 +234,13 @@ fn non_dominated_within_the_tolerance() {
 #[test]
 fn hypervolume_of_hand_computed_fronts() {
     assert_eq!(hypervolume(&[], 0.5, 10.0), 0.0);
-    assert!((hypervolume(&[(0.9, 2.0)], 0.5, 10.0) - 0.4 * 8.0).abs() < 1e-12);
+    assert_near!(hypervolume(&[(0.9, 2.0)], 0.5, 10.0), 0.4 * 8.0, 1e-12);
     // Two rectangles, 0.4 x 5 and 0.2 x 8, overlapping in 0.2 x 5.
     let two = [(0.9, 5.0), (0.7, 2.0)];
-    assert!((hypervolume(&two, 0.5, 10.0) - 2.6).abs() < 1e-12);
+    assert_near!(hypervolume(&two, 0.5, 10.0), 2.6, 1e-12);
     // Points outside the reference box, on its edges, or dominated add nothing.
     let more = [(0.9, 5.0), (0.4, 1.0), (0.95, 12.0), (0.7, 2.0), (0.6, 3.0), (0.5, 0.0), (1.0, 10.0)];
-    assert!((hypervolume(&more, 0.5, 10.0) - 2.6).abs() < 1e-12);
+    assert_near!(hypervolume(&more, 0.5, 10.0), 2.6, 1e-12);
 }
 
 #[test]
@@ -250,9 +248,9 @@ fn igd_of_hand_computed_fronts() {
     let reference = [(1.0, 10.0), (0.5, 0.0), (0.8, 4.0)];
     assert_eq!(igd(&reference, &reference), 0.0);
     // Ranges 1 (P) and 1 (E): distances 0 and sqrt 2.
-    assert!((igd(&[(1.0, 0.0)], &[(1.0, 0.0), (0.0, 1.0)]) - 2f64.sqrt() / 2.0).abs() < 1e-12);
+    assert_near!(igd(&[(1.0, 0.0)], &[(1.0, 0.0), (0.0, 1.0)]), 2f64.sqrt() / 2.0, 1e-12);
     // A zero range (one reference point) divides by 1.
-    assert!((igd(&[(0.5, 3.0)], &[(0.5, 7.0)]) - 4.0).abs() < 1e-12);
+    assert_near!(igd(&[(0.5, 3.0)], &[(0.5, 7.0)]), 4.0, 1e-12);
     assert_eq!(igd(&[], &reference), f64::INFINITY);
     assert_eq!(igd(&reference, &[]), 0.0);
 }
@@ -267,9 +265,9 @@ fn reference_cost_and_quality() {
     assert_eq!((same.hypervolume_ratio, same.igd), (Some(1.0), Some(0.0)));
     let worse = quality(&exact[..1], Some(&exact), 0.8);
     // Reference cost 8: 0.15 x 1 against 0.05 x 1 + 0.1 x 3.
-    assert!((worse.hypervolume - 0.15).abs() < 1e-12);
-    assert!((worse.reference_hypervolume.unwrap() - 0.35).abs() < 1e-12);
-    assert!((worse.hypervolume_ratio.unwrap() - 0.15 / 0.35).abs() < 1e-12);
+    assert_near!(worse.hypervolume, 0.15, 1e-12);
+    assert_near!(worse.reference_hypervolume.unwrap(), 0.35, 1e-12);
+    assert_near!(worse.hypervolume_ratio.unwrap(), 0.15 / 0.35, 1e-12);
     let alone = quality(&exact, None, 0.8);
     assert_eq!((alone.reference_hypervolume, alone.hypervolume_ratio, alone.igd), (None, None, None));
     assert_eq!(quality(&exact, Some(&exact), 0.99).hypervolume_ratio, None, "nothing feasible");

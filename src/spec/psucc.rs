@@ -5,9 +5,15 @@
 //! p_succ-aware PDDL (S1), whose plans S2 checks again by this closed form.
 
 use super::{Mission, reachable_from};
-use crate::checker::native::success;
 use crate::error::{Error, Result};
 use crate::template::number;
+
+/// 1 - (1-p)^m as -expm1(m ln(1-p)): accurate where 1 - p rounds (a tiny p), exactly 1 at p = 1 and
+/// once (1-p)^m falls below rounding, and non-decreasing in m. The one form of a task's success, so
+/// that every stage that decides on it (the p_succ pre-check, S2's check, S4) rounds alike.
+pub fn success(p: f64, m: f64) -> f64 {
+    -(m * (-p).ln_1p()).exp_m1()
+}
 
 /// 1 - (1 - p)^R for the agent and task (0 if the agent has no capability for it).
 pub fn best_factor(mission: &Mission, agent: &str, task: &str) -> f64 {
@@ -171,7 +177,7 @@ mod tests {
         for (p, r, gamma, island) in cases {
             let m = mission(p, r, gamma, 0.9, island);
             let best = best_reachable(&m);
-            assert!((best.probability - brute_force(&m)).abs() < 1e-12, "{best:?} vs {}", brute_force(&m));
+            assert_near!(best.probability, brute_force(&m), 1e-12, "{best:?} vs {}", brute_force(&m));
         }
     }
 

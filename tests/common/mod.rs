@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests: paths, the CLI, and an independent closed form.
 #![allow(dead_code)]
 
+use orchestrate::assert_near;
 use orchestrate::plan::{Plan, Step};
 use orchestrate::spec::Mission;
 use std::collections::BTreeMap;
@@ -108,7 +109,7 @@ pub fn closed_form_of(out: &Path, mission: &orchestrate::spec::Mission) -> Vec<C
 pub fn assert_close(pairs: &[Checked]) {
     assert!(!pairs.is_empty());
     for &((p, e), (q, f)) in pairs {
-        assert!((p - q).abs() <= 1e-9 * q.abs().max(1.0), "P {p} vs closed form {q}");
-        assert!((e - f).abs() <= 1e-9 * f.abs().max(1.0), "E {e} vs closed form {f}");
+        assert_near!(p, q, 1e-9 * q.abs().max(1.0), "P {p} vs closed form {q}");
+        assert_near!(e, f, 1e-9 * f.abs().max(1.0), "E {e} vs closed form {f}");
     }
 }

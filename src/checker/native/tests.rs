@@ -61,12 +61,13 @@ fn solve(chain: &ExplicitChain) -> (f64, f64) {
 #[test]
 fn task_measure_closed_form() {
     let (q, c) = task_measure(0.97, 1.0, 3);
-    assert!((q - (1.0 - 0.03f64.powi(3))).abs() < 1e-15);
-    assert!((c - (1.0 + 0.03 + 0.0009 + 0.000027)).abs() < 1e-15);
+    assert_near!(q, (1.0 - 0.03f64.powi(3)), 1e-15);
+    assert_near!(c, (1.0 + 0.03 + 0.0009 + 0.000027), 1e-15);
     assert_eq!(task_measure(1.0, 3.0, 5), (1.0, 3.0));
     // One attempt: pay it, and with probability 1-p the give-up step too.
     let (q, c) = task_measure(0.9, 2.0, 1);
-    assert!((q - 0.9).abs() < 1e-15 && (c - 2.2).abs() < 1e-15);
+    assert_near!(q, 0.9, 1e-15);
+    assert_near!(c, 2.2, 1e-15);
 }
 
 #[test]
@@ -76,7 +77,8 @@ fn backward_pass_matches_the_explicit_chain() {
         let chain = ExplicitChain::build(&a, &bounds);
         let (p, e) = solve(&chain);
         let (p2, e2) = agent_measure(&a, &bounds);
-        assert!((p - p2).abs() < 1e-12 && (e - e2).abs() < 1e-12, "{bounds:?}: {p} {e} vs {p2} {e2}");
+        assert_near!(p, p2, 1e-12, "{bounds:?}: {p} {e} vs {p2} {e2}");
+        assert_near!(e, e2, 1e-12, "{bounds:?}: {p} {e} vs {p2} {e2}");
         let size = agent_size(&a, &bounds);
         assert_eq!(
             (size.states as usize, size.transitions as usize),
@@ -143,7 +145,7 @@ fn mission_scope_composes_agents() {
         .unwrap();
     assert_eq!(m[0].probability, m[1].probability * m[2].probability);
     assert_eq!(m[0].expected_cost, m[1].expected_cost + m[2].expected_cost);
-    assert!((m[0].probability - 0.99 * 0.8).abs() < 1e-15);
+    assert_near!(m[0].probability, 0.99 * 0.8, 1e-15);
     assert_eq!(m[0].states, m[1].states * m[2].states);
 }
 
@@ -154,8 +156,8 @@ fn task_measure_is_the_geometric_sum_in_constant_time() {
         let f: f64 = 1.0 - p;
         let sum: f64 = (0..=n).map(|k| f.powi(k)).sum();
         let (q, e) = task_measure(p, 2.0, n as u32);
-        assert!((q - (1.0 - f.powi(n))).abs() < 1e-12, "p {p} n {n}: {q}");
-        assert!((e - 2.0 * sum).abs() < 1e-9 * sum, "p {p} n {n}: {e} vs {}", 2.0 * sum);
+        assert_near!(q, (1.0 - f.powi(n)), 1e-12, "p {p} n {n}: {q}");
+        assert_near!(e, 2.0 * sum, 1e-9 * sum, "p {p} n {n}: {e} vs {}", 2.0 * sum);
     }
     let (q, e) = task_measure(0.25, 3.0, 1_000_000_000);
     assert_eq!((q, e), (1.0, 12.0), "saturated at (1, c / p)");
