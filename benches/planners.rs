@@ -94,7 +94,7 @@ fn a3_latency(dir: &Path) {
         warm_adaptation.reuse_planner(&mut adaptation);
         let warm: Vec<_> = events.iter().map(|e| warm_adaptation.apply(e).unwrap()).collect();
         for (label, decisions) in [("first A3 (worker starts)", cold), ("A3, warm worker", warm)] {
-            for d in decisions.iter().filter(|d| d.stages.contains(&"S1".to_string())) {
+            for d in decisions.iter().filter(|d| d.stages.contains(&orchestrate::stages::Stage::S1)) {
                 println!(
                     "| {label}, t = {} | {} | {:.0} |",
                     d.time,

@@ -216,7 +216,11 @@ fn rq2(quick: bool, out: &mut String) {
             d.time,
             d.change,
             serde_json::to_value(d.decision).unwrap().as_str().unwrap_or(""),
-            if d.stages.is_empty() { "-".into() } else { d.stages.join(", ") },
+            if d.stages.is_empty() {
+                "-".into()
+            } else {
+                d.stages.iter().map(ToString::to_string).collect::<Vec<_>>().join(", ")
+            },
             v(d.probability_of_success),
             v(d.expected_cost),
             mean_sd(l).0

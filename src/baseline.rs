@@ -1,11 +1,11 @@
 //! The RQ1 baseline: the optimal Pareto front of the mission's full MDP (model::mdp), computed by Storm's
 //! multi-objective model checking on a fresh worker, with a state limit and a wall-clock timeout.
 
-use crate::checker::storm::call_once;
+use crate::checker::storm::{Request, call_once};
 use crate::error::{Error, Result};
 use crate::model::mdp::full_mdp;
 use serde::{Deserialize, Serialize};
-use serde_json::{Value, json};
+use serde_json::Value;
 use std::time::{Duration, Instant};
 
 /// The precision of Storm's Pareto approximation (its default, 1e-4, can miss vertices of the front).
@@ -139,15 +139,11 @@ fn check_program(program: String, config: &BaselineConfig) -> Result<BaselineRes
     if config.max_states == 0 {
         return Err(Error::invalid("max_states", "0 is not a positive number of states"));
     }
-    let request = json!({
-        "op": "pareto",
-        "program": program,
-        "property": property(config.bounded_cost),
-        "max_states": config.max_states,
-        "precision": PRECISION,
-    });
+    let property = property(config.bounded_cost);
+    let request =
+        Request::Pareto { program: &program, property: &property, max_states: config.max_states, precision: PRECISION };
     let started = Instant::now();
-    match call_once(request, config.timeout) {
+    match call_once(&request, config.timeout) {
         Ok(answer) => solved(&answer),
         Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout, started)),
         Err(Error::TooLarge(_)) => Ok(unsolved(BaselineStatus::TooLarge, started)),

@@ -34,6 +34,19 @@ impl std::fmt::Display for Stage {
     }
 }
 
+/// A stage equals its name ("S3"), as adaptation.json writes it.
+impl PartialEq<&str> for Stage {
+    fn eq(&self, name: &&str) -> bool {
+        self.to_string() == *name
+    }
+}
+
+impl PartialEq<String> for Stage {
+    fn eq(&self, name: &String) -> bool {
+        self.to_string() == *name
+    }
+}
+
 /// Seconds per stage, in stage order.
 #[derive(Debug, Clone, Default)]
 pub struct Stages(BTreeMap<Stage, f64>);

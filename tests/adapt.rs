@@ -12,6 +12,7 @@ use orchestrate::planner::{PlannerConfig, PlannerMode};
 use orchestrate::report::ParetoReport;
 use orchestrate::search::SearchConfig;
 use orchestrate::search::SearchKind;
+use orchestrate::stages::Stage;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -81,8 +82,8 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     use DecisionKind::*;
     assert_eq!(kinds, [None, A1, None, A2, A3]);
     let log = adaptation.log().clone();
-    let stages: Vec<&[String]> = log.decisions.iter().map(|d| d.stages.as_slice()).collect();
-    assert_eq!(stages[..4], [&[][..], &[], &[], &["S3".to_string(), "S4".to_string()]]);
+    let stages: Vec<&[Stage]> = log.decisions.iter().map(|d| d.stages.as_slice()).collect();
+    assert_eq!(stages[..4], [&[][..], &[], &[], &[Stage::S3, Stage::S4]]);
     assert_eq!(stages[4], ["S0", "S1", "S2", "S3", "S4"]);
     // A3 took t3l9 from worker2, below the new gamma.
     assert_closed_form(&adaptation, &log.decisions[4]);
@@ -233,7 +234,7 @@ fn assert_whole_plan_values(d: &Decision) {
 
 /// A timed-out A3: "no plan" after S0-S2, the error with exit code 4, no values, no reason.
 fn assert_timed_out(d: &Decision) {
-    assert_eq!((d.decision, d.stages.as_slice()), (DecisionKind::NoPlan, &["S0", "S1", "S2"].map(String::from)[..]));
+    assert_eq!((d.decision, d.stages.as_slice()), (DecisionKind::NoPlan, &[Stage::S0, Stage::S1, Stage::S2][..]));
     let error = d.error.as_ref().unwrap();
     assert_eq!(error.exit_code, 4);
     assert!(error.message.contains("timed out after 0.05 s"), "{error:?}");

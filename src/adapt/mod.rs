@@ -61,7 +61,7 @@ use crate::report::{ParetoReport, ReportedSolution, attempts_of};
 use crate::search::SearchConfig;
 use crate::search::Solution;
 use crate::spec::{Mission, ProbabilityOverride, check_fraction};
-use crate::stages::Stages;
+use crate::stages::{Stage, Stages};
 use progress::{Phase, Snapshot, unallocatable};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -353,7 +353,7 @@ impl Adaptation {
             time: event.time,
             change: event.change.name().to_string(),
             decision,
-            stages: stages.into_iter().map(String::from).collect(),
+            stages,
             probability_of_success: measured.as_ref().map(|s| s.probability_of_success),
             expected_cost: measured.as_ref().map(|s| s.expected_cost),
             latency_ms: clock.elapsed().as_secs_f64() * 1e3,
@@ -460,7 +460,7 @@ impl Adaptation {
         &mut self,
         time: u32,
         resynthesise: bool,
-        stages: &mut Vec<&'static str>,
+        stages: &mut Vec<Stage>,
     ) -> Result<(DecisionKind, Option<String>)> {
         let misallocated = self
             .snapshot(time)
@@ -501,8 +501,8 @@ impl Adaptation {
     }
 
     /// A2: S3-S4 for the rest of the plan; true if a feasible solution was deployed.
-    fn resynthesise(&mut self, time: u32, stages: &mut Vec<&'static str>) -> Result<bool> {
-        stages.extend(["S3", "S4"]);
+    fn resynthesise(&mut self, time: u32, stages: &mut Vec<Stage>) -> Result<bool> {
+        stages.extend([Stage::S3, Stage::S4]);
         let rest = self.snapshot(time).remaining()?;
         if rest.model.genes.iter().any(|g| g.max_attempts == 0) {
             return Ok(false);
@@ -534,16 +534,11 @@ impl Adaptation {
     }
 
     /// A3: S0-S4 for the derived mission; "no plan" when it has no plan or no feasible solution.
-    fn replan(
-        &mut self,
-        time: u32,
-        stages: &mut Vec<&'static str>,
-        why: String,
-    ) -> Result<(DecisionKind, Option<String>)> {
+    fn replan(&mut self, time: u32, stages: &mut Vec<Stage>, why: String) -> Result<(DecisionKind, Option<String>)> {
         if !self.config.replan {
             return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled"))));
         }
-        stages.push("S0");
+        stages.push(Stage::S0);
         let mission = self.snapshot(time).derived_mission();
         if let Some(why) = unallocatable(&mission) {
             return Ok((DecisionKind::NoPlan, Some(why)));
@@ -557,7 +552,7 @@ impl Adaptation {
             None => scratch.path().join("a3"),
         };
         let dir = OutputDir::new(&target)?;
-        stages.extend(["S1", "S2"]);
+        stages.extend([Stage::S1, Stage::S2]);
         let planned = crate::planner::plan_mission(
             &mission,
             &self.config.planner,
@@ -571,7 +566,7 @@ impl Adaptation {
             Err(e @ Error::Unsolvable { .. }) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
             Err(e) => return Err(e),
         };
-        stages.extend(["S3", "S4"]);
+        stages.extend([Stage::S3, Stage::S4]);
         let model = RetryModel::new(&mission, &plan)?;
         let p_succ = mission.requirements.mission_probability_of_success;
         let report = self.synthesise(&model, p_succ)?;

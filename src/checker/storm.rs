@@ -16,6 +16,48 @@ use std::time::Duration;
 use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader, Lines};
 use tokio::process::{Child, ChildStdin, ChildStdout};
 
+/// A request to the worker (scripts/storm_worker.py), by its "op"; the worker adds nothing it does not
+/// echo but the request's id.
+#[derive(Debug, serde::Serialize)]
+#[serde(tag = "op", rename_all = "snake_case")]
+pub(crate) enum Request<'a> {
+    Version,
+    /// Parse a program once, with the properties every check of it computes.
+    Load {
+        key: &'a str,
+        program: &'a str,
+        properties: &'a [&'a str],
+    },
+    /// Define the program's undefined constants, build and check.
+    Check {
+        key: &'a str,
+        constants: &'a serde_json::Map<String, Value>,
+    },
+    /// The full MDP's Pareto curve (the baseline), up to `max_states`.
+    Pareto {
+        program: &'a str,
+        property: &'a str,
+        max_states: u64,
+        precision: f64,
+    },
+}
+
+/// A check's reply: the properties' values in order, and the model's size.
+#[derive(Debug, serde::Deserialize)]
+struct Checked {
+    values: Vec<Option<f64>>,
+    #[serde(default)]
+    states: u64,
+    #[serde(default)]
+    transitions: u64,
+}
+
+#[derive(Debug, serde::Deserialize)]
+struct Versions {
+    stormpy: String,
+    storm: String,
+}
+
 /// Why the worker refused a request (its reply's "kind", scripts/storm_worker.py).
 #[derive(Debug, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -60,9 +102,10 @@ impl Worker {
     }
 
     /// Sends one request and waits for its answer.
-    async fn call(&mut self, mut request: Value, timeout: Duration) -> Result<Value> {
+    async fn call(&mut self, request: &Request<'_>, timeout: Duration) -> Result<Value> {
         self.next_id += 1;
         let id = self.next_id;
+        let mut request = serde_json::to_value(request)?;
         request["id"] = json!(id);
         let line = format!("{request}\n");
         let exchange = async {
@@ -104,22 +147,24 @@ impl Worker {
         if self.loaded.contains(key) {
             return Ok(());
         }
-        self.call(json!({"op": "load", "key": key, "program": program, "properties": STORM_PROPERTIES}), timeout)
-            .await?;
+        self.call(&Request::Load { key, program, properties: &STORM_PROPERTIES }, timeout).await?;
         self.loaded.insert(key.to_string());
         Ok(())
     }
 
     async fn check(&mut self, job: &Job, timeout: Duration) -> Result<Measure> {
         self.ensure_loaded(&job.key, &job.program, timeout).await?;
-        let answer = self.call(json!({"op": "check", "key": job.key, "constants": job.constants}), timeout).await?;
-        let value =
-            |i: usize| answer["values"][i].as_f64().ok_or_else(|| Error::Checker(format!("no value {i} in {answer}")));
+        let answer = self.call(&Request::Check { key: &job.key, constants: &job.constants }, timeout).await?;
+        let checked: Checked =
+            serde_json::from_value(answer.clone()).map_err(|e| Error::Checker(format!("reply {answer}: {e}")))?;
+        let value = |i: usize| {
+            checked.values.get(i).copied().flatten().ok_or_else(|| Error::Checker(format!("no value {i} in {answer}")))
+        };
         let measure = Measure {
             probability: value(0)?,
             expected_cost: value(1)?,
-            states: answer["states"].as_u64().unwrap_or(0),
-            transitions: answer["transitions"].as_u64().unwrap_or(0),
+            states: checked.states,
+            transitions: checked.transitions,
         };
         if !(0.0..=1.0 + 1e-12).contains(&measure.probability) || !measure.expected_cost.is_finite() {
             return Err(Error::Checker(format!("implausible result {answer}")));
@@ -301,9 +346,10 @@ impl Checker for StormChecker {
             if slot.is_none() {
                 *slot = Some(Worker::start().await?);
             }
-            let answer = slot.as_mut().expect("worker started").call(json!({"op": "version"}), timeout).await?;
-            let version = |key: &str| answer[key].as_str().unwrap_or("unknown").to_string();
-            Ok([("stormpy".to_string(), version("stormpy")), ("storm".to_string(), version("storm"))].into())
+            let answer = slot.as_mut().expect("worker started").call(&Request::Version, timeout).await?;
+            let v: Versions =
+                serde_json::from_value(answer.clone()).map_err(|e| Error::Checker(format!("reply {answer}: {e}")))?;
+            Ok([("stormpy".to_string(), v.stormpy), ("storm".to_string(), v.storm)].into())
         })
     }
 }
@@ -318,7 +364,7 @@ impl Drop for StormChecker {
 
 /// Starts a fresh worker, sends it one request and returns the answer, then kills the worker: for
 /// one-off jobs (the full-MDP baseline) whose timeout, worker start included, must stop Storm itself.
-pub(crate) fn call_once(request: Value, timeout: Duration) -> Result<Value> {
+pub(crate) fn call_once(request: &Request<'_>, timeout: Duration) -> Result<Value> {
     python::block_on(async {
         let mut worker = Worker::start().await?;
         let answer = worker.call(request, timeout).await;

@@ -7,7 +7,6 @@ use super::{Answer, Engine, Solution, parse_reply};
 use crate::error::{Error, Result};
 use crate::pddl::Pddl;
 use crate::python::{self, Driver};
-use serde_json::json;
 use std::path::Path;
 use std::process::Stdio;
 use std::sync::{Arc, Mutex};
@@ -17,6 +16,15 @@ use tokio::process::{Child, ChildStdin, ChildStdout};
 
 /// The last bytes of the worker's stderr kept for an error message.
 const STDERR_TAIL: usize = 8192;
+
+/// A solve request (scripts/plan.py); the reply is the module's `Reply`.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct Request<'a> {
+    id: u64,
+    domain: &'a Path,
+    problem: &'a Path,
+    engine: Engine,
+}
 
 struct Worker {
     child: Child,
@@ -85,11 +93,7 @@ impl Planner {
         let problem = dir.join("problem.pddl");
         crate::error::write(&domain, &pddl.domain)?;
         crate::error::write(&problem, &pddl.problem)?;
-        let request = json!({
-            "domain": domain.display().to_string(),
-            "problem": problem.display().to_string(),
-            "engine": engine.name(),
-        });
+        let request = Request { id: 0, domain: &domain, problem: &problem, engine };
         let start = Instant::now();
         self.runtime()?;
         let Planner { runtime: Some(runtime), worker } = self else { unreachable!("built by runtime()") };
@@ -159,11 +163,11 @@ impl Worker {
     }
 
     /// Sends one request and returns its reply line.
-    async fn exchange(&mut self, mut request: serde_json::Value) -> Result<String> {
+    async fn exchange(&mut self, request: Request<'_>) -> Result<String> {
         self.next_id += 1;
-        request["id"] = json!(self.next_id);
+        let line = serde_json::to_string(&Request { id: self.next_id, ..request })?;
         let sent = async {
-            self.stdin.write_all(format!("{request}\n").as_bytes()).await?;
+            self.stdin.write_all(format!("{line}\n").as_bytes()).await?;
             self.stdin.flush().await
         };
         match sent.await {

@@ -2,6 +2,7 @@
 
 use crate::error::{Error, Result};
 use crate::output::to_json;
+use crate::stages::Stage;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -33,7 +34,7 @@ pub struct Decision {
     pub change: String,
     pub decision: DecisionKind,
     /// The stages re-run, in order (up to the failed one, if a stage failed).
-    pub stages: Vec<String>,
+    pub stages: Vec<Stage>,
     pub probability_of_success: Option<f64>,
     pub expected_cost: Option<f64>,
     pub latency_ms: f64,
@@ -108,7 +109,7 @@ impl Decision {
             self.time.to_string(),
             self.change.clone(),
             self.decision.to_string(),
-            self.stages.join(","),
+            self.stages.iter().map(Stage::to_string).collect::<Vec<_>>().join(","),
             value(self.probability_of_success, 9),
             value(self.expected_cost, 6),
             format!("{:.1}", self.latency_ms),
