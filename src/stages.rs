@@ -16,6 +16,17 @@ pub enum Stage {
 }
 
 impl Stage {
+    /// The paper's name, as run.json and adaptation.json write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::S0 => "S0",
+            Stage::S1 => "S1",
+            Stage::S2 => "S2",
+            Stage::S3 => "S3",
+            Stage::S4 => "S4",
+        }
+    }
+
     /// What the stage does, for its line on stderr.
     fn doing(self) -> &'static str {
         match self {
@@ -30,20 +41,20 @@ impl Stage {
 
 impl std::fmt::Display for Stage {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{self:?}")
+        f.write_str(self.name())
     }
 }
 
 /// A stage equals its name ("S3"), as adaptation.json writes it.
 impl PartialEq<&str> for Stage {
     fn eq(&self, name: &&str) -> bool {
-        self.to_string() == *name
+        self.name() == *name
     }
 }
 
 impl PartialEq<String> for Stage {
     fn eq(&self, name: &String) -> bool {
-        self.to_string() == *name
+        self.name() == name
     }
 }
 
