@@ -9,7 +9,7 @@ use crate::plan::schedule::Schedule;
 use crate::plan::{Action, Plan, Step};
 use crate::report::{ReportedSolution, attempts_of};
 use crate::search::{Evaluator, Solution};
-use crate::spec::{Agent, Mission, reachable_from};
+use crate::spec::{Agent, Mission, Reach};
 use std::collections::BTreeMap;
 
 /// The timeline when each task action has taken its failed attempts so far plus one more (assumed to
@@ -157,17 +157,10 @@ impl<'a> Snapshot<'a> {
 /// The first task (if any) that no agent allowed by gamma can reach.
 pub(crate) fn unallocatable(mission: &Mission) -> Option<String> {
     let gamma = mission.requirements.min_assignment_probability;
-    mission
-        .tasks
-        .iter()
-        .find(|t| {
-            !mission.agents.iter().any(|a| {
-                mission.can_allocate(&a.id, &t.id) && reachable_from(mission, &a.location).contains(&t.location)
-            })
-        })
-        .map(|t| {
-            format!("no agent able to reach {} can do {} with probability_of_success >= {gamma}", t.location, t.id)
-        })
+    let reach = Reach::new(mission);
+    mission.tasks.iter().find(|t| !mission.agents.iter().any(|a| reach.may_do(&a.id, &t.id))).map(|t| {
+        format!("no agent able to reach {} can do {} with probability_of_success >= {gamma}", t.location, t.id)
+    })
 }
 
 /// The retry model of the rest of the plan, and the attempts already failed per gene.

@@ -16,7 +16,7 @@
 
 use crate::error::Result;
 use crate::spec::symbols::{Symbols, quoted};
-use crate::spec::{Mission, reachable_from};
+use crate::spec::{Mission, Reach};
 use crate::template::number;
 use serde::Serialize;
 
@@ -81,16 +81,10 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
         })
         .collect();
     // Only what an agent can reach gets commands, so that every command can fire.
-    let reachable: Vec<_> = mission.agents.iter().map(|a| reachable_from(mission, &a.location)).collect();
+    let reach = Reach::new(mission);
     // Who may attempt which task: C4, at a reachable location.
-    let may: Vec<Vec<bool>> = mission
-        .agents
-        .iter()
-        .zip(&reachable)
-        .map(|(a, r)| {
-            mission.tasks.iter().map(|t| mission.can_allocate(&a.id, &t.id) && r.contains(&t.location)).collect()
-        })
-        .collect();
+    let may: Vec<Vec<bool>> =
+        mission.agents.iter().map(|a| mission.tasks.iter().map(|t| reach.may_do(&a.id, &t.id)).collect()).collect();
 
     let agents = mission
         .agents
@@ -102,7 +96,7 @@ pub fn full_mdp(mission: &Mission) -> Result<String> {
             let moves = mission
                 .paths
                 .iter()
-                .filter(|p| reachable[i].contains(&p.from))
+                .filter(|p| reach.reaches(&a.id, &p.from))
                 .flat_map(|p| [(&p.from, &p.to), (&p.to, &p.from)].map(|(from, to)| (from, to, p.distance)))
                 .map(|(from, to, distance)| {
                     let to_index = location(to);

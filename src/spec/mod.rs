@@ -585,8 +585,7 @@ fn check_cost_scale(spec: &Spec) -> Result<()> {
 
 /// Every task instance needs an agent with PSuccess >= gamma that can reach its location.
 fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
-    let reachable: HashMap<&str, BTreeSet<String>> =
-        mission.agents.iter().map(|a| (a.id.as_str(), reachable_from(mission, &a.location))).collect();
+    let reach = Reach::new(mission);
     let gamma = mission.requirements.min_assignment_probability;
     for (i, t) in spec.tasks.iter().enumerate() {
         for (j, x) in t.instances.iter().enumerate() {
@@ -602,7 +601,7 @@ fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
                     ),
                 ));
             }
-            if !capable.iter().any(|a| reachable[a.id.as_str()].contains(&x.location)) {
+            if !capable.iter().any(|a| reach.reaches(&a.id, &x.location)) {
                 let names: Vec<String> = capable.iter().map(|a| quoted(&a.id)).collect();
                 return Err(Error::invalid(
                     format!("{place}.location"),
@@ -617,6 +616,30 @@ fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Where each agent can go from its start (C1), computed once per mission.
+pub struct Reach<'a> {
+    mission: &'a Mission,
+    from_start: HashMap<&'a str, BTreeSet<String>>,
+}
+
+impl<'a> Reach<'a> {
+    pub fn new(mission: &'a Mission) -> Reach<'a> {
+        let from_start = mission.agents.iter().map(|a| (a.id.as_str(), reachable_from(mission, &a.location))).collect();
+        Reach { mission, from_start }
+    }
+
+    /// The agent can get to the location.
+    pub fn reaches(&self, agent: &str, location: &str) -> bool {
+        self.from_start.get(agent).is_some_and(|seen| seen.contains(location))
+    }
+
+    /// The agent may be given the task: PSuccess >= gamma (C4), and the task's location reachable (C1).
+    pub fn may_do(&self, agent: &str, task: &str) -> bool {
+        self.mission.can_allocate(agent, task)
+            && self.mission.task(task).is_some_and(|t| self.reaches(agent, &t.location))
+    }
 }
 
 /// The locations reachable from `start` along the (symmetric) paths.

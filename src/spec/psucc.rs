@@ -4,7 +4,7 @@
 //! That gives the best P any allocation can reach (checked before planning) and the risk budget of the
 //! p_succ-aware PDDL (S1), whose plans S2 checks again by this closed form.
 
-use super::{Mission, reachable_from};
+use super::{Mission, Reach};
 use crate::error::{Error, Result};
 use crate::template::number;
 
@@ -36,15 +36,16 @@ pub struct Reachable {
 /// Tasks are independent in P, so the best allocation gives each task the agent with the largest
 /// factor among those that may do it (PSuccess >= gamma, C4) and can reach its location (C1).
 pub fn best_reachable(mission: &Mission) -> Reachable {
-    let reach: Vec<_> = mission.agents.iter().map(|a| (a.id.as_str(), reachable_from(mission, &a.location))).collect();
+    let reach = Reach::new(mission);
     let factors: Vec<(String, f64)> = mission
         .tasks
         .iter()
         .map(|t| {
-            let best = reach
+            let best = mission
+                .agents
                 .iter()
-                .filter(|(a, seen)| mission.can_allocate(a, &t.id) && seen.contains(&t.location))
-                .map(|(a, _)| best_factor(mission, a, &t.id))
+                .filter(|a| reach.may_do(&a.id, &t.id))
+                .map(|a| best_factor(mission, &a.id, &t.id))
                 .fold(0.0, f64::max);
             (t.id.clone(), best)
         })
@@ -116,6 +117,7 @@ impl Budget {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::spec::reachable_from;
     use serde_json::json;
 
     /// A line of locations l0..l3, agents at l0 (l3 cut off when `island`), tasks t1@l1, t2@l2, t3@l3.
