@@ -8,6 +8,7 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Composition, Query, Scope};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
+use orchestrate::model::prism::Stopped;
 use orchestrate::plan::{Action, Plan, Step};
 use orchestrate::search::{Evaluator, exact};
 use orchestrate::spec::Mission;
@@ -161,6 +162,31 @@ fn native_equals_storm_monolithic_up_to_a_million_states() {
         checked += 1;
     }
     eprintln!("largest monolithic model checked: {largest} states");
+}
+
+#[test]
+fn storm_builds_the_example3_product_with_the_papers_states_and_each_forms_transitions() {
+    // The paper's Table RQ1, row M4 (and its RQ3 table, 10 tasks and 4 agents): 1,825,976 states and
+    // 3,822,145 transitions for the Example 3 plan at maximum bounds. Storm builds the same states; our
+    // model has a self-loop command for a stopped agent, which in the product adds one transition to
+    // each state where one agent has stopped and the other has not (4,706,646); written without it
+    // (Stopped::Deadlock), only the 156 x 1,111 states where both have stopped keep a self-loop, which
+    // Storm adds, and the count is the paper's. Same P and E.
+    let model = RetryModel::new(&mission("vineyard"), &example3()).unwrap();
+    let q = [Query { scope: Scope::Mission, attempts: model.max_attempts() }];
+    let ours = StormChecker::new(1, Duration::from_secs(600)).unwrap().check(&model, &q).unwrap()[0];
+    assert_eq!((ours.states, ours.transitions), (1_825_976, 4_706_646));
+    let paper = StormChecker::new(1, Duration::from_secs(600))
+        .unwrap()
+        .with_stopped(Stopped::Deadlock)
+        .check(&model, &q)
+        .unwrap()[0];
+    assert_eq!((paper.states, paper.transitions), (1_825_976, 3_822_145));
+    let native = NativeChecker.check(&model, &q).unwrap()[0];
+    for m in [ours, paper] {
+        assert!((m.probability - native.probability).abs() < 1e-12, "{m:?} vs {native:?}");
+        assert!((m.expected_cost - native.expected_cost).abs() < 1e-9, "{m:?} vs {native:?}");
+    }
 }
 
 #[test]

@@ -10,6 +10,7 @@
 
 use super::{Checker, Measure, Query, Scope};
 use crate::error::Result;
+use crate::model::prism::Stopped;
 use crate::model::{AgentModel, RetryModel, StepKind};
 
 /// Probability of success and expected cost of one task with `n` attempts at most, in O(1) whatever
@@ -102,14 +103,23 @@ pub fn agent_size(agent: &AgentModel, bounds: &[u32]) -> AgentSize {
 /// moves of each live agent plus one merged self-loop when some agent has stopped.
 /// Saturating at u128::MAX.
 pub fn product_size(sizes: &[AgentSize]) -> (u128, u128) {
+    product_size_with(sizes, Stopped::SelfLoop)
+}
+
+/// [`product_size`] of the model rendered with `stopped`: with [`Stopped::Deadlock`] only the states
+/// where every agent has stopped have a self-loop.
+pub fn product_size_with(sizes: &[AgentSize], stopped: Stopped) -> (u128, u128) {
     let product = |xs: &mut dyn Iterator<Item = u64>| xs.fold(1u128, |a, x| a.saturating_mul(x as u128));
     let states = product(&mut sizes.iter().map(|s| s.states));
-    let live = product(&mut sizes.iter().map(|s| s.states - s.absorbing));
     let moves = sizes.iter().enumerate().fold(0u128, |sum, (i, s)| {
         let others = product(&mut sizes.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, o)| o.states));
         sum.saturating_add(((s.transitions - s.absorbing) as u128).saturating_mul(others))
     });
-    (states, moves.saturating_add(states - live))
+    let loops = match stopped {
+        Stopped::SelfLoop => states - product(&mut sizes.iter().map(|s| s.states - s.absorbing)),
+        Stopped::Deadlock => product(&mut sizes.iter().map(|s| s.absorbing)),
+    };
+    (states, moves.saturating_add(loops))
 }
 
 /// The size of one agent's chain, with its absorbing (Final or Fail) states counted apart.

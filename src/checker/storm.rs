@@ -7,7 +7,7 @@
 use super::{Checker, Measure, Query, Scope, native};
 use crate::error::{Error, Result};
 use crate::model::RetryModel;
-use crate::model::prism::{Dialect, STORM_PROPERTIES, render};
+use crate::model::prism::{Dialect, STORM_PROPERTIES, Stopped, render_with};
 use crate::python::{self, Driver};
 use serde_json::{Value, json};
 use std::collections::{HashMap, HashSet};
@@ -124,6 +124,8 @@ pub struct StormChecker {
     timeout: Duration,
     /// Rendered programs by scope, with the part of the model they were rendered from.
     programs: HashMap<Scope, Program>,
+    /// How the programs write a stopped agent.
+    stopped: Stopped,
 }
 
 impl StormChecker {
@@ -139,7 +141,16 @@ impl StormChecker {
             workers: (0..workers.max(1)).map(|_| None).collect(),
             timeout,
             programs: HashMap::new(),
+            stopped: Stopped::SelfLoop,
         })
+    }
+
+    /// The checker for programs whose stopped agents are written as `stopped` (the same values; the
+    /// transitions of a product differ, see [`Stopped`]).
+    pub fn with_stopped(mut self, stopped: Stopped) -> StormChecker {
+        self.stopped = stopped;
+        self.programs.clear();
+        self
     }
 
     fn job(&mut self, model: &RetryModel, query: &Query) -> Result<Job> {
@@ -156,7 +167,7 @@ impl StormChecker {
         let (key, text) = match self.programs.get(&query.scope).filter(|p| same(p)) {
             Some(p) => (p.key.clone(), p.text.clone()),
             None => {
-                let text = std::sync::Arc::new(render(model, &agents, Dialect::Prism, None)?);
+                let text = std::sync::Arc::new(render_with(model, &agents, Dialect::Prism, None, self.stopped)?);
                 let key = format!("{:?}-{:016x}", query.scope, fingerprint(&text));
                 let part = ModelPart {
                     agents: agents.iter().map(|&i| model.agents[i].clone()).collect(),

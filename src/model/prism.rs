@@ -24,6 +24,19 @@ pub enum Dialect {
     Prism,
 }
 
+/// How a stopped agent (at Final or Fail) is written; P and E are the same either way.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum Stopped {
+    /// A self-loop command at Final and Fail in every module (ours): in a product of several agents,
+    /// every state where some agent has stopped has one (merged) self-loop.
+    #[default]
+    SelfLoop,
+    /// No command for a stopped agent: only a state where every agent has stopped is a deadlock, which
+    /// PRISM and Storm close with a self-loop. The transitions the paper reports (3,822,145 for the
+    /// Example 3 product, its Table RQ1 row M4) are those of this form.
+    Deadlock,
+}
+
 #[derive(Serialize)]
 struct GeneView {
     name: String,
@@ -106,6 +119,17 @@ fn agent_view(model: &RetryModel, a: &AgentModel) -> AgentView {
 /// Renders the model for the given agents (indices into `model.agents`). `values`, when given, holds
 /// one bound per gene of the model and makes the bounds defined constants.
 pub fn render(model: &RetryModel, agents: &[usize], dialect: Dialect, values: Option<&[u32]>) -> Result<String> {
+    render_with(model, agents, dialect, values, Stopped::SelfLoop)
+}
+
+/// [`render`] with stopped agents written as `stopped` says.
+pub fn render_with(
+    model: &RetryModel,
+    agents: &[usize],
+    dialect: Dialect,
+    values: Option<&[u32]>,
+    stopped: Stopped,
+) -> Result<String> {
     let views: Vec<AgentView> = agents.iter().map(|&i| agent_view(model, &model.agents[i])).collect();
     let genes: Vec<GeneView> = agents
         .iter()
@@ -130,6 +154,7 @@ pub fn render(model: &RetryModel, agents: &[usize], dialect: Dialect, values: Op
         dialect => match dialect { Dialect::EvoChecker => "evochecker", Dialect::Prism => "prism" },
         genes => crate::template::value(&genes),
         agents => crate::template::value(&views),
+        stopped_loops => stopped == Stopped::SelfLoop,
         success => if success.is_empty() { "true".to_string() } else { success.join(" & ") },
         done => if done.is_empty() { "true".to_string() } else { done.join(" & ") },
     };

@@ -116,4 +116,22 @@ fn the_monolithic_vineyard_model_at_maximum_bounds_has_the_papers_state_count() 
     let sizes: Vec<_> =
         model.agents.iter().map(|a| crate::checker::native::agent_size(a, &max[a.genes.clone()])).collect();
     assert_eq!(crate::checker::native::product_size(&sizes), (1_825_976, 4_706_646));
+    // Without a command for a stopped agent only the 156 x 1,111 states where both have stopped keep a
+    // self-loop: the paper's 3,822,145 transitions.
+    assert_eq!((sizes[0].absorbing, sizes[1].absorbing), (156, 1111));
+    let deadlock = crate::checker::native::product_size_with(&sizes, prism::Stopped::Deadlock);
+    assert_eq!(deadlock, (1_825_976, 3_822_145));
+}
+
+#[test]
+fn the_deadlock_form_only_drops_the_stopped_agents_commands() {
+    let model = RetryModel::new(&vineyard(), &example3()).unwrap();
+    let agents = prism::all_agents(&model);
+    let ours = prism::render(&model, &agents, prism::Dialect::Prism, None).unwrap();
+    let paper = prism::render_with(&model, &agents, prism::Dialect::Prism, None, prism::Stopped::Deadlock).unwrap();
+    let commands = |s: &str| -> Vec<String> {
+        s.lines().filter(|l| !l.trim_start().starts_with("//")).map(String::from).collect()
+    };
+    let dropped: Vec<String> = commands(&ours).into_iter().filter(|l| !commands(&paper).contains(l)).collect();
+    assert_eq!(dropped, vec!["  [] worker2_c>=worker2_Final -> true;", "  [] r1_c>=r1_Final -> true;"]);
 }
