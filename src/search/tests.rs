@@ -1,7 +1,7 @@
 use super::dominance;
 use super::exact::{Budget, ExactFront, exhaustive};
 use super::front::{hypervolume, igd, non_dominated, quality, reference_cost};
-use super::nsga2::{Nsga2Config, offspring, run, survivors};
+use super::nsga2::{Nsga2Config, first_front, offspring, run, survivors};
 use super::*;
 use crate::checker::native::NativeChecker;
 use crate::model::{AgentModel, Gene, ModelStep, StepKind};
@@ -159,6 +159,27 @@ fn constrained_dominance() {
         "P = p_succ is feasible"
     );
     assert!(!feasible.constrained_dominates(&solution(&[7], 0.9, 120.0), p_succ), "a feasible trade-off");
+}
+
+#[test]
+fn first_front_keeps_every_member_on_it_repeats_included() {
+    // EvoChecker's Set: the final population's rank-0 members, one row each.
+    let p_succ = 0.8;
+    let population = vec![
+        solution(&[2, 1], 0.9, 5.0),
+        solution(&[2, 1], 0.9, 5.0),         // the same vector again: a second row
+        solution(&[1, 2], 0.9, 5.0 + 1e-12), // the same point within the tolerance
+        solution(&[3, 3], 0.95, 7.0),        // a trade-off
+        solution(&[3, 1], 0.9, 6.0),         // dominated
+        solution(&[1, 1], 0.7, 1.0),         // infeasible: beaten by any feasible member
+    ];
+    let front: Vec<&[u32]> = first_front(&population, p_succ).iter().map(|s| s.attempts.as_slice()).collect();
+    assert_eq!(front, vec![&[2, 1][..], &[2, 1], &[1, 2], &[3, 3]]);
+    // With nothing feasible, the members of least violation.
+    let infeasible = vec![solution(&[1], 0.5, 1.0), solution(&[2], 0.6, 9.0), solution(&[3], 0.6, 2.0)];
+    let front: Vec<&[u32]> = first_front(&infeasible, p_succ).iter().map(|s| s.attempts.as_slice()).collect();
+    assert_eq!(front, vec![&[2][..], &[3]]);
+    assert!(first_front(&[], p_succ).is_empty());
 }
 
 /// Solutions over few values and vectors, so that ties and repeated vectors are common.
