@@ -24,10 +24,17 @@ pub fn example3() -> Plan {
     Plan::load(&root().join("tests/fixtures/example3-plan.json")).unwrap()
 }
 
-/// The shared reference folder laid beside the checkout, if present.
-pub fn reference(path: &str) -> Option<PathBuf> {
+/// A file of the authors' published data, in the shared reference folder that CI lays beside the
+/// checkout. Missing, it fails the test: a comparison with nothing must not pass.
+pub fn reference(path: &str) -> PathBuf {
     let p = root().join("../shared/reference").join(path);
-    p.exists().then_some(p)
+    assert!(
+        p.exists(),
+        "{} is missing: the authors' published data (../shared/reference beside the checkout) is needed \
+         for this comparison; lay the shared folder beside the checkout",
+        p.display()
+    );
+    p
 }
 
 pub fn orchestrate(args: &[&str]) -> Output {
