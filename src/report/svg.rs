@@ -135,7 +135,11 @@ pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
         f(w - right - left),
         f(py - top)
     );
-    axes(&mut out, &x, &y, (w, h), (left, right, top, bottom));
+    let (x, y) = (
+        Axis { scale: x, title: "expected cost E[cost]", log: false },
+        Axis { scale: y, title: "P[success]", log: false },
+    );
+    axes(&mut out, "", &x, &y, (left, w - right, top, h - bottom));
 
     out += &format!(
         "<line id=\"psucc-line\" data-p=\"{p_succ}\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{FEASIBLE}\" stroke-width=\"1.5\" stroke-dasharray=\"6 4\"/>\n",
@@ -211,26 +215,49 @@ fn legend(out: &mut String, x: f64, y: f64, entries: &[(&str, String, &str)]) {
     }
 }
 
-/// The plot frame, grid, tick labels and axis titles.
-fn axes(out: &mut String, x: &Scale, y: &Scale, (w, h): (f64, f64), (left, right, top, bottom): (f64, f64, f64, f64)) {
-    let (xs, xd) = ticks(x.lo, x.hi, 6);
-    let (ys, yd) = ticks(y.lo, y.hi, 6);
-    *out += "<g id=\"axes\">\n";
-    for v in xs {
+/// One axis of a chart: a linear scale over the values, or over their base-10 logarithms.
+struct Axis<'a> {
+    scale: Scale,
+    title: &'a str,
+    log: bool,
+}
+
+impl Axis<'_> {
+    fn at(&self, v: f64) -> f64 {
+        self.scale.at(if self.log { v.log10() } else { v })
+    }
+
+    /// Tick values and their labels: round values, or the powers of ten on a log axis.
+    fn ticks(&self) -> Vec<(f64, String)> {
+        if self.log {
+            let (lo, hi) = (self.scale.lo.ceil() as i32, self.scale.hi.floor() as i32);
+            let label =
+                |k: i32| if (0..=4).contains(&k) { format!("{}", 10u32.pow(k as u32)) } else { format!("1e{k}") };
+            return (lo..=hi).map(|k| (10f64.powi(k), label(k))).collect();
+        }
+        let (values, decimals) = ticks(self.scale.lo, self.scale.hi, 6);
+        values.into_iter().map(|v| (v, format!("{v:.decimals$}"))).collect()
+    }
+}
+
+/// The plot frame, grid, tick labels and axis titles; `id` prefixes the titles' ids.
+fn axes(out: &mut String, id: &str, x: &Axis, y: &Axis, (left, right, top, bottom): (f64, f64, f64, f64)) {
+    *out += "<g class=\"axes\">\n";
+    for (v, label) in x.ticks() {
         let px = f(x.at(v));
         *out += &format!(
-            "<line x1=\"{px}\" y1=\"{}\" x2=\"{px}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick x\" x=\"{px}\" y=\"{}\" text-anchor=\"middle\">{v:.xd$}</text>\n",
+            "<line x1=\"{px}\" y1=\"{}\" x2=\"{px}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick x\" x=\"{px}\" y=\"{}\" text-anchor=\"middle\">{label}</text>\n",
             f(top),
-            f(h - bottom),
-            f(h - bottom + 16.0)
+            f(bottom),
+            f(bottom + 16.0)
         );
     }
-    for v in ys {
+    for (v, label) in y.ticks() {
         let py = f(y.at(v));
         *out += &format!(
-            "<line x1=\"{}\" y1=\"{py}\" x2=\"{}\" y2=\"{py}\" stroke=\"{GRID}\"/><text class=\"tick y\" x=\"{}\" y=\"{py}\" dy=\"4\" text-anchor=\"end\">{v:.yd$}</text>\n",
+            "<line x1=\"{}\" y1=\"{py}\" x2=\"{}\" y2=\"{py}\" stroke=\"{GRID}\"/><text class=\"tick y\" x=\"{}\" y=\"{py}\" dy=\"4\" text-anchor=\"end\">{label}</text>\n",
             f(left),
-            f(w - right),
+            f(right),
             f(left - 6.0)
         );
     }
@@ -238,19 +265,146 @@ fn axes(out: &mut String, x: &Scale, y: &Scale, (w, h): (f64, f64), (left, right
         "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#666\"/>\n",
         f(left),
         f(top),
-        f(w - right - left),
-        f(h - bottom - top)
+        f(right - left),
+        f(bottom - top)
     );
     *out += &format!(
-        "<text id=\"x-label\" x=\"{}\" y=\"{}\" text-anchor=\"middle\">expected cost E[cost]</text>\n",
-        f((left + w - right) / 2.0),
-        f(h - 14.0)
+        "<text id=\"{id}x-label\" x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
+        f((left + right) / 2.0),
+        f(bottom + 38.0),
+        escape(x.title)
     );
     *out += &format!(
-        "<text id=\"y-label\" transform=\"translate(18 {}) rotate(-90)\" text-anchor=\"middle\">P[success]</text>\n",
-        f((top + h - bottom) / 2.0)
+        "<text id=\"{id}y-label\" transform=\"translate({} {}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
+        f(left - 62.0),
+        f((top + bottom) / 2.0),
+        escape(y.title)
     );
     *out += "</g>\n";
+}
+
+/// Colours of a chart's series, in order.
+const PALETTE: [&str; 6] = ["#1d3557", "#e76f51", "#2a9d8f", "#e9c46a", "#8d99ae", "#6a4c93"];
+
+/// One series of a [`Panel`]: points in data coordinates, joined in x order when `line`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub line: bool,
+}
+
+/// One plot of a [`chart_svg`]: its series over its own axes (either may be logarithmic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    pub title: String,
+    pub x_title: String,
+    pub y_title: String,
+    pub x_log: bool,
+    pub y_log: bool,
+    pub series: Vec<Series>,
+}
+
+/// Panels in a grid of `columns`, each with its own axes, and one legend over all: a series keeps its
+/// colour in every panel by its name. Points that a log axis cannot show (not above 0) and non-finite
+/// points are left out.
+pub fn chart_svg(id: &str, title: &str, panels: &[Panel], columns: usize) -> String {
+    let columns = columns.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(columns);
+    let (pw, ph) = (480.0, 330.0);
+    let (w, h) = (pw * columns as f64, 70.0 + ph * rows as f64);
+    let mut names: Vec<&str> = Vec::new();
+    for s in panels.iter().flat_map(|p| &p.series) {
+        if !names.contains(&s.name.as_str()) {
+            names.push(&s.name);
+        }
+    }
+    let colour = |name: &str| PALETTE[names.iter().position(|n| *n == name).unwrap_or(0) % PALETTE.len()];
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"{id}\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         font-family=\"sans-serif\" font-size=\"12\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"{id}-title\">\n"
+    );
+    out += &format!("<rect width=\"{w}\" height=\"{h}\" fill=\"#fff\"/>\n");
+    out += &format!(
+        "<text id=\"{id}-title\" x=\"20\" y=\"24\" font-size=\"16\" font-weight=\"bold\">{}</text>\n",
+        escape(title)
+    );
+    let entries: Vec<(String, String, &str)> = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (format!("{id}-legend-{i}"), format!("<circle r=\"5\" fill=\"{}\"/>", colour(n)), *n))
+        .collect();
+    let entries: Vec<(&str, String, &str)> = entries.iter().map(|(i, s, n)| (i.as_str(), s.clone(), *n)).collect();
+    legend(&mut out, 20.0, 48.0, &entries);
+    for (k, panel) in panels.iter().enumerate() {
+        let (ox, oy) = (pw * (k % columns) as f64, 70.0 + ph * (k / columns) as f64);
+        let (left, right, top, bottom) = (ox + 86.0, ox + pw - 20.0, oy + 28.0, oy + ph - 56.0);
+        let shown = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+        let points: Vec<(f64, f64)> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .filter(|&(x, y)| shown(x, panel.x_log) && shown(y, panel.y_log))
+            .collect();
+        let range = |values: &mut dyn Iterator<Item = f64>, log: bool| {
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            match (lo <= hi, log) {
+                (false, _) => (0.0, 1.0),
+                // Whole decades, at least one, so that the axis has two labelled ticks.
+                (true, true) => {
+                    let (lo, hi) = (lo.log10().floor(), hi.log10().ceil());
+                    (lo, hi.max(lo + 1.0))
+                }
+                (true, false) => padded(lo, hi, 0.06, (f64::NEG_INFINITY, f64::INFINITY)),
+            }
+        };
+        let (x_lo, x_hi) = range(&mut points.iter().map(|p| p.0), panel.x_log);
+        let (y_lo, y_hi) = range(&mut points.iter().map(|p| p.1), panel.y_log);
+        let x = Axis {
+            scale: Scale { lo: x_lo, hi: x_hi, from: left, to: right },
+            title: &panel.x_title,
+            log: panel.x_log,
+        };
+        let y = Axis {
+            scale: Scale { lo: y_lo, hi: y_hi, from: bottom, to: top },
+            title: &panel.y_title,
+            log: panel.y_log,
+        };
+        out += &format!("<g id=\"{id}-panel-{k}\">\n");
+        out += &format!(
+            "<text x=\"{}\" y=\"{}\" font-weight=\"bold\">{}</text>\n",
+            f(left),
+            f(top - 8.0),
+            escape(&panel.title)
+        );
+        axes(&mut out, &format!("{id}-panel-{k}-"), &x, &y, (left, right, top, bottom));
+        for s in &panel.series {
+            let mut kept: Vec<(f64, f64)> =
+                s.points.iter().copied().filter(|&(a, b)| shown(a, panel.x_log) && shown(b, panel.y_log)).collect();
+            kept.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let c = colour(&s.name);
+            out += &format!("<g class=\"series\" data-name=\"{}\">", escape(&s.name));
+            if s.line && kept.len() > 1 {
+                let line: Vec<String> = kept.iter().map(|&(a, b)| format!("{},{}", f(x.at(a)), f(y.at(b)))).collect();
+                out += &format!(
+                    "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"1.5\"/>",
+                    line.join(" ")
+                );
+            }
+            for (a, b) in kept {
+                out += &format!(
+                    "<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{c}\"><title>{}: ({a}, {b})</title></circle>",
+                    f(x.at(a)),
+                    f(y.at(b)),
+                    escape(&s.name)
+                );
+            }
+            out += "</g>\n";
+        }
+        out += "</g>\n";
+    }
+    out += "</svg>\n";
+    out
 }
 
 /// The label of an action's box: the task id, or "from→to" for a move.
@@ -463,6 +617,36 @@ mod tests {
             assert!(!unbounded.is_match(&svg), "{svg}");
             assert_eq!(svg.matches("class=\"point ").count(), points.len());
         }
+    }
+
+    #[test]
+    fn a_log_axis_has_a_tick_per_decade_and_leaves_out_what_it_cannot_show() {
+        let series =
+            |name: &str, points: &[(f64, f64)]| Series { name: name.into(), points: points.to_vec(), line: true };
+        let panel = Panel {
+            title: "states".into(),
+            x_title: "tasks".into(),
+            y_title: "states".into(),
+            x_log: false,
+            y_log: true,
+            series: vec![
+                series("paper", &[(10.0, 1.89e7), (13.0, 6.844e9)]),
+                series("ours", &[(10.0, 0.0), (11.0, 3.2e6), (12.0, f64::NAN), (13.0, 2.0e9)]),
+            ],
+        };
+        let svg = chart_svg("rq3", "growth", &[panel.clone(), panel], 2);
+        let ticks: Vec<&str> = svg
+            .split("class=\"tick y\"")
+            .skip(1)
+            .map(|t| t.split('>').nth(1).unwrap().trim_end_matches("</text"))
+            .collect();
+        assert_eq!(ticks[..5], ["1e6", "1e7", "1e8", "1e9", "1e10"]);
+        assert_eq!(svg.matches("<circle cx=").count(), 2 * (2 + 2), "0 and NaN are left out");
+        assert_eq!(svg.matches("<polyline").count(), 4);
+        assert!(
+            svg.contains("id=\"rq3-legend-0\"") && svg.contains("id=\"rq3-legend-1\"") && !svg.contains("rq3-legend-2")
+        );
+        assert!(!regex::Regex::new(r"\bNaN\b|\binf\b").unwrap().is_match(&svg));
     }
 
     #[test]
