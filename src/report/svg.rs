@@ -305,21 +305,15 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
-/// Panels in a grid of `columns`, each with its own axes, and one legend over all: a series keeps its
-/// colour in every panel by its name. Points that a log axis cannot show (not above 0) and non-finite
-/// points are left out.
+/// Panels in a grid of `columns`, each with its own axes and, below them, its legend: series take the
+/// palette's colours in their order within the panel. Points that a log axis cannot show (not above 0)
+/// and non-finite points are left out.
 pub fn chart_svg(id: &str, title: &str, panels: &[Panel], columns: usize) -> String {
     let columns = columns.clamp(1, panels.len().max(1));
     let rows = panels.len().div_ceil(columns);
-    let (pw, ph) = (480.0, 330.0);
-    let (w, h) = (pw * columns as f64, 70.0 + ph * rows as f64);
-    let mut names: Vec<&str> = Vec::new();
-    for s in panels.iter().flat_map(|p| &p.series) {
-        if !names.contains(&s.name.as_str()) {
-            names.push(&s.name);
-        }
-    }
-    let colour = |name: &str| PALETTE[names.iter().position(|n| *n == name).unwrap_or(0) % PALETTE.len()];
+    let most = panels.iter().map(|p| p.series.len()).max().unwrap_or(0) as f64;
+    let (pw, ph) = (480.0, 330.0 + 18.0 * most);
+    let (w, h) = (pw * columns as f64, 44.0 + ph * rows as f64);
     let mut out = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"{id}\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
          font-family=\"sans-serif\" font-size=\"12\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"{id}-title\">\n"
@@ -329,16 +323,9 @@ pub fn chart_svg(id: &str, title: &str, panels: &[Panel], columns: usize) -> Str
         "<text id=\"{id}-title\" x=\"20\" y=\"24\" font-size=\"16\" font-weight=\"bold\">{}</text>\n",
         escape(title)
     );
-    let entries: Vec<(String, String, &str)> = names
-        .iter()
-        .enumerate()
-        .map(|(i, n)| (format!("{id}-legend-{i}"), format!("<circle r=\"5\" fill=\"{}\"/>", colour(n)), *n))
-        .collect();
-    let entries: Vec<(&str, String, &str)> = entries.iter().map(|(i, s, n)| (i.as_str(), s.clone(), *n)).collect();
-    legend(&mut out, 20.0, 48.0, &entries);
     for (k, panel) in panels.iter().enumerate() {
-        let (ox, oy) = (pw * (k % columns) as f64, 70.0 + ph * (k / columns) as f64);
-        let (left, right, top, bottom) = (ox + 86.0, ox + pw - 20.0, oy + 28.0, oy + ph - 56.0);
+        let (ox, oy) = (pw * (k % columns) as f64, 44.0 + ph * (k / columns) as f64);
+        let (left, right, top, bottom) = (ox + 86.0, ox + pw - 20.0, oy + 28.0, oy + 330.0 - 56.0);
         let shown = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
         let points: Vec<(f64, f64)> = panel
             .series
@@ -378,11 +365,17 @@ pub fn chart_svg(id: &str, title: &str, panels: &[Panel], columns: usize) -> Str
             escape(&panel.title)
         );
         axes(&mut out, &format!("{id}-panel-{k}-"), &x, &y, (left, right, top, bottom));
-        for s in &panel.series {
+        for (i, s) in panel.series.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            legend(
+                &mut out,
+                left - 60.0,
+                bottom + 62.0 + 18.0 * i as f64,
+                &[(&format!("{id}-panel-{k}-legend-{i}"), format!("<circle r=\"5\" fill=\"{c}\"/>"), &s.name)],
+            );
             let mut kept: Vec<(f64, f64)> =
                 s.points.iter().copied().filter(|&(a, b)| shown(a, panel.x_log) && shown(b, panel.y_log)).collect();
             kept.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let c = colour(&s.name);
             out += &format!("<g class=\"series\" data-name=\"{}\">", escape(&s.name));
             if s.line && kept.len() > 1 {
                 let line: Vec<String> = kept.iter().map(|&(a, b)| format!("{},{}", f(x.at(a)), f(y.at(b)))).collect();
@@ -643,9 +636,7 @@ mod tests {
         assert_eq!(ticks[..5], ["1e6", "1e7", "1e8", "1e9", "1e10"]);
         assert_eq!(svg.matches("<circle cx=").count(), 2 * (2 + 2), "0 and NaN are left out");
         assert_eq!(svg.matches("<polyline").count(), 4);
-        assert!(
-            svg.contains("id=\"rq3-legend-0\"") && svg.contains("id=\"rq3-legend-1\"") && !svg.contains("rq3-legend-2")
-        );
+        assert!(svg.contains("id=\"rq3-panel-1-legend-1\"") && !svg.contains("legend-2"));
         assert!(!regex::Regex::new(r"\bNaN\b|\binf\b").unwrap().is_match(&svg));
     }
 
