@@ -143,14 +143,15 @@ pub(super) fn survivors(candidates: Vec<Solution>, size: usize, p_succ: f64) -> 
         .collect()
 }
 
-/// Fast non-dominated sort under constrained domination: indices of the candidates, front by front.
 /// The members of a population that no other member dominates under constrained domination: what
 /// EvoChecker writes as its Pareto Set (the rank-0 front of its final population, one row per member,
-/// so a vector held by two members is written twice). The paper's |PS| counts these rows.
+/// so a vector held by two members is written twice). The paper's |PS|, its "different verified plans",
+/// counts the distinct vectors among them.
 pub fn first_front(population: &[Solution], p_succ: f64) -> Vec<&Solution> {
     fronts(population, p_succ).first().map_or_else(Vec::new, |f| f.iter().map(|&i| &population[i]).collect())
 }
 
+/// Fast non-dominated sort under constrained domination: indices of the candidates, front by front.
 fn fronts(candidates: &[Solution], p_succ: f64) -> Vec<Vec<usize>> {
     let n = candidates.len();
     let mut beaten_by = vec![0usize; n];

@@ -1,0 +1,96 @@
+//! RQ2: the paper's adaptation scenario on its Example 3 plan (results/RQ2.md and RQ2.svg).
+
+use crate::common::*;
+use crate::paper;
+use orchestrate::adapt::{AdaptConfig, Adaptation, Change, parse_events};
+use orchestrate::pipeline::{self, SearchConfig};
+use orchestrate::plan::schedule::Schedule;
+use orchestrate::plan::{Plan, Step};
+use orchestrate::report::svg::gantt_svg;
+use std::fmt::Write;
+
+pub fn run(quick: bool) -> (String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("example3");
+    std::fs::create_dir(&input).unwrap();
+    std::fs::copy(root().join("specs/vineyard.json"), input.join("spec.json")).unwrap();
+    std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
+    let run = dir.path().join("run");
+    let synthesis = pipeline::synthesize(&input, &run, &SearchConfig::default()).expect("synthesize");
+    let report = synthesis.report;
+    let plan_a = (0..report.solutions.len())
+        .filter(|&i| report.solutions[i].feasible && report.solutions[i].max_attempts["worker2"]["t1l4"] == 2)
+        .min_by(|&i, &j| report.solutions[i].expected_cost.total_cmp(&report.solutions[j].expected_cost))
+        .expect("Plan A");
+    let events =
+        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
+    let repeats = if quick { 1 } else { 5 };
+    let mut latencies = vec![Vec::new(); events.len()];
+    let mut decisions = Vec::new();
+    for _ in 0..repeats {
+        let mut adaptation =
+            Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() }).unwrap();
+        decisions = events.iter().map(|e| adaptation.apply(e).unwrap()).collect();
+        for (l, d) in latencies.iter_mut().zip(&decisions) {
+            l.push(d.latency_ms);
+        }
+    }
+    let mut out = String::new();
+    writeln!(out, "# RQ2: adaptation on the vineyard\n").unwrap();
+    writeln!(out, "![Plan A](RQ2.svg)\n\n[RQ2.svg](RQ2.svg): the Example 3 plan as the scenario runs it (t1l4 fails twice), one box per attempt, with Plan A's remaining retry slots, as the paper's figure of the scenario.\n").unwrap();
+    writeln!(out, "The paper's Example 3 plan, its Pareto set synthesised by S3-S4 (Storm, NSGA-II 30x150), deployed with Plan A (the cheapest feasible plan with two attempts of t1l4); events from specs/vineyard-rq2-events.json; A2 and A3 use the native checker; latency is the mean of {repeats} repetition(s). The paper's column is its RQ2 text (Results, RQ2).\n").unwrap();
+    writeln!(out, "| time | change | paper | ours | stages re-run | P[success] | E[cost] | latency ms |").unwrap();
+    writeln!(out, "|---:|---|---|---|---|---:|---:|---:|").unwrap();
+    for ((d, l), p) in decisions.iter().zip(&latencies).zip(paper::RQ2_DECISIONS) {
+        let v = |x: Option<f64>| x.map_or("-".into(), |v| format!("{v:.6}"));
+        writeln!(
+            out,
+            "| {} | {} | {p} | {} | {} | {} | {} | {:.3} |",
+            d.time,
+            d.change,
+            serde_json::to_value(d.decision).unwrap().as_str().unwrap_or(""),
+            if d.stages.is_empty() { "-".into() } else { d.stages.join(", ") },
+            v(d.probability_of_success),
+            v(d.expected_cost),
+            mean_sd(l).0
+        )
+        .unwrap();
+    }
+    // The executed timeline: each failure of the scenario adds an attempt to its action.
+    let plan = Plan::load(&input.join("plan.json")).unwrap();
+    let attempts: Vec<u32> = plan
+        .actions
+        .iter()
+        .map(|a| {
+            let failures = events
+                .iter()
+                .filter(|e| {
+                    matches!(&e.change, Change::TaskFailure { agent, task }
+                    if *agent == a.agent && matches!(&a.step, Step::Do { task: t, .. } if t == task))
+                })
+                .count();
+            1 + failures as u32
+        })
+        .collect();
+    let schedule = Schedule::new(&plan, &attempts);
+    let t3l9 = plan
+        .actions
+        .iter()
+        .zip(&schedule.actions)
+        .find(|(a, _)| matches!(&a.step, Step::Do { task, .. } if task == "t3l9"))
+        .map_or("-".into(), |(_, s)| s.start().to_string());
+    let (c4, c3) = (decisions[3].time, decisions[4].time);
+    writeln!(out, "\nThe paper places C4 and C3 at times {} and {}; on our schedule (one time unit per attempt, agents in parallel, occupancy respected, t1l4 failing twice) worker2 starts t3l9 at time {t3l9}, after which neither change could touch it, so the events come at {c4} and {c3}.",
+        paper::RQ2_C4_C3_TIMES.0, paper::RQ2_C4_C3_TIMES.1).unwrap();
+    let solution = &report.solutions[plan_a];
+    let bounds: Vec<u32> = plan
+        .actions
+        .iter()
+        .map(|a| match &a.step {
+            Step::Move { .. } => 1,
+            Step::Do { task, .. } => solution.max_attempts[&a.agent][task],
+        })
+        .collect();
+    let svg = gantt_svg(&plan, &schedule, Some(&bounds)).expect("Gantt chart");
+    (out, svg)
+}
