@@ -287,7 +287,7 @@ pub fn run(quick: bool) -> (String, String) {
             if let (Some(b), Some(f)) = (built, paper_form) {
                 let equal = |x: u64, y: u64| if x == y { ", the paper's" } else { "" };
                 notes.push(format!(
-                    "**M4's transitions.** Storm builds {} states for the product of the Example 3 plan at maximum bounds{} and {} transitions where the paper prints {}: our model gives a stopped agent a self-loop command, so each of the {} product states where one agent has stopped and the other has not has one transition more. Written without that command (`Stopped::Deadlock`: only the {} states where both have stopped are deadlocks, which Storm closes with a self-loop), Storm builds {} transitions{}. P and E are the same in both forms (tests/checkers.rs builds both).",
+                    "**M4's transitions.** Storm builds {} states for the product of the Example 3 plan at maximum bounds{}, and {} transitions where the paper prints {}: our model gives a stopped agent a self-loop command, so each of the {} product states where one agent has stopped and the other has not has one transition more. Written without that command (`Stopped::Deadlock`: only the {} states where both have stopped are deadlocks, which Storm closes with a self-loop), Storm builds {} transitions{}. P and E are the same in both forms (tests/checkers.rs builds both).",
                     thousands(b.states as u128),
                     equal(b.states, p.dtmc_states),
                     thousands(b.transitions as u128),
@@ -381,7 +381,12 @@ pub fn run(quick: bool) -> (String, String) {
         )
         .unwrap();
         let hybrid = planner_mean + per_mean;
-        wins.push((p.id, hybrid, (our_mdp.status == BaselineStatus::Solved).then(|| mean_sd(&our_mdp.seconds).0)));
+        wins.push((
+            p.id,
+            hybrid,
+            (our_mdp.status == BaselineStatus::Solved).then(|| mean_sd(&our_mdp.seconds).0),
+            our_mdp.states.unwrap_or(0),
+        ));
 
         let exact_points: Vec<(f64, f64)> =
             exact.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
@@ -454,20 +459,22 @@ pub fn run(quick: bool) -> (String, String) {
     out.push_str(&ours);
     let slower: Vec<String> = wins
         .iter()
-        .filter_map(|(m, h, b)| {
-            b.filter(|b| h > b).map(|b| format!("{m} ({} s against {} s)", seconds(*h), seconds(b)))
+        .filter_map(|(m, h, b, n)| {
+            b.filter(|b| h > b).map(|b| {
+                format!("{m} ({} s against {} s for {} states)", seconds(*h), seconds(b), thousands(*n as u128))
+            })
         })
         .collect();
     let faster: Vec<String> = wins
         .iter()
-        .filter_map(|(m, h, b)| {
+        .filter_map(|(m, h, b, _)| {
             b.filter(|b| h <= b).map(|b| format!("{m} ({} s against {} s)", seconds(*h), seconds(b)))
         })
         .collect();
-    let unsolved: Vec<&str> = wins.iter().filter(|(_, _, b)| b.is_none()).map(|(m, _, _)| *m).collect();
+    let unsolved: Vec<&str> = wins.iter().filter(|(_, _, b, _)| b.is_none()).map(|(m, _, _, _)| *m).collect();
     writeln!(out).unwrap();
     if !slower.is_empty() {
-        writeln!(out, "**Hybrid against our baseline.** On {} our hybrid pipeline (planner solve plus NSGA-II with Storm per agent, means) is slower than our full-MDP baseline: our encoding keeps these MDPs to a few thousand states, which Storm's multi-objective engine solves in one call, while the hybrid pays a planner solve and about {} Storm checks. {}The hybrid wins where the full MDP cannot be solved: {} (beyond {} states).\n",
+        writeln!(out, "**Hybrid against our baseline.** On {} our hybrid pipeline (planner solve plus NSGA-II with Storm per agent, means) is slower than our full-MDP baseline: our encoding keeps these MDPs small, and Storm's multi-objective engine solves each in one call, while the hybrid pays a planner solve and about {} Storm checks. {}The hybrid wins where the full MDP cannot be solved: {} (beyond {} states).\n",
             slower.join(", "),
             paper::EVALUATIONS,
             if faster.is_empty() { String::new() } else { format!("It is faster on {}. ", faster.join(", ")) },
