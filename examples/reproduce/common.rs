@@ -220,9 +220,11 @@ pub fn header(quick: bool, took: f64) -> String {
             .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
     };
     let commit = git(&["rev-parse", "--short=12", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    // The results themselves do not count as changes to the code that made them.
-    let dirty =
-        git(&["status", "--porcelain", "--untracked-files=no", "--", ".", ":!results"]).is_none_or(|s| !s.is_empty());
+    // Only what the run reads counts: the code, the scripts and templates, the specs and fixtures (not
+    // the results themselves, nor the prose beside them).
+    let inputs = ["src", "examples", "scripts", "templates", "specs", "tests", "Cargo.toml", "Cargo.lock"];
+    let dirty = git(&[&["status", "--porcelain", "--untracked-files=no", "--"][..], &inputs[..]].concat())
+        .is_none_or(|s| !s.is_empty());
     let read = |p: &str| std::fs::read_to_string(p).unwrap_or_default();
     let cpu = read("/proc/cpuinfo")
         .lines()
@@ -241,7 +243,7 @@ pub fn header(quick: bool, took: f64) -> String {
     format!(
         "Produced by `bash scripts/reproduce.sh{}` from commit `{commit}`{} on {cpu} ({} cores, {:.0} GiB, Linux {}), {date}; this part took {:.0} s.\n\n",
         if quick { " --quick" } else { "" },
-        if dirty { " with uncommitted changes" } else { "" },
+        if dirty { " with uncommitted changes to its code" } else { "" },
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         mem_kib / 1024.0 / 1024.0,
         read("/proc/sys/kernel/osrelease").trim(),
