@@ -5,10 +5,8 @@
 
 use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::pddl::classical::render_classical;
-use orchestrate::pddl::render_pddl;
 use orchestrate::pipeline;
-use orchestrate::planner::{Encoding, Engine, Planner};
+use orchestrate::planner::{Engine, Planner};
 use orchestrate::search::SearchConfig;
 use orchestrate::spec::Mission;
 use std::collections::HashSet;
@@ -40,11 +38,7 @@ fn planners(dir: &Path, limit: Duration) {
                 println!("{row} skipped | | | | |");
                 continue;
             }
-            let pddl = match engine.encoding() {
-                Encoding::Numeric => render_pddl(&mission),
-                Encoding::Classical => render_classical(&mission, None),
-            }
-            .unwrap();
+            let pddl = engine.cost_only_pddl(&mission).unwrap();
             let work = dir.join(format!("g{tasks}x{agents}-{engine}"));
             std::fs::create_dir_all(&work).unwrap();
             match Planner::new().solve(&pddl, &work, engine, limit) {

@@ -102,7 +102,7 @@ struct Ran {
 
 /// S3-S4 and the output files, then the folder is committed.
 fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig, ran: Ran) -> Result<Outcome> {
-    let Ran { mut stages, origin, planner } = ran;
+    let Ran { mut stages, origin, mut planner } = ran;
     let p_succ = mission.requirements.mission_probability_of_success;
     let model = stages.time(Stage::S3, || RetryModel::new(mission, plan))?;
     dir.write("model.pm", prism::evochecker_model(&model)?)?;
@@ -134,12 +134,8 @@ fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig,
     let stages = stages
         .ran()
         .map(|(stage, seconds)| {
-            let record = StageRecord {
-                seconds,
-                planner: planner.clone().filter(|_| stage == Stage::S2),
-                counts: (stage == Stage::S4).then_some(stats),
-            };
-            (stage, record)
+            let planner = if stage == Stage::S2 { planner.take() } else { None };
+            (stage, StageRecord { seconds, planner, counts: (stage == Stage::S4).then_some(stats) })
         })
         .collect();
     let run = RunRecord {

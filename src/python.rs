@@ -59,6 +59,35 @@ pub fn driver(which: Driver) -> Result<PathBuf> {
     Ok(dir.path().join(name))
 }
 
+/// A driver started as a JSON-lines worker in a process tree of its own: requests go to `stdin`,
+/// replies come as `stdout`'s lines; dropping `tree` ends whatever the worker started.
+pub struct Spawned {
+    pub child: tokio::process::Child,
+    pub tree: crate::process::Tree,
+    pub stdin: tokio::process::ChildStdin,
+    pub stdout: tokio::io::Lines<tokio::io::BufReader<tokio::process::ChildStdout>>,
+}
+
+/// Starts `which` under the project's interpreter, its stderr as given; `setup` adds what one
+/// worker needs beyond that (the Storm worker's death signal).
+pub fn spawn(
+    which: Driver,
+    stderr: std::process::Stdio,
+    setup: impl FnOnce(&mut tokio::process::Command),
+) -> Result<Spawned> {
+    use tokio::io::AsyncBufReadExt;
+    let python = interpreter();
+    let script = driver(which)?;
+    let tree = crate::process::Tree::new();
+    let mut command = tree.command(&python);
+    command.arg(&script).stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped()).stderr(stderr);
+    setup(&mut command);
+    let mut child = command.spawn().map_err(|e| missing(format!("cannot start {}: {e}", python.display())))?;
+    let stdin = child.stdin.take().expect("piped stdin");
+    let stdout = tokio::io::BufReader::new(child.stdout.take().expect("piped stdout")).lines();
+    Ok(Spawned { child, tree, stdin, stdout })
+}
+
 /// The error for an interpreter or package that cannot be started or imported.
 pub fn missing(what: impl std::fmt::Display) -> Error {
     Error::Environment {

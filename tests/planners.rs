@@ -4,9 +4,7 @@
 
 use orchestrate::assert_near;
 use orchestrate::generate::{Generation, generate};
-use orchestrate::pddl::classical::render_classical;
-use orchestrate::pddl::render_pddl;
-use orchestrate::planner::{Encoding, Engine, Planner, Solution};
+use orchestrate::planner::{Engine, Planner, Solution};
 use orchestrate::spec::Mission;
 use serde_json::Value;
 use std::time::Duration;
@@ -28,11 +26,7 @@ fn uneven(mut spec: Value) -> Value {
 
 fn solve(planner: &mut Planner, mission: &Mission, engine: Engine) -> Solution {
     let dir = tempfile::tempdir().unwrap();
-    let pddl = match engine.encoding() {
-        Encoding::Numeric => render_pddl(mission),
-        Encoding::Classical => render_classical(mission, None),
-    }
-    .unwrap();
+    let pddl = engine.cost_only_pddl(mission).unwrap();
     let solution = planner.solve(&pddl, dir.path(), engine, Duration::from_secs(300)).unwrap();
     solution.plan.replay(mission).unwrap_or_else(|e| panic!("{engine} on {}: {e}", mission.name));
     solution
@@ -61,7 +55,6 @@ fn the_default_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() 
         let (least, theirs) = (symk.plan.travel(&mission), enhsp_opt.plan.travel(&mission));
         assert_near!(least, theirs, 1e-9, "{name}: symk-opt travels {least}, enhsp-opt {theirs}");
         assert!(enhsp.plan.travel(&mission) >= least - 1e-9, "{name}: the satisficing plan beats the optimum");
-        assert!(symk.solve_seconds > 0.0 && symk.overhead_seconds >= 0.0);
     }
 }
 

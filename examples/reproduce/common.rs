@@ -6,7 +6,7 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Query, Scope};
 use orchestrate::model::RetryModel;
 use orchestrate::model::prism::Stopped;
-use orchestrate::planner::{Encoding, Engine, Planner, Solution};
+use orchestrate::planner::{Engine, Planner, Solution};
 use orchestrate::search::nsga2::{self, Nsga2Config};
 use orchestrate::search::{Evaluator, ParetoSet, Solution as Point};
 use orchestrate::spec::{Mission, Spec};
@@ -61,7 +61,7 @@ pub fn thousands(n: u128) -> String {
     let digits = n.to_string();
     let mut out = String::new();
     for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
+        if i > 0 && (digits.len() - i).is_multiple_of(3) {
             out.push(',');
         }
         out.push(c);
@@ -84,14 +84,6 @@ pub fn seconds(x: f64) -> String {
     }
 }
 
-/// The PDDL that `engine` reads: the paper's numeric domain or the classical encoding.
-pub fn pddl(mission: &Mission, engine: Engine) -> orchestrate::Result<orchestrate::pddl::Pddl> {
-    match engine.encoding() {
-        Encoding::Numeric => orchestrate::pddl::render_pddl(mission),
-        Encoding::Classical => orchestrate::pddl::classical::render_classical(mission, None),
-    }
-}
-
 /// One cost-only solve (the paper's planning) with `engine`, resolved for the mission if auto.
 pub fn solve(
     planner: &mut Planner,
@@ -101,7 +93,7 @@ pub fn solve(
 ) -> orchestrate::Result<Solution> {
     let engine = engine.resolve(mission);
     let dir = tempfile::tempdir().map_err(|e| orchestrate::Error::io("tempdir", e))?;
-    planner.solve(&pddl(mission, engine)?, dir.path(), engine, timeout)
+    planner.solve(&engine.cost_only_pddl(mission)?, dir.path(), engine, timeout)
 }
 
 /// A planner whose worker has started and loaded `engine` (one untimed solve of M1), so that no timed

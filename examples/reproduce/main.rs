@@ -21,7 +21,9 @@ fn main() {
     let only: Vec<String> = std::env::args().skip(1).filter(|a| a.starts_with("rq")).collect();
     let results = if quick { common::root().join("target/reproduce-quick") } else { common::root().join("results") };
     std::fs::create_dir_all(&results).unwrap();
-    let parts: [(&str, fn(bool) -> (String, String)); 3] = [("RQ1", rq1::run), ("RQ2", rq2::run), ("RQ3", rq3::run)];
+    // Each part, given --quick, returns its markdown and its figure.
+    type Part = fn(bool) -> (String, String);
+    let parts: [(&str, Part); 3] = [("RQ1", rq1::run), ("RQ2", rq2::run), ("RQ3", rq3::run)];
     let all = Instant::now();
     for (name, part) in parts {
         if !only.is_empty() && !only.iter().any(|o| o.eq_ignore_ascii_case(name)) {

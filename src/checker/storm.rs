@@ -13,7 +13,7 @@ use serde_json::{Value, json};
 use std::collections::{HashMap, HashSet};
 use std::process::Stdio;
 use std::time::Duration;
-use tokio::io::{AsyncBufReadExt, AsyncWriteExt, BufReader, Lines};
+use tokio::io::{AsyncWriteExt, BufReader, Lines};
 use tokio::process::{Child, ChildStdin, ChildStdout};
 
 /// A request to the worker (scripts/storm_worker.py), by its "op"; the worker adds nothing it does not
@@ -81,23 +81,17 @@ struct Worker {
 
 impl Worker {
     async fn start() -> Result<Worker> {
-        let python = python::interpreter();
-        let script = python::driver(Driver::StormWorker)?;
-        let tree = crate::process::Tree::new();
-        let mut command = tree.command(&python);
-        command.arg(&script).stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::inherit());
-        // SAFETY: prctl is async-signal-safe. A worker busy inside Storm reads no EOF on its stdin, so
-        // the kernel ends it when the thread that started it (and so orchestrate) goes.
-        unsafe {
-            command.pre_exec(|| {
-                libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
-                Ok(())
-            });
-        }
-        let mut child =
-            command.spawn().map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
-        let stdin = child.stdin.take().expect("piped stdin");
-        let stdout = BufReader::new(child.stdout.take().expect("piped stdout")).lines();
+        let spawned = python::spawn(Driver::StormWorker, Stdio::inherit(), |command| {
+            // SAFETY: prctl is async-signal-safe. A worker busy inside Storm reads no EOF on its stdin,
+            // so the kernel ends it when the thread that started it (and so orchestrate) goes.
+            unsafe {
+                command.pre_exec(|| {
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                    Ok(())
+                });
+            }
+        })?;
+        let python::Spawned { child, tree, stdin, stdout } = spawned;
         Ok(Worker { child, _tree: tree, stdin, stdout, next_id: 0, loaded: HashSet::new() })
     }
 

@@ -31,7 +31,7 @@ pub enum Rounding {
 }
 
 /// p_succ as `units` whole units of risk, each task's risk rounded as `rounding`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct Units {
     pub units: u32,
     pub rounding: Rounding,

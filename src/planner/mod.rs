@@ -37,40 +37,34 @@ pub enum Encoding {
 }
 
 /// The planning engines, pinned by name (scripts/plan.py maps each to its package).
+/// The names are unified-planning's ("symk-opt"), on the command line, in run.json and to the worker.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
 pub enum Engine {
     /// symk-opt, or enhsp-opt for a mission whose distances are not whole numbers after scaling.
     #[default]
-    #[serde(rename = "auto")]
     Auto,
     /// SymK's optimal symbolic bidirectional search on the classical encoding.
-    #[value(name = "symk-opt")]
-    #[serde(rename = "symk-opt")]
     SymkOpt,
     /// ENHSP's optimal A* on the numeric encoding (the paper's planner).
-    #[value(name = "enhsp-opt")]
-    #[serde(rename = "enhsp-opt")]
     EnhspOpt,
     /// ENHSP's satisficing greedy search on the numeric encoding: fast, travel not minimal.
-    #[value(name = "enhsp")]
-    #[serde(rename = "enhsp")]
     Enhsp,
 }
 
 impl Engine {
-    pub fn name(self) -> &'static str {
-        match self {
-            Engine::Auto => "auto",
-            Engine::SymkOpt => "symk-opt",
-            Engine::EnhspOpt => "enhsp-opt",
-            Engine::Enhsp => "enhsp",
-        }
-    }
-
     pub fn encoding(self) -> Encoding {
         match self {
             Engine::SymkOpt => Encoding::Classical,
             _ => Encoding::Numeric,
+        }
+    }
+
+    /// The cost-only PDDL (the paper's problem) in the encoding this engine reads.
+    pub fn cost_only_pddl(self, mission: &Mission) -> Result<crate::pddl::Pddl> {
+        match self.encoding() {
+            Encoding::Numeric => crate::pddl::render_pddl(mission),
+            Encoding::Classical => crate::pddl::classical::render_classical(mission, None),
         }
     }
 
@@ -87,12 +81,6 @@ impl Engine {
             Engine::Auto => Engine::EnhspOpt,
             e => e,
         }
-    }
-}
-
-impl std::fmt::Display for Engine {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
     }
 }
 
@@ -204,7 +192,7 @@ fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Act
     Ok(Action { index, agent: id(Kind::Agent, 0)?, step })
 }
 
-display_as_flag_value!(PlannerMode);
+display_as_flag_value!(PlannerMode, Engine);
 
 #[cfg(test)]
 mod tests;

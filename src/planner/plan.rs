@@ -61,7 +61,7 @@ pub enum Constraint {
     /// The numeric risk fluent within `bound` = -ln(p_succ), tightened after plans at the rounding edge.
     RiskBudget { bound: f64 },
     /// The classical budget of whole units of risk.
-    RiskUnits { units: u32, rounding: Rounding },
+    RiskUnits(Units),
 }
 
 /// One solve, for run.json.
@@ -165,11 +165,8 @@ impl Planning<'_> {
             (Encoding::Numeric, Constraint::RiskBudget { bound }) => {
                 crate::pddl::render_pddl_with(mission, Some(&Budget { bound }))
             }
-            (Encoding::Numeric, _) => crate::pddl::render_pddl(mission),
-            (Encoding::Classical, Constraint::RiskUnits { units, rounding }) => {
-                render_classical(mission, Some(Units { units, rounding }))
-            }
-            (Encoding::Classical, _) => render_classical(mission, None),
+            (Encoding::Classical, Constraint::RiskUnits(units)) => render_classical(mission, Some(units)),
+            _ => engine.cost_only_pddl(mission),
         })?;
         let (planner, dir) = (&mut *self.planner, self.dir);
         let solution =
@@ -185,9 +182,9 @@ impl Planning<'_> {
         let best = psucc::probability_of(mission, solution.plan.tasks());
         // A tightened budget restricts the problem, so only the untightened one bounds travel below.
         let relaxation = match constraint {
-            Constraint::CostOnly | Constraint::RiskUnits { rounding: Rounding::Down, .. } => true,
+            Constraint::CostOnly => true,
+            Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
             Constraint::RiskBudget { bound } => bound >= Budget::new(mission).bound,
-            Constraint::RiskUnits { rounding: Rounding::Up, .. } => false,
         };
         if solution.proven_optimal && relaxation {
             self.lower_bound = self.lower_bound.max(travel);
@@ -218,18 +215,17 @@ impl Planning<'_> {
             return Ok(first);
         }
         if engine.encoding() == Encoding::Classical {
-            let down = Units::for_mission(self.mission, Rounding::Down);
-            let relaxed = self.solve(engine, Constraint::RiskUnits { units: down.units, rounding: down.rounding })?;
+            let relaxed =
+                self.solve(engine, Constraint::RiskUnits(Units::for_mission(self.mission, Rounding::Down)))?;
             if relaxed.reaches {
                 return Ok(relaxed);
             }
-            let up = Units::for_mission(self.mission, Rounding::Up);
-            let mut conservative =
-                match self.solve(engine, Constraint::RiskUnits { units: up.units, rounding: up.rounding }) {
-                    Ok(c) if c.reaches => Some(c),
-                    Ok(_) | Err(Error::Unsolvable { .. }) => None,
-                    Err(e) => return Err(e),
-                };
+            let up = Constraint::RiskUnits(Units::for_mission(self.mission, Rounding::Up));
+            let mut conservative = match self.solve(engine, up) {
+                Ok(c) if c.reaches => Some(c),
+                Ok(_) | Err(Error::Unsolvable { .. }) => None,
+                Err(e) => return Err(e),
+            };
             let proven = self.lower_bound;
             if let Some(c) = conservative.take_if(|c| c.travel <= proven) {
                 return Ok(c);

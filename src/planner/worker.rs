@@ -11,7 +11,7 @@ use std::path::Path;
 use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use tokio::io::{AsyncBufReadExt, AsyncReadExt, AsyncWriteExt, BufReader, Lines};
+use tokio::io::{AsyncReadExt, AsyncWriteExt, BufReader, Lines};
 use tokio::process::{Child, ChildStdin, ChildStdout};
 
 /// The last bytes of the worker's stderr kept for an error message.
@@ -64,21 +64,21 @@ impl Planner {
     /// Starts the worker now, so that its Python and unified-planning are loaded before the first
     /// solve needs them (an adaptation session's first A3).
     pub fn start(&mut self) -> Result<()> {
-        self.runtime()?;
-        let Planner { runtime: Some(runtime), worker } = self else { unreachable!("built by runtime()") };
-        if worker.is_none() {
-            *worker = Some(runtime.block_on(async { Worker::start() })?);
-        }
-        Ok(())
+        self.started().map(|_| ())
     }
 
-    /// Builds the runtime of every exchange on first use.
-    fn runtime(&mut self) -> Result<()> {
+    /// The runtime of every exchange and the worker, each started on first use.
+    fn started(&mut self) -> Result<(&tokio::runtime::Runtime, &mut Worker)> {
         if self.runtime.is_none() {
             let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(Error::Runtime)?;
             self.runtime = Some(runtime);
         }
-        Ok(())
+        let runtime = self.runtime.as_ref().expect("built above");
+        if self.worker.is_none() {
+            // Inside the runtime: the worker's stderr is drained by a task on it.
+            self.worker = Some(runtime.block_on(async { Worker::start() })?);
+        }
+        Ok((runtime, self.worker.as_mut().expect("started above")))
     }
 
     /// Writes the PDDL into `dir` (domain.pddl, problem.pddl), solves it with `engine` (resolved, not
@@ -95,17 +95,15 @@ impl Planner {
         crate::error::write(&problem, &pddl.problem)?;
         let request = Request { id: 0, domain: &domain, problem: &problem, engine };
         let start = Instant::now();
-        self.runtime()?;
-        let Planner { runtime: Some(runtime), worker } = self else { unreachable!("built by runtime()") };
-        let line = runtime.block_on(async {
-            if worker.is_none() {
-                *worker = Some(Worker::start()?);
-            }
-            let w = worker.as_mut().expect("started");
-            match tokio::time::timeout(timeout, w.exchange(request)).await {
-                Ok(answer) => answer,
-                Err(_) => Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() }),
-            }
+        let line = self.started().and_then(|(runtime, worker)| {
+            runtime.block_on(async {
+                match tokio::time::timeout(timeout, worker.exchange(request)).await {
+                    Ok(answer) => answer,
+                    Err(_) => {
+                        Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })
+                    }
+                }
+            })
         });
         let answer = line.and_then(|line| parse_reply(&line, engine, &pddl.symbols, timeout));
         if let Err(e) = &answer
@@ -129,20 +127,8 @@ impl Planner {
 
 impl Worker {
     fn start() -> Result<Worker> {
-        let python = python::interpreter();
-        let script = python::driver(Driver::Plan)?;
-        let tree = crate::process::Tree::new();
-        let mut child = tree
-            .command(&python)
-            .arg(&script)
-            // The worker ends its tree (ENHSP's JVM) when this pipe closes: when orchestrate dies.
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .map_err(|e| python::missing(format!("cannot start {}: {e}", python.display())))?;
-        let stdin = child.stdin.take().expect("piped stdin");
-        let stdout = BufReader::new(child.stdout.take().expect("piped stdout")).lines();
+        // The worker ends its tree (ENHSP's JVM) when its stdin closes: when orchestrate dies.
+        let python::Spawned { mut child, tree, stdin, stdout } = python::spawn(Driver::Plan, Stdio::piped(), |_| {})?;
         let stderr = Arc::new(Mutex::new(String::new()));
         let mut pipe = child.stderr.take().expect("piped stderr");
         let tail = stderr.clone();
