@@ -1,17 +1,21 @@
 //! The planner table (run by scripts/bench.sh --planners): per engine, the engine's own solve time, the
 //! worker's overhead, the engines' peak memory, the plan's travel and whether it is proven optimal, on
 //! generated missions; then A3's latency on the vineyard with a warm worker. Not a test: nothing here
-//! asserts a time. Each cell is solved cost-only (the paper's problem), in a fresh worker.
+//! asserts a time. Each cell is solved cost-only (the paper's problem), in a fresh worker. First, S2 at
+//! fleet scale: the default engine on the missions of the fleet-scale targets (`--fleet`: that alone).
 
 use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::generate::{Generation, generate};
+use orchestrate::output::OutputDir;
 use orchestrate::pipeline;
-use orchestrate::planner::{Engine, Planner};
+use orchestrate::planner::{Engine, Planner, PlannerConfig, plan_mission};
 use orchestrate::search::SearchConfig;
 use orchestrate::spec::Mission;
+use orchestrate::spec::{ConstraintsSpec, Spec};
+use orchestrate::stages::Stages;
 use std::collections::HashSet;
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -21,7 +25,7 @@ fn root() -> &'static Path {
 const MISSIONS: [(usize, usize); 11] =
     [(8, 2), (8, 4), (10, 4), (12, 2), (12, 4), (12, 6), (16, 5), (20, 4), (25, 5), (30, 6), (30, 2)];
 
-fn planners(dir: &Path, limit: Duration) {
+fn planners(limit: Duration) {
     println!(
         "Cost-only (the paper's problem), seed 1, a limit of {} s a solve; an engine that timed out on a mission is skipped on the larger ones with as many agents or more.\n",
         limit.as_secs()
@@ -30,7 +34,7 @@ fn planners(dir: &Path, limit: Duration) {
     println!("|---:|---:|---|---:|---:|---:|---:|---|");
     let mut timed_out: HashSet<(Engine, usize, usize)> = HashSet::new();
     for (tasks, agents) in MISSIONS {
-        let g = Generation { tasks, agents, seed: 1, width: 3, height: 3 };
+        let g = Generation { tasks, agents, ..Generation::default() };
         let mission = Mission::from_spec(&format!("g{tasks}x{agents}"), &generate(&g).unwrap()).unwrap();
         for engine in [Engine::SymkOpt, Engine::EnhspOpt, Engine::Enhsp] {
             let row = format!("| {tasks} | {agents} | {engine} |");
@@ -39,9 +43,7 @@ fn planners(dir: &Path, limit: Duration) {
                 continue;
             }
             let pddl = engine.cost_only_pddl(&mission).unwrap();
-            let work = dir.join(format!("g{tasks}x{agents}-{engine}"));
-            std::fs::create_dir_all(&work).unwrap();
-            match Planner::new().solve(&pddl, &work, engine, limit) {
+            match Planner::new().solve(&pddl, engine, limit) {
                 Ok(s) => {
                     s.plan.replay(&mission).unwrap();
                     println!(
@@ -101,10 +103,91 @@ fn a3_latency(dir: &Path) {
     println!();
 }
 
+/// A mission of the fleet kind (agents apart, distances 1-3, each agent its own capabilities) whose
+/// p_succ is 0.995 of the best any allocation reaches, so that the least-travel allocation misses it.
+fn binding(tasks: usize, agents: usize, width: usize, height: usize) -> Mission {
+    let g = Generation {
+        tasks,
+        agents,
+        width,
+        height,
+        apart: true,
+        max_distance: 3,
+        varied: true,
+        ..Generation::default()
+    };
+    let spec = generate(&g).unwrap();
+    let best = orchestrate::spec::psucc::best_reachable(&Mission::from_spec("b", &spec).unwrap()).probability;
+    let spec = Spec {
+        constraints: ConstraintsSpec { mission_probability_of_success: best * 0.995, ..spec.constraints },
+        ..spec
+    };
+    Mission::from_spec(&format!("{tasks}x{agents} apart, p_succ binding"), &spec).unwrap()
+}
+
+/// S2 as `run` does it (p_succ-aware, the default engine), each mission in a fresh worker: the wall time
+/// includes the worker's start.
+fn fleet(dir: &Path) {
+    let generated = |tasks, agents, width, height| {
+        let g = Generation { tasks, agents, width, height, ..Generation::default() };
+        Mission::from_spec(
+            &format!("generate --tasks {tasks} --agents {agents} --grid {width}x{height}"),
+            &generate(&g).unwrap(),
+        )
+        .unwrap()
+    };
+    let missions = [
+        Mission::load(&root().join("specs/vineyard.json")).unwrap(),
+        binding(16, 5, 4, 4),
+        binding(20, 6, 5, 4),
+        binding(24, 6, 5, 5),
+        generated(30, 6, 3, 3),
+        generated(50, 10, 5, 5),
+        generated(100, 20, 8, 8),
+    ];
+    println!(
+        "| mission | engine | S2 wall s | solves s | solves | travel | lower bound | gap | proven optimal | peak MB |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---|---:|");
+    for (i, mission) in missions.iter().enumerate() {
+        let out = dir.join(format!("fleet{i}"));
+        let folder = OutputDir::create(&out, false, &[]).unwrap();
+        let mut planner = Planner::new();
+        let start = Instant::now();
+        let planned = plan_mission(mission, &PlannerConfig::default(), &mut planner, &folder, &mut Stages::default());
+        let wall = start.elapsed().as_secs_f64();
+        match planned {
+            Ok(p) => {
+                p.plan.replay(mission).unwrap();
+                let r = p.record();
+                let peak = r.solves.iter().map(|s| s.engine_peak_kb).max().unwrap_or(0) as f64 / 1024.0;
+                println!(
+                    "| {} | {} | {wall:.3} | {:.3} | {} | {} | {} | {} | {} | {peak:.0} |",
+                    mission.name,
+                    r.engine,
+                    r.solve_seconds,
+                    r.solves.len(),
+                    r.travel,
+                    r.lower_bound,
+                    r.gap,
+                    r.proven_optimal
+                );
+            }
+            Err(e) => println!("| {} | | {wall:.3} | {e} | | | | | | |", mission.name),
+        }
+    }
+    println!();
+}
+
 fn main() {
     let dir = tempfile::tempdir().unwrap();
+    println!("## S2 at fleet scale\n");
+    fleet(dir.path());
+    if std::env::args().any(|a| a == "--fleet") {
+        return;
+    }
     println!("## Planners on generated missions\n");
-    planners(dir.path(), Duration::from_secs(120));
+    planners(Duration::from_secs(120));
     println!("## A3 latency\n");
     a3_latency(dir.path());
 }

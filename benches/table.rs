@@ -124,19 +124,17 @@ fn end_to_end(dir: &Path, run: &Path) {
     println!();
 }
 
-fn generated(dir: &Path) {
+fn generated() {
     println!("| tasks | agents | seed | planner s | exact front s | front points | monolithic states at max bounds |");
     println!("|---:|---:|---:|---:|---:|---:|---:|");
     for tasks in 10..=13 {
         for seed in 1..=5 {
-            let g = Generation { tasks, agents: 4, seed, width: 3, height: 3 };
+            let g = Generation { tasks, seed, ..Generation::default() };
             let mission = Mission::from_spec(&format!("g{tasks}-{seed}"), &generate(&g).unwrap()).unwrap();
             let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-            let work = dir.join(format!("g{tasks}-{seed}"));
-            std::fs::create_dir_all(&work).unwrap();
             let start = Instant::now();
             let engine = orchestrate::planner::Engine::Enhsp;
-            let plan: Plan = match orchestrate::planner::solve(&pddl, &work, engine, Duration::from_secs(120)) {
+            let plan: Plan = match orchestrate::planner::solve(&pddl, engine, Duration::from_secs(120)) {
                 Ok(s) => s.plan,
                 Err(e) => {
                     println!("| {tasks} | 4 | {seed} | {e} | | | |");
@@ -168,7 +166,7 @@ fn large(dir: &Path) {
     println!("| generated mission | checker | whole run s | S2 s | S4 s | exact front for run.json | peak RSS MB |");
     println!("|---|---|---:|---:|---:|---|---:|");
     for (tasks, agents) in [(30, 6)] {
-        let g = Generation { tasks, agents, seed: 1, width: 3, height: 3 };
+        let g = Generation { tasks, agents, ..Generation::default() };
         let spec = dir.join(format!("g{tasks}x{agents}.json"));
         std::fs::write(&spec, orchestrate::output::to_json(&generate(&g).unwrap()).unwrap()).unwrap();
         for checker in ["native", "storm"] {
@@ -223,7 +221,7 @@ fn main() {
         return;
     }
     println!("## Exact front of generated missions (4 agents; plans by ENHSP's satisficing search)\n");
-    generated(dir.path());
+    generated();
     println!("## Past the paper's scale: `run` on a generated mission (ENHSP's satisficing search)\n");
     large(dir.path());
 }

@@ -1,19 +1,26 @@
 #!/usr/bin/env python3
-"""A long-lived planner worker: solves PDDL domain/problem pairs with engines pinned by name, through
-unified-planning, one JSON request per line on stdin, one JSON reply per line on stdout.
+"""A long-lived planner worker: solves problems with engines pinned by name, one JSON request per line
+on stdin, one JSON reply per line on stdout. PDDL engines run through unified-planning; "cpsat" solves
+the relaxed routing model of routing.py on OR-Tools. Each package is imported on the first request that
+needs it, so a worker that only routes never loads unified-planning.
 
-Request:  {"id": 1, "domain": "D.pddl", "problem": "P.pddl", "engine": "symk-opt", "timeout": 30.0}
+Requests:
+    {"id": 1, "engine": "symk-opt", "timeout": 30.0, "domain": "(define ...)", "problem": "(define ...)"}
+    {"id": 2, "engine": "cpsat", "timeout": 30.0, "threads": 2, "routing": {...}}   (see routing.py)
 Replies (each with the request's "id"; "kind" is machine-readable):
     {"kind": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
-     "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23, "peak_rss_kb": 430000}
-    {"kind": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_PROVEN", "reason": "...", "seconds": ...}
-    {"kind": "timeout" | "memout" | "error", "engine": NAME, "planner_status": ..., "reason": "..."}
+     "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23, "peak_rss_kb": 430000, "log": "..."}
+    {"kind": "routed", "engine": "cpsat", "planner_status": "OPTIMAL", "travel": 14, "bound": 14,
+     "routes": [{"group": 0, "stops": [3, 5]}], "tasks": [group of each task], "seconds": 0.05, "log": "..."}
+    {"kind": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_PROVEN", "reason": "...", "log": "..."}
+    {"kind": "timeout" | "memout" | "error", "engine": NAME, "planner_status": ..., "reason": "...", "log": "..."}
     {"kind": "missing_dependency", "reason": "No module named ..."}
 
-"seconds" is the engine's own solve (unified-planning's solve call), without this worker's start;
-"peak_rss_kb" the largest resident memory of the engine processes this worker has run (JVM, SymK).
-Everything else (planner logs, library warnings, native output) goes to stderr. When orchestrate goes
-(stdin closes), the worker ends its whole tree (a running JVM or SymK search too).
+"timeout" is the time the engine may take: it stops itself then and the worker lives on. "seconds" is
+the engine's own solve, without this worker's start; "peak_rss_kb" the largest resident memory of the
+engine processes this worker has run (JVM, SymK); "reason" is one line, "log" the engine's own log.
+Everything else (library warnings, native output) goes to stderr. When orchestrate goes (stdin
+closes), the worker ends its whole tree (a running JVM or SymK search too).
 """
 
 import json
@@ -29,10 +36,10 @@ _REQUESTS = queue.Queue()
 end_tree_with_parent(os.path.dirname(os.path.abspath(__file__)), _REQUESTS)
 
 # The package of each engine orchestrate may ask for, pinned by name (never discovered by problem kind).
-ENGINES = {"symk-opt": "up_symk", "enhsp-opt": "up_enhsp", "enhsp": "up_enhsp"}
+ENGINES = {"symk-opt": "up_symk", "enhsp-opt": "up_enhsp", "enhsp": "up_enhsp", "cpsat": "ortools"}
 
 
-def _log_text(result, limit=4000):
+def _log_text(result, limit=200000):
     parts = []
     for msg in getattr(result, "log_messages", None) or []:
         text = (getattr(msg, "message", "") or "").strip()
@@ -94,17 +101,39 @@ def _ready(engine):
     return None
 
 
-def solve(request):
-    from unified_planning.io import PDDLReader
-    from unified_planning.shortcuts import OneshotPlanner, get_environment
-    from unified_planning.engines import PlanGenerationResultStatus as St
+def _unified_planning():
+    """Loads unified-planning once, on the first PDDL request."""
+    global _UP_READY
+    if not _UP_READY:
+        from unified_planning.shortcuts import get_environment
+        get_environment().credits_stream = None
+        _exact_numbers()
+        _UP_READY = True
 
+
+_UP_READY = False
+
+
+def solve(request):
     engine = request.get("engine", "")
     missing = _ready(engine)
     if missing:
         return missing
+    if engine == "cpsat":
+        import routing
+        return routing.solve(request, request.get("threads") or os.cpu_count() or 1)
+    return solve_pddl(request)
+
+
+def solve_pddl(request):
+    _unified_planning()
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import OneshotPlanner, get_environment
+    from unified_planning.engines import PlanGenerationResultStatus as St
+
+    engine = request["engine"]
     try:
-        problem = PDDLReader(get_environment()).parse_problem(request["domain"], request["problem"])
+        problem = PDDLReader(get_environment()).parse_problem_string(request["domain"], request["problem"])
     except Exception as e:  # parse errors, missing files
         return {"kind": "error", "engine": engine, "reason": f"PDDL parse failed: {type(e).__name__}: {e}"}
     t0 = time.perf_counter()
@@ -119,13 +148,15 @@ def solve(request):
         actions = [{"name": ai.action.name, "parameters": [_param_str(p) for p in ai.actual_parameters]}
                    for ai in result.plan.actions]
         return {"kind": "solved", "engine": engine, "planner_status": status.name, "actions": actions,
-                "seconds": seconds, "peak_rss_kb": _engine_peak_kb()}
+                "seconds": seconds, "peak_rss_kb": _engine_peak_kb(), "log": _log_text(result)}
     log = _log_text(result)
     # unified-planning's own statuses, so that orchestrate tells a proof from a crash or a memory-out.
     kind = {St.UNSOLVABLE_PROVEN: "unsolvable", St.UNSOLVABLE_INCOMPLETELY: "unsolvable",
             St.TIMEOUT: "timeout", St.MEMOUT: "memout"}.get(status, "error")
-    return {"kind": kind, "engine": engine, "planner_status": status.name,
-            "reason": status.name + (": " + log if log else ""), "seconds": seconds}
+    reason = {"unsolvable": f"{engine} proved the problem unsolvable",
+              "timeout": f"{engine} stopped at its time limit"}.get(kind, f"{engine} ended with {status.name}")
+    return {"kind": kind, "engine": engine, "planner_status": status.name, "reason": reason, "log": log,
+            "seconds": seconds}
 
 
 def main():
@@ -133,14 +164,7 @@ def main():
     # of its own (in its tree's TMPDIR), so that runs side by side never read each other's task.
     import tempfile
     os.chdir(tempfile.mkdtemp(prefix="plan-worker-"))
-    try:
-        import unified_planning  # noqa: F401
-        from unified_planning.shortcuts import get_environment
-        get_environment().credits_stream = None
-        _exact_numbers()
-        ready = None
-    except ImportError as e:
-        ready = {"kind": "missing_dependency", "reason": str(e)}
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # routing.py, beside this file
     while True:
         line = _REQUESTS.get()
         if not line.strip():
@@ -148,7 +172,7 @@ def main():
         request = {}
         try:
             request = json.loads(line)
-            reply = ready or solve(request)
+            reply = solve(request)
         except Exception as e:  # last resort: still one JSON reply
             reply = {"kind": "error", "reason": f"{type(e).__name__}: {e}"}
         reply["id"] = request.get("id") if isinstance(request, dict) else None

@@ -1,5 +1,6 @@
 //! RQ3-style random missions: the vineyard's grid, task types and agent types, tasks at random
-//! locations, workers and robots alternating, every agent starting at l1.
+//! locations, workers and robots alternating, every agent starting at l1. Beyond RQ3, for fleets: agents
+//! apart, distances drawn from 1..=N, each agent's own PSuccess and attempts, and p_succ.
 
 use crate::error::{Error, Result};
 use crate::spec::{
@@ -9,13 +10,37 @@ use crate::spec::{
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Generation {
     pub tasks: usize,
     pub agents: usize,
     pub seed: u64,
     pub width: usize,
     pub height: usize,
+    /// Agents on distinct random locations instead of all at l1.
+    pub apart: bool,
+    /// Each path's distance a random whole number in 1..=max_distance (1: the vineyard's unit grid).
+    pub max_distance: u32,
+    /// Each agent its own PSuccess per task type (in [0.85, 1], two decimals) and 1-3 attempts.
+    pub varied: bool,
+    pub p_succ: f64,
+}
+
+impl Default for Generation {
+    /// RQ3's kind of mission: 12 tasks, 4 agents at l1 on the 3x3 vineyard grid, Table I's agents.
+    fn default() -> Generation {
+        Generation {
+            tasks: 12,
+            agents: 4,
+            seed: 1,
+            width: 3,
+            height: 3,
+            apart: false,
+            max_distance: 1,
+            varied: false,
+            p_succ: 0.95,
+        }
+    }
 }
 
 /// Table I of the paper: (type, PSuccess, cost, max attempts) for a worker and for a robot.
@@ -64,8 +89,11 @@ pub fn generate(g: &Generation) -> Result<Spec> {
             format!("{} agents do not fit on a {}x{} grid", g.agents, g.width, g.height),
         ));
     }
+    if g.max_distance == 0 {
+        return Err(Error::invalid("--max-distance", "must be at least 1"));
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(g.seed);
-    let (locations, paths) = grid(g.width, g.height);
+    let (locations, mut paths) = grid(g.width, g.height);
     let agents: Vec<AgentSpec> = (0..g.agents)
         .map(|i| {
             let (kind, table, number) =
@@ -101,12 +129,31 @@ pub fn generate(g: &Generation) -> Result<Spec> {
         .enumerate()
         .map(|(i, instances)| TaskTypeSpec { id: format!("t{}", i + 1), description: None, duration: None, instances })
         .collect();
+    // Drawn after the tasks, so that a seed without these options gives RQ3's mission as before.
+    let mut agents = agents;
+    if g.apart {
+        let starts = rand::seq::index::sample(&mut rng, locations.len(), g.agents);
+        for (a, l) in agents.iter_mut().zip(starts) {
+            a.initial_location = locations[l].id.clone();
+        }
+    }
+    if g.max_distance > 1 {
+        for p in &mut paths {
+            p.distance = f64::from(rng.random_range(1..=g.max_distance));
+        }
+    }
+    if g.varied {
+        for c in agents.iter_mut().flat_map(|a| &mut a.tasks) {
+            c.probability_of_success = f64::from(rng.random_range(85..=100u32)) / 100.0;
+            c.number_of_retries = rng.random_range(1..=3);
+        }
+    }
     Ok(Spec {
         locations,
         paths,
         tasks,
         agents,
-        constraints: ConstraintsSpec { mission_probability_of_success: 0.95, min_assignment_probability: 0.5 },
+        constraints: ConstraintsSpec { mission_probability_of_success: g.p_succ, min_assignment_probability: 0.5 },
     })
 }
 
@@ -119,7 +166,7 @@ mod tests {
     fn generated_missions_are_valid_and_seeded() {
         for agents in [1, 2, 4, 6] {
             for seed in 0..5 {
-                let g = Generation { tasks: 12, agents, seed, width: 3, height: 3 };
+                let g = Generation { tasks: 12, agents, seed, ..Generation::default() };
                 let spec = generate(&g).unwrap();
                 let m = Mission::from_spec("g", &spec).unwrap();
                 assert_eq!(m.tasks.len(), 12);
@@ -131,6 +178,25 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn fleet_options_move_agents_apart_and_vary_distances_and_capabilities() {
+        let plain = Generation { tasks: 16, agents: 5, seed: 2, width: 4, height: 4, ..Generation::default() };
+        let fleet = Generation { apart: true, max_distance: 3, varied: true, p_succ: 0.9, ..plain };
+        let (a, b) = (generate(&plain).unwrap(), generate(&fleet).unwrap());
+        // The same tasks: the options draw after them.
+        assert_eq!(serde_json::to_string(&a.tasks).unwrap(), serde_json::to_string(&b.tasks).unwrap());
+        let m = Mission::from_spec("f", &b).unwrap();
+        let starts: std::collections::BTreeSet<&str> = m.agents.iter().map(|a| a.location.as_str()).collect();
+        assert_eq!(starts.len(), 5);
+        assert!(m.paths.iter().all(|p| (1.0..=3.0).contains(&p.distance) && p.distance.fract() == 0.0));
+        assert!(m.paths.iter().any(|p| p.distance > 1.0));
+        let caps = m.agents.iter().flat_map(|a| &a.capabilities);
+        assert!(
+            caps.clone().all(|c| (0.85..=1.0).contains(&c.probability_of_success) && (1..=3).contains(&c.max_attempts))
+        );
+        assert_eq!(m.requirements.mission_probability_of_success, 0.9);
     }
 
     #[test]

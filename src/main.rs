@@ -167,6 +167,18 @@ struct GenerateArgs {
     /// Grid size as WxH.
     #[arg(long, default_value = "3x3", value_parser = parse_grid)]
     grid: (usize, usize),
+    /// Agents on distinct random locations instead of all at l1.
+    #[arg(long)]
+    apart: bool,
+    /// Each path's distance a random whole number from 1 to this.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    max_distance: u32,
+    /// Each agent its own PSuccess per task type (0.85 to 1) and 1 to 3 attempts.
+    #[arg(long)]
+    varied: bool,
+    /// The mission's p_succ.
+    #[arg(long, default_value_t = 0.95, value_parser = parse_probability)]
+    p_succ: f64,
     /// Spec file to write [default: stdout].
     #[arg(long)]
     out: Option<PathBuf>,
@@ -175,7 +187,7 @@ struct GenerateArgs {
 /// S1-S2: the engine and how long it may take.
 #[derive(Args)]
 struct PlannerArgs {
-    /// Planner engine, pinned by name; auto is symk-opt, or enhsp-opt where distances are not whole
+    /// Planner engine, pinned by name; auto is cpsat, or enhsp-opt where distances are not whole
     /// after scaling by a power of ten.
     #[arg(long, value_enum, default_value_t = Engine::Auto)]
     planner: Engine,
@@ -239,6 +251,14 @@ fn parse_confidence(text: &str) -> std::result::Result<f64, String> {
         Ok(c) if c > 0.0 && c < 1.0 => Ok(c),
         Ok(c) => Err(format!("{c} is not in (0, 1)")),
         Err(e) => Err(format!("not a number: {e}")),
+    }
+}
+
+/// A probability in (0, 1], as p_succ takes.
+fn parse_probability(text: &str) -> std::result::Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(p) if p > 0.0 && p <= 1.0 => Ok(p),
+        _ => Err(format!("{text} is not a probability in (0, 1]")),
     }
 }
 
@@ -413,8 +433,10 @@ fn compare_command(CompareArgs { a, b, json }: CompareArgs) -> Result<()> {
 }
 
 /// `orchestrate generate`: a random mission spec.
-fn generate_command(GenerateArgs { tasks, agents, seed, grid, out }: GenerateArgs) -> Result<()> {
-    let spec = generate(&Generation { tasks, agents, seed, width: grid.0, height: grid.1 })?;
+fn generate_command(args: GenerateArgs) -> Result<()> {
+    let GenerateArgs { tasks, agents, seed, grid, apart, max_distance, varied, p_succ, out } = args;
+    let (width, height) = grid;
+    let spec = generate(&Generation { tasks, agents, seed, width, height, apart, max_distance, varied, p_succ })?;
     let text = to_json(&spec)?;
     match out {
         Some(path) => orchestrate::error::write(&path, text),

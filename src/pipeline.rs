@@ -44,9 +44,21 @@ pub fn run(
     })?;
     planner::check_reachable(&mission, planner_config)?;
     let mut planner = Planner::new();
-    let planned = planner::plan_mission(&mission, planner_config, &mut planner, &dir, &mut stages)?;
+    let planned = planner::plan_mission(&mission, planner_config, &mut planner, &dir, &mut stages);
     drop(planner);
     dir.write("spec.json", &spec_text)?;
+    let planned = match planned {
+        Ok(planned) => planned,
+        // A proof that no plan exists is an answer: its folder keeps the spec and the engines' log.
+        Err(Error::Unsolvable { reason }) => {
+            let log = dir.path().join("planner.log").exists();
+            let out = dir.commit()?;
+            let log =
+                if log { format!(" (the engines' log: {})", out.join("planner.log").display()) } else { String::new() };
+            return Err(Error::Unsolvable { reason: format!("{reason}{log}") });
+        }
+        Err(e) => return Err(e),
+    };
     let origin = Origin::Planned {
         spec: spec_path.display().to_string(),
         planner: planner_config.engine,

@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 const PLAN_DRIVER: &str = include_str!("../scripts/plan.py");
 const STORM_WORKER: &str = include_str!("../scripts/storm_worker.py");
 const DRIVER_IO: &str = include_str!("../scripts/driver_io.py");
+const ROUTING: &str = include_str!("../scripts/routing.py");
 
 /// The command a user runs to install what is missing.
 pub const SETUP_COMMAND: &str = "bash scripts/setup.sh";
@@ -43,9 +44,12 @@ pub fn driver(which: Driver) -> Result<PathBuf> {
             let dir = tempfile::Builder::new().prefix("orchestrate-py").tempdir().map_err(|e| e.to_string())?;
             // A static is never dropped: the folder goes at exit or on a signal instead.
             crate::process::remove_at_exit(dir.path());
-            for (name, text) in
-                [("plan.py", PLAN_DRIVER), ("storm_worker.py", STORM_WORKER), ("driver_io.py", DRIVER_IO)]
-            {
+            for (name, text) in [
+                ("plan.py", PLAN_DRIVER),
+                ("storm_worker.py", STORM_WORKER),
+                ("driver_io.py", DRIVER_IO),
+                ("routing.py", ROUTING),
+            ] {
                 std::fs::write(dir.path().join(name), text).map_err(|e| e.to_string())?;
             }
             Ok(dir)

@@ -221,7 +221,8 @@ fn forcing_a3(time: u32) -> String {
 }
 
 /// A planner timeout far below the driver's start-up time: A3 cannot succeed.
-const NO_TIME_TO_PLAN: [&str; 2] = ["--planner-timeout", "0.05"];
+/// ENHSP-opt, which needs more than 50 ms on the derived vineyard (cpsat does not: it solves it in a few).
+const NO_TIME_TO_PLAN: [&str; 4] = ["--planner", "enhsp-opt", "--planner-timeout", "0.05"];
 
 /// The decision of an event at time 0 that keeps the deployed plan: P and E of the whole plan.
 fn assert_whole_plan_values(d: &Decision) {

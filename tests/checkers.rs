@@ -73,7 +73,7 @@ fn shortest_path(mission: &Mission, from: &str, to: &str) -> Vec<(String, String
 
 /// The retry model of a generated mission under a synthetic plan.
 fn generated_model(tasks: usize, agents: usize, seed: u64, rng: &mut ChaCha8Rng) -> RetryModel {
-    let g = Generation { tasks, agents, seed, width: 3, height: 3 };
+    let g = Generation { tasks, agents, seed, ..Generation::default() };
     let mission = Mission::from_spec("g", &generate(&g).unwrap()).unwrap();
     RetryModel::new(&mission, &synthetic_plan(&mission, rng)).unwrap()
 }
@@ -193,10 +193,8 @@ fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
     let mut missions: Vec<(String, RetryModel)> = Vec::new();
     for name in ["m1", "m2"] {
         let m = mission(name);
-        let dir = tempfile::tempdir().unwrap();
         let plan = orchestrate::planner::solve(
             &orchestrate::pddl::render_pddl(&m).unwrap(),
-            dir.path(),
             orchestrate::planner::Engine::EnhspOpt,
             Duration::from_secs(120),
         )

@@ -62,15 +62,22 @@ fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
     let out = dir.path().join("out");
     let o = run(&spec, &out, &["--checker", "native"], &[]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
-    assert!(stderr(&o).contains("the planner found no plan: UNSOLVABLE"), "{}", stderr(&o));
-    assert!(!out.exists());
+    // The relaxation (2) is realised by no order of moves, and SymK proves there is no plan.
+    assert!(
+        stderr(&o).contains("the planner found no plan: without the one-agent-per-location rule"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("symk-opt proved the problem unsolvable in "), "{}", stderr(&o));
+    // A proof is an answer: the folder holds the spec and the engines' log, and no plan.
+    assert!(out.join("spec.json").exists() && out.join("planner.log").exists() && !out.join("plan.json").exists());
 }
 
 #[test]
 fn a_planner_timeout_exits_4() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner-timeout", "0.5"], &[]);
+    let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner", "symk-opt", "--planner-timeout", "0.5"], &[]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     assert!(stderr(&o).contains("the planner symk-opt timed out after 0.5 s"), "{}", stderr(&o));
     assert!(!out.exists());

@@ -104,8 +104,8 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
     // The mission keeps its name across runs (run.json records it).
     assert!(again.join("vineyard_NSGAII_Front").exists());
     for file in [
-        "domain.pddl",
-        "problem.pddl",
+        "routing.json",
+        "planner.log",
         "plan.txt",
         "model.pm",
         "model.props",
@@ -137,10 +137,8 @@ fn assert_compositions_agree(model: &RetryModel, vectors: &[Vec<u32>]) {
 fn per_agent_and_monolithic_agree() {
     for name in ["m1", "m2", "m3"] {
         let mission = mission(name);
-        let dir = tempfile::tempdir().unwrap();
         let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-        let plan =
-            orchestrate::planner::solve(&pddl, dir.path(), Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
+        let plan = orchestrate::planner::solve(&pddl, Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
         plan.replay(&mission).unwrap();
         let model = RetryModel::new(&mission, &plan).unwrap();
         let max = model.max_attempts();
@@ -190,7 +188,7 @@ fn synthesize_with_each_checker_agrees_on_the_exact_front() {
     let dir = tempfile::tempdir().unwrap();
     let mission = mission("m3");
     let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-    let plan = orchestrate::planner::solve(&pddl, dir.path(), Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
+    let plan = orchestrate::planner::solve(&pddl, Engine::EnhspOpt, Duration::from_secs(120)).unwrap().plan;
     let run = run_folder(dir.path(), "m3", &plan);
     let mut reports = Vec::new();
     for checker in [CheckerKind::Native, CheckerKind::Storm] {

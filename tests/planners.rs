@@ -1,16 +1,20 @@
-//! The planner portfolio with the real engines: every engine's plan replays against the mission (C1-C5),
-//! and the default (SymK on the classical encoding) finds the least travel that ENHSP-opt proves on
-//! the numeric one, on generated missions and on one with decimal distances and agents apart.
+//! The planner portfolio with the real engines: every engine's plan replays against the mission (C1-C5);
+//! SymK on the classical encoding finds the least travel that ENHSP-opt proves on the numeric one, and
+//! the default (CP-SAT on the routing relaxation, realised under occupancy) the one SymK proves, on
+//! generated missions (agents together and apart, decimal distances, p_succ binding) and on missions
+//! where occupancy costs travel or forbids every plan.
 
 use orchestrate::assert_near;
 use orchestrate::generate::{Generation, generate};
-use orchestrate::planner::{Engine, Planner, Solution};
+use orchestrate::output::OutputDir;
+use orchestrate::planner::{Engine, Planned, Planner, PlannerConfig, PlannerMode, Solution, plan_mission};
 use orchestrate::spec::Mission;
+use orchestrate::stages::Stages;
 use serde_json::Value;
 use std::time::Duration;
 
 fn generated(tasks: usize, agents: usize, seed: u64) -> Value {
-    serde_json::to_value(generate(&Generation { tasks, agents, seed, width: 3, height: 3 }).unwrap()).unwrap()
+    serde_json::to_value(generate(&Generation { tasks, agents, seed, ..Generation::default() }).unwrap()).unwrap()
 }
 
 /// Distances 1, 1.25 and 1.5 in turn (SymK's costs scaled by 100), agents on l1, l3, l5, ... .
@@ -25,15 +29,14 @@ fn uneven(mut spec: Value) -> Value {
 }
 
 fn solve(planner: &mut Planner, mission: &Mission, engine: Engine) -> Solution {
-    let dir = tempfile::tempdir().unwrap();
     let pddl = engine.cost_only_pddl(mission).unwrap();
-    let solution = planner.solve(&pddl, dir.path(), engine, Duration::from_secs(300)).unwrap();
+    let solution = planner.solve(&pddl, engine, Duration::from_secs(300)).unwrap();
     solution.plan.replay(mission).unwrap_or_else(|e| panic!("{engine} on {}: {e}", mission.name));
     solution
 }
 
 #[test]
-fn the_default_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
+fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
     let missions = [
         ("g6x2", generated(6, 2, 1)),
         ("g7x3", generated(7, 3, 2)),
@@ -46,9 +49,7 @@ fn the_default_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() 
     let mut planner = Planner::new();
     for (name, spec) in missions {
         let mission = Mission::parse(name, &spec.to_string()).unwrap();
-        let default = Engine::Auto.resolve(&mission);
-        assert_eq!(default, Engine::SymkOpt, "{name}");
-        let symk = solve(&mut planner, &mission, default);
+        let symk = solve(&mut planner, &mission, Engine::SymkOpt);
         let enhsp_opt = solve(&mut planner, &mission, Engine::EnhspOpt);
         let enhsp = solve(&mut planner, &mission, Engine::Enhsp);
         assert!(symk.proven_optimal && enhsp_opt.proven_optimal && !enhsp.proven_optimal, "{name}");
@@ -59,6 +60,153 @@ fn the_default_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() 
 }
 
 mod common;
+
+/// S1-S2 of `run` on a mission with the engine and mode given.
+fn planned(
+    mission: &Mission,
+    engine: Engine,
+    mode: PlannerMode,
+    planner: &mut Planner,
+) -> orchestrate::Result<Planned> {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = OutputDir::create(&tmp.path().join("out"), false, &[]).unwrap();
+    let config = PlannerConfig { engine, mode, ..PlannerConfig::default() };
+    plan_mission(mission, &config, planner, &dir, &mut Stages::default())
+}
+
+/// The fleet kind of mission (agents apart, distances 1-3, each agent its own capabilities), with p_succ
+/// just below the best any allocation reaches: only the allocations that give nearly every task its best
+/// agent meet it.
+fn binding(tasks: usize, agents: usize, seed: u64) -> Mission {
+    let g = Generation { tasks, agents, seed, apart: true, max_distance: 3, varied: true, ..Generation::default() };
+    let spec = generate(&g).unwrap();
+    let best = orchestrate::spec::psucc::best_reachable(&Mission::from_spec("b", &spec).unwrap()).probability;
+    let mut spec = serde_json::to_value(spec).unwrap();
+    spec["constraints"]["mission_probability_of_success"] = serde_json::json!(best * 0.999);
+    Mission::parse(&format!("binding{tasks}x{agents}"), &spec.to_string()).unwrap()
+}
+
+#[test]
+fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where_occupancy_binds() {
+    let mut missions: Vec<Mission> = Vec::new();
+    let mut n = 0;
+    for (tasks, agents, grid, apart) in [
+        (6, 2, (3, 3), false),
+        (8, 3, (3, 3), false),
+        (9, 2, (4, 3), false),
+        (10, 3, (4, 4), false),
+        (7, 4, (5, 5), false),
+        (6, 2, (3, 3), true),
+        (8, 3, (4, 3), true),
+        (8, 4, (4, 4), true),
+        (9, 3, (5, 4), true),
+        (9, 2, (5, 5), true),
+        (7, 4, (3, 3), true),
+        (6, 3, (5, 5), true),
+    ] {
+        for max_distance in [1, 3] {
+            n += 1;
+            let g = Generation {
+                tasks,
+                agents,
+                seed: n,
+                width: grid.0,
+                height: grid.1,
+                apart,
+                max_distance,
+                ..Generation::default()
+            };
+            missions.push(Mission::from_spec(&format!("g{n}"), &generate(&g).unwrap()).unwrap());
+        }
+    }
+    missions.push(Mission::parse("uneven", &uneven(generated(8, 3, 6)).to_string()).unwrap());
+    missions.push(binding(8, 3, 3));
+    for name in ["corridor-pocket", "worker-robot-p7"] {
+        missions.push(
+            Mission::load(
+                &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/{name}.json")),
+            )
+            .unwrap(),
+        );
+    }
+    let mut planner = Planner::new();
+    let mut occupancy_bound = 0;
+    for mission in &missions {
+        let name = &mission.name;
+        let ours =
+            planned(mission, Engine::Cpsat, PlannerMode::Psucc, &mut planner).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let symk = planned(mission, Engine::SymkOpt, PlannerMode::Psucc, &mut planner).unwrap();
+        for p in [&ours, &symk] {
+            p.plan.replay(mission).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(p.proven_optimal(), "{name}: {:?}", p.record());
+            let best = orchestrate::spec::psucc::probability_of(mission, p.plan.tasks());
+            assert!(best >= mission.requirements.mission_probability_of_success, "{name}: P = {best}");
+        }
+        assert_near!(ours.travel, symk.travel, 1e-9, "{name}: cpsat travels {}, symk-opt {}", ours.travel, symk.travel);
+        assert_near!(ours.travel, ours.plan.travel(mission), 1e-9, "{name}");
+        // The relaxation's optimum below the true one: occupancy cost travel, and S2 found it.
+        let relaxed = ours.solves[0].travel;
+        if relaxed < ours.travel - 1e-9 {
+            occupancy_bound += 1;
+        }
+    }
+    // The two fixtures at least: the pocket (2 -> 3) and the worker and robot on p7 (3 -> 4).
+    assert!(occupancy_bound >= 2, "{occupancy_bound}");
+    let binding = &missions[missions.len() - 3];
+    let cost_only = planned(binding, Engine::SymkOpt, PlannerMode::Paper, &mut planner).unwrap();
+    let p = orchestrate::spec::psucc::probability_of(binding, cost_only.plan.tasks());
+    assert!(p < binding.requirements.mission_probability_of_success, "p_succ does not bind: {p}");
+}
+
+#[test]
+fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixture =
+        |name: &str| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/{name}.json"));
+    let out = dir.path().join("pocket");
+    let o = common::orchestrate(&[
+        "run",
+        "--spec",
+        fixture("corridor-pocket").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let run: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let s2 = &run["stages"]["S2"]["planner"];
+    assert_eq!((s2["travel"].as_f64(), s2["proven_optimal"].as_bool()), (Some(3.0), Some(true)), "{s2}");
+    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
+    plan.replay(&Mission::load(&fixture("corridor-pocket")).unwrap()).unwrap();
+    assert!(std::fs::read_to_string(out.join("planner.log")).unwrap().contains("== cpsat"));
+
+    let closed = dir.path().join("closed");
+    let o = common::orchestrate(&[
+        "run",
+        "--spec",
+        fixture("corridor-closed").to_str().unwrap(),
+        "--out",
+        closed.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(orchestrate::error::exit::UNSOLVABLE));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let last = stderr.lines().last().unwrap();
+    assert!(
+        last.starts_with(
+            "error: the planner found no plan: without the one-agent-per-location rule the least travel would be 2; \
+             with it there is no plan: \"c2\" is held by \"sprayer\" on \"harvester\"'s only way to \"c3\" (symk-opt \
+             proved the problem unsolvable in "
+        ),
+        "{stderr}"
+    );
+    // One line, the engine's log in planner.log of the folder the message names.
+    assert_eq!(stderr.lines().filter(|l| l.starts_with("error")).count(), 1, "{stderr}");
+    assert!(last.contains(&format!("{}", closed.join("planner.log").display())), "{last}");
+    assert!(std::fs::read_to_string(closed.join("planner.log")).unwrap().contains("== symk-opt"));
+}
 
 #[test]
 fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
@@ -72,6 +220,8 @@ fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
         out.to_str().unwrap(),
         "--checker",
         "native",
+        "--planner",
+        "symk-opt",
         "--planner-budget",
         "120",
     ]);
@@ -103,7 +253,7 @@ fn runs_side_by_side_in_one_folder_plan_their_own_missions() {
         .map(|name| {
             let child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
                 .args(["run", "--spec", common::spec(name).to_str().unwrap(), "--out", name])
-                .args(["--checker", "native", "--planner-mode", "paper"])
+                .args(["--checker", "native", "--planner-mode", "paper", "--planner", "symk-opt"])
                 .current_dir(dir.path())
                 .stdout(std::process::Stdio::null())
                 .stderr(std::process::Stdio::piped())

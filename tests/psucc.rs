@@ -58,8 +58,9 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
     let paper_plan = orchestrate::plan::Plan::load(&dir.path().join("paper/plan.json")).unwrap();
     assert!(paper_plan.actions.iter().all(|a| a.agent == "r1"), "{paper_plan:?}");
 
-    // The default (SymK, classical: p_succ in units of risk) and ENHSP-opt (numeric: the risk fluent).
-    for engine in ["auto", "enhsp-opt"] {
+    // SymK (classical: p_succ in units of risk), ENHSP-opt (numeric: the risk fluent) and the default,
+    // CP-SAT (the routing relaxation with p_succ's fine budget).
+    for engine in ["symk-opt", "enhsp-opt", "cpsat"] {
         let out = dir.path().join(format!("psucc-{engine}"));
         let o = run(&spec, &out, &["--planner", engine]);
         assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
@@ -89,13 +90,25 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
         // w1 travels 5 to l3: the least travel of any plan that reaches p_succ, proven.
         assert_eq!((planner["travel"].as_f64(), planner["proven_optimal"].as_bool()), (Some(5.0), Some(true)));
         assert_eq!(planner["gap"].as_f64(), Some(0.0));
-        // The cost-only solve first (r1 does both, best P 0.64), then p_succ in the PDDL.
         let solves = planner["solves"].as_array().unwrap();
+        if engine == "cpsat" {
+            // One solve, rounded down: r1's risk alone exceeds the budget, so it may do neither task.
+            assert_eq!(solves.len(), 1, "{solves:?}");
+            assert_eq!(
+                solves[0]["constraint"],
+                json!({"kind": "risk_units", "units": 1_000_000_000, "rounding": "down"})
+            );
+            let routing: Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("routing.json")).unwrap()).unwrap();
+            assert_eq!(routing["risk_budget"], 1_000_000_000);
+            continue;
+        }
+        // The cost-only solve first (r1 does both, best P 0.64), then p_succ in the PDDL.
         assert_eq!(solves.len(), 2, "{solves:?}");
         assert_eq!(solves[0]["constraint"], json!({"kind": "cost_only"}));
         assert_near!(solves[0]["best_probability_of_success"].as_f64().unwrap(), 0.64, 1e-12);
         let problem = std::fs::read_to_string(out.join("problem.pddl")).unwrap();
-        if engine == "auto" {
+        if engine == "symk-opt" {
             assert_eq!(solves[1]["engine"], "symk-opt");
             // Rounded down, a relaxation whose least-travel plan reaches p_succ: proven optimal. r1's risk
             // -ln 0.8 alone exceeds the budget -ln 0.9, and w1's rounds down to no unit.
@@ -118,8 +131,19 @@ fn a_gap_left_by_rounding_is_closed_by_the_exact_budget() {
     let dir = tempfile::tempdir().unwrap();
     let spec = spec_with_robot(dir.path(), 0.9486, 0.9);
     let mission = orchestrate::spec::Mission::load(&spec).unwrap();
+    // The default's fine units (10^9 of the budget) tell 0.8998 from 0.9: one solve, proven.
+    let fine = dir.path().join("fine");
+    let o = run(&spec, &fine, &[]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let run_json: Value = serde_json::from_str(&std::fs::read_to_string(fine.join("run.json")).unwrap()).unwrap();
+    let planner = &run_json["stages"]["S2"]["planner"];
+    assert_eq!((planner["engine"].as_str(), planner["proven_optimal"].as_bool()), (Some("cpsat"), Some(true)));
+    assert_eq!(planner["solves"].as_array().unwrap().len(), 1);
+    let plan = orchestrate::plan::Plan::load(&fine.join("plan.json")).unwrap();
+    assert!(plan.actions.iter().all(|a| a.agent == "w1"), "{plan:?}");
+
     let out = dir.path().join("out");
-    let o = run(&spec, &out, &[]);
+    let o = run(&spec, &out, &["--planner", "symk-opt"]);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
     plan.replay(&mission).unwrap();

@@ -116,7 +116,7 @@ fn planned(dir: &Path, spec: &Value, engine: orchestrate::planner::Engine) -> (P
     std::fs::write(folder.join("spec.json"), spec.to_string()).unwrap();
     let mission = Mission::parse("planned", &spec.to_string()).unwrap();
     let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
-    let plan = orchestrate::planner::solve(&pddl, dir, engine, Duration::from_secs(120)).unwrap().plan;
+    let plan = orchestrate::planner::solve(&pddl, engine, Duration::from_secs(120)).unwrap().plan;
     std::fs::write(folder.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
     (folder, mission, plan)
 }

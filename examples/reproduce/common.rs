@@ -92,8 +92,7 @@ pub fn solve(
     timeout: Duration,
 ) -> orchestrate::Result<Solution> {
     let engine = engine.resolve(mission);
-    let dir = tempfile::tempdir().map_err(|e| orchestrate::Error::io("tempdir", e))?;
-    planner.solve(&engine.cost_only_pddl(mission)?, dir.path(), engine, timeout)
+    planner.solve(&engine.cost_only_pddl(mission)?, engine, timeout)
 }
 
 /// A planner whose worker has started and loaded `engine` (one untimed solve of M1), so that no timed

@@ -152,8 +152,13 @@ fn built_text(built: Option<u64>, formula: u128, limit: u128) -> String {
 pub fn run(quick: bool) -> (String, String) {
     let c = Config::new(quick);
     let mut planner = warm_planner(Engine::EnhspOpt);
-    solve(&mut planner, &Mission::load(&root().join("specs/m1.json")).unwrap(), Engine::Auto, Duration::from_secs(300))
-        .expect("M1 plans");
+    solve(
+        &mut planner,
+        &Mission::load(&root().join("specs/m1.json")).unwrap(),
+        Engine::SymkOpt,
+        Duration::from_secs(300),
+    )
+    .expect("M1 plans");
     let mut same = String::new();
     let mut ours = String::new();
     let mut fronts = String::new();
@@ -341,7 +346,7 @@ pub fn run(quick: bool) -> (String, String) {
 
         // Our method: the default planner, Storm per agent, the native checker, the exact front.
         eprintln!("RQ1 {}: our method", p.id);
-        let (plan, engine, auto_s) = planner_times(&mut planner, &mission, Engine::Auto, c.planner_runs);
+        let (plan, engine, auto_s) = planner_times(&mut planner, &mission, Engine::SymkOpt, c.planner_runs);
         let model = RetryModel::new(&mission, &plan).unwrap();
         let sz = size(&model);
         let (ps, pt) = storm_per_agent(&model);

@@ -95,7 +95,7 @@ fn task_row(c: &Config, enhsp: &mut Planner, planner: &mut Planner, tasks: usize
     let mut row = Row::default();
     let mut storm = StormChecker::new(2, Duration::from_secs(600)).unwrap();
     for seed in 1..=c.missions as u64 {
-        let g = Generation { tasks, agents: 4, seed, width: 3, height: 3 };
+        let g = Generation { tasks, seed, ..Generation::default() };
         let mission = Mission::from_spec(&format!("g{tasks}x4s{seed}"), &generate(&g).unwrap()).unwrap();
         let p_succ = mission.requirements.mission_probability_of_success;
         eprintln!("RQ3 {tasks} tasks, mission {seed}");
@@ -106,7 +106,7 @@ fn task_row(c: &Config, enhsp: &mut Planner, planner: &mut Planner, tasks: usize
                 row.enhsp.push(s.solve_seconds);
             }
         }
-        let Ok(s) = solve(planner, &mission, Engine::Auto, c.planner_timeout) else { continue };
+        let Ok(s) = solve(planner, &mission, Engine::SymkOpt, c.planner_timeout) else { continue };
         row.solved += 1;
         row.planner.push(s.solve_seconds);
         let t_planned = start.elapsed().as_secs_f64();
@@ -205,7 +205,7 @@ fn med(xs: &[f64]) -> f64 {
 pub fn run(quick: bool) -> (String, String) {
     let c = Config::new(quick);
     // ENHSP-opt's time-outs restart its worker: the default planner keeps a worker of its own.
-    let (mut enhsp, mut planner) = (warm_planner(Engine::EnhspOpt), warm_planner(Engine::Auto));
+    let (mut enhsp, mut planner) = (warm_planner(Engine::EnhspOpt), warm_planner(Engine::SymkOpt));
     let mut same = String::new();
     let mut ours = String::new();
     let mut enhsp_counts = Vec::new();
@@ -312,7 +312,7 @@ pub fn run(quick: bool) -> (String, String) {
             writeln!(same_agents, "| 10 | {} | ours, same way | 1 | not run in --quick | - | - | - |", p.agents)
                 .unwrap();
         }
-        let (plan, auto_s) = runs(&mut planner, Engine::Auto);
+        let (plan, auto_s) = runs(&mut planner, Engine::SymkOpt);
         let model = RetryModel::new(&mission, &plan).unwrap();
         let sz = size(&model);
         let mut storm = StormChecker::new(2, Duration::from_secs(600)).unwrap();
@@ -334,7 +334,7 @@ pub fn run(quick: bool) -> (String, String) {
             ours_agents,
             "| 10 | {} | {} ({}) | {} | {} | {} | {} | {} | {} |",
             p.agents,
-            Engine::Auto.resolve(&mission),
+            Engine::SymkOpt.resolve(&mission),
             plan.agents().join(", "),
             mean_sd_text(&auto_s, 2),
             mean_sd_text(&ga, 2),

@@ -44,7 +44,7 @@ impl Units {
     }
 
     /// The units of one (agent, task), None where its risk alone exceeds the budget (or it may not do it).
-    fn of(&self, budget: &Budget, mission: &Mission, agent: &str, task: &str) -> Option<u32> {
+    pub(crate) fn of(&self, budget: &Budget, mission: &Mission, agent: &str, task: &str) -> Option<u32> {
         let risk = budget.risk(mission, agent, task);
         if risk > budget.bound {
             return None;

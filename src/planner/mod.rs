@@ -1,19 +1,27 @@
-//! S2: solve the PDDL with an engine pinned by name, through unified-planning in a long-lived Python
-//! worker (worker.rs), and the planning procedures over it (plan.rs): p_succ-aware, anytime.
+//! S2: engines pinned by name behind one seam (`Solver`): PDDL engines through unified-planning and
+//! the relaxed routing model on CP-SAT (routing.rs, realised under occupancy by realise.rs), all in a
+//! long-lived Python worker (worker.rs), and the planning procedures over them (plan.rs): p_succ-aware,
+//! anytime.
 
 pub mod bound;
+pub mod graph;
 mod plan;
+pub mod realise;
+pub mod routing;
 mod worker;
 
 pub use plan::{Planned, PlannerConfig, PlannerRecord, SolveRecord, check_reachable, plan_mission};
 pub use worker::Planner;
 
 use crate::error::{Error, Result};
+use crate::pddl::Pddl;
 use crate::plan::{Action, Plan, Step};
 use crate::python;
 use crate::spec::Mission;
 use crate::spec::symbols::{Kind, Symbols};
+use routing::{RouteReply, Routes, RoutingProblem};
 use serde::{Deserialize, Serialize};
+use std::time::Duration;
 
 /// What S2 plans for.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -34,6 +42,8 @@ pub enum Encoding {
     Numeric,
     /// Classical PDDL with integer action costs (templates/classical-domain.pddl.j2).
     Classical,
+    /// No PDDL: the mission without occupancy as a routing problem (routing.rs).
+    Routing,
 }
 
 /// The planning engines, pinned by name (scripts/plan.py maps each to its package).
@@ -41,9 +51,12 @@ pub enum Encoding {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Engine {
-    /// symk-opt, or enhsp-opt for a mission whose distances are not whole numbers after scaling.
+    /// cpsat, or enhsp-opt for a mission whose distances are not whole numbers after scaling.
     #[default]
     Auto,
+    /// OR-Tools CP-SAT on the routing relaxation, realised under occupancy; symk-opt where occupancy
+    /// costs travel on a small mission.
+    Cpsat,
     /// SymK's optimal symbolic bidirectional search on the classical encoding.
     SymkOpt,
     /// ENHSP's optimal A* on the numeric encoding (the paper's planner).
@@ -56,6 +69,7 @@ impl Engine {
     pub fn encoding(self) -> Encoding {
         match self {
             Engine::SymkOpt => Encoding::Classical,
+            Engine::Cpsat => Encoding::Routing,
             _ => Encoding::Numeric,
         }
     }
@@ -65,19 +79,20 @@ impl Engine {
         match self.encoding() {
             Encoding::Numeric => crate::pddl::render_pddl(mission),
             Encoding::Classical => crate::pddl::classical::render_classical(mission, None),
+            Encoding::Routing => Err(Error::Internal(format!("{self} reads no PDDL"))),
         }
     }
 
     /// Whether a plan the engine reports solved optimally is proven least travel.
     pub fn optimal(self) -> bool {
-        matches!(self, Engine::SymkOpt | Engine::EnhspOpt)
+        matches!(self, Engine::SymkOpt | Engine::EnhspOpt | Engine::Cpsat)
     }
 
-    /// The engine `auto` stands for on this mission: SymK is the fastest optimal engine here (see the
-    /// README's planner table) but takes integer costs only.
+    /// The engine `auto` stands for on this mission: CP-SAT is the fastest optimal engine here (see
+    /// the README's planner table) but takes integer costs only.
     pub fn resolve(self, mission: &Mission) -> Engine {
         match self {
-            Engine::Auto if crate::pddl::classical::integer_costs(mission).is_ok() => Engine::SymkOpt,
+            Engine::Auto if crate::pddl::classical::integer_costs(mission).is_ok() => Engine::Cpsat,
             Engine::Auto => Engine::EnhspOpt,
             e => e,
         }
@@ -99,14 +114,29 @@ pub struct Solution {
     pub engine_peak_kb: u64,
 }
 
+/// The routes of one cpsat solve and its times.
+#[derive(Debug, Clone)]
+pub struct Routed {
+    pub routes: Routes,
+    pub solve_seconds: f64,
+    pub overhead_seconds: f64,
+    pub engine_peak_kb: u64,
+}
+
+/// S2's engines, one seam: the procedure of plan.rs asks, the worker (or a test's fake) answers. Each
+/// solve gets the time left and stops itself at it (a `Timeout` error).
+pub trait Solver {
+    /// A PDDL problem by a PDDL engine (not auto, not cpsat).
+    fn solve_pddl(&mut self, pddl: &Pddl, engine: Engine, time_left: Duration) -> Result<Solution>;
+    /// The routing relaxation by CP-SAT.
+    fn solve_routing(&mut self, problem: &RoutingProblem, mission: &Mission, time_left: Duration) -> Result<Routed>;
+    /// The engines' logs since the last call.
+    fn take_log(&mut self) -> String;
+}
+
 /// One solve in a worker of its own, which ends with it.
-pub fn solve(
-    pddl: &crate::pddl::Pddl,
-    dir: &std::path::Path,
-    engine: Engine,
-    timeout: std::time::Duration,
-) -> Result<Solution> {
-    Planner::new().solve(pddl, dir, engine, timeout)
+pub fn solve(pddl: &Pddl, engine: Engine, timeout: Duration) -> Result<Solution> {
+    Planner::new().solve_pddl(pddl, engine, timeout)
 }
 
 /// The worker's reply (scripts/plan.py), by its machine-readable kind.
@@ -119,20 +149,84 @@ enum Reply {
         seconds: f64,
         #[serde(default)]
         peak_rss_kb: u64,
+        #[serde(default)]
+        log: String,
+    },
+    Routed {
+        planner_status: String,
+        travel: u64,
+        bound: u64,
+        routes: Vec<RouteReply>,
+        tasks: Vec<usize>,
+        seconds: f64,
+        #[serde(default)]
+        peak_rss_kb: u64,
+        #[serde(default)]
+        log: String,
     },
     Unsolvable {
         reason: String,
+        #[serde(default)]
+        seconds: f64,
+        #[serde(default)]
+        log: String,
     },
-    Timeout,
+    Timeout {
+        #[serde(default)]
+        log: String,
+    },
     Memout {
         reason: String,
+        #[serde(default)]
+        log: String,
     },
     Error {
         reason: String,
+        #[serde(default)]
+        log: String,
     },
     MissingDependency {
         reason: String,
     },
+}
+
+impl Reply {
+    fn take_log(&mut self) -> String {
+        match self {
+            Reply::Solved { log, .. }
+            | Reply::Routed { log, .. }
+            | Reply::Unsolvable { log, .. }
+            | Reply::Timeout { log }
+            | Reply::Memout { log, .. }
+            | Reply::Error { log, .. } => std::mem::take(log),
+            Reply::MissingDependency { .. } => String::new(),
+        }
+    }
+
+    /// A PDDL engine's plan in the mission's ids (the planner speaks in `symbols`).
+    fn into_plan(self, engine: Engine, symbols: &Symbols) -> Result<Answer<Plan>> {
+        let Reply::Solved { planner_status, actions, seconds, peak_rss_kb, .. } = self else {
+            return Err(Error::Planner(format!("{engine} answered with routes, not a plan")));
+        };
+        let actions =
+            actions.iter().enumerate().map(|(index, a)| parse_action(index, a, symbols)).collect::<Result<Vec<_>>>()?;
+        Ok(Answer {
+            found: Plan { planner: engine.to_string(), actions },
+            proven_optimal: engine.optimal() && planner_status == "SOLVED_OPTIMALLY",
+            seconds,
+            peak_rss_kb,
+        })
+    }
+
+    /// CP-SAT's routes in the mission's ids.
+    fn into_routes(self, problem: &RoutingProblem, mission: &Mission) -> Result<Answer<Routes>> {
+        let Reply::Routed { planner_status, travel, bound, routes, tasks, seconds, peak_rss_kb, .. } = self else {
+            return Err(Error::Planner("cpsat answered with a plan, not routes".into()));
+        };
+        let optimal = planner_status == "OPTIMAL";
+        let routes = problem.routes(mission, &routes, &tasks, travel, if optimal { travel } else { bound }, optimal)?;
+        Ok(Answer { found: routes, proven_optimal: optimal, seconds, peak_rss_kb })
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -141,40 +235,42 @@ struct DriverAction {
     parameters: Vec<String>,
 }
 
-/// A solved reply: the plan in the mission's ids, whether it is proven optimal, the solve's seconds.
-struct Answer {
-    plan: Plan,
+/// A solved reply: what was found, whether it is proven optimal, the solve's seconds.
+struct Answer<T> {
+    found: T,
     proven_optimal: bool,
     seconds: f64,
     peak_rss_kb: u64,
 }
 
-/// Turns a worker's reply into a Plan of the mission's ids (the planner speaks in `symbols`); an
-/// unsolvable problem, a missing package, a time-out, a memory-out and an engine error each become their
-/// own error.
-fn parse_reply(line: &str, engine: Engine, symbols: &Symbols, timeout: std::time::Duration) -> Result<Answer> {
-    let reply: Reply = serde_json::from_str(line.trim())
-        .map_err(|e| Error::Planner(format!("unreadable worker reply ({e}): {}", line.trim())))?;
-    let (planner_status, actions, seconds, peak_rss_kb) = match reply {
-        Reply::Solved { planner_status, actions, seconds, peak_rss_kb } => {
-            (planner_status, actions, seconds, peak_rss_kb)
+/// A worker's reply line, and its log: `found` reads a solved one; an unsolvable problem, a missing
+/// package, a time-out, a memory-out and an engine error each become their own error.
+fn parse_reply<T>(
+    line: &str,
+    engine: Engine,
+    timeout: Duration,
+    found: impl FnOnce(Reply) -> Result<Answer<T>>,
+) -> (Result<Answer<T>>, String) {
+    let mut reply: Reply = match serde_json::from_str(line.trim()) {
+        Ok(reply) => reply,
+        Err(e) => {
+            return (Err(Error::Planner(format!("unreadable worker reply ({e}): {}", line.trim()))), String::new());
         }
-        Reply::Unsolvable { reason } => return Err(Error::Unsolvable { reason }),
-        Reply::Timeout => {
-            return Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() });
-        }
-        Reply::Memout { reason } => return Err(Error::Planner(format!("{engine} ran out of memory: {reason}"))),
-        Reply::Error { reason } => return Err(Error::Planner(reason)),
-        Reply::MissingDependency { reason } => return Err(python::missing(reason)),
     };
-    let actions =
-        actions.iter().enumerate().map(|(index, a)| parse_action(index, a, symbols)).collect::<Result<Vec<_>>>()?;
-    Ok(Answer {
-        plan: Plan { planner: engine.to_string(), actions },
-        proven_optimal: engine.optimal() && planner_status == "SOLVED_OPTIMALLY",
-        seconds,
-        peak_rss_kb,
-    })
+    let log = reply.take_log();
+    let answer = match reply {
+        Reply::Unsolvable { reason, seconds, .. } => {
+            Err(Error::Unsolvable { reason: format!("{reason} in {seconds:.2} s") })
+        }
+        Reply::Timeout { .. } => {
+            Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })
+        }
+        Reply::Memout { reason, .. } => Err(Error::Planner(format!("{engine} ran out of memory: {reason}"))),
+        Reply::Error { reason, .. } => Err(Error::Planner(reason)),
+        Reply::MissingDependency { reason } => Err(python::missing(reason)),
+        solved => found(solved),
+    };
+    (answer, log)
 }
 
 fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Action> {

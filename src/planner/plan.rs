@@ -8,14 +8,23 @@
 //!   after a plan a few ulps short); on the classical one, the budget in whole units of risk rounded down
 //!   (a relaxation: a plan of it that reaches p_succ is least travel) and then up (every plan of it reaches
 //!   p_succ), and the numeric budget with enhsp-opt where neither gives a plan that reaches p_succ.
+//! - cpsat: the routing relaxation (C3 dropped), with p_succ's budget in fine units rounded down (a
+//!   relaxation, whose optimum bounds travel below) then, if its allocation misses p_succ by the closed
+//!   form, up (sound); its routes realised under occupancy (realise.rs). A realised relaxed optimum is
+//!   proven least travel. Else the other optima the solver gives are tried; then, on a mission small
+//!   enough, symk-opt (which models occupancy) with the relaxed optimum as proven lower bound; else the
+//!   best plan realised with detours stands with its gap.
 //! - Anytime (a budget of seconds): a quick plan from ENHSP's satisficing search first, then the
 //!   engine's own procedure in the time left; the better plan proven is kept, else the quick one with the
-//!   gap to the best lower bound known.
+//!   gap to the best lower bound known. CP-SAT is anytime itself: its incumbent and bound at the budget.
 //!
 //! A plan is proven optimal when its travel equals a proven lower bound: an optimal engine's least
 //! travel on the cost-only problem or on a relaxation, or the admissible bound of bound.rs.
 
-use super::{Encoding, Engine, Planner, PlannerMode, Solution, bound};
+use super::graph::Graph;
+use super::realise::{Blocked, realise};
+use super::routing::{Routes, RoutingProblem};
+use super::{Encoding, Engine, PlannerMode, Solver, bound};
 use crate::error::{Error, Result};
 use crate::output::{OutputDir, to_json};
 use crate::pddl::Pddl;
@@ -52,6 +61,13 @@ impl Default for PlannerConfig {
 /// Re-solves of the numeric encoding with a tightened budget after a plan at the rounding edge, at most.
 const TIGHTENINGS: u32 = 3;
 
+/// Other optima of the routing relaxation asked for when one is not realised under occupancy.
+const OTHER_OPTIMA: usize = 4;
+
+/// The most tasks of a mission on which cpsat falls back to symk-opt when occupancy costs travel:
+/// past it SymK's search does not finish in minutes (README, Planners), so the gap is stated instead.
+const SYMK_FALLBACK_TASKS: usize = 12;
+
 /// What one solve asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -60,8 +76,10 @@ pub enum Constraint {
     CostOnly,
     /// The numeric risk fluent within `bound` = -ln(p_succ), tightened after plans at the rounding edge.
     RiskBudget { bound: f64 },
-    /// The classical budget of whole units of risk.
+    /// The classical budget of whole units of risk, or cpsat's fine one.
     RiskUnits(Units),
+    /// The routing relaxation asked for an optimum other than those found before (as good, at most).
+    OtherOptimum(Units),
 }
 
 /// One solve, for run.json.
@@ -132,11 +150,10 @@ pub struct PlannerRecord {
     pub solves: Vec<SolveRecord>,
 }
 
-/// One planning of a mission: its solves share the deadline and the worker.
+/// One planning of a mission: its solves share the deadline and the solver.
 struct Planning<'a> {
     mission: &'a Mission,
-    planner: &'a mut Planner,
-    dir: &'a OutputDir,
+    solver: &'a mut dyn Solver,
     stages: &'a mut Stages,
     solves: Vec<SolveRecord>,
     /// Proven lower bounds found on the way.
@@ -146,12 +163,19 @@ struct Planning<'a> {
     allowed: Duration,
 }
 
-/// A solved plan, the PDDL it solves, and whether it meets p_succ by the closed form.
+/// A solved plan, the problem it solves, and whether it meets p_succ by the closed form.
 struct Candidate {
-    solution: Solution,
-    pddl: Pddl,
+    plan: Plan,
+    engine: Engine,
+    problem: Problem,
     travel: f64,
     reaches: bool,
+}
+
+/// What a kept plan solved, written beside it.
+enum Problem {
+    Pddl(Pddl),
+    Routing(Box<RoutingProblem>),
 }
 
 impl Planning<'_> {
@@ -168,16 +192,12 @@ impl Planning<'_> {
             (Encoding::Classical, Constraint::RiskUnits(units)) => render_classical(mission, Some(units)),
             _ => engine.cost_only_pddl(mission),
         })?;
-        let (planner, dir) = (&mut *self.planner, self.dir);
-        let solution =
-            self.stages.time(Stage::S2, || planner.solve(&pddl, dir.path(), engine, left)).map_err(|e| match e {
-                Error::Timeout { .. } => self.timed_out(engine),
-                e => e,
-            })?;
-        solution
-            .plan
-            .replay(mission)
-            .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))?;
+        let solver = &mut *self.solver;
+        let solution = self.stages.time(Stage::S2, || solver.solve_pddl(&pddl, engine, left)).map_err(|e| match e {
+            Error::Timeout { .. } => self.timed_out(engine),
+            e => e,
+        })?;
+        replayed(mission, &solution.plan)?;
         let travel = solution.plan.travel(mission);
         let best = psucc::probability_of(mission, solution.plan.tasks());
         // A tightened budget restricts the problem, so only the untightened one bounds travel below.
@@ -185,6 +205,7 @@ impl Planning<'_> {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
             Constraint::RiskBudget { bound } => bound >= Budget::new(mission).bound,
+            Constraint::OtherOptimum(_) => false,
         };
         if solution.proven_optimal && relaxation {
             self.lower_bound = self.lower_bound.max(travel);
@@ -201,7 +222,121 @@ impl Planning<'_> {
             engine_peak_kb: solution.engine_peak_kb,
         });
         let reaches = best >= mission.requirements.mission_probability_of_success;
-        Ok(Candidate { solution, pddl, travel, reaches })
+        Ok(Candidate { plan: solution.plan, engine, problem: Problem::Pddl(pddl), travel, reaches })
+    }
+
+    /// One solve of the routing relaxation; a relaxation's bound (cost-only or rounded down) bounds the
+    /// least travel below.
+    fn route(&mut self, problem: &RoutingProblem, constraint: Constraint) -> Result<Routes> {
+        let left = self.deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(self.timed_out(Engine::Cpsat));
+        }
+        let (mission, solver) = (self.mission, &mut *self.solver);
+        let routed =
+            self.stages.time(Stage::S2, || solver.solve_routing(problem, mission, left)).map_err(|e| match e {
+                Error::Timeout { .. } => self.timed_out(Engine::Cpsat),
+                e => e,
+            })?;
+        let routes = routed.routes;
+        let relaxation = match constraint {
+            Constraint::CostOnly => true,
+            Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
+            Constraint::RiskBudget { .. } | Constraint::OtherOptimum(_) => false,
+        };
+        if relaxation {
+            self.lower_bound = self.lower_bound.max(routes.bound);
+        }
+        self.solves.push(SolveRecord {
+            engine: Engine::Cpsat,
+            encoding: Encoding::Routing,
+            constraint,
+            solve_seconds: routed.solve_seconds,
+            overhead_seconds: routed.overhead_seconds,
+            travel: routes.travel,
+            best_probability_of_success: psucc::probability_of(mission, routes.tasks()),
+            proven_optimal: routes.optimal,
+            engine_peak_kb: routed.engine_peak_kb,
+        });
+        Ok(routes)
+    }
+
+    /// The routing procedure of cpsat (see the module's comment).
+    fn routing(&mut self, mode: PlannerMode) -> Result<Candidate> {
+        let mission = self.mission;
+        let p_succ = mission.requirements.mission_probability_of_success;
+        let graph = Graph::new(mission)?;
+        let reaches = |routes: &Routes| psucc::probability_of(mission, routes.tasks()) >= p_succ;
+        let mut units = RoutingProblem::units(Rounding::Down);
+        let budget = |units| if mode == PlannerMode::Paper { None } else { Some(units) };
+        let constraint = |units| budget(units).map_or(Constraint::CostOnly, Constraint::RiskUnits);
+        let mut problem = RoutingProblem::new(mission, &graph, budget(units))?;
+        let mut routes = self.route(&problem, constraint(units))?;
+        let relaxed = routes.travel;
+        if mode == PlannerMode::Psucc && !reaches(&routes) {
+            units = RoutingProblem::units(Rounding::Up);
+            problem = RoutingProblem::new(mission, &graph, Some(units))?;
+            routes = self.route(&problem, Constraint::RiskUnits(units))?;
+        }
+        let mut detoured: Option<Plan> = None;
+        let mut blocked: Option<Blocked> = None;
+        for other in 0..=OTHER_OPTIMA {
+            match realise(mission, &graph, &routes) {
+                Ok(plan) => {
+                    replayed(mission, &plan)?;
+                    let travel = plan.travel(mission);
+                    if travel <= routes.travel * (1.0 + 1e-12) {
+                        return Ok(self.routed(plan, problem));
+                    }
+                    if detoured.as_ref().is_none_or(|d| travel < d.travel(mission)) {
+                        detoured = Some(plan);
+                    }
+                }
+                Err(b) => blocked = Some(b),
+            }
+            // Another optimum of the same travel may order its visits so that occupancy costs nothing.
+            if !routes.optimal || other == OTHER_OPTIMA {
+                break;
+            }
+            problem.request.forbid.push(routes.arcs.clone());
+            problem.request.max_travel = Some((routes.travel * problem.scale as f64).round() as u64);
+            match self.route(&problem, Constraint::OtherOptimum(units)) {
+                Ok(r) => routes = r,
+                Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => break,
+                Err(e) => return Err(e),
+            }
+        }
+        let detoured = detoured.map(|plan| self.routed(plan, problem));
+        if mission.tasks.len() > SYMK_FALLBACK_TASKS {
+            return detoured.ok_or_else(|| {
+                Error::Planner(format!(
+                    "the least travel without the one-agent-per-location rule is {relaxed}, but no order of the \
+                     routes keeps it: {}; the mission has more than {SYMK_FALLBACK_TASKS} tasks, past symk-opt's \
+                     reach",
+                    blocked.map_or_else(|| "no route realised".to_string(), |b| b.to_string())
+                ))
+            });
+        }
+        match (self.procedure(Engine::SymkOpt, mode), detoured) {
+            (Ok(exact), Some(d)) => Ok(if d.travel < exact.travel { d } else { exact }),
+            (Ok(exact), None) => Ok(exact),
+            (Err(Error::Timeout { .. }), Some(d)) => Ok(d),
+            (Err(Error::Unsolvable { reason }), None) => Err(Error::Unsolvable {
+                reason: format!(
+                    "without the one-agent-per-location rule the least travel would be {relaxed}; with it there is \
+                     no plan{} ({reason})",
+                    blocked.map_or_else(String::new, |b| format!(": {b}"))
+                ),
+            }),
+            (Err(e), _) => Err(e),
+        }
+    }
+
+    fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {
+        let travel = plan.travel(self.mission);
+        let reaches = psucc::probability_of(self.mission, plan.tasks())
+            >= self.mission.requirements.mission_probability_of_success;
+        Candidate { plan, engine: Engine::Cpsat, problem: Problem::Routing(Box::new(problem)), travel, reaches }
     }
 
     fn timed_out(&self, engine: Engine) -> Error {
@@ -210,6 +345,9 @@ impl Planning<'_> {
 
     /// The engine's procedure for the mode (see the module's comment).
     fn procedure(&mut self, engine: Engine, mode: PlannerMode) -> Result<Candidate> {
+        if engine == Engine::Cpsat {
+            return self.routing(mode);
+        }
         let first = self.solve(engine, Constraint::CostOnly)?;
         if mode == PlannerMode::Paper || first.reaches {
             return Ok(first);
@@ -262,6 +400,9 @@ impl Planning<'_> {
 
     /// A quick satisficing plan, then the engine's procedure in the time left.
     fn anytime(&mut self, engine: Engine, mode: PlannerMode, budget: Duration) -> Result<Candidate> {
+        if engine == Engine::Cpsat {
+            return self.procedure(engine, mode);
+        }
         let end = self.deadline;
         self.deadline = Instant::now() + budget / 2;
         // The quick plan is a head start: whatever stops it, the engine's own procedure decides.
@@ -288,21 +429,21 @@ pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> 
     }
 }
 
-/// S1-S2 into `dir`: the PDDL of the plan kept (domain.pddl, problem.pddl), plan.txt and plan.json;
-/// every plan is replayed against the mission before anything trusts it. Callers check p_succ's
-/// reachability first (exit 5 with the best P, before S1).
+/// S1-S2 into `dir`: what the kept plan solved (domain.pddl and problem.pddl, or routing.json), plan.txt,
+/// plan.json, and the engines' logs in planner.log (also when no plan is found); every plan is replayed
+/// against the mission before anything trusts it. Callers check p_succ's reachability first (exit 5
+/// with the best P, before S1).
 pub fn plan_mission(
     mission: &Mission,
     config: &PlannerConfig,
-    planner: &mut Planner,
+    solver: &mut dyn Solver,
     dir: &OutputDir,
     stages: &mut Stages,
 ) -> Result<Planned> {
     let allowed = config.budget.unwrap_or(config.timeout);
     let mut planning = Planning {
         mission,
-        planner,
-        dir,
+        solver,
         stages,
         solves: Vec::new(),
         lower_bound: bound::travel_lower_bound(mission),
@@ -311,19 +452,37 @@ pub fn plan_mission(
     };
     let engine = config.engine.resolve(mission);
     let kept = match config.budget {
-        Some(budget) => planning.anytime(engine, config.mode, budget)?,
-        None => planning.procedure(engine, config.mode)?,
+        Some(budget) => planning.anytime(engine, config.mode, budget),
+        None => planning.procedure(engine, config.mode),
     };
-    // Every solve wrote its PDDL there; the files left are the kept plan's.
-    dir.write("domain.pddl", &kept.pddl.domain)?;
-    dir.write("problem.pddl", &kept.pddl.problem)?;
-    dir.write("plan.txt", kept.solution.plan.to_text())?;
-    dir.write("plan.json", to_json(&kept.solution.plan)?)?;
+    let log = planning.solver.take_log();
+    if !log.is_empty() {
+        dir.write("planner.log", &log)?;
+    }
+    let kept = kept?;
+    match &kept.problem {
+        Problem::Pddl(pddl) => {
+            dir.write("domain.pddl", &pddl.domain)?;
+            dir.write("problem.pddl", &pddl.problem)?;
+        }
+        Problem::Routing(problem) => dir.write("routing.json", to_json(&problem.request)?)?,
+    }
+    dir.write("plan.txt", kept.plan.to_text())?;
+    dir.write("plan.json", to_json(&kept.plan)?)?;
     Ok(Planned {
-        plan: kept.solution.plan,
-        engine: kept.solution.engine,
+        plan: kept.plan,
+        engine: kept.engine,
         travel: kept.travel,
         lower_bound: planning.lower_bound,
         solves: planning.solves,
     })
 }
+
+/// The plan, checked against C1-C5 before anything trusts it.
+fn replayed(mission: &Mission, plan: &Plan) -> Result<()> {
+    plan.replay(mission)
+        .map_err(|e| Error::Planner(format!("the planner's plan breaks the mission's constraints: {e}")))
+}
+
+#[cfg(test)]
+mod tests;

@@ -8,8 +8,8 @@ fn vineyard() -> Symbols {
     Symbols::new(&Mission::load(&path).unwrap())
 }
 
-fn parse(line: &str, engine: Engine, symbols: &Symbols) -> Result<Answer> {
-    parse_reply(line, engine, symbols, Duration::from_secs(7))
+fn parse(line: &str, engine: Engine, symbols: &Symbols) -> Result<Answer<Plan>> {
+    parse_reply(line, engine, Duration::from_secs(7), |reply| reply.into_plan(engine, symbols)).0
 }
 
 #[test]
@@ -20,7 +20,7 @@ fn parses_a_solved_reply_into_plan_order() {
         {"name": "do_risky_task", "parameters": ["worker2", "t3l4", "l4", "risk_0", "risk_3"]},
         {"name": "move", "parameters": ["worker2", "l4", "l7"]}]}"#;
     let answer = parse(out, Engine::SymkOpt, &vineyard()).unwrap();
-    let plan = answer.plan;
+    let plan = answer.found;
     assert_eq!((plan.planner.as_str(), answer.proven_optimal, answer.seconds), ("symk-opt", true, 0.5));
     assert_eq!(plan.actions.len(), 4);
     assert_eq!(plan.actions[0].step, Step::Move { from: "l1".into(), to: "l4".into() });
@@ -51,11 +51,11 @@ fn each_kind_of_reply_has_its_exit_code() {
 }
 
 #[test]
-fn auto_is_symk_where_distances_scale_to_integers() {
+fn auto_is_cpsat_where_distances_scale_to_integers() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/m2.json");
     let text = std::fs::read_to_string(path).unwrap();
     let whole = Mission::parse("m2", &text).unwrap();
-    assert_eq!(Engine::Auto.resolve(&whole), Engine::SymkOpt);
+    assert_eq!(Engine::Auto.resolve(&whole), Engine::Cpsat);
     assert_eq!(Engine::EnhspOpt.resolve(&whole), Engine::EnhspOpt);
     let third = Mission::parse("m2", &text.replacen("\"distance\": 1", "\"distance\": 0.3333333333333333", 1)).unwrap();
     assert_eq!(Engine::Auto.resolve(&third), Engine::EnhspOpt);
@@ -75,7 +75,7 @@ fn symbols_map_back_to_the_ids_of_the_spec() {
         w.to_uppercase(),
         l
     );
-    let plan = parse(&out, Engine::Enhsp, &symbols).unwrap().plan;
+    let plan = parse(&out, Engine::Enhsp, &symbols).unwrap().found;
     assert_eq!(plan.actions[0].agent, "Worker 1");
     assert_eq!(plan.actions[0].step, Step::Move { from: "l2".into(), to: "module".into() });
 }

@@ -3,11 +3,12 @@
 //! first solve; a time-out or a worker that died ends its whole process tree (ENHSP's JVM, SymK's
 //! search), and the next solve starts a fresh one.
 
-use super::{Answer, Engine, Solution, parse_reply};
+use super::routing::RoutingProblem;
+use super::{Answer, Engine, Routed, Solution, Solver, parse_reply};
 use crate::error::{Error, Result};
 use crate::pddl::Pddl;
 use crate::python::{self, Driver};
-use std::path::Path;
+use crate::spec::Mission;
 use std::process::Stdio;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -21,9 +22,24 @@ const STDERR_TAIL: usize = 8192;
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 struct Request<'a> {
     id: u64,
-    domain: &'a Path,
-    problem: &'a Path,
     engine: Engine,
+    /// The seconds the engine may take; it stops itself then, and the worker lives on.
+    timeout: f64,
+    #[serde(flatten)]
+    problem: Problem<'a>,
+}
+
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[serde(untagged)]
+enum Problem<'a> {
+    Pddl { domain: &'a str, problem: &'a str },
+    Routing { routing: &'a super::routing::Request, threads: usize },
+}
+
+/// How long past its own time limit an engine may take to answer before the worker is killed: its
+/// search stops at the limit, then it writes its plan and exits (a JVM's exit, SymK's plan file).
+fn grace(timeout: Duration) -> Duration {
+    Duration::from_secs(3).max(timeout / 10)
 }
 
 struct Worker {
@@ -42,6 +58,8 @@ pub struct Planner {
     /// One runtime for every exchange with the worker, built on the first solve.
     runtime: Option<tokio::runtime::Runtime>,
     worker: Option<Worker>,
+    /// The engines' logs since the last `take_log`.
+    log: String,
 }
 
 impl Clone for Planner {
@@ -81,23 +99,18 @@ impl Planner {
         Ok((runtime, self.worker.as_mut().expect("started above")))
     }
 
-    /// Writes the PDDL into `dir` (domain.pddl, problem.pddl), solves it with `engine` (resolved, not
-    /// auto) within `timeout`, and maps the plan back to the mission's ids.
-    pub fn solve(&mut self, pddl: &Pddl, dir: &Path, engine: Engine, timeout: Duration) -> Result<Solution> {
-        if engine == Engine::Auto {
-            return Err(Error::Internal("the planner was asked for \"auto\", not an engine".into()));
-        }
-        // Absolute: the worker runs in a folder of its own.
-        let dir = std::path::absolute(dir).map_err(|e| Error::io(dir, e))?;
-        let domain = dir.join("domain.pddl");
-        let problem = dir.join("problem.pddl");
-        crate::error::write(&domain, &pddl.domain)?;
-        crate::error::write(&problem, &pddl.problem)?;
-        let request = Request { id: 0, domain: &domain, problem: &problem, engine };
-        let start = Instant::now();
+    /// One PDDL solve (the `Solver` seam, without importing it).
+    pub fn solve(&mut self, pddl: &Pddl, engine: Engine, timeout: Duration) -> Result<Solution> {
+        self.solve_pddl(pddl, engine, timeout)
+    }
+
+    /// One exchange: the request with the time left, the reply line within it and a grace; a reply
+    /// lost or late ends the worker (and whatever the engine left running with its tree).
+    fn exchange(&mut self, engine: Engine, problem: Problem<'_>, timeout: Duration) -> Result<String> {
+        let request = Request { id: 0, engine, timeout: timeout.as_secs_f64(), problem };
         let line = self.started().and_then(|(runtime, worker)| {
             runtime.block_on(async {
-                match tokio::time::timeout(timeout, worker.exchange(request)).await {
+                match tokio::time::timeout(timeout + grace(timeout), worker.exchange(request)).await {
                     Ok(answer) => answer,
                     Err(_) => {
                         Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })
@@ -105,23 +118,64 @@ impl Planner {
                 }
             })
         });
-        let answer = line.and_then(|line| parse_reply(&line, engine, &pddl.symbols, timeout));
-        if let Err(e) = &answer
-            && !matches!(e, Error::Unsolvable { .. })
-        {
-            // Whatever the engine left running goes with the worker's tree.
+        if line.is_err() {
             self.worker = None;
         }
-        let Answer { plan, proven_optimal, seconds, peak_rss_kb } = answer?;
-        let wall = start.elapsed().as_secs_f64();
+        line
+    }
+
+    /// Keeps a reply's log for `take_log`, and ends the worker after an engine error or a memory-out
+    /// (a clean process for the next solve); an answer (solved, unsolvable, timeout) keeps it.
+    fn answered<T>(&mut self, engine: Engine, log: String, answer: &Result<T>) {
+        if !log.is_empty() {
+            self.log.push_str(&format!("== {engine}\n{}\n", log.trim_end()));
+        }
+        if let Err(e) = answer
+            && !matches!(e, Error::Unsolvable { .. } | Error::Timeout { .. })
+        {
+            self.worker = None;
+        }
+    }
+}
+
+impl Solver for Planner {
+    fn solve_pddl(&mut self, pddl: &Pddl, engine: Engine, timeout: Duration) -> Result<Solution> {
+        if engine == Engine::Auto || engine == Engine::Cpsat {
+            return Err(Error::Internal(format!("the PDDL planner was asked for \"{engine}\"")));
+        }
+        let start = Instant::now();
+        let line = self.exchange(engine, Problem::Pddl { domain: &pddl.domain, problem: &pddl.problem }, timeout)?;
+        let (answer, log) = parse_reply(&line, engine, timeout, |reply| reply.into_plan(engine, &pddl.symbols));
+        self.answered(engine, log, &answer);
+        let Answer { found: plan, proven_optimal, seconds, peak_rss_kb } = answer?;
         Ok(Solution {
             plan,
             engine,
             proven_optimal,
             solve_seconds: seconds,
-            overhead_seconds: (wall - seconds).max(0.0),
+            overhead_seconds: (start.elapsed().as_secs_f64() - seconds).max(0.0),
             engine_peak_kb: peak_rss_kb,
         })
+    }
+
+    fn solve_routing(&mut self, problem: &RoutingProblem, mission: &Mission, timeout: Duration) -> Result<Routed> {
+        let start = Instant::now();
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(8));
+        let request = Problem::Routing { routing: &problem.request, threads };
+        let line = self.exchange(Engine::Cpsat, request, timeout)?;
+        let (answer, log) = parse_reply(&line, Engine::Cpsat, timeout, |reply| reply.into_routes(problem, mission));
+        self.answered(Engine::Cpsat, log, &answer);
+        let Answer { found: routes, seconds, peak_rss_kb, .. } = answer?;
+        Ok(Routed {
+            routes,
+            solve_seconds: seconds,
+            overhead_seconds: (start.elapsed().as_secs_f64() - seconds).max(0.0),
+            engine_peak_kb: peak_rss_kb,
+        })
+    }
+
+    fn take_log(&mut self) -> String {
+        std::mem::take(&mut self.log)
     }
 }
 

@@ -1,0 +1,135 @@
+"""S2's relaxed routing model on OR-Tools CP-SAT, for plan.py's engine "cpsat".
+
+The mission without its occupancy rule (C3) is a heterogeneous multi-vehicle routing problem, which
+orchestrate builds (src/planner/routing.rs) and this module solves as given:
+
+    {"distance": [[int]],          shortest-path travel between the problem's nodes, scaled to integers
+     "tasks": [node],              the node of each task
+     "groups": [{"start": node, "agents": k,
+                 "tasks": [[task, risk_units], ...]}],  agents alike (one start, one capability set) and
+                                                        the tasks they may do (C4, reachable)
+     "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
+     "forbid": [[[group, from, to], ...], ...],  routes found before: at least one arc must differ
+     "max_travel": int | null}
+
+Each group is one AddMultipleCircuit over its start (the depot) and the nodes of its tasks: a node is
+visited by one of the group's routes or skipped (a self-loop), a route is open (its return to the depot
+costs nothing), at most k routes leave the depot (an idle group takes an empty route of its own). Alike agents share one circuit, so the model has no
+symmetry among them. Each task is done by exactly one group that visits its node, or stands on it.
+"""
+
+import resource
+import time
+
+
+def solve(request, threads):
+    """The reply for one routing request (plan.py adds the id)."""
+    from ortools.sat.python import cp_model
+
+    problem = request["routing"]
+    timeout = request.get("timeout")
+    distance = problem["distance"]
+    task_node = problem["tasks"]
+    model = cp_model.CpModel()
+    travel = []
+    assign = {}  # (task, group) -> (literal, risk units)
+    arcs_of = []  # per group: (from node, to node, literal) of the arcs between distinct nodes
+    for g, group in enumerate(problem["groups"]):
+        start = group["start"]
+        nodes = [start] + sorted({task_node[t] for t, _ in group["tasks"]} - {start})
+        visited = {}
+        circuit = []
+        arcs = []
+        for i, u in enumerate(nodes):
+            if i > 0:
+                skip = model.NewBoolVar(f"g{g}_skip{u}")
+                circuit.append((i, i, skip))
+                visited[u] = skip.Not()
+            for j, v in enumerate(nodes):
+                if i != j:
+                    arc = model.NewBoolVar(f"g{g}_{u}_{v}")
+                    circuit.append((i, j, arc))
+                    arcs.append((u, v, arc))
+                    if j > 0:
+                        travel.append(distance[u][v] * arc)
+        if len(nodes) > 1:
+            # CP-SAT's routes need one route through the depot at least: an idle group takes the empty
+            # route through a node of its own (depot -> idle -> depot), free and counted as no agent.
+            idle = len(nodes)
+            circuit += [(0, idle, model.NewBoolVar(f"g{g}_idle")), (idle, 0, model.NewBoolVar(f"g{g}_back")),
+                        (idle, idle, model.NewBoolVar(f"g{g}_busy"))]
+            model.AddMultipleCircuit(circuit)
+            model.Add(sum(arc for u, v, arc in arcs if u == start) <= group["agents"])
+        arcs_of.append(arcs)
+        for t, units in group["tasks"]:
+            done = model.NewBoolVar(f"t{t}_g{g}")
+            assign[(t, g)] = (done, units)
+            if task_node[t] != start:
+                model.AddImplication(done, visited[task_node[t]])
+        # A visit serves a task (shortest-path distances obey the triangle inequality, so a visit that
+        # serves none never helps).
+        for u, seen in visited.items():
+            model.AddBoolOr([assign[(t, g)][0] for t, _ in group["tasks"] if task_node[t] == u] + [seen.Not()])
+    for t in range(len(task_node)):
+        model.AddExactlyOne([done for (task, _), (done, _) in assign.items() if task == t])
+    if problem.get("risk_budget") is not None:
+        model.Add(sum(units * done for done, units in assign.values()) <= problem["risk_budget"])
+    objective = sum(travel)
+    if problem.get("max_travel") is not None:
+        model.Add(objective <= problem["max_travel"])
+    by_arc = {(g, u, v): arc for g, arcs in enumerate(arcs_of) for u, v, arc in arcs}
+    for routes in problem.get("forbid") or []:
+        used = [by_arc[tuple(a)] for a in routes if tuple(a) in by_arc]
+        if used:
+            model.AddBoolOr([arc.Not() for arc in used])
+    model.Minimize(objective)
+
+    solver = cp_model.CpSolver()
+    if timeout is not None:
+        solver.parameters.max_time_in_seconds = max(float(timeout), 0.01)
+    solver.parameters.num_workers = max(1, int(threads))
+    solver.parameters.random_seed = 0
+    t0 = time.perf_counter()
+    status = solver.Solve(model)
+    seconds = time.perf_counter() - t0
+    name = solver.StatusName(status)
+    if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
+        return {"kind": "routed", "engine": "cpsat", "planner_status": name, "seconds": seconds,
+                # CP-SAT runs in this worker: its peak is the worker's own.
+                "peak_rss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                "travel": int(round(solver.ObjectiveValue())), "bound": int(round(solver.BestObjectiveBound())),
+                "routes": _routes(problem, arcs_of, solver),
+                "tasks": [next(g for (task, g), (done, _) in assign.items() if task == t and solver.Value(done))
+                          for t in range(len(task_node))],
+                "log": f"CP-SAT {name} in {seconds:.3f} s: travel {solver.ObjectiveValue():g}, "
+                       f"bound {solver.BestObjectiveBound():g}, {solver.NumBranches()} branches, "
+                       f"{solver.NumConflicts()} conflicts"}
+    if status == cp_model.INFEASIBLE:
+        return {"kind": "unsolvable", "engine": "cpsat", "planner_status": name, "seconds": seconds,
+                "reason": "the relaxed routing model (without C3) has no solution"}
+    if status == cp_model.UNKNOWN:
+        return {"kind": "timeout", "engine": "cpsat", "planner_status": name, "seconds": seconds,
+                "reason": f"no routing found in {seconds:.1f} s"}
+    return {"kind": "error", "engine": "cpsat", "planner_status": name,
+            "reason": f"CP-SAT: {name} {solver.SolutionInfo()}"}
+
+
+def _routes(problem, arcs_of, solver):
+    """Each group's routes as the nodes visited in order, from the depot (not listed) on."""
+    routes = []
+    for g, arcs in enumerate(arcs_of):
+        start = problem["groups"][g]["start"]
+        succ = {}
+        firsts = []
+        for u, v, arc in arcs:
+            if solver.Value(arc):
+                if u == start:
+                    firsts.append(v)
+                elif v != start:
+                    succ[u] = v
+        for first in sorted(firsts):
+            stops = [first]
+            while stops[-1] in succ:
+                stops.append(succ[stops[-1]])
+            routes.append({"group": g, "stops": stops})
+    return routes
