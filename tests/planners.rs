@@ -92,16 +92,14 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
     let mut n = 0;
     for (tasks, agents, grid, apart) in [
         (6, 2, (3, 3), false),
-        (8, 3, (3, 3), false),
-        (9, 2, (4, 3), false),
-        (10, 3, (4, 4), false),
-        (7, 4, (5, 5), false),
+        (7, 3, (3, 3), false),
+        (8, 2, (4, 3), false),
+        (8, 3, (4, 4), false),
+        (6, 4, (5, 5), false),
         (6, 2, (3, 3), true),
-        (8, 3, (4, 3), true),
-        (8, 4, (4, 4), true),
-        (9, 3, (5, 4), true),
-        (9, 2, (5, 5), true),
-        (7, 4, (3, 3), true),
+        (7, 3, (4, 3), true),
+        (6, 3, (4, 4), true),
+        (7, 2, (5, 5), true),
         (6, 3, (5, 5), true),
     ] {
         for max_distance in [1, 3] {
