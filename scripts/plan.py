@@ -6,7 +6,7 @@ needs it, so a worker that only routes never loads unified-planning.
 
 Requests:
     {"id": 1, "engine": "symk-opt", "timeout": 30.0, "domain": "(define ...)", "problem": "(define ...)"}
-    {"id": 2, "engine": "cpsat", "timeout": 30.0, "threads": 2, "routing": {...}}   (see routing.py)
+    {"id": 2, "engine": "cpsat", "timeout": 30.0, "routing": {...}}   (see routing.py)
 Replies (each with the request's "id"; "kind" is machine-readable):
     {"kind": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
      "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23, "peak_rss_kb": 430000, "log": "..."}
@@ -121,7 +121,7 @@ def solve(request):
         return missing
     if engine == "cpsat":
         import routing
-        return routing.solve(request, request.get("threads") or os.cpu_count() or 1)
+        return routing.solve(request)
     return solve_pddl(request)
 
 

@@ -10,7 +10,11 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
                                                         the tasks they may do (C4, reachable)
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routes found before: at least one arc must differ
-     "max_travel": int | null}
+     "max_travel": int | null,
+     "distinct_ends": bool}         no two routes end on one node, nor on a start some agent never leaves
+
+With distinct_ends the model is no longer a relaxation: it asks for routes whose ends occupancy allows
+(two agents cannot both stay on one location), to be realised at the relaxation's travel where they can.
 
 Each group is one AddMultipleCircuit over its start (the depot) and the nodes of its tasks: a node is
 visited by one of the group's routes or skipped (a self-loop), a route is open (its return to the depot
@@ -22,7 +26,7 @@ import resource
 import time
 
 
-def solve(request, threads):
+def solve(request):
     """The reply for one routing request (plan.py adds the id)."""
     from ortools.sat.python import cp_model
 
@@ -34,6 +38,8 @@ def solve(request, threads):
     travel = []
     assign = {}  # (task, group) -> (literal, risk units)
     arcs_of = []  # per group: (from node, to node, literal) of the arcs between distinct nodes
+    ends = {}  # node -> literals of the routes that end there
+    stays = {}  # node -> literals "some agent of a group starting here never leaves"
     for g, group in enumerate(problem["groups"]):
         start = group["start"]
         nodes = [start] + sorted({task_node[t] for t, _ in group["tasks"]} - {start})
@@ -59,7 +65,17 @@ def solve(request, threads):
             circuit += [(0, idle, model.NewBoolVar(f"g{g}_idle")), (idle, 0, model.NewBoolVar(f"g{g}_back")),
                         (idle, idle, model.NewBoolVar(f"g{g}_busy"))]
             model.AddMultipleCircuit(circuit)
-            model.Add(sum(arc for u, v, arc in arcs if u == start) <= group["agents"])
+            routes = sum(arc for u, v, arc in arcs if u == start)
+            model.Add(routes <= group["agents"])
+            stay = model.NewBoolVar(f"g{g}_stays")
+            model.Add(routes <= group["agents"] - 1).OnlyEnforceIf(stay)
+            model.Add(routes == group["agents"]).OnlyEnforceIf(stay.Not())
+        else:
+            stay = model.NewConstant(1)
+        stays.setdefault(start, []).append(stay)
+        for u, v, arc in arcs:
+            if v == start:
+                ends.setdefault(u, []).append(arc)
         arcs_of.append(arcs)
         for t, units in group["tasks"]:
             done = model.NewBoolVar(f"t{t}_g{g}")
@@ -74,6 +90,11 @@ def solve(request, threads):
         model.AddExactlyOne([done for (task, _), (done, _) in assign.items() if task == t])
     if problem.get("risk_budget") is not None:
         model.Add(sum(units * done for done, units in assign.values()) <= problem["risk_budget"])
+    if problem.get("distinct_ends"):
+        for node in set(ends) | set(stays):
+            model.Add(sum(ends.get(node, [])) <= 1)
+            for stay in stays.get(node, []):
+                model.Add(sum(ends.get(node, [])) + stay <= 1)
     objective = sum(travel)
     if problem.get("max_travel") is not None:
         model.Add(objective <= problem["max_travel"])
@@ -87,7 +108,9 @@ def solve(request, threads):
     solver = cp_model.CpSolver()
     if timeout is not None:
         solver.parameters.max_time_in_seconds = max(float(timeout), 0.01)
-    solver.parameters.num_workers = max(1, int(threads))
+    # One worker, one seed: the same mission gives the same plan on every machine (CP-SAT's parallel
+    # portfolio returns whichever of several optima a worker finds first).
+    solver.parameters.num_workers = 1
     solver.parameters.random_seed = 0
     t0 = time.perf_counter()
     status = solver.Solve(model)

@@ -1,6 +1,6 @@
 //! The mission's locations and paths as a graph with integer travel (each distance scaled exactly, as
-//! the classical encoding does), and its shortest paths: the distances of the routing problem and the
-//! moves that realise a route.
+//! the classical encoding does), and its least costs: the distances of the routing problem and the
+//! shortest-path steps that realise a route.
 
 use crate::error::Result;
 use crate::spec::Mission;
@@ -15,30 +15,6 @@ pub struct Graph {
     adjacent: Vec<Vec<(usize, u64)>>,
     /// Distances times this are the integer costs.
     pub scale: u64,
-}
-
-/// Shortest paths from one location: (cost, penalty) least in that order, and each one's predecessor.
-pub struct Tree {
-    best: Vec<Option<(u64, u64)>>,
-    previous: Vec<Option<usize>>,
-}
-
-impl Tree {
-    pub fn cost(&self, to: usize) -> Option<u64> {
-        self.best[to].map(|(c, _)| c)
-    }
-
-    /// The locations after the source on the way to `to` (empty for the source itself).
-    pub fn path(&self, to: usize) -> Vec<usize> {
-        let mut path = Vec::new();
-        let mut here = to;
-        while let Some(before) = self.previous[here] {
-            path.push(here);
-            here = before;
-        }
-        path.reverse();
-        path
-    }
 }
 
 impl Graph {
@@ -67,27 +43,23 @@ impl Graph {
         self.adjacent[from].iter().find(|&&(n, _)| n == to).map(|&(_, c)| c)
     }
 
-    /// Dijkstra from `source`; among paths of equal cost, the one whose entered locations add the least
-    /// `penalty` (a way around the locations other agents stand on or need).
-    pub fn shortest_from(&self, source: usize, penalty: impl Fn(usize) -> u64) -> Tree {
-        let n = self.locations.len();
-        let mut best: Vec<Option<(u64, u64)>> = vec![None; n];
-        let mut previous = vec![None; n];
-        best[source] = Some((0, 0));
-        let mut queue = BinaryHeap::from([Reverse(((0u64, 0u64), source))]);
-        while let Some(Reverse((key, here))) = queue.pop() {
-            if best[here].is_some_and(|b| b < key) {
+    /// Dijkstra's least cost from `source` to each location (None: unreachable).
+    pub fn costs_from(&self, source: usize) -> Vec<Option<u64>> {
+        let mut best: Vec<Option<u64>> = vec![None; self.locations.len()];
+        best[source] = Some(0);
+        let mut queue = BinaryHeap::from([Reverse((0u64, source))]);
+        while let Some(Reverse((cost, here))) = queue.pop() {
+            if best[here].is_some_and(|b| b < cost) {
                 continue;
             }
-            for &(next, cost) in &self.adjacent[here] {
-                let through = (key.0 + cost, key.1 + penalty(next));
+            for &(next, step) in &self.adjacent[here] {
+                let through = cost + step;
                 if best[next].is_none_or(|b| through < b) {
                     best[next] = Some(through);
-                    previous[next] = Some(here);
                     queue.push(Reverse((through, next)));
                 }
             }
         }
-        Tree { best, previous }
+        best
     }
 }

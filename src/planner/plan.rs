@@ -80,6 +80,8 @@ pub enum Constraint {
     RiskUnits(Units),
     /// The routing relaxation asked for an optimum other than those found before (as good, at most).
     OtherOptimum(Units),
+    /// The routing problem with distinct ends (no two agents staying on one location): not a relaxation.
+    DistinctEnds(Units),
 }
 
 /// One solve, for run.json.
@@ -205,7 +207,7 @@ impl Planning<'_> {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
             Constraint::RiskBudget { bound } => bound >= Budget::new(mission).bound,
-            Constraint::OtherOptimum(_) => false,
+            Constraint::OtherOptimum(_) | Constraint::DistinctEnds(_) => false,
         };
         if solution.proven_optimal && relaxation {
             self.lower_bound = self.lower_bound.max(travel);
@@ -242,7 +244,7 @@ impl Planning<'_> {
         let relaxation = match constraint {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
-            Constraint::RiskBudget { .. } | Constraint::OtherOptimum(_) => false,
+            Constraint::RiskBudget { .. } | Constraint::OtherOptimum(_) | Constraint::DistinctEnds(_) => false,
         };
         if relaxation {
             self.lower_bound = self.lower_bound.max(routes.bound);
@@ -294,13 +296,18 @@ impl Planning<'_> {
                 }
                 Err(b) => blocked = Some(b),
             }
-            // Another optimum of the same travel may order its visits so that occupancy costs nothing.
-            if !routes.optimal || other == OTHER_OPTIMA {
+            // Routes whose ends occupancy allows, then other optima of those, may realise the travel.
+            let constraint = if other == 0 {
+                problem.request.distinct_ends = true;
+                Constraint::DistinctEnds(units)
+            } else if routes.optimal && other < OTHER_OPTIMA {
+                problem.request.forbid.push(routes.arcs.clone());
+                problem.request.max_travel = Some((routes.travel * problem.scale as f64).round() as u64);
+                Constraint::OtherOptimum(units)
+            } else {
                 break;
-            }
-            problem.request.forbid.push(routes.arcs.clone());
-            problem.request.max_travel = Some((routes.travel * problem.scale as f64).round() as u64);
-            match self.route(&problem, Constraint::OtherOptimum(units)) {
+            };
+            match self.route(&problem, constraint) {
                 Ok(r) => routes = r,
                 Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => break,
                 Err(e) => return Err(e),

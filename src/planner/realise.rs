@@ -1,16 +1,16 @@
-//! Routes of the relaxed problem (routing.rs) into a plan that keeps occupancy (C3): each route is
-//! expanded into moves along shortest paths (around the locations other agents stand on or need, where
-//! a path of equal travel allows), and the agents' moves are interleaved so that an agent enters only an
-//! empty location (agents may share their start). The interleaving is a depth-first search over the
-//! agents' progress, bounded in states. Where an agent that has finished (or never moves) holds a
-//! location another agent must enter, it steps aside to the nearest location nobody needs, which adds
-//! travel: the plan then is no longer the relaxed optimum, and S2 says so.
+//! Routes of the relaxed problem (routing.rs) into a plan that keeps occupancy (C3). Each agent goes
+//! from stop to stop along shortest paths, any of them: at each step it may take any neighbour on a
+//! shortest path to its next stop, so the travel stays the routes'. A depth-first search, bounded in
+//! states, interleaves the agents so that an agent enters only an empty location (agents may share
+//! their start). Where an agent that has finished (or never moves) holds a location another agent
+//! must enter, it steps aside to the nearest location no other agent starts on or heads for, which
+//! adds travel: the plan then is no longer the relaxed optimum, and S2 says so.
 
 use super::graph::Graph;
 use super::routing::Routes;
 use crate::plan::{self, Action, Plan};
 use crate::spec::Mission;
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 
 /// Interleavings tried (distinct states of progress) before the search gives up.
 const MAX_STATES: usize = 200_000;
@@ -18,7 +18,7 @@ const MAX_STATES: usize = 200_000;
 /// Why no interleaving was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Blocked {
-    /// The location that stopped the last order tried, where one was found.
+    /// The location that stopped the first order tried to its end, where one was found.
     pub held: Option<Held>,
     /// The search stopped at its bound of states rather than exhausting every order.
     pub gave_up: bool,
@@ -30,7 +30,7 @@ pub struct Held {
     pub agent: String,
     pub location: String,
     pub holder: String,
-    /// The task location the blocked agent is on its way to.
+    /// The stop the blocked agent is on its way to.
     pub target: String,
     /// No way to `target` avoids `location`.
     pub only_way: bool,
@@ -58,176 +58,204 @@ impl std::fmt::Display for Blocked {
     }
 }
 
+/// Go to `to` along a shortest path, then do `tasks` there.
+#[derive(Debug, Clone, PartialEq)]
+struct Leg {
+    to: usize,
+    tasks: Vec<usize>,
+}
+
+/// What the plan does, in order.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Step {
-    Move(usize),
-    Do(usize),
+enum Event {
+    Move { agent: usize, from: usize, to: usize },
+    Do { agent: usize, task: usize },
 }
 
 /// A plan from the routes, or why none was found with these routes.
 pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes) -> Result<Plan, Blocked> {
     let starts: Vec<usize> =
         mission.agents.iter().map(|a| graph.index(&a.location).expect("a mission's location")).collect();
-    let mut itineraries = expand(mission, graph, routes, &starts);
-    // Each repair moves one finished agent out of the way; more than one per agent is a loop.
-    for _ in 0..=2 * mission.agents.len() {
-        let mut search = Interleaving::new(graph.locations.len(), &starts, &itineraries);
+    let mut legs = legs(mission, graph, routes, &starts);
+    let mut distances = Distances { graph, to: HashMap::new() };
+    let mut pockets: Vec<Vec<usize>> = vec![Vec::new(); mission.agents.len()];
+    // Each repair moves one finished agent out of the way; past three a pocket per agent, give up.
+    for _ in 0..=3 * mission.agents.len() {
+        let mut search = Interleaving::new(graph, &starts, &legs, &mut distances);
         if search.run() {
-            return Ok(to_plan(mission, graph, &starts, &itineraries, &search.order));
+            return Ok(to_plan(mission, graph, &search.order));
         }
-        let deadlock = search.deadlock.ok_or_else(|| blocked(mission, graph, &itineraries, None, true))?;
-        let holder = deadlock.holder;
-        let finished = search.finished_at_deadlock.get(holder).copied().unwrap_or(false);
-        if !finished || search.gave_up {
-            return Err(blocked(mission, graph, &itineraries, Some(deadlock), search.gave_up));
+        let (deadlock, gave_up) = (search.deadlock, search.gave_up);
+        drop(search);
+        let Some(d) = deadlock else {
+            return Err(Blocked { held: None, gave_up });
+        };
+        if !d.holder_finished || gave_up {
+            return Err(blocked(mission, graph, d, gave_up));
         }
-        match step_aside(graph, &starts, &itineraries, holder) {
-            Some(moves) => itineraries[holder].extend(moves.into_iter().map(Step::Move)),
-            None => return Err(blocked(mission, graph, &itineraries, Some(deadlock), false)),
+        // A pocket that did not help is replaced, not followed by another one.
+        if legs[d.holder].last().is_some_and(|leg| leg.tasks.is_empty() && pockets[d.holder].contains(&leg.to)) {
+            legs[d.holder].pop();
         }
-    }
-    Err(blocked(mission, graph, &itineraries, None, true))
-}
-
-/// Each agent's steps: its tasks at the start, then for each stop the moves of a shortest path and the
-/// tasks there. Agents without a route have none.
-fn expand(mission: &Mission, graph: &Graph, routes: &Routes, starts: &[usize]) -> Vec<Vec<Step>> {
-    let task = |id: &str| mission.tasks.iter().position(|t| t.id == id).expect("a mission's task");
-    let agent = |id: &str| mission.agents.iter().position(|a| a.id == id).expect("a mission's agent");
-    // How many agents stand on or visit each location.
-    let mut busy = vec![0u64; graph.locations.len()];
-    let mut visits: Vec<Vec<usize>> = vec![Vec::new(); mission.agents.len()];
-    for (i, &s) in starts.iter().enumerate() {
-        visits[i].push(s);
-    }
-    for r in &routes.routes {
-        visits[agent(&r.agent)].extend(r.stops.iter().map(|(l, _)| graph.index(l).expect("a location")));
-    }
-    for v in &visits {
-        for &l in v.iter().collect::<HashSet<_>>() {
-            busy[l] += 1;
-        }
-    }
-    let mut itineraries = vec![Vec::new(); mission.agents.len()];
-    for r in &routes.routes {
-        let i = agent(&r.agent);
-        let own: HashSet<usize> = visits[i].iter().copied().collect();
-        let penalty = |l: usize| busy[l] - u64::from(own.contains(&l));
-        let steps = &mut itineraries[i];
-        steps.extend(r.at_start.iter().map(|t| Step::Do(task(t))));
-        let mut here = starts[i];
-        for (location, tasks) in &r.stops {
-            let to = graph.index(location).expect("a location");
-            steps.extend(graph.shortest_from(here, penalty).path(to).into_iter().map(Step::Move));
-            steps.extend(tasks.iter().map(|t| Step::Do(task(t))));
-            here = to;
-        }
-    }
-    itineraries
-}
-
-/// The moves that take `agent`, finished, from where it ends to the nearest location that no other
-/// agent starts on, passes or ends on.
-fn step_aside(graph: &Graph, starts: &[usize], itineraries: &[Vec<Step>], agent: usize) -> Option<Vec<usize>> {
-    let mut needed = vec![false; graph.locations.len()];
-    for (i, steps) in itineraries.iter().enumerate().filter(|(i, _)| *i != agent) {
-        needed[starts[i]] = true;
-        for s in steps {
-            if let Step::Move(l) = s {
-                needed[*l] = true;
+        match step_aside(graph, &mut distances, &starts, &legs, d.holder, &pockets[d.holder]) {
+            Some(to) => {
+                pockets[d.holder].push(to);
+                legs[d.holder].push(Leg { to, tasks: Vec::new() });
             }
+            None => return Err(blocked(mission, graph, d, gave_up)),
         }
     }
-    let here = end_of(&itineraries[agent], starts[agent]);
-    let tree = graph.shortest_from(here, |_| 0);
-    (0..graph.locations.len())
-        .filter(|&l| l != here && !needed[l])
-        .filter_map(|l| tree.cost(l).map(|c| (c, l)))
-        .min()
-        .map(|(_, l)| tree.path(l))
+    Err(Blocked { held: None, gave_up: false })
 }
 
-fn end_of(steps: &[Step], start: usize) -> usize {
-    steps.iter().rev().find_map(|s| if let Step::Move(l) = s { Some(*l) } else { None }).unwrap_or(start)
+/// Each agent's legs: its tasks at the start (a leg to where it stands), then its stops in order.
+fn legs(mission: &Mission, graph: &Graph, routes: &Routes, starts: &[usize]) -> Vec<Vec<Leg>> {
+    let task = |id: &str| mission.tasks.iter().position(|t| t.id == id).expect("a mission's task");
+    let mut legs = vec![Vec::new(); mission.agents.len()];
+    for r in &routes.routes {
+        let a = mission.agents.iter().position(|x| x.id == r.agent).expect("a mission's agent");
+        if !r.at_start.is_empty() {
+            legs[a].push(Leg { to: starts[a], tasks: r.at_start.iter().map(|t| task(t)).collect() });
+        }
+        for (location, tasks) in &r.stops {
+            let to = graph.index(location).expect("a mission's location");
+            legs[a].push(Leg { to, tasks: tasks.iter().map(|t| task(t)).collect() });
+        }
+    }
+    legs
 }
 
-/// A deadlock met by the search: `agent`'s next move enters `location`, where `holder` stands.
+/// Where a finished agent steps aside to: the nearest location from where it ends that no other agent
+/// starts on, heads for or passes on a shortest way between its stops; failing that, the nearest one
+/// no other agent starts on or heads for; failing that, the nearest (a later repair may move it on).
+/// `tried` are pockets that did not help.
+fn step_aside(
+    graph: &Graph,
+    distances: &mut Distances,
+    starts: &[usize],
+    legs: &[Vec<Leg>],
+    agent: usize,
+    tried: &[usize],
+) -> Option<usize> {
+    let n = graph.locations.len();
+    let (mut stops, mut ways) = (vec![false; n], vec![false; n]);
+    for (i, own) in legs.iter().enumerate().filter(|(i, _)| *i != agent) {
+        stops[starts[i]] = true;
+        let mut from = starts[i];
+        for leg in own {
+            stops[leg.to] = true;
+            let (a, b) = (distances.to(from).to_vec(), distances.to(leg.to));
+            for l in 0..n {
+                ways[l] |= a[l].saturating_add(b[l]) == a[leg.to];
+            }
+            from = leg.to;
+        }
+    }
+    let here = legs[agent].last().map_or(starts[agent], |leg| leg.to);
+    let cost = distances.to(here).to_vec();
+    let nearest = |excluded: &dyn Fn(usize) -> bool| {
+        (0..n)
+            .filter(|&l| l != here && !excluded(l) && !tried.contains(&l) && cost[l] < u64::MAX)
+            .min_by_key(|&l| cost[l])
+    };
+    nearest(&|l| stops[l] || ways[l]).or_else(|| nearest(&|l| stops[l])).or_else(|| nearest(&|_| false))
+}
+
+/// Shortest-path costs to each stop, computed once a stop (the graph's paths go both ways).
+struct Distances<'a> {
+    graph: &'a Graph,
+    to: HashMap<usize, Vec<u64>>,
+}
+
+impl Distances<'_> {
+    fn to(&mut self, target: usize) -> &[u64] {
+        let graph = self.graph;
+        self.to
+            .entry(target)
+            .or_insert_with(|| graph.costs_from(target).into_iter().map(|c| c.unwrap_or(u64::MAX)).collect())
+    }
+}
+
+/// A deadlock met by the search: `agent`'s next moves all enter occupied locations, `location` held
+/// by `holder`.
 #[derive(Debug, Clone, Copy)]
 struct Deadlock {
     agent: usize,
-    /// The blocked move's index in the agent's steps, and where the agent stands.
-    step: usize,
     from: usize,
+    target: usize,
     location: usize,
     holder: usize,
+    holder_finished: bool,
 }
 
-struct Interleaving<'a> {
-    itineraries: &'a [Vec<Step>],
-    next: Vec<usize>,
+struct Interleaving<'a, 'g> {
+    graph: &'a Graph,
+    legs: &'a [Vec<Leg>],
+    distances: &'a mut Distances<'g>,
+    leg: Vec<usize>,
     at: Vec<usize>,
     count: Vec<u32>,
-    /// Moves into each location not yet made, by any agent.
+    /// Legs not yet done that head for each location, over all agents.
     wanted: Vec<u32>,
     seen: HashSet<Vec<usize>>,
-    /// (agent, step index) in the order found.
-    order: Vec<(usize, usize)>,
+    order: Vec<Event>,
     deadlock: Option<Deadlock>,
-    finished_at_deadlock: Vec<bool>,
     gave_up: bool,
 }
 
-impl<'a> Interleaving<'a> {
-    fn new(locations: usize, starts: &[usize], itineraries: &'a [Vec<Step>]) -> Interleaving<'a> {
-        let mut count = vec![0; locations];
-        let mut wanted = vec![0; locations];
+impl<'a, 'g> Interleaving<'a, 'g> {
+    fn new(graph: &'a Graph, starts: &[usize], legs: &'a [Vec<Leg>], distances: &'a mut Distances<'g>) -> Self {
+        let mut count = vec![0; graph.locations.len()];
+        let mut wanted = vec![0; graph.locations.len()];
         for &s in starts {
             count[s] += 1;
         }
-        for steps in itineraries {
-            for s in steps {
-                if let Step::Move(l) = s {
-                    wanted[*l] += 1;
-                }
-            }
+        for leg in legs.iter().flatten() {
+            wanted[leg.to] += 1;
         }
         Interleaving {
-            itineraries,
-            next: vec![0; starts.len()],
+            graph,
+            legs,
+            distances,
+            leg: vec![0; starts.len()],
             at: starts.to_vec(),
             count,
             wanted,
             seen: HashSet::new(),
             order: Vec::new(),
             deadlock: None,
-            finished_at_deadlock: Vec::new(),
             gave_up: false,
         }
     }
 
     fn finished(&self, agent: usize) -> bool {
-        self.next[agent] >= self.itineraries[agent].len()
+        self.leg[agent] >= self.legs[agent].len()
     }
 
     fn run(&mut self) -> bool {
-        let done = self.do_tasks();
-        if (0..self.next.len()).all(|a| self.finished(a)) {
+        let (advanced, events) = self.arrive();
+        if (0..self.leg.len()).all(|a| self.finished(a)) {
             return true;
         }
         if self.seen.len() >= MAX_STATES {
             self.gave_up = true;
-        } else if self.seen.insert(self.next.clone()) {
-            let mut movable: Vec<(u8, usize, usize)> = (0..self.next.len())
-                .filter_map(|a| match self.itineraries[a].get(self.next[a]) {
-                    Some(&Step::Move(to)) if self.count[to] == 0 => Some((self.priority(a, to), a, to)),
-                    _ => None,
-                })
-                .collect();
-            if movable.is_empty() && self.deadlock.is_none() {
+        } else if self.seen.insert(self.leg.iter().chain(&self.at).copied().collect()) {
+            let mut moves: Vec<(u8, usize, usize)> = Vec::new();
+            for a in 0..self.leg.len() {
+                if self.finished(a) {
+                    continue;
+                }
+                for n in self.next_steps(a) {
+                    if self.count[n] == 0 {
+                        moves.push((self.priority(a, n), a, n));
+                    }
+                }
+            }
+            if moves.is_empty() && !self.deadlock.is_some_and(|d| d.holder_finished) {
                 self.note_deadlock();
             }
-            movable.sort_unstable();
-            for (_, a, to) in movable {
+            moves.sort_unstable();
+            for (_, a, to) in moves {
                 let from = self.enter(a, to);
                 if self.run() {
                     return true;
@@ -238,136 +266,136 @@ impl<'a> Interleaving<'a> {
                 }
             }
         }
-        self.undo_tasks(done);
+        self.depart(advanced, events);
         false
     }
 
-    /// Lower is tried first: a move that frees a location someone still needs, and never first one that
-    /// parks an agent for good on a location others still need.
+    /// The neighbours of the agent's location on a shortest path to its next stop.
+    fn next_steps(&mut self, agent: usize) -> Vec<usize> {
+        let (here, target) = (self.at[agent], self.legs[agent][self.leg[agent]].to);
+        let graph = self.graph;
+        let to = self.distances.to(target);
+        graph
+            .neighbours(here)
+            .filter(|&n| graph.cost(here, n).is_some_and(|c| to[n].saturating_add(c) == to[here]))
+            .collect()
+    }
+
+    /// Lower is tried first: a move that frees a location another agent heads for, and never first
+    /// one that parks an agent for good on a location another agent heads for.
     fn priority(&self, agent: usize, to: usize) -> u8 {
-        let rest = &self.itineraries[agent][self.next[agent] + 1..];
-        let parks = !rest.iter().any(|s| matches!(s, Step::Move(_)));
-        let others_need = self.wanted[to] > 1 || (self.wanted[to] == 1 && !parks);
-        let frees = self.wanted[self.at[agent]] > 0;
-        2 * u8::from(parks && others_need) + u8::from(!frees)
+        let legs = &self.legs[agent][self.leg[agent]..];
+        let own = |l: usize| legs.iter().filter(|leg| leg.to == l).count() as u32;
+        let parks = legs.len() == 1 && legs[0].to == to;
+        let others_want = |l: usize| self.wanted[l] > own(l);
+        2 * u8::from(parks && others_want(to)) + u8::from(!others_want(self.at[agent]))
     }
 
     fn enter(&mut self, agent: usize, to: usize) -> usize {
         let from = self.at[agent];
         self.count[from] -= 1;
         self.count[to] += 1;
-        self.wanted[to] -= 1;
         self.at[agent] = to;
-        self.order.push((agent, self.next[agent]));
-        self.next[agent] += 1;
+        self.order.push(Event::Move { agent, from, to });
         from
     }
 
     fn leave(&mut self, agent: usize, from: usize, to: usize) {
-        self.next[agent] -= 1;
         self.order.pop();
         self.at[agent] = from;
-        self.wanted[to] += 1;
         self.count[to] -= 1;
         self.count[from] += 1;
     }
 
-    /// Tasks change no location: each agent does the ones it stands before now. Returns how many.
-    fn do_tasks(&mut self) -> Vec<usize> {
-        (0..self.next.len())
+    /// Tasks change no location: each agent standing at its next stop does its tasks there and heads
+    /// for the one after. Returns the legs each agent finished, and the events added.
+    fn arrive(&mut self) -> (Vec<usize>, usize) {
+        let before = self.order.len();
+        let advanced = (0..self.leg.len())
             .map(|a| {
-                let before = self.next[a];
-                while let Some(Step::Do(_)) = self.itineraries[a].get(self.next[a]) {
-                    self.order.push((a, self.next[a]));
-                    self.next[a] += 1;
+                let first = self.leg[a];
+                while let Some(leg) = self.legs[a].get(self.leg[a]).filter(|leg| leg.to == self.at[a]) {
+                    self.order.extend(leg.tasks.iter().map(|&task| Event::Do { agent: a, task }));
+                    self.wanted[leg.to] -= 1;
+                    self.leg[a] += 1;
                 }
-                self.next[a] - before
+                self.leg[a] - first
             })
-            .collect()
+            .collect();
+        (advanced, self.order.len() - before)
     }
 
-    /// The tasks of `do_tasks` undone: they are the last entries of the order, as every move after them
-    /// was undone before.
-    fn undo_tasks(&mut self, done: Vec<usize>) {
-        let total: usize = done.iter().sum();
-        for (a, n) in done.into_iter().enumerate() {
-            self.next[a] -= n;
+    /// `arrive` undone: its events are the last of the order, as every move after them was undone.
+    fn depart(&mut self, advanced: Vec<usize>, events: usize) {
+        for (a, n) in advanced.into_iter().enumerate() {
+            for _ in 0..n {
+                self.leg[a] -= 1;
+                self.wanted[self.legs[a][self.leg[a]].to] += 1;
+            }
         }
-        self.order.truncate(self.order.len() - total);
+        self.order.truncate(self.order.len() - events);
     }
 
-    /// The first deadlock, preferring one whose holder has finished (it can step aside).
+    /// The first deadlock, or the first whose holder has finished (it can step aside) once one is met.
     fn note_deadlock(&mut self) {
-        let blocked =
-            (0..self.next.len()).filter_map(|a| match self.itineraries[a].get(self.next[a]) {
-                Some(&Step::Move(to)) => (0..self.at.len())
-                    .find(|&h| h != a && self.at[h] == to)
-                    .map(|holder| Deadlock { agent: a, step: self.next[a], from: self.at[a], location: to, holder }),
-                _ => None,
-            });
-        let all: Vec<Deadlock> = blocked.collect();
-        self.deadlock = all.iter().find(|d| self.finished(d.holder)).or(all.first()).copied();
-        self.finished_at_deadlock = (0..self.next.len()).map(|a| self.finished(a)).collect();
+        let mut all = Vec::new();
+        for a in 0..self.leg.len() {
+            if self.finished(a) {
+                continue;
+            }
+            for n in self.next_steps(a) {
+                if let Some(holder) = (0..self.at.len()).find(|&h| h != a && self.at[h] == n) {
+                    all.push(Deadlock {
+                        agent: a,
+                        from: self.at[a],
+                        target: self.legs[a][self.leg[a]].to,
+                        location: n,
+                        holder,
+                        holder_finished: self.finished(holder),
+                    });
+                }
+            }
+        }
+        let found = all.iter().find(|d| d.holder_finished).or(all.first()).copied();
+        if self.deadlock.is_none() || found.is_some_and(|d| d.holder_finished) {
+            self.deadlock = found;
+        }
     }
 }
 
 /// The plan of an interleaving, numbered in its order.
-fn to_plan(
-    mission: &Mission,
-    graph: &Graph,
-    starts: &[usize],
-    itineraries: &[Vec<Step>],
-    order: &[(usize, usize)],
-) -> Plan {
-    let mut at = starts.to_vec();
+fn to_plan(mission: &Mission, graph: &Graph, order: &[Event]) -> Plan {
     let actions = order
         .iter()
         .enumerate()
-        .map(|(index, &(a, i))| {
-            let agent = mission.agents[a].id.clone();
-            let step = match itineraries[a][i] {
-                Step::Move(to) => {
-                    let from = std::mem::replace(&mut at[a], to);
-                    plan::Step::Move { from: graph.locations[from].clone(), to: graph.locations[to].clone() }
+        .map(|(index, e)| match *e {
+            Event::Move { agent, from, to } => Action {
+                index,
+                agent: mission.agents[agent].id.clone(),
+                step: plan::Step::Move { from: graph.locations[from].clone(), to: graph.locations[to].clone() },
+            },
+            Event::Do { agent, task } => {
+                let t = &mission.tasks[task];
+                Action {
+                    index,
+                    agent: mission.agents[agent].id.clone(),
+                    step: plan::Step::Do { task: t.id.clone(), location: t.location.clone() },
                 }
-                Step::Do(t) => {
-                    let task = &mission.tasks[t];
-                    plan::Step::Do { task: task.id.clone(), location: task.location.clone() }
-                }
-            };
-            Action { index, agent, step }
+            }
         })
         .collect();
     Plan { planner: super::Engine::Cpsat.to_string(), actions }
 }
 
 /// What stopped the interleaving, in the mission's ids.
-fn blocked(
-    mission: &Mission,
-    graph: &Graph,
-    itineraries: &[Vec<Step>],
-    deadlock: Option<Deadlock>,
-    gave_up: bool,
-) -> Blocked {
-    let name = |a: usize| mission.agents[a].id.clone();
-    let Some(d) = deadlock else {
-        return Blocked { held: None, gave_up };
-    };
-    // The task location the blocked agent heads for: where it does its next task.
-    let mut target = d.from;
-    for s in &itineraries[d.agent][d.step..] {
-        match s {
-            Step::Move(l) => target = *l,
-            Step::Do(_) => break,
-        }
-    }
-    let only_way = target == d.location || !reaches_avoiding(graph, d.from, target, d.location);
+fn blocked(mission: &Mission, graph: &Graph, d: Deadlock, gave_up: bool) -> Blocked {
+    let only_way = d.target == d.location || !reaches_avoiding(graph, d.from, d.target, d.location);
     Blocked {
         held: Some(Held {
-            agent: name(d.agent),
+            agent: mission.agents[d.agent].id.clone(),
             location: graph.locations[d.location].clone(),
-            holder: name(d.holder),
-            target: graph.locations[target].clone(),
+            holder: mission.agents[d.holder].id.clone(),
+            target: graph.locations[d.target].clone(),
             only_way,
         }),
         gave_up,

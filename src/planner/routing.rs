@@ -31,6 +31,9 @@ pub struct Request {
     /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
     pub forbid: Vec<Vec<(usize, usize, usize)>>,
     pub max_travel: Option<u64>,
+    /// No two routes end on one location, nor on a start some agent never leaves: not a relaxation,
+    /// the routes whose ends occupancy allows.
+    pub distinct_ends: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -155,8 +158,8 @@ impl RoutingProblem {
         let distance = ids
             .iter()
             .map(|&from| {
-                let tree = graph.shortest_from(from, |_| 0);
-                ids.iter().map(|&to| tree.cost(to).unwrap_or(u64::MAX / 4)).collect()
+                let cost = graph.costs_from(from);
+                ids.iter().map(|&to| cost[to].unwrap_or(u64::MAX / 4)).collect()
             })
             .collect();
         Ok(RoutingProblem {
@@ -167,6 +170,7 @@ impl RoutingProblem {
                 risk_budget: units.map(|u| u64::from(u.units)),
                 forbid: Vec::new(),
                 max_travel: None,
+                distinct_ends: false,
             },
             nodes,
             groups,

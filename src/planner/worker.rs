@@ -33,7 +33,7 @@ struct Request<'a> {
 #[serde(untagged)]
 enum Problem<'a> {
     Pddl { domain: &'a str, problem: &'a str },
-    Routing { routing: &'a super::routing::Request, threads: usize },
+    Routing { routing: &'a super::routing::Request },
 }
 
 /// How long past its own time limit an engine may take to answer before the worker is killed: its
@@ -160,8 +160,7 @@ impl Solver for Planner {
 
     fn solve_routing(&mut self, problem: &RoutingProblem, mission: &Mission, timeout: Duration) -> Result<Routed> {
         let start = Instant::now();
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(8));
-        let request = Problem::Routing { routing: &problem.request, threads };
+        let request = Problem::Routing { routing: &problem.request };
         let line = self.exchange(Engine::Cpsat, request, timeout)?;
         let (answer, log) = parse_reply(&line, Engine::Cpsat, timeout, |reply| reply.into_routes(problem, mission));
         self.answered(Engine::Cpsat, log, &answer);

@@ -24,7 +24,8 @@ impl Solver for Scripted {
 
     fn solve_routing(&mut self, problem: &RoutingProblem, _: &Mission, _: Duration) -> Result<super::super::Routed> {
         let r = &problem.request;
-        self.asked.push((Engine::Cpsat, format!("routing {:?} forbid {}", r.risk_budget, r.forbid.len())));
+        let asked = format!("routing {:?} forbid {} distinct ends {}", r.risk_budget, r.forbid.len(), r.distinct_ends);
+        self.asked.push((Engine::Cpsat, asked));
         self.routing.pop_front().expect("a scripted routing answer").map(|routes| super::super::Routed {
             routes,
             solve_seconds: 0.01,
@@ -220,7 +221,8 @@ fn cpsat_routes_realised_at_the_relaxed_optimum_are_proven() {
     assert!(planned.proven_optimal());
     assert_eq!((planned.engine, planned.travel), (Engine::Cpsat, 1.0));
     // p_succ mode: the fine budget, rounded down, is the first and only ask.
-    assert_eq!(out.asked, [(Engine::Cpsat, format!("routing Some({}) forbid 0", super::super::routing::FINE_UNITS))]);
+    let units = super::super::routing::FINE_UNITS;
+    assert_eq!(out.asked, [(Engine::Cpsat, format!("routing Some({units}) forbid 0 distinct ends false"))]);
     planned.plan.replay(&mission).unwrap();
 }
 
@@ -246,17 +248,22 @@ fn occupancy_that_costs_travel_falls_back_to_symk_with_the_relaxed_optimum_as_bo
             true,
         )
     };
-    // No other optimum; SymK times out: the plan with the sprayer stepping aside stands, gap 1.
+    // The relaxed routes again with distinct ends (the sprayer stays on c2, the harvester ends on c3),
+    // then no other optimum; SymK times out: the plan with the sprayer stepping aside stands, gap 1.
     let mut solver = Scripted::default();
-    solver.routing.extend([relaxed(), Err(Error::Unsolvable { reason: "no other optimum".into() })]);
+    solver.routing.extend([relaxed(), relaxed(), Err(Error::Unsolvable { reason: "no other optimum".into() })]);
     solver.pddl.push_back(Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 }));
     let out = plan(&mission, config(Engine::Cpsat), solver);
     let planned = out.planned.unwrap();
     planned.plan.replay(&mission).unwrap();
     assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 2.0, false));
-    // Asked: the relaxation, another optimum (the first one's arcs forbidden), then SymK.
-    assert!(out.asked[1].1.ends_with("forbid 1"), "{:?}", out.asked);
-    assert_eq!(out.asked.iter().map(|(e, _)| *e).collect::<Vec<_>>(), [Engine::Cpsat, Engine::Cpsat, Engine::SymkOpt]);
+    // Asked: the relaxation, distinct ends, another optimum of those (their arcs forbidden), then SymK.
+    let asked: Vec<&str> = out.asked.iter().map(|(_, a)| a.as_str()).collect();
+    assert!(asked[0].ends_with("forbid 0 distinct ends false"), "{asked:?}");
+    assert!(asked[1].ends_with("forbid 0 distinct ends true"), "{asked:?}");
+    assert!(asked[2].ends_with("forbid 1 distinct ends true"), "{asked:?}");
+    assert_eq!(out.asked[3].0, Engine::SymkOpt);
+    assert!(matches!(planned.solves[1].constraint, Constraint::DistinctEnds(_)));
 }
 
 #[test]
