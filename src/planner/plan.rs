@@ -11,9 +11,10 @@
 //! - cpsat: the routing relaxation (C3 dropped), with p_succ's budget in fine units rounded down (a
 //!   relaxation, whose optimum bounds travel below) then, if its allocation misses p_succ by the closed
 //!   form, up (sound); its routes realised under occupancy (realise.rs). A realised relaxed optimum is
-//!   proven least travel. Else the other optima the solver gives are tried; then, on a mission small
-//!   enough, symk-opt (which models occupancy) with the relaxed optimum as proven lower bound; else the
-//!   best plan realised with detours stands with its gap.
+//!   proven least travel. Else routes with distinct ends (no two agents staying on one location) and
+//!   other optima of those are tried; then, on a mission small enough, symk-opt (which models
+//!   occupancy) with the relaxed optimum as proven lower bound; else the best plan realised with
+//!   step-asides stands with its gap.
 //! - Anytime (a budget of seconds): a quick plan from ENHSP's satisficing search first, then the
 //!   engine's own procedure in the time left; the better plan proven is kept, else the quick one with the
 //!   gap to the best lower bound known. CP-SAT is anytime itself: its incumbent and bound at the budget.

@@ -421,3 +421,92 @@ fn reaches_avoiding(graph: &Graph, from: usize, to: usize, avoid: usize) -> bool
     }
     false
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::routing::Route;
+
+    fn mission(locations: &[&str], paths: &[(&str, &str)], tasks: &[(&str, &str)], agents: &[(&str, &str)]) -> Mission {
+        let spec = serde_json::json!({
+            "locations": locations.iter().map(|l| serde_json::json!({"id": l})).collect::<Vec<_>>(),
+            "paths": paths.iter().map(|(a, b)| serde_json::json!({"start_location": a, "end_location": b, "distance": 1})).collect::<Vec<_>>(),
+            "tasks": [{"id": "work", "instances": tasks.iter().map(|(t, l)| serde_json::json!({"id": t, "location": l})).collect::<Vec<_>>()}],
+            "agents": agents.iter().map(|(a, l)| serde_json::json!({"id": a, "type": "robot", "initial_location": l,
+                "tasks": [{"type": "work", "probability_of_success": 0.9, "cost": 1, "number_of_retries": 1}]})).collect::<Vec<_>>(),
+            "constraints": {"mission_probability_of_success": 0.1, "min_assignment_probability": 0.5}
+        });
+        Mission::parse("m", &spec.to_string()).unwrap()
+    }
+
+    fn routes(mission: &Mission, routes: Vec<Route>) -> Result<Plan, Blocked> {
+        let routes = Routes { routes, travel: 0.0, bound: 0.0, optimal: true, arcs: Vec::new() };
+        realise(mission, &Graph::new(mission).unwrap(), &routes)
+    }
+
+    fn to(agent: &str, location: &str, task: &str) -> Route {
+        Route { agent: agent.into(), at_start: Vec::new(), stops: vec![(location.into(), vec![task.into()])] }
+    }
+
+    /// The vineyard's 3x3 grid, l1..l9 column by column.
+    fn grid(tasks: &[(&str, &str)], agents: &[(&str, &str)]) -> Mission {
+        let l = ["l1", "l2", "l3", "l4", "l5", "l6", "l7", "l8", "l9"];
+        let paths = [
+            ("l1", "l2"), ("l2", "l3"), ("l4", "l5"), ("l5", "l6"), ("l7", "l8"), ("l8", "l9"),
+            ("l1", "l4"), ("l4", "l7"), ("l2", "l5"), ("l5", "l8"), ("l3", "l6"), ("l6", "l9"),
+        ];
+        mission(&l, &paths, tasks, agents)
+    }
+
+    #[test]
+    fn a_route_goes_round_an_agent_that_never_moves_at_no_extra_travel() {
+        // r2 stands on l5, the middle; r1 crosses from l1 to l9 along one of the shortest paths that
+        // avoid it.
+        let m = grid(&[("t", "l9")], &[("r1", "l1"), ("r2", "l5")]);
+        let plan = routes(&m, vec![to("r1", "l9", "t")]).unwrap();
+        plan.replay(&m).unwrap();
+        assert_eq!(plan.travel(&m), 4.0);
+        assert!(plan.actions.iter().all(|a| a.agent == "r1"));
+    }
+
+    #[test]
+    fn a_finished_agent_steps_aside_and_the_plan_says_so_in_travel() {
+        // r2 works on l2 and stays there, on r1's only way from l1 to l3; the pocket p beside l2.
+        let m = mission(
+            &["l1", "l2", "l3", "p"],
+            &[("l1", "l2"), ("l2", "l3"), ("l2", "p")],
+            &[("t1", "l3"), ("t2", "l2")],
+            &[("r1", "l1"), ("r2", "l2")],
+        );
+        let stay = Route { agent: "r2".into(), at_start: vec!["t2".into()], stops: Vec::new() };
+        let plan = routes(&m, vec![to("r1", "l3", "t1"), stay]).unwrap();
+        plan.replay(&m).unwrap();
+        assert_eq!(plan.travel(&m), 3.0);
+        let r2: Vec<_> = plan.sequence("r2").iter().map(|a| a.step.clone()).collect();
+        assert_eq!(r2[1], plan::Step::Move { from: "l2".into(), to: "p".into() });
+    }
+
+    #[test]
+    fn agents_that_must_pass_each_other_in_a_corridor_are_blocked_with_the_place() {
+        let m = mission(&["l1", "l2", "l3"], &[("l1", "l2"), ("l2", "l3")], &[("t1", "l3"), ("t2", "l1")], &[("a", "l1"), ("b", "l3")]);
+        let b = routes(&m, vec![to("a", "l3", "t1"), to("b", "l1", "t2")]).unwrap_err();
+        let held = b.held.unwrap();
+        assert!(held.only_way && !b.gave_up);
+        assert_eq!(held.location, "l2");
+        assert!([("a", "b"), ("b", "a")].contains(&(held.agent.as_str(), held.holder.as_str())), "{held:?}");
+    }
+
+    #[test]
+    fn agents_sharing_a_start_leave_it_one_by_one() {
+        // Three agents on l1; each goes to a task of its own, one of them through l1's only exit l2.
+        let m = mission(
+            &["l1", "l2", "l3", "l4", "l5"],
+            &[("l1", "l2"), ("l2", "l3"), ("l2", "l4"), ("l4", "l5")],
+            &[("t3", "l3"), ("t4", "l4"), ("t5", "l5")],
+            &[("a", "l1"), ("b", "l1"), ("c", "l1")],
+        );
+        let plan = routes(&m, vec![to("a", "l3", "t3"), to("b", "l4", "t4"), to("c", "l5", "t5")]).unwrap();
+        plan.replay(&m).unwrap();
+        assert_eq!(plan.travel(&m), 2.0 + 2.0 + 3.0);
+    }
+}
