@@ -281,18 +281,21 @@ impl Planning<'_> {
             problem = RoutingProblem::new(mission, &graph, Some(units))?;
             routes = self.route(&problem, Constraint::RiskUnits(units))?;
         }
-        let mut detoured: Option<Plan> = None;
+        // The travel of the first routes: a plan that realises it is kept at once (proven, or with the
+        // rounding's gap); one that travels more is an incumbent.
+        let target = routes.travel * (1.0 + 1e-12);
+        let mut incumbent: Option<(Plan, RoutingProblem)> = None;
         let mut blocked: Option<Blocked> = None;
         for other in 0..=OTHER_OPTIMA {
             match realise(mission, &graph, &routes) {
                 Ok(plan) => {
                     replayed(mission, &plan)?;
                     let travel = plan.travel(mission);
-                    if travel <= routes.travel * (1.0 + 1e-12) {
+                    if travel <= target {
                         return Ok(self.routed(plan, problem));
                     }
-                    if detoured.as_ref().is_none_or(|d| travel < d.travel(mission)) {
-                        detoured = Some(plan);
+                    if incumbent.as_ref().is_none_or(|(p, _)| travel < p.travel(mission)) {
+                        incumbent = Some((plan, problem.clone()));
                     }
                 }
                 Err(b) => blocked = Some(b),
@@ -301,7 +304,7 @@ impl Planning<'_> {
             let constraint = if other == 0 {
                 problem.request.distinct_ends = true;
                 Constraint::DistinctEnds(units)
-            } else if routes.optimal && other < OTHER_OPTIMA {
+            } else if routes.optimal && routes.travel <= target && other < OTHER_OPTIMA {
                 problem.request.forbid.push(routes.arcs.clone());
                 problem.request.max_travel = Some((routes.travel * problem.scale as f64).round() as u64);
                 Constraint::OtherOptimum(units)
@@ -314,7 +317,7 @@ impl Planning<'_> {
                 Err(e) => return Err(e),
             }
         }
-        let detoured = detoured.map(|plan| self.routed(plan, problem));
+        let detoured = incumbent.map(|(plan, problem)| self.routed(plan, problem));
         if mission.tasks.len() > SYMK_FALLBACK_TASKS {
             return detoured.ok_or_else(|| {
                 Error::Planner(format!(
