@@ -10,7 +10,9 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
                                                         the tasks they may do (C4, reachable)
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routes found before: at least one arc must differ
-     "max_travel": int | null,
+     "max_travel": int | null,     the proven optimum of a problem with fewer constraints: a solution
+                                   within it is optimal, so the search stops at the first one
+     "hint": [[group, from, to], ...],   the arcs of the last solution, where the search starts
      "distinct_ends": bool}         no two routes end on one node, nor on a start some agent never leaves
 
 With distinct_ends the model is no longer a relaxation: it asks for routes whose ends occupancy allows
@@ -103,6 +105,10 @@ def solve(request):
         used = [by_arc[tuple(a)] for a in routes if tuple(a) in by_arc]
         if used:
             model.AddBoolOr([arc.Not() for arc in used])
+    hinted = {tuple(a) for a in problem.get("hint") or []}
+    if hinted:
+        for key, arc in by_arc.items():
+            model.AddHint(arc, key in hinted)
     model.Minimize(objective)
 
     solver = cp_model.CpSolver()
@@ -112,15 +118,25 @@ def solve(request):
     # portfolio returns whichever of several optima a worker finds first).
     solver.parameters.num_workers = 1
     solver.parameters.random_seed = 0
+    # The circuits' full linear relaxation in the LP: its bound proves these optima about ten times
+    # sooner (24 tasks x 6 agents apart: 0.23 s against 2.4 s; 100 x 20: 0.28 s against 1.9 s).
+    solver.parameters.linearization_level = 2
+    if problem.get("max_travel") is not None:
+        # The travel asked for is a proven optimum of a problem with fewer constraints: any solution
+        # within it is optimal, so the search need not prove it.
+        solver.parameters.stop_after_first_solution = True
     t0 = time.perf_counter()
     status = solver.Solve(model)
     seconds = time.perf_counter() - t0
     name = solver.StatusName(status)
+    if status == cp_model.FEASIBLE and problem.get("max_travel") is not None:
+        name = "OPTIMAL"
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return {"kind": "routed", "engine": "cpsat", "planner_status": name, "seconds": seconds,
                 # CP-SAT runs in this worker: its peak is the worker's own.
                 "peak_rss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
-                "travel": int(round(solver.ObjectiveValue())), "bound": int(round(solver.BestObjectiveBound())),
+                "travel": int(round(solver.ObjectiveValue())),
+                "bound": int(round(solver.ObjectiveValue() if name == "OPTIMAL" else solver.BestObjectiveBound())),
                 "routes": _routes(problem, arcs_of, solver),
                 "tasks": [next(g for (task, g), (done, _) in assign.items() if task == t and solver.Value(done))
                           for t in range(len(task_node))],

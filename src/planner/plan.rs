@@ -311,6 +311,7 @@ impl Planning<'_> {
             } else {
                 break;
             };
+            problem.request.hint = routes.arcs.clone();
             match self.route(&problem, constraint) {
                 Ok(r) => routes = r,
                 Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => break,

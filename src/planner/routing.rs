@@ -30,7 +30,10 @@ pub struct Request {
     pub risk_budget: Option<u64>,
     /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
     pub forbid: Vec<Vec<(usize, usize, usize)>>,
+    /// The proven optimum of a problem with fewer constraints: the solver stops at a solution within it.
     pub max_travel: Option<u64>,
+    /// The arcs of the last solution, where the solver's search starts.
+    pub hint: Vec<(usize, usize, usize)>,
     /// No two routes end on one location, nor on a start some agent never leaves: not a relaxation,
     /// the routes whose ends occupancy allows.
     pub distinct_ends: bool,
@@ -170,6 +173,7 @@ impl RoutingProblem {
                 risk_budget: units.map(|u| u64::from(u.units)),
                 forbid: Vec::new(),
                 max_travel: None,
+                hint: Vec::new(),
                 distinct_ends: false,
             },
             nodes,
@@ -220,6 +224,8 @@ impl RoutingProblem {
                     .collect();
                 stops.push((location.clone(), here));
             }
+            // The open route's free way back to the depot is an arc of the solution too.
+            arcs.push((r.group, from, self.request.groups[r.group].start));
             routes.push(Route { agent: agent.clone(), at_start: Vec::new(), stops });
         }
         // A task on its group's start is done there, by the group's first agent, before it leaves.
