@@ -12,7 +12,6 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
      "forbid": [[[group, from, to], ...], ...],  routes found before: at least one arc must differ
      "max_travel": int | null,     the proven optimum of a problem with fewer constraints: a solution
                                    within it is optimal, so the search stops at the first one
-     "hint": [[group, from, to], ...],   the arcs of the last solution, where the search starts
      "distinct_ends": bool}         no two routes end on one node, nor on a start some agent never leaves
 
 With distinct_ends the model is no longer a relaxation: it asks for routes whose ends occupancy allows
@@ -105,10 +104,6 @@ def solve(request):
         used = [by_arc[tuple(a)] for a in routes if tuple(a) in by_arc]
         if used:
             model.AddBoolOr([arc.Not() for arc in used])
-    hinted = {tuple(a) for a in problem.get("hint") or []}
-    if hinted:
-        for key, arc in by_arc.items():
-            model.AddHint(arc, key in hinted)
     model.Minimize(objective)
 
     solver = cp_model.CpSolver()

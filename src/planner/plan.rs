@@ -63,7 +63,7 @@ impl Default for PlannerConfig {
 const TIGHTENINGS: u32 = 3;
 
 /// Other optima of the routing relaxation asked for when one is not realised under occupancy.
-const OTHER_OPTIMA: usize = 4;
+const OTHER_OPTIMA: usize = 16;
 
 /// The most tasks of a mission on which cpsat falls back to symk-opt when occupancy costs travel:
 /// past it SymK's search does not finish in minutes (README, Planners), so the gap is stated instead.
@@ -285,6 +285,7 @@ impl Planning<'_> {
         // rounding's gap); one that travels more is an incumbent.
         let target = routes.travel * (1.0 + 1e-12);
         let mut incumbent: Option<(Plan, RoutingProblem)> = None;
+        let mut first_arcs = Vec::new();
         let mut blocked: Option<Blocked> = None;
         for other in 0..=OTHER_OPTIMA {
             match realise(mission, &graph, &routes) {
@@ -300,19 +301,32 @@ impl Planning<'_> {
                 }
                 Err(b) => blocked = Some(b),
             }
-            // Routes whose ends occupancy allows, then other optima of those, may realise the travel.
+            // Routes whose ends occupancy allows, then other optima of those, may realise the travel;
+            // where those with distinct ends travel more, other optima of the relaxation.
+            let within = (target / (1.0 + 1e-12) * problem.scale as f64).round() as u64;
             let constraint = if other == 0 {
+                first_arcs = routes.arcs.clone();
                 problem.request.distinct_ends = true;
                 Constraint::DistinctEnds(units)
-            } else if routes.optimal && routes.travel <= target && other < OTHER_OPTIMA {
+            } else if other == OTHER_OPTIMA {
+                break;
+            } else if routes.optimal && routes.travel <= target {
                 problem.request.forbid.push(routes.arcs.clone());
-                problem.request.max_travel = Some((routes.travel * problem.scale as f64).round() as u64);
+                problem.request.max_travel = Some(within);
+                Constraint::OtherOptimum(units)
+            } else if problem.request.distinct_ends {
+                Self::relax_ends(&mut problem, &mut first_arcs, within);
                 Constraint::OtherOptimum(units)
             } else {
                 break;
             };
-            problem.request.hint = routes.arcs.clone();
-            match self.route(&problem, constraint) {
+            let mut answer = self.route(&problem, constraint);
+            if matches!(answer, Err(Error::Unsolvable { .. })) && problem.request.distinct_ends {
+                // No more routes with distinct ends at this travel: other optima of the relaxation.
+                Self::relax_ends(&mut problem, &mut first_arcs, within);
+                answer = self.route(&problem, Constraint::OtherOptimum(units));
+            }
+            match answer {
                 Ok(r) => routes = r,
                 Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => break,
                 Err(e) => return Err(e),
@@ -342,6 +356,14 @@ impl Planning<'_> {
             }),
             (Err(e), _) => Err(e),
         }
+    }
+
+    /// From routes with distinct ends back to the relaxation's other optima within `within`, the
+    /// relaxation's own first routes forbidden too.
+    fn relax_ends(problem: &mut RoutingProblem, first_arcs: &mut Vec<(usize, usize, usize)>, within: u64) {
+        problem.request.distinct_ends = false;
+        problem.request.forbid.push(std::mem::take(first_arcs));
+        problem.request.max_travel = Some(within);
     }
 
     fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {

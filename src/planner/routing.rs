@@ -32,8 +32,6 @@ pub struct Request {
     pub forbid: Vec<Vec<(usize, usize, usize)>>,
     /// The proven optimum of a problem with fewer constraints: the solver stops at a solution within it.
     pub max_travel: Option<u64>,
-    /// The arcs of the last solution, where the solver's search starts.
-    pub hint: Vec<(usize, usize, usize)>,
     /// No two routes end on one location, nor on a start some agent never leaves: not a relaxation,
     /// the routes whose ends occupancy allows.
     pub distinct_ends: bool,
@@ -173,7 +171,6 @@ impl RoutingProblem {
                 risk_budget: units.map(|u| u64::from(u.units)),
                 forbid: Vec::new(),
                 max_travel: None,
-                hint: Vec::new(),
                 distinct_ends: false,
             },
             nodes,
