@@ -249,20 +249,24 @@ fn occupancy_that_costs_travel_falls_back_to_symk_with_the_relaxed_optimum_as_bo
         )
     };
     // The relaxed routes again with distinct ends (the sprayer stays on c2, the harvester ends on c3),
-    // then no other optimum; SymK times out: the plan with the sprayer stepping aside stands, gap 1.
+    // then no other optimum of those nor of the relaxation; SymK times out: the plan with the sprayer
+    // stepping aside stands, gap 1.
     let mut solver = Scripted::default();
-    solver.routing.extend([relaxed(), relaxed(), Err(Error::Unsolvable { reason: "no other optimum".into() })]);
+    let none = || Err(Error::Unsolvable { reason: "no other optimum".into() });
+    solver.routing.extend([relaxed(), relaxed(), none(), none()]);
     solver.pddl.push_back(Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 }));
     let out = plan(&mission, config(Engine::Cpsat), solver);
     let planned = out.planned.unwrap();
     planned.plan.replay(&mission).unwrap();
     assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 2.0, false));
-    // Asked: the relaxation, distinct ends, another optimum of those (their arcs forbidden), then SymK.
+    // Asked: the relaxation, distinct ends, another optimum of those (their arcs forbidden), another of
+    // the relaxation (its first routes forbidden too), then SymK.
     let asked: Vec<&str> = out.asked.iter().map(|(_, a)| a.as_str()).collect();
     assert!(asked[0].ends_with("forbid 0 distinct ends false"), "{asked:?}");
     assert!(asked[1].ends_with("forbid 0 distinct ends true"), "{asked:?}");
     assert!(asked[2].ends_with("forbid 1 distinct ends true"), "{asked:?}");
-    assert_eq!(out.asked[3].0, Engine::SymkOpt);
+    assert!(asked[3].ends_with("forbid 2 distinct ends false"), "{asked:?}");
+    assert_eq!(out.asked[4].0, Engine::SymkOpt);
     assert!(matches!(planned.solves[1].constraint, Constraint::DistinctEnds(_)));
 }
 
@@ -276,6 +280,7 @@ fn a_blocked_corridor_is_unsolvable_with_the_reason() {
             2.0,
             true,
         ),
+        Err(Error::Unsolvable { reason: "no routes with distinct ends".into() }),
         Err(Error::Unsolvable { reason: "no other optimum".into() }),
     ]);
     solver.pddl.push_back(Err(Error::Unsolvable { reason: "symk-opt proved the problem unsolvable in 0.5 s".into() }));
