@@ -7,6 +7,7 @@ needs it, so a worker that only routes never loads unified-planning.
 Requests:
     {"id": 1, "engine": "symk-opt", "timeout": 30.0, "domain": "(define ...)", "problem": "(define ...)"}
     {"id": 2, "engine": "cpsat", "timeout": 30.0, "routing": {...}}   (see routing.py)
+    {"id": 3, "engine": "cpsat", "timeout": 30.0, "warm": true}    load the engine's packages now
 Replies (each with the request's "id"; "kind" is machine-readable):
     {"kind": "solved", "engine": NAME, "planner_status": "SOLVED_OPTIMALLY",
      "actions": [{"name": "move", "parameters": [...]}, ...], "seconds": 1.23, "peak_rss_kb": 430000, "log": "..."}
@@ -14,6 +15,7 @@ Replies (each with the request's "id"; "kind" is machine-readable):
      "routes": [{"group": 0, "stops": [3, 5]}], "tasks": [group of each task], "seconds": 0.05, "log": "..."}
     {"kind": "unsolvable", "engine": NAME, "planner_status": "UNSOLVABLE_PROVEN", "reason": "...", "log": "..."}
     {"kind": "timeout" | "memout" | "error", "engine": NAME, "planner_status": ..., "reason": "...", "log": "..."}
+    {"kind": "ready", "engine": NAME}   (to "warm")
     {"kind": "missing_dependency", "reason": "No module named ..."}
 
 "timeout" is the time the engine may take: it stops itself then and the worker lives on. "seconds" is
@@ -119,6 +121,13 @@ def solve(request):
     missing = _ready(engine)
     if missing:
         return missing
+    if request.get("warm"):
+        # What the engine's first solve would import, loaded before an adaptation needs it (A3).
+        if engine == "cpsat":
+            import ortools.sat.python.cp_model  # noqa: F401
+        else:
+            _unified_planning()
+        return {"kind": "ready", "engine": engine}
     if engine == "cpsat":
         import routing
         return routing.solve(request)

@@ -222,7 +222,7 @@ impl Adaptation {
 
     /// Starts A3's planner worker now (if A3 may run), rather than at the first re-plan.
     pub fn start_planner(&mut self) -> Result<()> {
-        if self.config.replan { self.planner.start() } else { Ok(()) }
+        if self.config.replan { self.planner.start(self.config.planner.engine.resolve(&self.mission)) } else { Ok(()) }
     }
 
     /// Takes over another adaptation's planner worker (warm: no Python start at the next A3).

@@ -188,6 +188,8 @@ enum Reply {
     MissingDependency {
         reason: String,
     },
+    /// The engine's packages are loaded.
+    Ready,
 }
 
 impl Reply {
@@ -199,7 +201,7 @@ impl Reply {
             | Reply::Timeout { log }
             | Reply::Memout { log, .. }
             | Reply::Error { log, .. } => std::mem::take(log),
-            Reply::MissingDependency { .. } => String::new(),
+            Reply::MissingDependency { .. } | Reply::Ready => String::new(),
         }
     }
 

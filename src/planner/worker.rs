@@ -32,8 +32,17 @@ struct Request<'a> {
 #[derive(Debug, Clone, Copy, serde::Serialize)]
 #[serde(untagged)]
 enum Problem<'a> {
-    Pddl { domain: &'a str, problem: &'a str },
-    Routing { routing: &'a super::routing::Request },
+    Pddl {
+        domain: &'a str,
+        problem: &'a str,
+    },
+    Routing {
+        routing: &'a super::routing::Request,
+    },
+    /// Load the engine's packages now.
+    Warm {
+        warm: bool,
+    },
 }
 
 /// How long past its own time limit an engine may take to answer before the worker is killed: its
@@ -79,10 +88,16 @@ impl Planner {
         Planner::default()
     }
 
-    /// Starts the worker now, so that its Python and unified-planning are loaded before the first
-    /// solve needs them (an adaptation session's first A3).
-    pub fn start(&mut self) -> Result<()> {
-        self.started().map(|_| ())
+    /// Starts the worker now and loads `engine`'s packages (unified-planning, or OR-Tools), so that the
+    /// first solve pays neither (an adaptation session's first A3).
+    pub fn start(&mut self, engine: Engine) -> Result<()> {
+        let timeout = Duration::from_secs(60);
+        let line = self.exchange(engine, Problem::Warm { warm: true }, timeout)?;
+        let (answer, _) = parse_reply(&line, engine, timeout, |reply| match reply {
+            super::Reply::Ready => Ok(Answer { found: (), proven_optimal: false, seconds: 0.0, peak_rss_kb: 0 }),
+            _ => Err(Error::Planner(format!("{engine} answered a warm-up with a solve"))),
+        });
+        answer.map(|_| ())
     }
 
     /// The runtime of every exchange and the worker, each started on first use.
