@@ -165,7 +165,7 @@ fn rows(path: &std::path::Path) -> Vec<Vec<f64>> {
 
 #[test]
 fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
-    let (front, set) = (reference("agricultural/evochecker_Front"), reference("agricultural/evochecker_Set"));
+    let (front, set) = (reference("evochecker_Front"), reference("evochecker_Set"));
     let mission = mission("vineyard");
     let model = RetryModel::new(&mission, &example3()).unwrap();
     let header = std::fs::read_to_string(&set).unwrap();

@@ -1,4 +1,4 @@
-//! The paper's printed values, typed in from ../shared/paper/hybrid-task-planning-SEAMS2025.tex (never
+//! The paper's printed values, typed in from the paper (Vázquez et al., SEAMS 2025) (never
 //! read at run time), each with the table and row it comes from.
 
 /// Where a value is printed in the paper.
@@ -121,7 +121,7 @@ pub const RQ3_POPULATION: usize = 100;
 /// Runs per configuration in RQ1 (Experimental setup: "over 30 runs") and missions per RQ3 row.
 pub const RUNS: usize = 30;
 
-/// The authors' published logs (../shared/reference/timings, read once by hand; means of 30 runs):
+/// The authors' published logs (their artifact's timings, read once by hand; means of 30 runs):
 /// EvoChecker seconds per run of each log file, and the row each file belongs to by the reference's
 /// README (config3 holds the 10-task vineyard runs, config4 the 3-task M3 runs). The printed search
 /// column is 60 times these means (104.2, 105.7, 884.2, 128.1), with M3 and M4 the other way round.

@@ -455,7 +455,7 @@ pub fn run(quick: bool) -> (String, String) {
     }
     let logged: Vec<String> = paper::LOGGED_SEARCH_SECONDS.iter().map(|(m, s, f)| format!("{m} {s} s ({f})")).collect();
     let planner_logged: Vec<String> = paper::LOGGED_PLANNER_SECONDS.iter().map(|(m, s)| format!("{m} {s} s")).collect();
-    writeln!(out, "**The paper's search times.** The authors' published logs (../shared/reference/timings, read by hand, not at run time) give EvoChecker's seconds per run as {}: the printed verification-and-search column is 60 times those means, with M3's and M4's values those of the other model's log. Their planner logs give {}; the printed M1 and M2 planner times are the other way round.\n", logged.join(", "), planner_logged.join(", ")).unwrap();
+    writeln!(out, "**The paper's search times.** The authors' published logs (their artifact's timings, read by hand, not at run time) give EvoChecker's seconds per run as {}: the printed verification-and-search column is 60 times those means, with M3's and M4's values those of the other model's log. Their planner logs give {}; the printed M1 and M2 planner times are the other way round.\n", logged.join(", "), planner_logged.join(", ")).unwrap();
     writeln!(out, "**|PS|.** The first front of a population of {} holds at most {} distinct vectors, so the paper's 47.80 (M3) and 39.93 (M4) cannot be EvoChecker's Set of one run at the stated population; ours are.\n", paper::POPULATION, paper::POPULATION).unwrap();
 
     writeln!(out, "## Our method\n").unwrap();

@@ -25,17 +25,9 @@ pub fn example3() -> Plan {
     Plan::load(&root().join("tests/fixtures/example3-plan.json")).unwrap()
 }
 
-/// A file of the authors' published data, in the shared reference folder that CI lays beside the
-/// checkout. Missing, it fails the test: a comparison with nothing must not pass.
-pub fn reference(path: &str) -> PathBuf {
-    let p = root().join("../shared/reference").join(path);
-    assert!(
-        p.exists(),
-        "{} is missing: the authors' published data (../shared/reference beside the checkout) is needed \
-         for this comparison; lay the shared folder beside the checkout",
-        p.display()
-    );
-    p
+/// A file of the authors' published front (tests/fixtures/published-front, its source named there).
+pub fn reference(name: &str) -> PathBuf {
+    root().join("tests/fixtures/published-front").join(name)
 }
 
 pub fn orchestrate(args: &[&str]) -> Output {
