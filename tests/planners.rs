@@ -161,16 +161,13 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     let dir = tempfile::tempdir().unwrap();
     let fixture =
         |name: &str| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/{name}.json"));
+    // `run` of a fixture into a folder of the temporary one.
+    let plan_fixture = |name: &str, out: &std::path::Path| {
+        let (spec, out) = (fixture(name), out.to_str().unwrap().to_string());
+        common::orchestrate(&["run", "--spec", spec.to_str().unwrap(), "--out", &out, "--checker", "native"])
+    };
     let out = dir.path().join("pocket");
-    let o = common::orchestrate(&[
-        "run",
-        "--spec",
-        fixture("corridor-pocket").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
+    let o = plan_fixture("corridor-pocket", &out);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let run: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     let s2 = &run["stages"]["S2"]["planner"];
@@ -180,15 +177,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     assert!(std::fs::read_to_string(out.join("planner.log")).unwrap().contains("== cpsat"));
 
     let closed = dir.path().join("closed");
-    let o = common::orchestrate(&[
-        "run",
-        "--spec",
-        fixture("corridor-closed").to_str().unwrap(),
-        "--out",
-        closed.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
+    let o = plan_fixture("corridor-closed", &closed);
     assert_eq!(o.status.code(), Some(orchestrate::error::exit::UNSOLVABLE));
     let stderr = String::from_utf8_lossy(&o.stderr);
     let last = stderr.lines().last().unwrap();

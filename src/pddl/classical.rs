@@ -69,7 +69,7 @@ pub fn integer_costs(mission: &Mission) -> Result<(u64, Vec<u64>)> {
         Error::invalid(
             "--planner",
             format!(
-                "the path {}-{} has distance {}, {why}; an engine with integer action costs (symk-opt) cannot \
+                "the path {}-{} has distance {}, {why}; an engine with integer costs (symk-opt, cpsat) cannot \
                  plan this mission exactly: use --planner enhsp-opt",
                 quoted(&p.from),
                 quoted(&p.to),
