@@ -12,9 +12,11 @@
 //!   relaxation, whose optimum bounds travel below) then, if its allocation misses p_succ by the closed
 //!   form, up (sound); its routes realised under occupancy (realise.rs). A realised relaxed optimum is
 //!   proven least travel. Else routes with distinct ends (no two agents staying on one location) and
-//!   other optima of those are tried; then, on a mission small enough, symk-opt (which models
-//!   occupancy) with the relaxed optimum as proven lower bound; else the best plan realised with
-//!   step-asides stands with its gap.
+//!   other optima of those are tried. Where none of them can be done at its travel (realise.rs tried
+//!   every order) and no other is left within the relaxed optimum, every plan travels one integer unit
+//!   more at least: a plan with step-asides at that travel is proven. Else, on a mission small enough,
+//!   symk-opt (which models occupancy) with the relaxed optimum as proven lower bound; else the best plan
+//!   realised with step-asides stands with its gap.
 //! - Anytime (a budget of seconds): a quick plan from ENHSP's satisficing search first, then the
 //!   engine's own procedure in the time left; the better plan proven is kept, else the quick one with the
 //!   gap to the best lower bound known. CP-SAT is anytime itself: its incumbent and bound at the budget.
@@ -287,8 +289,19 @@ impl Planning<'_> {
         let mut incumbent: Option<(Plan, RoutingProblem)> = None;
         let mut first_arcs = Vec::new();
         let mut blocked: Option<Blocked> = None;
+        // Whether every routes tried so far is a relaxation's solution that no plan does at its travel,
+        // and the least travel (in the problem's integer units) among them.
+        let mut exhausted = units.rounding == Rounding::Down;
+        let mut least_tried = u64::MAX;
+        let mut enumerated = false;
         for other in 0..=OTHER_OPTIMA {
-            match realise(mission, &graph, &routes) {
+            let realised = realise(mission, &graph, &routes);
+            exhausted &= realised.exhausted;
+            least_tried = least_tried.min((routes.travel * problem.scale as f64).round() as u64);
+            match realised.plan {
+                // Routes of the budget rounded down may miss p_succ: such a plan is not kept, and the
+                // routes' arcs with another allocation might have been.
+                Ok(_) if mode == PlannerMode::Psucc && !reaches(&routes) => exhausted = false,
                 Ok(plan) => {
                     replayed(mission, &plan)?;
                     let travel = plan.travel(mission);
@@ -328,11 +341,27 @@ impl Planning<'_> {
             }
             match answer {
                 Ok(r) => routes = r,
-                Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => break,
+                Err(Error::Unsolvable { .. }) => {
+                    // The relaxation has no solution within `within` but those tried.
+                    enumerated = !problem.request.distinct_ends;
+                    break;
+                }
+                Err(Error::Timeout { .. }) => break,
                 Err(e) => return Err(e),
             }
         }
-        let detoured = incumbent.map(|(plan, problem)| self.routed(plan, problem));
+        if exhausted && enumerated {
+            // Every plan's routes are a solution of the relaxation: one tried, which no plan does at its
+            // travel, so a plan of them travels one integer unit more at least; or another, which
+            // travels more than `within`.
+            let within = (target / (1.0 + 1e-12) * problem.scale as f64).round() as u64;
+            let proven = (within.min(least_tried) + 1) as f64 / problem.scale as f64;
+            self.lower_bound = self.lower_bound.max(proven);
+        }
+        let mut detoured = incumbent.map(|(plan, problem)| self.routed(plan, problem));
+        if let Some(proven) = detoured.take_if(|d| d.travel <= self.lower_bound * (1.0 + 1e-12)) {
+            return Ok(proven);
+        }
         if mission.tasks.len() > SYMK_FALLBACK_TASKS {
             return detoured.ok_or_else(|| {
                 Error::Planner(format!(

@@ -4,7 +4,9 @@
 //! states, interleaves the agents so that an agent enters only an empty location (agents may share
 //! their start). Where an agent that has finished (or never moves) holds a location another agent
 //! must enter, it steps aside to the nearest location no other agent starts on or heads for, which
-//! adds travel: the plan then is no longer the relaxed optimum, and S2 says so.
+//! adds travel: the plan then is no longer the relaxed optimum, and S2 says so. Where the search
+//! without step-asides ends within its bound, it has tried every order of the routes' moves along
+//! shortest paths: no plan realises these routes at their travel, which S2 uses as a proof.
 
 use super::graph::Graph;
 use super::routing::Routes;
@@ -72,26 +74,41 @@ enum Event {
     Do { agent: usize, task: usize },
 }
 
+/// Routes under occupancy.
+#[derive(Debug, Clone)]
+pub struct Realised {
+    /// A plan of the routes (with step-asides where it travels more), or why none was found.
+    pub plan: Result<Plan, Blocked>,
+    /// Every order of the routes' moves along shortest paths was tried and none keeps occupancy: no
+    /// plan does these routes at their travel.
+    pub exhausted: bool,
+}
+
 /// A plan from the routes, or why none was found with these routes.
-pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes) -> Result<Plan, Blocked> {
+pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes) -> Realised {
     let starts: Vec<usize> =
         mission.agents.iter().map(|a| graph.index(&a.location).expect("a mission's location")).collect();
     let mut legs = legs(mission, graph, routes, &starts);
     let mut distances = Distances { graph, to: HashMap::new() };
     let mut pockets: Vec<Vec<usize>> = vec![Vec::new(); mission.agents.len()];
+    let mut exhausted = false;
+    let failed = |blocked, exhausted| Realised { plan: Err(blocked), exhausted };
     // Each repair moves one finished agent out of the way; past three a pocket per agent, give up.
-    for _ in 0..=3 * mission.agents.len() {
+    for repair in 0..=3 * mission.agents.len() {
         let mut search = Interleaving::new(graph, &starts, &legs, &mut distances);
         if search.run() {
-            return Ok(to_plan(mission, graph, &search.order));
+            return Realised { plan: Ok(to_plan(mission, graph, &search.order)), exhausted };
         }
         let (deadlock, gave_up) = (search.deadlock, search.gave_up);
         drop(search);
+        if repair == 0 {
+            exhausted = !gave_up;
+        }
         let Some(d) = deadlock else {
-            return Err(Blocked { held: None, gave_up });
+            return failed(Blocked { held: None, gave_up }, exhausted);
         };
         if !d.holder_finished || gave_up {
-            return Err(blocked(mission, graph, d, gave_up));
+            return failed(blocked(mission, graph, d, gave_up), exhausted);
         }
         // A pocket that did not help is replaced, not followed by another one.
         if legs[d.holder].last().is_some_and(|leg| leg.tasks.is_empty() && pockets[d.holder].contains(&leg.to)) {
@@ -102,10 +119,10 @@ pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes) -> Result<Plan
                 pockets[d.holder].push(to);
                 legs[d.holder].push(Leg { to, tasks: Vec::new() });
             }
-            None => return Err(blocked(mission, graph, d, gave_up)),
+            None => return failed(blocked(mission, graph, d, gave_up), exhausted),
         }
     }
-    Err(Blocked { held: None, gave_up: false })
+    failed(Blocked { held: None, gave_up: false }, exhausted)
 }
 
 /// Each agent's legs: its tasks at the start (a leg to where it stands), then its stops in order.
@@ -439,7 +456,7 @@ mod tests {
         Mission::parse("m", &spec.to_string()).unwrap()
     }
 
-    fn routes(mission: &Mission, routes: Vec<Route>) -> Result<Plan, Blocked> {
+    fn routes(mission: &Mission, routes: Vec<Route>) -> Realised {
         let routes = Routes { routes, travel: 0.0, bound: 0.0, optimal: true, arcs: Vec::new() };
         realise(mission, &Graph::new(mission).unwrap(), &routes)
     }
@@ -473,7 +490,9 @@ mod tests {
         // r2 stands on l5, the middle; r1 crosses from l1 to l9 along one of the shortest paths that
         // avoid it.
         let m = grid(&[("t", "l9")], &[("r1", "l1"), ("r2", "l5")]);
-        let plan = routes(&m, vec![to("r1", "l9", "t")]).unwrap();
+        let realised = routes(&m, vec![to("r1", "l9", "t")]);
+        assert!(!realised.exhausted);
+        let plan = realised.plan.unwrap();
         plan.replay(&m).unwrap();
         assert_eq!(plan.travel(&m), 4.0);
         assert!(plan.actions.iter().all(|a| a.agent == "r1"));
@@ -489,7 +508,10 @@ mod tests {
             &[("r1", "l1"), ("r2", "l2")],
         );
         let stay = Route { agent: "r2".into(), at_start: vec!["t2".into()], stops: Vec::new() };
-        let plan = routes(&m, vec![to("r1", "l3", "t1"), stay]).unwrap();
+        let realised = routes(&m, vec![to("r1", "l3", "t1"), stay]);
+        // Every order without the step aside was tried: no plan does these routes at their travel (2).
+        assert!(realised.exhausted);
+        let plan = realised.plan.unwrap();
         plan.replay(&m).unwrap();
         assert_eq!(plan.travel(&m), 3.0);
         let r2: Vec<_> = plan.sequence("r2").iter().map(|a| a.step.clone()).collect();
@@ -504,7 +526,9 @@ mod tests {
             &[("t1", "l3"), ("t2", "l1")],
             &[("a", "l1"), ("b", "l3")],
         );
-        let b = routes(&m, vec![to("a", "l3", "t1"), to("b", "l1", "t2")]).unwrap_err();
+        let realised = routes(&m, vec![to("a", "l3", "t1"), to("b", "l1", "t2")]);
+        assert!(realised.exhausted);
+        let b = realised.plan.unwrap_err();
         let held = b.held.unwrap();
         assert!(held.only_way && !b.gave_up);
         // Whichever meets the other first: one stands on l2, the other on its end of the corridor.
@@ -521,7 +545,7 @@ mod tests {
             &[("t3", "l3"), ("t4", "l4"), ("t5", "l5")],
             &[("a", "l1"), ("b", "l1"), ("c", "l1")],
         );
-        let plan = routes(&m, vec![to("a", "l3", "t3"), to("b", "l4", "t4"), to("c", "l5", "t5")]).unwrap();
+        let plan = routes(&m, vec![to("a", "l3", "t3"), to("b", "l4", "t4"), to("c", "l5", "t5")]).plan.unwrap();
         plan.replay(&m).unwrap();
         assert_eq!(plan.travel(&m), 2.0 + 2.0 + 3.0);
     }

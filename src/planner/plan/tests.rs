@@ -238,36 +238,51 @@ fn cpsat_routes_below_p_succ_are_asked_again_rounded_up() {
     assert!(planned.proven_optimal());
 }
 
+/// The corridor with a pocket: the harvester's route to c3 and the sprayer staying on c2 (travel 2).
+fn corridor_routes() -> Result<Routes> {
+    routes(vec![route("harvester", &[], &[("c3", &["harvest_c3"])]), route("sprayer", &["spray_c2"], &[])], 2.0, true)
+}
+
+#[test]
+fn occupancy_that_costs_travel_is_proven_when_every_relaxed_optimum_was_tried() {
+    let mission = fixture("corridor-pocket");
+    // The relaxed routes again with distinct ends (the sprayer stays on c2, the harvester ends on c3),
+    // then no other optimum of those nor of the relaxation: every plan of travel 2 would do these
+    // routes, which no order of moves does, so the plan with the sprayer stepping aside (3) is proven
+    // least travel, and SymK is not asked.
+    let mut solver = Scripted::default();
+    let none = || Err(Error::Unsolvable { reason: "no other optimum".into() });
+    solver.routing.extend([corridor_routes(), corridor_routes(), none(), none()]);
+    let out = plan(&mission, config(Engine::Cpsat), solver);
+    let planned = out.planned.unwrap();
+    planned.plan.replay(&mission).unwrap();
+    assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 3.0, true));
+    // Asked: the relaxation, distinct ends, another optimum of those (their arcs forbidden), another of
+    // the relaxation (its first routes forbidden too).
+    let asked: Vec<&str> = out.asked.iter().map(|(_, a)| a.as_str()).collect();
+    assert_eq!(asked.len(), 4, "{asked:?}");
+    assert!(asked[0].ends_with("forbid 0 distinct ends false"), "{asked:?}");
+    assert!(asked[1].ends_with("forbid 0 distinct ends true"), "{asked:?}");
+    assert!(asked[2].ends_with("forbid 1 distinct ends true"), "{asked:?}");
+    assert!(asked[3].ends_with("forbid 2 distinct ends false"), "{asked:?}");
+    assert!(matches!(planned.solves[1].constraint, Constraint::DistinctEnds(_)));
+}
+
 #[test]
 fn occupancy_that_costs_travel_falls_back_to_symk_with_the_relaxed_optimum_as_bound() {
     let mission = fixture("corridor-pocket");
-    let relaxed = || {
-        routes(
-            vec![route("harvester", &[], &[("c3", &["harvest_c3"])]), route("sprayer", &["spray_c2"], &[])],
-            2.0,
-            true,
-        )
-    };
-    // The relaxed routes again with distinct ends (the sprayer stays on c2, the harvester ends on c3),
-    // then no other optimum of those nor of the relaxation; SymK times out: the plan with the sprayer
-    // stepping aside stands, gap 1.
+    // The search for other optima times out, so not every relaxed optimum was tried: SymK is asked, and
+    // times out too; the plan with the sprayer stepping aside stands, with the relaxed optimum as its
+    // bound (gap 1).
     let mut solver = Scripted::default();
-    let none = || Err(Error::Unsolvable { reason: "no other optimum".into() });
-    solver.routing.extend([relaxed(), relaxed(), none(), none()]);
+    let late = || Err(Error::Timeout { what: "the planner cpsat".into(), seconds: 1.0 });
+    solver.routing.extend([corridor_routes(), corridor_routes(), late()]);
     solver.pddl.push_back(Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 }));
     let out = plan(&mission, config(Engine::Cpsat), solver);
     let planned = out.planned.unwrap();
     planned.plan.replay(&mission).unwrap();
     assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 2.0, false));
-    // Asked: the relaxation, distinct ends, another optimum of those (their arcs forbidden), another of
-    // the relaxation (its first routes forbidden too), then SymK.
-    let asked: Vec<&str> = out.asked.iter().map(|(_, a)| a.as_str()).collect();
-    assert!(asked[0].ends_with("forbid 0 distinct ends false"), "{asked:?}");
-    assert!(asked[1].ends_with("forbid 0 distinct ends true"), "{asked:?}");
-    assert!(asked[2].ends_with("forbid 1 distinct ends true"), "{asked:?}");
-    assert!(asked[3].ends_with("forbid 2 distinct ends false"), "{asked:?}");
-    assert_eq!(out.asked[4].0, Engine::SymkOpt);
-    assert!(matches!(planned.solves[1].constraint, Constraint::DistinctEnds(_)));
+    assert_eq!(out.asked[3].0, Engine::SymkOpt);
 }
 
 #[test]
@@ -275,11 +290,7 @@ fn a_blocked_corridor_is_unsolvable_with_the_reason() {
     let mission = fixture("corridor-closed");
     let mut solver = Scripted::default();
     solver.routing.extend([
-        routes(
-            vec![route("harvester", &[], &[("c3", &["harvest_c3"])]), route("sprayer", &["spray_c2"], &[])],
-            2.0,
-            true,
-        ),
+        corridor_routes(),
         Err(Error::Unsolvable { reason: "no routes with distinct ends".into() }),
         Err(Error::Unsolvable { reason: "no other optimum".into() }),
     ]);
