@@ -69,17 +69,16 @@ impl OutputDir {
             let aside = tempfile::Builder::new()
                 .prefix(".orchestrate-replaced-")
                 .tempdir_in(parent_of(&self.target))
-                .map_err(|e| Error::io(&self.target, e))?
-                .keep();
-            let old = aside.join("old");
-            std::fs::rename(&self.target, &old).map_err(|e| Error::io(&self.target, e))?;
-            Some(aside)
+                .map_err(|e| Error::io(&self.target, e))?;
+            // Dropped (removed) if the old folder cannot be moved into it.
+            std::fs::rename(&self.target, aside.path().join("old")).map_err(|e| Error::io(&self.target, e))?;
+            Some(aside.keep())
         } else {
             None
         };
         let path = temp.keep();
         crate::process::keep(&path);
-        std::fs::rename(&path, &self.target).map_err(|e| Error::io(&self.target, e))?;
+        swap_in(&path, &self.target, aside.as_deref())?;
         if let Some(aside) = aside {
             std::fs::remove_dir_all(&aside).map_err(|e| Error::io(&aside, e))?;
         }
@@ -95,6 +94,26 @@ impl Drop for OutputDir {
     }
 }
 
+/// Renames the finished folder onto the target. If that fails, the finished folder is removed and the
+/// old one (moved aside into `aside`) goes back, so that nothing is left beside the target; an old
+/// folder that cannot go back stays where the error says.
+fn swap_in(finished: &Path, target: &Path, aside: Option<&Path>) -> Result<()> {
+    let Err(e) = std::fs::rename(finished, target) else { return Ok(()) };
+    let _ = std::fs::remove_dir_all(finished);
+    let failed = Error::io(target, e);
+    let Some(aside) = aside else { return Err(failed) };
+    match std::fs::rename(aside.join("old"), target) {
+        Ok(()) => {
+            let _ = std::fs::remove_dir_all(aside);
+            Err(failed)
+        }
+        Err(_) => Err(Error::Internal(format!(
+            "{failed}; the folder that was there is kept in {}",
+            aside.join("old").display()
+        ))),
+    }
+}
+
 fn parent_of(target: &Path) -> PathBuf {
     match target.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -102,14 +121,10 @@ fn parent_of(target: &Path) -> PathBuf {
     }
 }
 
-/// Whether the folder is orchestrate's own output: it has the marker, or it is a run folder of a
-/// version before the marker (its run.json names orchestrate's version).
+/// Whether the folder is orchestrate's own output: it holds the marker, a plain file (a link to one is
+/// anybody's).
 pub fn is_ours(dir: &Path) -> bool {
-    dir.join(MARKER).is_file()
-        || std::fs::read_to_string(dir.join("run.json"))
-            .ok()
-            .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok())
-            .is_some_and(|run| run["versions"]["orchestrate"].is_string())
+    std::fs::symlink_metadata(dir.join(MARKER)).is_ok_and(|m| m.file_type().is_file())
 }
 
 fn is_empty_dir(dir: &Path) -> bool {
@@ -246,6 +261,27 @@ mod tests {
         assert!(!input.exists());
         let leftovers: Vec<_> = std::fs::read_dir(root.path()).unwrap().flatten().map(|e| e.file_name()).collect();
         assert_eq!(leftovers.len(), 2, "{leftovers:?}");
+    }
+
+    #[test]
+    fn a_failed_final_rename_leaves_the_old_folder_in_place_and_nothing_beside_it() {
+        let root = tempfile::tempdir().unwrap();
+        let (finished, target, aside) = (root.path().join("new"), root.path().join("out"), root.path().join("aside"));
+        for (dir, file) in [(&finished, "new.txt"), (&aside.join("old"), "old.txt")] {
+            std::fs::create_dir_all(dir).unwrap();
+            std::fs::write(dir.join(file), "x").unwrap();
+        }
+        // A folder that appeared at the target meanwhile: the rename onto it fails.
+        std::fs::create_dir(&target).unwrap();
+        std::fs::write(target.join("theirs.txt"), "x").unwrap();
+        let e = swap_in(&finished, &target, Some(&aside)).unwrap_err();
+        assert!(e.to_string().contains("is kept in"), "{e}");
+        assert!(!finished.exists() && aside.join("old/old.txt").exists() && target.join("theirs.txt").exists());
+        // With nothing moved aside, the finished folder goes and the target stays as it is.
+        std::fs::create_dir_all(&finished).unwrap();
+        std::fs::write(finished.join("new.txt"), "x").unwrap();
+        assert!(swap_in(&finished, &target, None).is_err());
+        assert!(!finished.exists() && target.join("theirs.txt").exists());
     }
 }
 
