@@ -6,10 +6,10 @@
 
 use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::generate::{Generation, generate};
-use orchestrate::output::OutputDir;
 use orchestrate::pipeline;
 use orchestrate::planner::{Engine, Planner, PlannerConfig, plan_mission};
 use orchestrate::search::SearchConfig;
+use orchestrate::session::Session;
 use orchestrate::spec::Mission;
 use orchestrate::spec::{ConstraintsSpec, Spec};
 use orchestrate::stages::Stages;
@@ -74,7 +74,7 @@ fn a3_latency(dir: &Path) {
     std::fs::copy(root().join("specs/vineyard.json"), input.join("spec.json")).unwrap();
     std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
     let run = dir.join("example3-run");
-    pipeline::synthesize(&input, &run, &SearchConfig::default()).unwrap();
+    pipeline::synthesize(&input, &run, &SearchConfig::default(), &mut Session::default()).unwrap();
     let events =
         parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
     println!("| A3 on the vineyard (RQ2 events, Example 3 plan, native checker) | engine | latency ms |");
@@ -82,13 +82,14 @@ fn a3_latency(dir: &Path) {
     for engine in [Engine::Auto, Engine::EnhspOpt] {
         let mut config = AdaptConfig::default();
         config.planner.engine = engine;
-        let mut adaptation = Adaptation::open(&run, config.clone()).unwrap();
-        // The first pass starts the worker; the second re-runs the same events on the same adaptation's
-        // warm worker (a fresh Adaptation from the run, its planner moved over).
-        let cold: Vec<_> = events.iter().map(|e| adaptation.apply(e).unwrap()).collect();
-        let mut warm_adaptation = Adaptation::open(&run, config).unwrap();
-        warm_adaptation.reuse_planner(&mut adaptation);
-        let warm: Vec<_> = events.iter().map(|e| warm_adaptation.apply(e).unwrap()).collect();
+        let adaptation = Adaptation::open(&run, config).unwrap();
+        // The first pass starts the session's worker; the second re-runs the same events from the
+        // same knowledge on the same session, its worker warm.
+        let mut session = Session::default();
+        let cold: Vec<_> =
+            events.iter().scan(adaptation.clone(), |a, e| Some(a.apply(e, &mut session).unwrap())).collect();
+        let warm: Vec<_> =
+            events.iter().scan(adaptation.clone(), |a, e| Some(a.apply(e, &mut session).unwrap())).collect();
         for (label, decisions) in [("first A3 (worker starts)", cold), ("A3, warm worker", warm)] {
             for d in decisions.iter().filter(|d| d.stages.contains(&orchestrate::stages::Stage::S1)) {
                 println!(
@@ -127,7 +128,7 @@ fn binding(tasks: usize, agents: usize, width: usize, height: usize) -> Mission 
 
 /// S2 as `run` does it (p_succ-aware, the default engine), each mission in a fresh worker: the wall time
 /// includes the worker's start.
-fn fleet(dir: &Path) {
+fn fleet() {
     let generated = |tasks, agents, width, height| {
         let g = Generation { tasks, agents, width, height, ..Generation::default() };
         Mission::from_spec(
@@ -149,12 +150,10 @@ fn fleet(dir: &Path) {
         "| mission | engine | S2 wall s | solves s | solves | travel | lower bound | gap | proven optimal | peak MB |"
     );
     println!("|---|---|---:|---:|---:|---:|---:|---:|---|---:|");
-    for (i, mission) in missions.iter().enumerate() {
-        let out = dir.join(format!("fleet{i}"));
-        let folder = OutputDir::create(&out, false, &[]).unwrap();
+    for mission in &missions {
         let mut planner = Planner::new();
         let start = Instant::now();
-        let planned = plan_mission(mission, &PlannerConfig::default(), &mut planner, &folder, &mut Stages::default());
+        let (planned, _) = plan_mission(mission, &PlannerConfig::default(), &mut planner, &mut Stages::default());
         let wall = start.elapsed().as_secs_f64();
         match planned {
             Ok(p) => {
@@ -182,7 +181,7 @@ fn fleet(dir: &Path) {
 fn main() {
     let dir = tempfile::tempdir().unwrap();
     println!("## S2 at fleet scale\n");
-    fleet(dir.path());
+    fleet();
     if std::env::args().any(|a| a == "--fleet") {
         return;
     }

@@ -13,6 +13,7 @@ use orchestrate::search::SearchConfig;
 use orchestrate::search::exact;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Evaluator, SearchKind};
+use orchestrate::session::Session;
 use orchestrate::spec::Mission;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -96,7 +97,7 @@ fn end_to_end(dir: &Path, run: &Path) {
     ] {
         let config = SearchConfig { checker, search, nsga2, ..SearchConfig::default() };
         let out = dir.join(format!("{checker:?}-{search:?}-{}", config.nsga2.population));
-        pipeline::synthesize(run, &out, &config).unwrap();
+        pipeline::synthesize(run, &out, &config, &mut Session::default()).unwrap();
         println!("| {label} | {:.3} |", s4_seconds(&out));
     }
     println!();
@@ -111,7 +112,14 @@ fn end_to_end(dir: &Path, run: &Path) {
         let out = dir.join(format!("run-{checker:?}-{search:?}"));
         let config = SearchConfig { checker, search, ..SearchConfig::default() };
         let start = Instant::now();
-        pipeline::run(&root().join("specs/vineyard.json"), &out, &PlannerConfig::default(), &config).unwrap();
+        pipeline::run(
+            &root().join("specs/vineyard.json"),
+            &out,
+            &PlannerConfig::default(),
+            &config,
+            &mut Session::default(),
+        )
+        .unwrap();
         let whole = start.elapsed().as_secs_f64();
         let run: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();

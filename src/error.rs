@@ -21,11 +21,55 @@ pub mod exit {
     pub const SIGNALLED: i32 = 128;
 }
 
+/// A setting of a run, in the library's terms; the command line sets each with the flag of its name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    Checker,
+    Planner,
+    Search,
+    Population,
+    Runs,
+    Confidence,
+    Agents,
+    MaxDistance,
+    Events,
+}
+
+impl Setting {
+    /// The setting's name, which is its flag's without the dashes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Setting::Checker => "checker",
+            Setting::Planner => "planner",
+            Setting::Search => "search",
+            Setting::Population => "population",
+            Setting::Runs => "runs",
+            Setting::Confidence => "confidence",
+            Setting::Agents => "agents",
+            Setting::MaxDistance => "max-distance",
+            Setting::Events => "events",
+        }
+    }
+}
+
+/// "name value" of a setting, as `Error::Setting` shows it; the command line writes "--name value".
+fn setting_with(setting: &Setting, value: &Option<String>) -> String {
+    match value {
+        Some(v) => format!("{} {v}", setting.name()),
+        None => setting.name().to_string(),
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// The mission spec (or an events file) is malformed or violates a rule; `place` names where.
     #[error("{place}: {message}")]
     Invalid { place: String, message: String },
+
+    /// A setting (with its value, where one is at fault) that cannot serve this mission; `instead` is
+    /// the value of the same setting that can.
+    #[error("{}: {message}{}", setting_with(setting, value), instead.as_ref().map_or(String::new(), |i| format!("; use {} {i}", setting.name())))]
+    Setting { setting: Setting, value: Option<String>, message: String, instead: Option<String> },
 
     /// Python, Java or a package is missing; `fix` is the command that installs it.
     #[error("{message}\n  fix: {fix}")]
@@ -42,6 +86,11 @@ pub enum Error {
 
     #[error("model checker: {0}")]
     Checker(String),
+
+    /// The model checker refused a request for good (malformed, or naming what the program lacks): a
+    /// fresh worker would refuse it too.
+    #[error("model checker refused the request: {0}")]
+    CheckerRefused(String),
 
     /// Storm stopped building a model past its state limit.
     #[error("model checker: {0}")]
@@ -79,6 +128,21 @@ impl Error {
         Error::Invalid { place: place.into(), message: message.into() }
     }
 
+    /// The setting `setting` (at `value`, if given) cannot serve: `message` says why.
+    pub fn setting(setting: Setting, value: Option<&str>, message: impl Into<String>) -> Self {
+        Error::Setting { setting, value: value.map(str::to_string), message: message.into(), instead: None }
+    }
+
+    /// The same error, with the value of its setting that would serve.
+    pub fn instead(self, value: impl Into<String>) -> Self {
+        match self {
+            Error::Setting { setting, value: v, message, .. } => {
+                Error::Setting { setting, value: v, message, instead: Some(value.into()) }
+            }
+            other => other,
+        }
+    }
+
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }
@@ -90,13 +154,15 @@ impl Error {
             | Error::Serialize(_)
             | Error::Template { .. }
             | Error::Runtime(_) => exit::INTERNAL,
-            Error::Invalid { .. } | Error::Json { .. } | Error::Environment { .. } | Error::TooLarge(_) => {
-                exit::INVALID
-            }
+            Error::Invalid { .. }
+            | Error::Setting { .. }
+            | Error::Json { .. }
+            | Error::Environment { .. }
+            | Error::TooLarge(_) => exit::INVALID,
             Error::Unsolvable { .. } => exit::UNSOLVABLE,
             Error::Timeout { .. } => exit::TIMEOUT,
             Error::NoFeasible(_) => exit::NO_FEASIBLE,
-            Error::Checker(_) | Error::Planner(_) | Error::Pipe { .. } => exit::TOOL_FAILED,
+            Error::Checker(_) | Error::CheckerRefused(_) | Error::Planner(_) | Error::Pipe { .. } => exit::TOOL_FAILED,
         }
     }
 }

@@ -84,13 +84,14 @@ pub fn generate(g: &Generation) -> Result<Spec> {
         return Err(Error::invalid("generate", "needs at least one task, one agent and two locations"));
     }
     if g.agents > g.width * g.height {
-        return Err(Error::invalid(
-            "--agents",
+        return Err(Error::setting(
+            crate::error::Setting::Agents,
+            Some(&g.agents.to_string()),
             format!("{} agents do not fit on a {}x{} grid", g.agents, g.width, g.height),
         ));
     }
     if g.max_distance == 0 {
-        return Err(Error::invalid("--max-distance", "must be at least 1"));
+        return Err(Error::setting(crate::error::Setting::MaxDistance, Some("0"), "must be at least 1"));
     }
     let mut rng = ChaCha8Rng::seed_from_u64(g.seed);
     let (locations, mut paths) = grid(g.width, g.height);

@@ -1,6 +1,6 @@
 //! orchestrate: hybrid task planning for human-robot missions with verified probabilistic guarantees.
 //!
-//! Data flows one way through typed stages (see ARCHITECTURE in the README):
+//! Data flows one way through typed stages (docs/ARCHITECTURE.md, "Data flow"):
 //! spec (S0) -> pddl (S1) -> planner (S2) -> plan -> model (S3) -> search with a checker (S4) -> report.
 
 /// Asserts that `actual` is within `tolerance` of `expected` (absolutely), naming both: the tests' one
@@ -45,10 +45,12 @@ pub mod pipeline;
 pub mod plan;
 pub mod planner;
 pub mod process;
+pub mod progress;
 pub mod python;
 pub mod record;
 pub mod report;
 pub mod search;
+pub mod session;
 pub mod simulate;
 pub mod spec;
 pub mod stages;

@@ -9,11 +9,14 @@ use orchestrate::generate::{Generation, generate};
 use orchestrate::output::{Target, to_json};
 use orchestrate::pipeline;
 use orchestrate::planner::{Engine, PlannerConfig, PlannerMode};
+use orchestrate::progress::{Event, Progress};
 use orchestrate::report::{ParetoReport, compare, summary_table};
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Preference, SearchConfig, SearchKind};
+use orchestrate::session::Session;
 use orchestrate::simulate::{SimulationConfig, simulate};
 use orchestrate::spec::Mission;
+use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -129,7 +132,7 @@ struct AdaptArgs {
 struct SimulateArgs {
     #[arg(long)]
     run: PathBuf,
-    #[arg(long, default_value = "10000", value_parser = parse_count::<1, 1_000_000_000>)]
+    #[arg(long, default_value = "10000", value_parser = parse_count::<{ orchestrate::simulate::MIN_RUNS }, 1_000_000_000>)]
     runs: usize,
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -304,7 +307,6 @@ impl SearchArgs {
             preference: self.prefer,
             checker_timeout: self.checker_timeout,
             workers: orchestrate::checker::default_workers(),
-            progress: true,
         }
     }
 }
@@ -319,13 +321,57 @@ fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
     Ok(())
 }
 
+/// The library's progress on stderr: a line as each stage starts, S4's bar, warnings. A stderr that
+/// cannot be written loses the progress, not the work.
+fn stderr_progress() -> Progress {
+    let bar: std::sync::Mutex<Option<indicatif::ProgressBar>> = std::sync::Mutex::new(None);
+    Progress::to(move |event| {
+        let mut bar = bar.lock().unwrap_or_else(|e| e.into_inner());
+        let line = |text: String| {
+            let _ = writeln!(std::io::stderr(), "{text}");
+        };
+        match event {
+            Event::Stage { stage, doing } => {
+                if let Some(b) = bar.take() {
+                    b.finish_and_clear();
+                }
+                line(format!("[{stage}] {doing}"));
+            }
+            Event::Evaluations { done, total } => {
+                let b = bar.get_or_insert_with(|| {
+                    let b =
+                        indicatif::ProgressBar::with_draw_target(Some(*total), indicatif::ProgressDrawTarget::stderr());
+                    if let Ok(style) =
+                        indicatif::ProgressStyle::with_template("[S4] {bar:40} {pos}/{len} evaluations ({elapsed})")
+                    {
+                        b.set_style(style);
+                    }
+                    b
+                });
+                b.set_length(*total);
+                b.set_position(*done);
+                if done >= total {
+                    b.finish_and_clear();
+                    *bar = None;
+                }
+            }
+            Event::Warning(message) => match bar.as_ref() {
+                Some(b) => b.suspend(|| line(format!("warning: {message}"))),
+                None => line(format!("warning: {message}")),
+            },
+        }
+    })
+}
+
 fn execute(cli: Cli) -> Result<()> {
+    let mut session = Session::new(stderr_progress());
+    let session = &mut session;
     match cli.command {
-        Command::Run(args) => run_command(args),
-        Command::Synthesize(args) => synthesize_command(args),
+        Command::Run(args) => run_command(args, session),
+        Command::Synthesize(args) => synthesize_command(args, session),
         Command::Baseline(args) => baseline_command(args),
-        Command::Adapt(args) => adapt_command(args),
-        Command::Simulate(args) => simulate_command(args),
+        Command::Adapt(args) => adapt_command(args, session),
+        Command::Simulate(args) => simulate_command(args, session),
         Command::Report(args) => report_command(args),
         Command::Compare(args) => compare_command(args),
         Command::Generate(args) => generate_command(args),
@@ -333,21 +379,21 @@ fn execute(cli: Cli) -> Result<()> {
 }
 
 /// `orchestrate run`: S0-S4.
-fn run_command(RunArgs { spec, out, planner, search }: RunArgs) -> Result<()> {
+fn run_command(RunArgs { spec, out, planner, search }: RunArgs, session: &mut Session) -> Result<()> {
     let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
-    let outcome = pipeline::run(&spec, target, &planner.config(), &search.config())?;
+    let outcome = pipeline::run(&spec, target, &planner.config(), &search.config(), session)?;
     print_outcome(&outcome, search.json)
 }
 
 /// `orchestrate synthesize`: S3-S4 from an earlier run.
-fn synthesize_command(SynthesizeArgs { run, out, force, search }: SynthesizeArgs) -> Result<()> {
+fn synthesize_command(SynthesizeArgs { run, out, force, search }: SynthesizeArgs, session: &mut Session) -> Result<()> {
     let out = out.unwrap_or_else(|| {
         let folder = run.canonicalize().unwrap_or_else(|_| run.clone());
         let name = folder.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let name = format!("{name}-{}-{}", search.checker, search.search);
         folder.with_file_name(orchestrate::output::file_name(&name))
     });
-    let outcome = pipeline::synthesize(&run, Target { out, force }, &search.config())?;
+    let outcome = pipeline::synthesize(&run, Target { out, force }, &search.config(), session)?;
     print_outcome(&outcome, search.json)
 }
 
@@ -373,7 +419,10 @@ fn baseline_command(
 }
 
 /// `orchestrate adapt`: run-time adaptation.
-fn adapt_command(AdaptArgs { run, events, deploy, prefer, checker, planner, json }: AdaptArgs) -> Result<()> {
+fn adapt_command(
+    AdaptArgs { run, events, deploy, prefer, checker, planner, json }: AdaptArgs,
+    session: &mut Session,
+) -> Result<()> {
     let planner = planner.config();
     let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
     config.search.checker = checker;
@@ -388,8 +437,8 @@ fn adapt_command(AdaptArgs { run, events, deploy, prefer, checker, planner, json
     };
     let mut monitor = Monitor::open(&run, config)?;
     let status = match file {
-        None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr()),
-        Some(events) => monitor.replay(events),
+        None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session),
+        Some(events) => monitor.replay(events, session),
     };
     // The report and the table show the decisions kept, also when the session ends in an error.
     orchestrate::report::html::write_report(&run)?;
@@ -402,9 +451,12 @@ fn adapt_command(AdaptArgs { run, events, deploy, prefer, checker, planner, json
 }
 
 /// `orchestrate simulate`: Monte Carlo executions.
-fn simulate_command(SimulateArgs { run, runs, seed, confidence, adaptive, json }: SimulateArgs) -> Result<()> {
+fn simulate_command(
+    SimulateArgs { run, runs, seed, confidence, adaptive, json }: SimulateArgs,
+    session: &mut Session,
+) -> Result<()> {
     let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
-    let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive })?;
+    let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive }, session)?;
     if json {
         print!("{}", to_json(&report)?);
     } else {
@@ -447,6 +499,19 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
     }
 }
 
+/// An error as the command line says it: a setting by its flag.
+fn in_flags(e: &orchestrate::Error) -> String {
+    match e {
+        orchestrate::Error::Setting { setting, value, message, instead } => {
+            let flag = format!("--{}", setting.name());
+            let set = value.as_ref().map_or(flag.clone(), |v| format!("{flag} {v}"));
+            let instead = instead.as_ref().map_or(String::new(), |i| format!("; use {flag} {i}"));
+            format!("{set}: {message}{instead}")
+        }
+        e => e.to_string(),
+    }
+}
+
 fn main() {
     let cli = Cli::parse();
     orchestrate::process::handle_signals();
@@ -457,7 +522,7 @@ fn main() {
                 std::thread::park();
             }
         }
-        eprintln!("error: {e}");
+        let _ = writeln!(std::io::stderr(), "error: {}", in_flags(&e));
         std::process::exit(e.exit_code());
     }
 }

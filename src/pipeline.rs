@@ -8,10 +8,11 @@ use crate::model::{RetryModel, prism};
 use crate::output::{OutputDir, Target, to_json};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
-use crate::planner::{self, Planner, PlannerConfig};
+use crate::planner::{self, PlannerConfig};
 use crate::record::{Origin, Quality, RunConfig, RunRecord, StageRecord};
 use crate::report::{self, ParetoReport};
-use crate::search::{self, SearchConfig, front};
+use crate::search::{SearchConfig, front};
+use crate::session::Session;
 use crate::spec::Mission;
 use crate::stages::{Stage, Stages};
 use std::path::{Path, PathBuf};
@@ -27,15 +28,16 @@ pub fn default_out(spec: &Path) -> PathBuf {
     PathBuf::from("out").join(crate::output::file_name(&crate::spec::mission_name(spec)))
 }
 
-/// S0-S4: spec to Pareto set.
+/// S0-S4: spec to Pareto set, with the session's workers.
 pub fn run(
     spec_path: &Path,
     target: impl Into<Target>,
     planner_config: &PlannerConfig,
     config: &SearchConfig,
+    session: &mut Session,
 ) -> Result<Outcome> {
     let target = target.into();
-    let mut stages = Stages::default();
+    let mut stages = session.stages();
     let (mission, spec_text, dir) = stages.time(Stage::S0, || {
         let text = crate::spec::read_spec(spec_path)?;
         let mission = Mission::parse(&crate::spec::mission_name(spec_path), &text)?;
@@ -43,9 +45,10 @@ pub fn run(
         Ok((mission, text, dir))
     })?;
     planner::check_reachable(&mission, planner_config)?;
-    let mut planner = Planner::new();
-    let planned = planner::plan_mission(&mission, planner_config, &mut planner, &dir, &mut stages);
-    drop(planner);
+    let (planned, log) = session.plan(&mission, planner_config, &mut stages);
+    if !log.is_empty() {
+        dir.write("planner.log", &log)?;
+    }
     dir.write("spec.json", &spec_text)?;
     let planned = match planned {
         Ok(planned) => planned,
@@ -59,6 +62,9 @@ pub fn run(
         }
         Err(e) => return Err(e),
     };
+    for (name, text) in planned.files()? {
+        dir.write(name, text)?;
+    }
     let origin = Origin::Planned {
         spec: spec_path.display().to_string(),
         planner: planner_config.engine,
@@ -66,13 +72,19 @@ pub fn run(
         planner_budget_s: planner_config.budget.map(|b| b.as_secs_f64()),
         planner_mode: planner_config.mode,
     };
-    finish(&mission, &planned.plan, dir, config, Ran { stages, origin, planner: Some(planned.record()) })
+    let ran = Ran { stages, origin, planner: Some(planned.record()) };
+    finish(&mission, &planned.plan, dir, config, ran, session)
 }
 
 /// S3-S4 from an earlier run's spec.json and plan.json, into a new folder.
-pub fn synthesize(run_dir: &Path, target: impl Into<Target>, config: &SearchConfig) -> Result<Outcome> {
+pub fn synthesize(
+    run_dir: &Path,
+    target: impl Into<Target>,
+    config: &SearchConfig,
+    session: &mut Session,
+) -> Result<Outcome> {
     let target = target.into();
-    let mut stages = Stages::default();
+    let mut stages = session.stages();
     let spec_path = run_dir.join("spec.json");
     let spec_text = crate::error::read_to_string(&spec_path)?;
     let name = previous_mission_name(run_dir);
@@ -87,7 +99,7 @@ pub fn synthesize(run_dir: &Path, target: impl Into<Target>, config: &SearchConf
         }
     }
     let origin = Origin::Synthesized { synthesized_from: run_dir.display().to_string() };
-    finish(&mission, &plan, dir, config, Ran { stages, origin, planner: None })
+    finish(&mission, &plan, dir, config, Ran { stages, origin, planner: None }, session)
 }
 
 /// The mission name an earlier run recorded in its (small) run.json, else the folder's name (a folder
@@ -113,16 +125,21 @@ struct Ran {
 }
 
 /// S3-S4 and the output files, then the folder is committed.
-fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig, ran: Ran) -> Result<Outcome> {
+fn finish(
+    mission: &Mission,
+    plan: &Plan,
+    dir: OutputDir,
+    config: &SearchConfig,
+    ran: Ran,
+    session: &mut Session,
+) -> Result<Outcome> {
     let Ran { mut stages, origin, mut planner } = ran;
     let p_succ = mission.requirements.mission_probability_of_success;
     let model = stages.time(Stage::S3, || RetryModel::new(mission, plan))?;
     dir.write("model.pm", prism::evochecker_model(&model)?)?;
     dir.write("model.props", prism::evochecker_properties(p_succ)?)?;
 
-    let mut checker = crate::checker::make(config.checker, config.workers, config.checker_timeout)?;
-    let (set, stats, reference) =
-        stages.time(Stage::S4, || search::synthesis::run(&model, checker.as_mut(), config, p_succ))?;
+    let (set, stats, reference) = stages.time(Stage::S4, || session.synthesise(&model, config, p_succ))?;
     let quality = Quality {
         front: front::quality(&set.solutions, reference.front.as_ref().ok().map(|f| &f.solutions[..]), p_succ),
         exact_front: reference.describe(),
@@ -140,7 +157,7 @@ fn finish(mission: &Mission, plan: &Plan, dir: OutputDir, config: &SearchConfig,
     let stem = crate::output::file_name(&mission.name);
     dir.write(&format!("{stem}_NSGAII_Front"), report::evochecker_front(&set))?;
     dir.write(&format!("{stem}_NSGAII_Set"), report::evochecker_set(&model, &set))?;
-    let mut versions = checker.versions()?;
+    let mut versions = session.checker_versions(config)?;
     versions.insert("orchestrate".into(), env!("CARGO_PKG_VERSION").into());
     versions.insert("planner".into(), plan.planner.clone());
     let stages = stages

@@ -183,6 +183,31 @@ fn at_exit_and_signals() {
 
 static STOPPING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// The one tokio runtime of every exchange with a subprocess (the planner worker, the Storm pool, a
+/// one-off Storm call), built on first use. Its threads drive the pipes (a worker's stderr is drained
+/// between requests too); each caller blocks on its own exchange.
+pub fn runtime() -> crate::error::Result<&'static tokio::runtime::Runtime> {
+    static RUNTIME: std::sync::OnceLock<std::result::Result<tokio::runtime::Runtime, String>> =
+        std::sync::OnceLock::new();
+    RUNTIME
+        .get_or_init(|| {
+            tokio::runtime::Builder::new_multi_thread()
+                .worker_threads(2)
+                .thread_name("orchestrate-io")
+                .enable_all()
+                .build()
+                .map_err(|e| e.to_string())
+        })
+        .as_ref()
+        .map_err(|e| crate::error::Error::Runtime(std::io::Error::other(e.clone())))
+}
+
+/// Drops `value` (a worker, whose process tree's end scans /proc and waits) off the runtime's threads,
+/// so that the other exchanges go on meanwhile.
+pub async fn drop_blocking<T: Send + 'static>(value: T) {
+    let _ = tokio::task::spawn_blocking(move || drop(value)).await;
+}
+
 /// Installs the signal handling now, for a process that starts no tree yet but writes an output folder.
 pub fn handle_signals() {
     at_exit_and_signals();

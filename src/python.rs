@@ -118,8 +118,7 @@ pub fn failed(python: &Path, status: std::process::ExitStatus, stderr: &str) -> 
     Error::Planner(format!("the driver failed ({status}): {stderr}"))
 }
 
-/// Runs one subprocess exchange to completion on a single-threaded runtime (the planner, one Storm
-/// request); the pooled Storm checker keeps its own multi-threaded runtime.
+/// Runs one subprocess exchange to completion on the one runtime (`process::runtime`).
 pub fn block_on<T>(exchange: impl std::future::Future<Output = Result<T>>) -> Result<T> {
-    tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(Error::Runtime)?.block_on(exchange)
+    crate::process::runtime()?.block_on(exchange)
 }

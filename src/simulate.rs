@@ -13,8 +13,9 @@
 //! longer consulted.
 
 use crate::adapt::{Adaptation, Change, DecisionKind, Event, timeline};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::plan::Step;
+use crate::session::Session;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -93,23 +94,28 @@ impl SimulationReport {
     }
 }
 
+/// The fewest runs a simulation takes: its intervals need a sample variance.
+pub const MIN_RUNS: usize = 2;
+
 /// Simulates the deployed plan of an adaptation that has received no event yet.
-pub fn simulate(knowledge: &Adaptation, config: &SimulationConfig) -> Result<SimulationReport> {
-    if config.runs < 2 {
-        return Err(Error::invalid("--runs", format!("{} is less than 2", config.runs)));
+pub fn simulate(knowledge: &Adaptation, config: &SimulationConfig, session: &mut Session) -> Result<SimulationReport> {
+    if config.runs < MIN_RUNS {
+        let runs = config.runs.to_string();
+        return Err(Error::setting(Setting::Runs, Some(&runs), format!("is less than {MIN_RUNS}")));
     }
     if !(config.confidence > 0.0 && config.confidence < 1.0) {
-        return Err(Error::invalid("--confidence", format!("{} is not in (0, 1)", config.confidence)));
+        let confidence = config.confidence.to_string();
+        return Err(Error::setting(Setting::Confidence, Some(&confidence), "is not in (0, 1)"));
     }
     if knowledge.time().is_some() {
         return Err(Error::invalid("simulate", "the adaptation has already received events"));
     }
     let z = normal_quantile(0.5 + config.confidence / 2.0);
     let verified = knowledge.verified()?;
-    let batch = |adaptive: bool| -> Result<(Summary, u64)> {
+    let mut batch = |adaptive: bool| -> Result<(Summary, u64)> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let runs: Vec<RunOutcome> =
-            (0..config.runs).map(|_| run_once(knowledge, adaptive, &mut rng)).collect::<Result<_>>()?;
+            (0..config.runs).map(|_| run_once(knowledge, adaptive, &mut rng, session)).collect::<Result<_>>()?;
         Ok((Summary::of(&runs, z), runs.iter().map(|r| r.adaptations).sum()))
     };
     let (plain, _) = batch(false)?;
@@ -143,7 +149,7 @@ struct RunOutcome {
     adaptations: u64,
 }
 
-fn run_once(knowledge: &Adaptation, adaptive: bool, rng: &mut ChaCha8Rng) -> Result<RunOutcome> {
+fn run_once(knowledge: &Adaptation, adaptive: bool, rng: &mut ChaCha8Rng, session: &mut Session) -> Result<RunOutcome> {
     let (mission, plan) = (knowledge.mission(), knowledge.plan());
     let agents = plan.agents();
     let sequences: Vec<Vec<usize>> =
@@ -189,7 +195,7 @@ fn run_once(knowledge: &Adaptation, adaptive: bool, rng: &mut ChaCha8Rng) -> Res
             let time = a.start + s.actions[i].attempts.last().expect("an attempt");
             let event = Event { time, change: Change::TaskFailure { agent: agent.to_string(), task: task.clone() } };
             // A decision that failed (its checker erred) is an error here, not a run without adaptation.
-            let decision = match a.apply_reporting(&event)? {
+            let decision = match a.apply_reporting(&event, session)? {
                 (_, Some(failure)) => return Err(failure),
                 (decision, None) => decision,
             };

@@ -1,6 +1,7 @@
-//! The stages S0-S4: the seconds each took (for run.json), and the line on stderr as each starts.
+//! The stages S0-S4: the seconds each took (for run.json), and a progress event as each starts.
 
 use crate::error::Result;
+use crate::progress::{Event, Progress};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -27,8 +28,8 @@ impl Stage {
         }
     }
 
-    /// What the stage does, for its line on stderr.
-    fn doing(self) -> &'static str {
+    /// What the stage does, for its progress line.
+    pub fn doing(self) -> &'static str {
         match self {
             Stage::S0 => "reading and validating the spec",
             Stage::S1 => "rendering the PDDL domain and problem",
@@ -58,23 +59,30 @@ impl PartialEq<String> for Stage {
     }
 }
 
-/// Seconds per stage, in stage order.
+/// Seconds per stage, in stage order, and where the start of each goes.
 #[derive(Debug, Clone, Default)]
-pub struct Stages(BTreeMap<Stage, f64>);
+pub struct Stages {
+    seconds: BTreeMap<Stage, f64>,
+    progress: Progress,
+}
 
 impl Stages {
+    pub fn new(progress: Progress) -> Stages {
+        Stages { seconds: BTreeMap::new(), progress }
+    }
+
     /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
     /// counts every run).
     pub fn time<T>(&mut self, stage: Stage, f: impl FnOnce() -> Result<T>) -> Result<T> {
-        eprintln!("[{stage}] {}", stage.doing());
+        self.progress.send(Event::Stage { stage, doing: stage.doing() });
         let start = Instant::now();
         let out = f()?;
-        *self.0.entry(stage).or_default() += start.elapsed().as_secs_f64();
+        *self.seconds.entry(stage).or_default() += start.elapsed().as_secs_f64();
         Ok(out)
     }
 
     /// The stages that ran, with their seconds.
     pub fn ran(&self) -> impl Iterator<Item = (Stage, f64)> + '_ {
-        self.0.iter().map(|(s, t)| (*s, *t))
+        self.seconds.iter().map(|(s, t)| (*s, *t))
     }
 }

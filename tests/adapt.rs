@@ -12,18 +12,20 @@ use orchestrate::planner::{PlannerConfig, PlannerMode};
 use orchestrate::report::ParetoReport;
 use orchestrate::search::SearchConfig;
 use orchestrate::search::SearchKind;
+use orchestrate::session::Session;
 use orchestrate::stages::Stage;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 /// spec.json and the Example 3 plan.json, synthesised by S3-S4 with Storm (the default search).
 fn run() -> &'static Path {
+    let mut session = Session::default();
     static RUN: OnceLock<(tempfile::TempDir, PathBuf)> = OnceLock::new();
     &RUN.get_or_init(|| {
         let dir = tempfile::tempdir().unwrap();
         let input = run_folder(dir.path(), "vineyard", &example3());
         let out = dir.path().join("run");
-        pipeline::synthesize(&input, &out, &SearchConfig::default()).unwrap();
+        pipeline::synthesize(&input, &out, &SearchConfig::default(), &mut session).unwrap();
         (dir, out)
     })
     .1
@@ -65,6 +67,7 @@ fn assert_closed_form(adaptation: &Adaptation, d: &Decision) {
 
 #[test]
 fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
+    let mut session = Session::default();
     // The paper deploys Plan A, which allows t1l4 exactly two attempts; here, the cheapest such plan.
     let report = ParetoReport::load(&run().join("pareto.json")).unwrap();
     let plan_a = (0..report.solutions.len())
@@ -75,7 +78,7 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     let text = std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap();
     let mut kinds = Vec::new();
     for event in parse_events(&text).unwrap() {
-        let d = adaptation.apply(&event).unwrap();
+        let d = adaptation.apply(&event, &mut session).unwrap();
         assert_feasible(&adaptation, &d);
         kinds.push(d.decision);
     }
@@ -95,13 +98,14 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
 
 #[test]
 fn c1_spending_the_largest_bound_replans_from_where_the_agents_stand() {
+    let mut session = Session::default();
     let mut adaptation = open(AdaptConfig::default());
     // Retry(worker2, t1) is 5: the first four failures are borne by the set, the fifth by none of it.
     for time in 1..5 {
-        let d = adaptation.apply(&failure(time, "worker2", "t1l4")).unwrap();
+        let d = adaptation.apply(&failure(time, "worker2", "t1l4"), &mut session).unwrap();
         assert!(matches!(d.decision, DecisionKind::None | DecisionKind::A1), "{d:?}");
     }
-    let d = adaptation.apply(&failure(5, "worker2", "t1l4")).unwrap();
+    let d = adaptation.apply(&failure(5, "worker2", "t1l4"), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::A3);
     assert_feasible(&adaptation, &d);
     assert_closed_form(&adaptation, &d);
@@ -112,11 +116,14 @@ fn c1_spending_the_largest_bound_replans_from_where_the_agents_stand() {
 
 #[test]
 fn c2_beyond_every_plan_of_the_set_replans_and_the_exact_search_meets_it() {
+    let mut session = Session::default();
     let exact = SearchConfig { search: SearchKind::Exact, ..AdaptConfig::default().search };
     let mut adaptation = open(AdaptConfig { search: exact, ..AdaptConfig::default() });
     let best = report_best_probability();
     let target = (best + 1.0) / 2.0;
-    let d = adaptation.apply(&Event { time: 0, change: Change::MissionProbability { value: target } }).unwrap();
+    let d = adaptation
+        .apply(&Event { time: 0, change: Change::MissionProbability { value: target } }, &mut session)
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::A3, "{d:?}");
     assert_feasible(&adaptation, &d);
     assert_closed_form(&adaptation, &d);
@@ -124,6 +131,7 @@ fn c2_beyond_every_plan_of_the_set_replans_and_the_exact_search_meets_it() {
 
 #[test]
 fn c2_that_no_plan_can_meet_is_recorded_as_no_plan() {
+    let mut session = Session::default();
     let exact = SearchConfig { search: SearchKind::Exact, ..AdaptConfig::default().search };
     // p_succ-aware A3 (the default) knows before S1 that no allocation reaches P = 1; the paper's
     // cost-only A3 plans, synthesises, and finds no feasible solution.
@@ -134,7 +142,9 @@ fn c2_that_no_plan_can_meet_is_recorded_as_no_plan() {
         let planner = PlannerConfig { mode, ..PlannerConfig::default() };
         let mut adaptation = open(AdaptConfig { search: exact.clone(), planner, ..AdaptConfig::default() });
         let before = adaptation.plan().clone();
-        let d = adaptation.apply(&Event { time: 0, change: Change::MissionProbability { value: 1.0 } }).unwrap();
+        let d = adaptation
+            .apply(&Event { time: 0, change: Change::MissionProbability { value: 1.0 } }, &mut session)
+            .unwrap();
         assert_eq!(d.decision, DecisionKind::NoPlan);
         assert_eq!(d.stages, stages);
         assert_eq!((d.probability_of_success, d.expected_cost), (None, None));
@@ -146,9 +156,10 @@ fn c2_that_no_plan_can_meet_is_recorded_as_no_plan() {
 
 #[test]
 fn c4_below_gamma_replans_without_that_allocation() {
+    let mut session = Session::default();
     let mut adaptation = open(AdaptConfig::default());
     let change = Change::AgentProbability { agent: "worker2".into(), task: "t3l9".into(), value: 0.3 };
-    let d = adaptation.apply(&Event { time: 0, change }).unwrap();
+    let d = adaptation.apply(&Event { time: 0, change }, &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::A3);
     assert_feasible(&adaptation, &d);
     assert_closed_form(&adaptation, &d);
@@ -319,11 +330,13 @@ fn a_live_session_exits_0_2_or_the_failures_code_once_the_stream_ends() {
 
 #[test]
 fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
+    let mut session = Session::default();
     let (dir, run) = run_copy();
     let good = [same_p_succ(0), r#"{"time": 1, "change": "task_failure", "agent": "worker2", "task": "t1l4"}"#.into()];
     // The library's decisions on the same events.
     let mut expected = open(AdaptConfig::default());
-    let expected: Vec<Decision> = good.iter().map(|l| expected.apply(&parse_events(l).unwrap()[0]).unwrap()).collect();
+    let expected: Vec<Decision> =
+        good.iter().map(|l| expected.apply(&parse_events(l).unwrap()[0], &mut session).unwrap()).collect();
     let bad = r#"{"time": 2, "change": "mission_probability", "value": 1.7}"#;
     let events = dir.path().join("events.jsonl");
     std::fs::write(&events, [&good[..], &[bad.into(), same_p_succ(3)]].concat().join("\n")).unwrap();

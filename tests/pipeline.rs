@@ -13,6 +13,7 @@ use orchestrate::planner::{Engine, PlannerConfig};
 use orchestrate::report::{ParetoReport, attempts_of};
 use orchestrate::search::Evaluator;
 use orchestrate::search::SearchConfig;
+use orchestrate::session::Session;
 use std::collections::{BTreeMap, HashMap};
 use std::time::Duration;
 
@@ -56,10 +57,11 @@ fn assert_plan_respects_the_spec(plan: &Plan, mission: &orchestrate::spec::Missi
 
 #[test]
 fn vineyard_run_is_verified_replayable_and_reproducible() {
+    let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("vineyard");
     let config = SearchConfig::default();
-    let outcome = pipeline::run(&spec("vineyard"), &out, &PlannerConfig::default(), &config).unwrap();
+    let outcome = pipeline::run(&spec("vineyard"), &out, &PlannerConfig::default(), &config, &mut session).unwrap();
     let mission = mission("vineyard");
     let plan = Plan::load(&out.join("plan.json")).unwrap();
     assert_plan_respects_the_spec(&plan, &mission);
@@ -98,7 +100,7 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
 
     // Same seed, same pareto.json: S3-S4 again from the run's files.
     let again = dir.path().join("again");
-    pipeline::synthesize(&out, &again, &config).unwrap();
+    pipeline::synthesize(&out, &again, &config, &mut session).unwrap();
     let text = |d: &std::path::Path| std::fs::read_to_string(d.join("pareto.json")).unwrap();
     assert_eq!(text(&out), text(&again));
     // The mission keeps its name across runs (run.json records it).
@@ -184,6 +186,7 @@ fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
 
 #[test]
 fn synthesize_with_each_checker_agrees_on_the_exact_front() {
+    let mut session = Session::default();
     // One plan, two checkers, the exact search: the same front to 1e-9.
     let dir = tempfile::tempdir().unwrap();
     let mission = mission("m3");
@@ -195,7 +198,7 @@ fn synthesize_with_each_checker_agrees_on_the_exact_front() {
         let config =
             SearchConfig { checker, search: orchestrate::search::SearchKind::Exact, ..SearchConfig::default() };
         let out = dir.path().join(format!("{checker:?}"));
-        reports.push(pipeline::synthesize(&run, &out, &config).unwrap().report);
+        reports.push(pipeline::synthesize(&run, &out, &config, &mut session).unwrap().report);
     }
     let model = RetryModel::new(&mission, &plan).unwrap();
     assert_eq!(reports[0].solutions.len(), reports[1].solutions.len());

@@ -6,7 +6,6 @@
 
 use orchestrate::assert_near;
 use orchestrate::generate::{Generation, generate};
-use orchestrate::output::OutputDir;
 use orchestrate::planner::{Engine, Planned, Planner, PlannerConfig, PlannerMode, Solution, plan_mission};
 use orchestrate::spec::Mission;
 use orchestrate::stages::Stages;
@@ -68,10 +67,8 @@ fn planned(
     mode: PlannerMode,
     planner: &mut Planner,
 ) -> orchestrate::Result<Planned> {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = OutputDir::create(&tmp.path().join("out"), false, &[]).unwrap();
     let config = PlannerConfig { engine, mode, ..PlannerConfig::default() };
-    plan_mission(mission, &config, planner, &dir, &mut Stages::default())
+    plan_mission(mission, &config, planner, &mut Stages::default()).0
 }
 
 /// The fleet kind of mission (agents apart, distances 1-3, each agent its own capabilities), with p_succ

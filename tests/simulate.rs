@@ -11,6 +11,7 @@ use orchestrate::pipeline;
 use orchestrate::plan::{Action, Plan, Step};
 use orchestrate::report::ReportedSolution;
 use orchestrate::search::SearchConfig;
+use orchestrate::session::Session;
 use orchestrate::simulate::{SimulationConfig, normal_cdf, normal_quantile, simulate};
 use orchestrate::spec::Mission;
 use std::collections::BTreeMap;
@@ -21,15 +22,17 @@ fn inside(value: f64, interval: [f64; 2]) -> bool {
 
 #[test]
 fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
+    let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();
     let input = run_folder(dir.path(), "vineyard", &example3());
     let run = dir.path().join("run");
     let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
-    pipeline::synthesize(&input, &run, &config).unwrap();
+    pipeline::synthesize(&input, &run, &config, &mut session).unwrap();
     let knowledge = Adaptation::open(&run, AdaptConfig::default()).unwrap();
     let report = simulate(
         &knowledge,
         &SimulationConfig { runs: 20_000, seed: 7, adaptive: true, ..SimulationConfig::default() },
+        &mut session,
     )
     .unwrap();
     eprintln!("{}", serde_json::to_string_pretty(&report).unwrap());
@@ -72,11 +75,15 @@ fn one_task() -> Adaptation {
 
 #[test]
 fn one_task_matches_the_closed_form_with_and_without_adaptation() {
+    let mut session = Session::default();
     let knowledge = one_task();
     let runs = 20_000;
-    let report =
-        simulate(&knowledge, &SimulationConfig { runs, seed: 3, adaptive: true, ..SimulationConfig::default() })
-            .unwrap();
+    let report = simulate(
+        &knowledge,
+        &SimulationConfig { runs, seed: 3, adaptive: true, ..SimulationConfig::default() },
+        &mut session,
+    )
+    .unwrap();
     let (p, e) = closed_form(knowledge.mission(), knowledge.plan(), &knowledge.deployed().max_attempts);
     assert_eq!((p, e), (0.5, 3.5));
     assert_eq!((report.verified_probability, report.verified_cost), (p, e));
@@ -106,16 +113,17 @@ fn one_task_matches_the_closed_form_with_and_without_adaptation() {
 
 #[test]
 fn a_simulation_is_reproducible_from_its_seed_and_checks_its_config() {
+    let mut session = Session::default();
     let knowledge = one_task();
     let config = SimulationConfig { runs: 500, seed: 11, ..SimulationConfig::default() };
-    let a = simulate(&knowledge, &config).unwrap();
-    assert_eq!(a, simulate(&knowledge, &config).unwrap());
+    let a = simulate(&knowledge, &config, &mut session).unwrap();
+    assert_eq!(a, simulate(&knowledge, &config, &mut session).unwrap());
     assert!(serde_json::to_value(&a).unwrap().get("adaptive").is_none());
-    assert_ne!(a, simulate(&knowledge, &SimulationConfig { seed: 12, ..config }).unwrap());
-    let e = simulate(&knowledge, &SimulationConfig { confidence: 1.0, ..config }).unwrap_err();
-    assert_eq!(e.to_string(), "--confidence: 1 is not in (0, 1)");
-    let e = simulate(&knowledge, &SimulationConfig { runs: 1, ..config }).unwrap_err();
-    assert_eq!(e.to_string(), "--runs: 1 is less than 2");
+    assert_ne!(a, simulate(&knowledge, &SimulationConfig { seed: 12, ..config }, &mut session).unwrap());
+    let e = simulate(&knowledge, &SimulationConfig { confidence: 1.0, ..config }, &mut session).unwrap_err();
+    assert_eq!(e.to_string(), "confidence 1: is not in (0, 1)");
+    let e = simulate(&knowledge, &SimulationConfig { runs: 1, ..config }, &mut session).unwrap_err();
+    assert_eq!(e.to_string(), "runs 1: is less than 2");
 }
 
 #[test]

@@ -355,8 +355,14 @@ pub fn run(quick: bool) -> (String, String) {
         let native_runs = ga_runs(&model, &mut NativeChecker, Composition::PerAgent, c.ga_runs, p_succ);
         let exact_config = SearchConfig { search: SearchKind::Exact, ..SearchConfig::default() };
         let start = std::time::Instant::now();
-        let (exact, _, _) = orchestrate::search::synthesis::run(&model, &mut NativeChecker, &exact_config, p_succ)
-            .expect("exact front");
+        let (exact, _, _) = orchestrate::search::synthesis::run(
+            &model,
+            &mut NativeChecker,
+            &exact_config,
+            p_succ,
+            &orchestrate::progress::Progress::default(),
+        )
+        .expect("exact front");
         let exact_s = start.elapsed().as_secs_f64();
         let exact_plans: u64 = exact.merged.iter().sum();
         let (planner_mean, per_mean) = (mean_sd(&auto_s).0, mean_sd(&times(&per_runs)).0);

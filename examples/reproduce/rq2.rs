@@ -8,6 +8,7 @@ use orchestrate::plan::schedule::Schedule;
 use orchestrate::plan::{Plan, Step};
 use orchestrate::report::svg::gantt_svg;
 use orchestrate::search::SearchConfig;
+use orchestrate::session::Session;
 use std::fmt::Write;
 
 pub fn run(quick: bool) -> (String, String) {
@@ -17,7 +18,8 @@ pub fn run(quick: bool) -> (String, String) {
     std::fs::copy(root().join("specs/vineyard.json"), input.join("spec.json")).unwrap();
     std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
     let run = dir.path().join("run");
-    let synthesis = pipeline::synthesize(&input, &run, &SearchConfig::default()).expect("synthesize");
+    let synthesis =
+        pipeline::synthesize(&input, &run, &SearchConfig::default(), &mut Session::default()).expect("synthesize");
     let report = synthesis.report;
     let plan_a = (0..report.solutions.len())
         .filter(|&i| report.solutions[i].feasible && report.solutions[i].max_attempts["worker2"]["t1l4"] == 2)
@@ -29,9 +31,11 @@ pub fn run(quick: bool) -> (String, String) {
     let mut latencies = vec![Vec::new(); events.len()];
     let mut decisions = Vec::new();
     for _ in 0..repeats {
+        // A session each time, as each `orchestrate adapt` has: its first A3 starts the planner worker.
+        let mut session = Session::default();
         let mut adaptation =
             Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() }).unwrap();
-        decisions = events.iter().map(|e| adaptation.apply(e).unwrap()).collect();
+        decisions = events.iter().map(|e| adaptation.apply(e, &mut session).unwrap()).collect();
         for (l, d) in latencies.iter_mut().zip(&decisions) {
             l.push(d.latency_ms);
         }

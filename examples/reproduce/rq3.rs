@@ -87,7 +87,14 @@ struct Row {
 fn exact_front(model: &RetryModel, p_succ: f64) -> Option<(f64, usize)> {
     let config = SearchConfig { search: SearchKind::Exact, ..SearchConfig::default() };
     let start = Instant::now();
-    let (set, _, _) = orchestrate::search::synthesis::run(model, &mut NativeChecker, &config, p_succ).ok()?;
+    let (set, _, _) = orchestrate::search::synthesis::run(
+        model,
+        &mut NativeChecker,
+        &config,
+        p_succ,
+        &orchestrate::progress::Progress::default(),
+    )
+    .ok()?;
     Some((start.elapsed().as_secs_f64(), set.solutions.len()))
 }
 

@@ -56,12 +56,13 @@ use crate::error::{Error, Result};
 use crate::model::RetryModel;
 use crate::output::{OutputDir, to_json};
 use crate::plan::{Plan, Step};
-use crate::planner::{Planner, PlannerConfig};
+use crate::planner::{Engine, PlannerConfig};
 use crate::report::{ParetoReport, ReportedSolution, attempts_of};
 use crate::search::SearchConfig;
 use crate::search::Solution;
+use crate::session::Session;
 use crate::spec::{Mission, ProbabilityOverride, check_fraction};
-use crate::stages::{Stage, Stages};
+use crate::stages::Stage;
 use progress::{Phase, Snapshot, unallocatable};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -167,8 +168,6 @@ pub struct Adaptation {
     time: Option<u32>,
     received: usize,
     log: AdaptationLog,
-    /// A3's planner worker, kept between re-plans.
-    planner: Planner,
 }
 
 impl Adaptation {
@@ -216,18 +215,12 @@ impl Adaptation {
             time: None,
             received: 0,
             log: AdaptationLog::default(),
-            planner: Planner::new(),
         })
     }
 
-    /// Starts A3's planner worker now (if A3 may run), rather than at the first re-plan.
-    pub fn start_planner(&mut self) -> Result<()> {
-        if self.config.replan { self.planner.start(self.config.planner.engine.resolve(&self.mission)) } else { Ok(()) }
-    }
-
-    /// Takes over another adaptation's planner worker (warm: no Python start at the next A3).
-    pub fn reuse_planner(&mut self, from: &mut Adaptation) {
-        std::mem::swap(&mut self.planner, &mut from.planner);
+    /// The engine an A3 would plan with, if A3 may run.
+    pub fn replan_engine(&self) -> Option<Engine> {
+        self.config.replan.then(|| self.config.planner.engine.resolve(&self.mission))
     }
 
     pub fn mission(&self) -> &Mission {
@@ -308,13 +301,17 @@ impl Adaptation {
     /// Algorithm 1 for one event; the decision is also appended to the log. An error refuses the event
     /// and changes nothing; a stage that fails after the change was recorded gives a "no plan" decision
     /// with its error.
-    pub fn apply(&mut self, event: &Event) -> Result<Decision> {
-        self.apply_reporting(event).map(|(d, _)| d)
+    pub fn apply(&mut self, event: &Event, session: &mut Session) -> Result<Decision> {
+        self.apply_reporting(event, session).map(|(d, _)| d)
     }
 
     /// Parses one line of the live mode and applies it as [`Adaptation::apply_reporting`] does; a
     /// blank line is no event.
-    pub(crate) fn apply_line(&mut self, line: &str) -> Result<Option<(Decision, Option<Error>)>> {
+    pub(crate) fn apply_line(
+        &mut self,
+        line: &str,
+        session: &mut Session,
+    ) -> Result<Option<(Decision, Option<Error>)>> {
         if line.trim().is_empty() {
             return Ok(None);
         }
@@ -325,11 +322,15 @@ impl Adaptation {
                 return Err(e);
             }
         };
-        self.apply_reporting(&event).map(Some)
+        self.apply_reporting(&event, session).map(Some)
     }
 
     /// [`Adaptation::apply`], with the failure behind the decision's error (the caller's exit status).
-    pub(crate) fn apply_reporting(&mut self, event: &Event) -> Result<(Decision, Option<Error>)> {
+    pub(crate) fn apply_reporting(
+        &mut self,
+        event: &Event,
+        session: &mut Session,
+    ) -> Result<(Decision, Option<Error>)> {
         let clock = Instant::now();
         let place = format!("events[{}]", self.received);
         self.received += 1;
@@ -338,7 +339,7 @@ impl Adaptation {
         let resynthesise = self.record(event);
         // From here on the knowledge has changed, so every outcome, a failure included, is a decision.
         let mut stages = Vec::new();
-        let outcome = self.decide(event.time, resynthesise, &mut stages).and_then(|(decision, reason)| {
+        let outcome = self.decide(event.time, resynthesise, &mut stages, session).and_then(|(decision, reason)| {
             let measured = match decision {
                 DecisionKind::NoPlan => None,
                 _ => self.deployed_measure(event.time)?,
@@ -461,6 +462,7 @@ impl Adaptation {
         time: u32,
         resynthesise: bool,
         stages: &mut Vec<Stage>,
+        session: &mut Session,
     ) -> Result<(DecisionKind, Option<String>)> {
         let misallocated = self
             .snapshot(time)
@@ -468,13 +470,13 @@ impl Adaptation {
             .find(|(_, a, t)| !self.mission.can_allocate(a, t))
             .map(|(_, agent, task)| format!("{agent} may no longer be allocated {task}"));
         if let Some(why) = misallocated {
-            return self.replan(time, stages, why);
+            return self.replan(time, stages, why, session);
         }
         if resynthesise {
-            if self.resynthesise(time, stages)? {
+            if self.resynthesise(time, stages, session)? {
                 return Ok((DecisionKind::A2, None));
             }
-            return self.replan(time, stages, "A2 found no feasible solution".into());
+            return self.replan(time, stages, "A2 found no feasible solution".into(), session);
         }
         let p_succ = self.mission.requirements.mission_probability_of_success;
         let now = self.snapshot(time);
@@ -496,19 +498,24 @@ impl Adaptation {
                 self.deployed = members[k];
                 Ok((DecisionKind::A1, None))
             }
-            None => self.replan(time, stages, "no plan of the set is consistent with the progress and feasible".into()),
+            None => self.replan(
+                time,
+                stages,
+                "no plan of the set is consistent with the progress and feasible".into(),
+                session,
+            ),
         }
     }
 
     /// A2: S3-S4 for the rest of the plan; true if a feasible solution was deployed.
-    fn resynthesise(&mut self, time: u32, stages: &mut Vec<Stage>) -> Result<bool> {
+    fn resynthesise(&mut self, time: u32, stages: &mut Vec<Stage>, session: &mut Session) -> Result<bool> {
         stages.extend([Stage::S3, Stage::S4]);
         let rest = self.snapshot(time).remaining()?;
         if rest.model.genes.iter().any(|g| g.max_attempts == 0) {
             return Ok(false);
         }
         let p_succ = self.mission.requirements.mission_probability_of_success;
-        let report = self.synthesise(&rest.model, p_succ)?;
+        let report = self.synthesise(&rest.model, p_succ, session)?;
         let Some(k) = report.deployed else { return Ok(false) };
         let mut set = report.solutions;
         set.iter_mut().for_each(|s| rest.to_totals(s));
@@ -517,11 +524,11 @@ impl Adaptation {
         Ok(true)
     }
 
-    /// S4 on a model with the configured search and checker, as a report (with the selected solution).
-    fn synthesise(&self, model: &RetryModel, p_succ: f64) -> Result<ParetoReport> {
+    /// S4 on a model with the configured search and the session's checker, as a report (with the
+    /// selected solution).
+    fn synthesise(&self, model: &RetryModel, p_succ: f64, session: &mut Session) -> Result<ParetoReport> {
         let config = &self.config.search;
-        let mut checker = crate::checker::make(config.checker, config.workers, config.checker_timeout)?;
-        let (set, _, _) = crate::search::synthesis::run(model, checker.as_mut(), config, p_succ)?;
+        let (set, _, _) = session.synthesise(model, config, p_succ)?;
         Ok(ParetoReport::new(
             &self.mission.name,
             model,
@@ -534,7 +541,13 @@ impl Adaptation {
     }
 
     /// A3: S0-S4 for the derived mission; "no plan" when it has no plan or no feasible solution.
-    fn replan(&mut self, time: u32, stages: &mut Vec<Stage>, why: String) -> Result<(DecisionKind, Option<String>)> {
+    fn replan(
+        &mut self,
+        time: u32,
+        stages: &mut Vec<Stage>,
+        why: String,
+        session: &mut Session,
+    ) -> Result<(DecisionKind, Option<String>)> {
         if !self.config.replan {
             return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled"))));
         }
@@ -553,15 +566,17 @@ impl Adaptation {
         };
         let dir = OutputDir::new(&target)?;
         stages.extend([Stage::S1, Stage::S2]);
-        let planned = crate::planner::plan_mission(
-            &mission,
-            &self.config.planner,
-            &mut self.planner,
-            &dir,
-            &mut Stages::default(),
-        );
+        let (planned, log) = session.plan(&mission, &self.config.planner, &mut session.stages());
+        if !log.is_empty() {
+            dir.write("planner.log", &log)?;
+        }
         let plan = match planned {
-            Ok(planned) => planned.plan,
+            Ok(planned) => {
+                for (name, text) in planned.files()? {
+                    dir.write(name, text)?;
+                }
+                planned.plan
+            }
             // A proof that no plan exists is an answer; a timeout or a crash is a failure (an error).
             Err(e @ Error::Unsolvable { .. }) => return Ok((DecisionKind::NoPlan, Some(e.to_string()))),
             Err(e) => return Err(e),
@@ -569,7 +584,7 @@ impl Adaptation {
         stages.extend([Stage::S3, Stage::S4]);
         let model = RetryModel::new(&mission, &plan)?;
         let p_succ = mission.requirements.mission_probability_of_success;
-        let report = self.synthesise(&model, p_succ)?;
+        let report = self.synthesise(&model, p_succ, session)?;
         dir.write("mission.json", to_json(&mission)?)?;
         dir.write("pareto.json", to_json(&report)?)?;
         if self.config.work_dir.is_some() {

@@ -9,6 +9,7 @@
 
 use super::{AdaptConfig, Adaptation, AdaptationLog, Event};
 use crate::error::{Error, Result};
+use crate::session::Session;
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
@@ -38,9 +39,9 @@ impl Monitor {
     }
 
     /// File mode: the events in order; the first refused one ends the session with its error.
-    pub fn replay(&mut self, events: Vec<Result<Event>>) -> Result<()> {
+    pub fn replay(&mut self, events: Vec<Result<Event>>, session: &mut Session) -> Result<()> {
         for event in events {
-            let (_, failure) = self.adaptation.apply_reporting(&event?)?;
+            let (_, failure) = self.adaptation.apply_reporting(&event?, session)?;
             self.keep(failure)?;
         }
         self.failure.take().map_or(Ok(()), Err)
@@ -48,14 +49,22 @@ impl Monitor {
 
     /// Live mode: one event per line of `input`, each decision written to `output` as a JSON line once
     /// it is saved; a refused line is reported on `errors`, changes nothing, and the loop reads on.
-    pub fn follow(&mut self, input: impl BufRead, mut output: impl Write, mut errors: impl Write) -> Result<()> {
+    pub fn follow(
+        &mut self,
+        input: impl BufRead,
+        mut output: impl Write,
+        mut errors: impl Write,
+        session: &mut Session,
+    ) -> Result<()> {
         // Events come when they come: the planner worker loads while the first ones are awaited, so
         // that an A3 costs its solve.
-        self.adaptation.start_planner()?;
+        if let Some(engine) = self.adaptation.replan_engine() {
+            session.start_planner(engine)?;
+        }
         let (mut refused, mut first_refused) = (0, None);
         for line in input.lines() {
             let line = line.map_err(|e| Error::io("stdin", e))?;
-            match self.adaptation.apply_line(&line) {
+            match self.adaptation.apply_line(&line, session) {
                 Ok(None) => {}
                 Ok(Some((decision, failure))) => {
                     // Saved before it is printed: whoever has read a decision finds it in the file.
@@ -72,8 +81,9 @@ impl Monitor {
         }
         if let Some(first) = first_refused {
             let received = self.adaptation.received;
-            return Err(Error::invalid(
-                "--events -",
+            return Err(Error::setting(
+                crate::error::Setting::Events,
+                Some("-"),
                 format!("{refused} of {received} events refused (first: {first}); the others were applied"),
             ));
         }

@@ -4,6 +4,7 @@
 
 use super::*;
 use crate::plan::{Action, Step};
+use crate::session::Session;
 use std::collections::BTreeMap;
 
 /// a does x (t1) at l1; y (t2) at l2 is c's (PSuccess 0.7) though b (0.9) could do it too.
@@ -91,8 +92,9 @@ fn assert_close(actual: Option<f64>, expected: f64) {
 
 #[test]
 fn c1_within_the_bound_needs_no_adaptation_and_reports_the_rest_of_the_mission() {
+    let mut session = Session::default();
     let mut a = adaptation(1, false);
-    let d = a.apply(&fail(1, "a", "x")).unwrap();
+    let d = a.apply(&fail(1, "a", "x"), &mut session).unwrap();
     assert_eq!((d.decision, d.stages.len()), (DecisionKind::None, 0));
     // At 1, a has one attempt of x left; c has arrived at l2 and starts y (one attempt).
     let ((px, ex), (py, ey)) = (task(0.9, 2.0, 1), task(0.7, 1.0, 1));
@@ -103,8 +105,9 @@ fn c1_within_the_bound_needs_no_adaptation_and_reports_the_rest_of_the_mission()
 
 #[test]
 fn c1_spending_the_bound_selects_the_cheapest_plan_that_allows_a_retry() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&fail(1, "a", "x")).unwrap();
+    let d = a.apply(&fail(1, "a", "x"), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::A1);
     // (2, 1) and (3, 3) allow the retry; (2, 1) is cheaper.
     assert_eq!(bounds(&a), (2, 1));
@@ -113,11 +116,12 @@ fn c1_spending_the_bound_selects_the_cheapest_plan_that_allows_a_retry() {
 
 #[test]
 fn c1_beyond_every_bound_of_the_set_is_no_plan_when_replanning_is_off() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
     for time in 1..3 {
-        assert_eq!(a.apply(&fail(time, "a", "x")).unwrap().decision, DecisionKind::None);
+        assert_eq!(a.apply(&fail(time, "a", "x"), &mut session).unwrap().decision, DecisionKind::None);
     }
-    let d = a.apply(&fail(3, "a", "x")).unwrap();
+    let d = a.apply(&fail(3, "a", "x"), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
     assert!(d.reason.as_deref().unwrap().contains("re-planning (A3) is disabled"), "{d:?}");
     assert_eq!((d.probability_of_success, d.expected_cost, d.stages.len()), (None, None, 0));
@@ -126,8 +130,9 @@ fn c1_beyond_every_bound_of_the_set_is_no_plan_when_replanning_is_off() {
 
 #[test]
 fn bad_events_name_the_event_and_change_nothing() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
     let (state, log) = (a.state(), a.log().clone());
     let cases = [
         (fail(1, "a", "x"), "events[1]: x is not being attempted by a at time 1 (its next attempt starts at 2)"),
@@ -147,28 +152,30 @@ fn bad_events_name_the_event_and_change_nothing() {
         ),
     ];
     for (e, message) in cases {
-        let err = a.apply(&e).unwrap_err();
+        let err = a.apply(&e, &mut session).unwrap_err();
         assert!(matches!(err, Error::Invalid { .. }));
         assert_eq!(err.to_string(), message);
     }
     assert_eq!((a.state(), a.log()), (state, &log));
     // y is done by 3: a failure reported then is refused.
-    let e = a.apply(&fail(3, "c", "y")).unwrap_err().to_string();
+    let e = a.apply(&fail(3, "c", "y"), &mut session).unwrap_err().to_string();
     assert_eq!(e, "events[10]: y is not being attempted by c at time 3 (it is done)");
 }
 
 #[test]
 fn c2_lowered_needs_no_adaptation() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&event(0, Change::MissionProbability { value: 0.6 })).unwrap();
+    let d = a.apply(&event(0, Change::MissionProbability { value: 0.6 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::None);
     assert_close(d.probability_of_success, 0.9 * 0.7);
 }
 
 #[test]
 fn c2_raised_selects_the_cheapest_plan_that_meets_it() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&event(0, Change::MissionProbability { value: 0.8 })).unwrap();
+    let d = a.apply(&event(0, Change::MissionProbability { value: 0.8 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::A1);
     assert_eq!(bounds(&a), (1, 3));
     assert_close(d.probability_of_success, task(0.9, 2.0, 1).0 * task(0.7, 1.0, 3).0);
@@ -177,25 +184,27 @@ fn c2_raised_selects_the_cheapest_plan_that_meets_it() {
 
 #[test]
 fn c2_beyond_the_set_is_no_plan_when_replanning_is_off() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&event(0, Change::MissionProbability { value: 0.99 })).unwrap();
+    let d = a.apply(&event(0, Change::MissionProbability { value: 0.99 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
 }
 
 #[test]
 fn c2_counts_the_progress_so_far() {
+    let mut session = Session::default();
     // From (3, 3), after two failures of x, x has one attempt left: P = .9 * .973 < .95, and no plan
     // of the set allows more.
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
-    a.apply(&fail(2, "a", "x")).unwrap();
-    let d = a.apply(&event(3, Change::MissionProbability { value: 0.95 })).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
+    a.apply(&fail(2, "a", "x"), &mut session).unwrap();
+    let d = a.apply(&event(3, Change::MissionProbability { value: 0.95 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
     // y is done by then, so it weighs nothing: .9 meets .85.
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
-    a.apply(&fail(2, "a", "x")).unwrap();
-    let d = a.apply(&event(3, Change::MissionProbability { value: 0.85 })).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
+    a.apply(&fail(2, "a", "x"), &mut session).unwrap();
+    let d = a.apply(&event(3, Change::MissionProbability { value: 0.85 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::None);
     assert_close(d.probability_of_success, 0.9);
     assert_close(d.expected_cost, task(0.9, 2.0, 1).1);
@@ -203,33 +212,37 @@ fn c2_counts_the_progress_so_far() {
 
 #[test]
 fn c3_within_the_allocation_needs_no_adaptation() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&event(0, Change::AssignmentThreshold { value: 0.7 })).unwrap();
+    let d = a.apply(&event(0, Change::AssignmentThreshold { value: 0.7 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::None);
 }
 
 #[test]
 fn c3_on_a_task_done_needs_no_adaptation() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
     // At 2 y (c, 0.7) is done and x (a, 0.9) is being retried.
-    let d = a.apply(&event(2, Change::AssignmentThreshold { value: 0.8 })).unwrap();
+    let d = a.apply(&event(2, Change::AssignmentThreshold { value: 0.8 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::None);
     assert_close(d.probability_of_success, task(0.9, 2.0, 2).0);
 }
 
 #[test]
 fn c3_against_the_allocation_needs_a3() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&event(0, Change::AssignmentThreshold { value: 0.8 })).unwrap();
+    let d = a.apply(&event(0, Change::AssignmentThreshold { value: 0.8 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
     assert!(d.reason.unwrap().starts_with("c may no longer be allocated y"));
 }
 
 #[test]
 fn c3_that_no_agent_meets_is_no_plan_before_the_planner() {
+    let mut session = Session::default();
     let mut a = adaptation(0, true);
-    let d = a.apply(&event(0, Change::AssignmentThreshold { value: 0.95 })).unwrap();
+    let d = a.apply(&event(0, Change::AssignmentThreshold { value: 0.95 }), &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
     assert_eq!(d.stages, ["S0"]);
     assert_eq!(d.reason.unwrap(), "no agent able to reach l1 can do x with probability_of_success >= 0.95");
@@ -237,12 +250,17 @@ fn c3_that_no_agent_meets_is_no_plan_before_the_planner() {
 
 #[test]
 fn c4_off_the_plan_needs_no_adaptation() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
     // b is not in the plan; x is done by 2, while y is retried.
-    let d = a.apply(&event(0, Change::AgentProbability { agent: "b".into(), task: "y".into(), value: 0.1 })).unwrap();
+    let d = a
+        .apply(&event(0, Change::AgentProbability { agent: "b".into(), task: "y".into(), value: 0.1 }), &mut session)
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::None);
-    a.apply(&fail(1, "c", "y")).unwrap();
-    let d = a.apply(&event(2, Change::AgentProbability { agent: "a".into(), task: "x".into(), value: 0.6 })).unwrap();
+    a.apply(&fail(1, "c", "y"), &mut session).unwrap();
+    let d = a
+        .apply(&event(2, Change::AgentProbability { agent: "a".into(), task: "x".into(), value: 0.6 }), &mut session)
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::None);
     let (p, e) = task(0.7, 1.0, 2);
     assert_close(d.probability_of_success, p);
@@ -252,9 +270,12 @@ fn c4_off_the_plan_needs_no_adaptation() {
 
 #[test]
 fn c4_on_a_task_left_resynthesises_the_rest_from_s3() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
-    let d = a.apply(&event(2, Change::AgentProbability { agent: "a".into(), task: "x".into(), value: 0.5 })).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
+    let d = a
+        .apply(&event(2, Change::AgentProbability { agent: "a".into(), task: "x".into(), value: 0.5 }), &mut session)
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::A2);
     assert_eq!(d.stages, ["S3", "S4"]);
     // The new set covers what is left (x; y is done) and bounds x by its total attempts: one failed,
@@ -266,17 +287,20 @@ fn c4_on_a_task_left_resynthesises_the_rest_from_s3() {
     assert_close(d.probability_of_success, p);
     assert!(p >= 0.5);
     // The next failure is judged against the new set.
-    let d = a.apply(&fail(2, "a", "x")).unwrap();
+    let d = a.apply(&fail(2, "a", "x"), &mut session).unwrap();
     assert!(matches!(d.decision, DecisionKind::None | DecisionKind::A1), "{d:?}");
     assert_eq!(bound_of_x(&a), 3);
 }
 
 #[test]
 fn c4_without_a_feasible_resynthesis_falls_to_a3() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
-    a.apply(&event(0, Change::MissionProbability { value: 0.9 })).unwrap();
+    a.apply(&event(0, Change::MissionProbability { value: 0.9 }), &mut session).unwrap();
     // Three attempts at .5 reach .875: nothing meets .9.
-    let d = a.apply(&event(0, Change::AgentProbability { agent: "c".into(), task: "y".into(), value: 0.5 })).unwrap();
+    let d = a
+        .apply(&event(0, Change::AgentProbability { agent: "c".into(), task: "y".into(), value: 0.5 }), &mut session)
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
     assert_eq!(d.stages, ["S3", "S4"]);
     assert!(d.reason.unwrap().starts_with("A2 found no feasible solution"));
@@ -284,17 +308,21 @@ fn c4_without_a_feasible_resynthesis_falls_to_a3() {
 
 #[test]
 fn c4_below_gamma_needs_a3() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    let d = a.apply(&event(0, Change::AgentProbability { agent: "c".into(), task: "y".into(), value: 0.3 })).unwrap();
+    let d = a
+        .apply(&event(0, Change::AgentProbability { agent: "c".into(), task: "y".into(), value: 0.3 }), &mut session)
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan);
     assert!(d.reason.unwrap().starts_with("c may no longer be allocated y"));
 }
 
 #[test]
 fn state_follows_the_schedule_and_the_failures() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
-    a.apply(&event(2, Change::MissionProbability { value: 0.6 })).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
+    a.apply(&event(2, Change::MissionProbability { value: 0.6 }), &mut session).unwrap();
     let s = a.state();
     assert_eq!((s.time, s.done_tasks.clone()), (Some(2), vec!["y".to_string()]));
     let by_agent: BTreeMap<&str, &AgentState> = s.agents.iter().map(|x| (x.agent.as_str(), x)).collect();
@@ -310,8 +338,9 @@ fn state_follows_the_schedule_and_the_failures() {
 
 #[test]
 fn the_derived_mission_finishes_moves_and_drops_tasks_done() {
+    let mut session = Session::default();
     let mut a = adaptation(3, false);
-    a.apply(&fail(1, "a", "x")).unwrap();
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
     let derived = a.snapshot(2).derived_mission();
     assert_eq!(derived.tasks.iter().map(|t| t.id.as_str()).collect::<Vec<_>>(), ["x"]);
     let at: Vec<(&str, &str)> = derived.agents.iter().map(|x| (x.id.as_str(), x.location.as_str())).collect();
@@ -348,12 +377,17 @@ fn events_parse_from_an_array_or_json_lines_and_name_the_bad_one() {
 
 #[test]
 fn the_live_mode_numbers_every_line_it_is_given() {
+    let mut session = Session::default();
     let mut a = adaptation(1, false);
-    assert!(a.apply_line("  ").unwrap().is_none());
-    assert!(a.apply_line("{oops").unwrap_err().to_string().starts_with("events[0]: malformed JSON"));
-    let (d, _) = a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}"#).unwrap().unwrap();
+    assert!(a.apply_line("  ", &mut session).unwrap().is_none());
+    assert!(a.apply_line("{oops", &mut session).unwrap_err().to_string().starts_with("events[0]: malformed JSON"));
+    let (d, _) = a
+        .apply_line(r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}"#, &mut session)
+        .unwrap()
+        .unwrap();
     assert_eq!(d.decision, DecisionKind::None);
-    let e = a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "w9", "task": "x"}"#).unwrap_err();
+    let e =
+        a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "w9", "task": "x"}"#, &mut session).unwrap_err();
     assert_eq!(e.to_string(), "events[2].agent: unknown agent \"w9\"");
     let json = serde_json::to_value(a.log()).unwrap();
     assert_eq!(json["decisions"][0]["decision"], "none");
@@ -363,8 +397,9 @@ fn the_live_mode_numbers_every_line_it_is_given() {
 
 #[test]
 fn no_plan_serialises_with_null_values() {
+    let mut session = Session::default();
     let mut a = adaptation(0, false);
-    a.apply(&event(0, Change::MissionProbability { value: 0.99 })).unwrap();
+    a.apply(&event(0, Change::MissionProbability { value: 0.99 }), &mut session).unwrap();
     let json = serde_json::to_value(a.log()).unwrap();
     let d = &json["decisions"][0];
     assert_eq!(d["decision"], "no plan");
@@ -395,9 +430,10 @@ fn failing_replan(dir: &Path) -> Adaptation {
 
 #[test]
 fn a_stage_failing_after_the_change_is_no_plan_with_its_error_and_the_change_stays() {
+    let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();
     let mut a = failing_replan(dir.path());
-    let (d, failure) = a.apply_reporting(&event(0, Change::AssignmentThreshold { value: 0.8 })).unwrap();
+    let (d, failure) = a.apply_reporting(&event(0, Change::AssignmentThreshold { value: 0.8 }), &mut session).unwrap();
     let failure = failure.unwrap();
     assert!(matches!(failure, Error::Io { .. }), "{failure:?}");
     assert_eq!((d.decision, d.reason.as_deref()), (DecisionKind::NoPlan, None));
@@ -407,7 +443,7 @@ fn a_stage_failing_after_the_change_is_no_plan_with_its_error_and_the_change_sta
     assert_eq!(a.mission().requirements.min_assignment_probability, 0.8);
     assert_eq!((bounds(&a), a.log().decisions.len()), ((1, 1), 1), "the old plan stays deployed");
     // The next event decides on the knowledge in force: the misallocation is still there.
-    let d = a.apply(&event(1, Change::MissionProbability { value: 0.5 })).unwrap();
+    let d = a.apply(&event(1, Change::MissionProbability { value: 0.5 }), &mut session).unwrap();
     assert_eq!((d.decision, d.error.map(|e| e.exit_code)), (DecisionKind::NoPlan, Some(1)));
 }
 
@@ -425,6 +461,7 @@ fn saved(path: &Path) -> AdaptationLog {
 
 #[test]
 fn the_live_session_saves_each_decision_reads_past_refused_lines_and_ends_with_2() {
+    let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("adaptation.json");
     std::fs::write(&path, "an earlier session's log").unwrap();
@@ -438,11 +475,11 @@ fn the_live_session_saves_each_decision_reads_past_refused_lines_and_ends_with_2
     ]
     .join("\n");
     let (mut output, mut errors) = (Vec::new(), Vec::new());
-    let e = m.follow(input.as_bytes(), &mut output, &mut errors).unwrap_err();
+    let e = m.follow(input.as_bytes(), &mut output, &mut errors, &mut session).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert_eq!(
         e.to_string(),
-        "--events -: 1 of 3 events refused (first: events[1].value: 1.7 is not in (0, 1]); the others were applied"
+        "events -: 1 of 3 events refused (first: events[1].value: 1.7 is not in (0, 1]); the others were applied"
     );
     assert_eq!(String::from_utf8(errors).unwrap(), "error: events[1].value: 1.7 is not in (0, 1]\n");
     let printed: Vec<Decision> =
@@ -463,7 +500,7 @@ fn the_file_session_stops_at_a_refused_event_and_keeps_the_decisions_before_it()
             {"time": 2, "change": "mission_probability", "value": 0.6}]"#,
     )
     .unwrap();
-    let e = m.replay(events).unwrap_err();
+    let e = m.replay(events, &mut Session::default()).unwrap_err();
     assert!(e.to_string().starts_with("events[1]: unknown variant `weather`"), "{e}");
     assert_eq!((m.log().decisions.len(), &saved(&path)), (1, m.log()));
     assert_eq!(m.log().decisions[0].decision, DecisionKind::None);
@@ -471,6 +508,7 @@ fn the_file_session_stops_at_a_refused_event_and_keeps_the_decisions_before_it()
 
 #[test]
 fn a_session_goes_on_past_a_failed_stage_and_ends_with_its_code() {
+    let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("adaptation.json");
     let mut m = Monitor::new(failing_replan(dir.path()), path.clone()).unwrap();
@@ -478,7 +516,7 @@ fn a_session_goes_on_past_a_failed_stage_and_ends_with_its_code() {
         Ok(event(0, Change::AssignmentThreshold { value: 0.8 })),
         Ok(event(1, Change::MissionProbability { value: 0.5 })),
     ];
-    let e = m.replay(events).unwrap_err();
+    let e = m.replay(events, &mut session).unwrap_err();
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
     let log = saved(&path);
     assert_eq!(log.decisions.len(), 2);
@@ -486,9 +524,9 @@ fn a_session_goes_on_past_a_failed_stage_and_ends_with_its_code() {
     // The live mode: the same, and a refused line takes precedence.
     let mut m = Monitor::new(failing_replan(dir.path()), path.clone()).unwrap();
     let line = r#"{"time": 0, "change": "assignment_threshold", "value": 0.8}"#;
-    let e = m.follow(line.as_bytes(), Vec::new(), Vec::new()).unwrap_err();
+    let e = m.follow(line.as_bytes(), Vec::new(), Vec::new(), &mut session).unwrap_err();
     assert_eq!(e.exit_code(), 1);
     let mut m = Monitor::new(failing_replan(dir.path()), path).unwrap();
-    let e = m.follow(format!("{line}\n{{oops").as_bytes(), Vec::new(), Vec::new()).unwrap_err();
+    let e = m.follow(format!("{line}\n{{oops").as_bytes(), Vec::new(), Vec::new(), &mut session).unwrap_err();
     assert_eq!(e.exit_code(), 2);
 }

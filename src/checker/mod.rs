@@ -62,17 +62,22 @@ pub enum CheckerKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Composition {
-    /// Each agent's module alone: P is the product, E the sum (exact, see ARCHITECTURE).
+    /// Each agent's module alone: P is the product, E the sum (exact: docs/ARCHITECTURE.md, "Composition").
     PerAgent,
     /// The whole interleaving product, as the paper checked it.
     Monolithic,
 }
 
-/// The checker of a kind: Storm with `workers` worker processes and a timeout per check, or the
-/// native one.
-pub fn make(kind: CheckerKind, workers: usize, timeout: std::time::Duration) -> Result<Box<dyn Checker>> {
+/// The checker of a kind: Storm with `workers` worker processes and a timeout per check (its
+/// warnings to `progress`), or the native one.
+pub fn make(
+    kind: CheckerKind,
+    workers: usize,
+    timeout: std::time::Duration,
+    progress: &crate::progress::Progress,
+) -> Result<Box<dyn Checker>> {
     Ok(match kind {
-        CheckerKind::Storm => Box::new(storm::StormChecker::new(workers, timeout)?),
+        CheckerKind::Storm => Box::new(storm::StormChecker::new(workers, timeout)?.with_progress(progress.clone())),
         CheckerKind::Native => Box::new(native::NativeChecker),
     })
 }

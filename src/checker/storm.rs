@@ -1,11 +1,13 @@
 //! Storm through stormpy: long-lived worker subprocesses speaking JSON lines (scripts/storm_worker.py).
 //!
 //! Each worker parses a program once ("load") and then only defines the bound constants, builds and
-//! checks ("check"). Queries are spread over the workers and run concurrently under tokio. A failed or
-//! timed-out check is retried once on a fresh worker; a second failure is an error, never a value.
+//! checks ("check"). Queries are spread over the workers and run concurrently on the one runtime
+//! (`process::runtime`). A failed or timed-out check is retried once on a fresh worker; a second
+//! failure is an error, never a value. A refusal for good (a bad request, a model too large, a missing
+//! package) and a check cut short by a signal are not retried.
 
 use super::{Checker, Measure, Query, Scope, native};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::model::RetryModel;
 use crate::model::prism::{Dialect, STORM_PROPERTIES, Stopped, render_with};
 use crate::python::{self, Driver};
@@ -131,7 +133,8 @@ impl Worker {
             return Err(match serde_json::from_value(answer["kind"].clone()).unwrap_or(Refusal::Error) {
                 Refusal::MissingDependency => python::missing(message),
                 Refusal::TooLarge => Error::TooLarge(message),
-                Refusal::BadRequest | Refusal::Error => Error::Checker(message),
+                Refusal::BadRequest => Error::CheckerRefused(message),
+                Refusal::Error => Error::Checker(message),
             });
         }
         Ok(answer)
@@ -175,30 +178,32 @@ struct Job {
 }
 
 pub struct StormChecker {
-    runtime: tokio::runtime::Runtime,
     workers: Vec<Option<Worker>>,
     timeout: Duration,
     /// Rendered programs by scope, with the part of the model they were rendered from.
     programs: HashMap<Scope, Program>,
     /// How the programs write a stopped agent.
     stopped: Stopped,
+    /// Where a retry is reported.
+    progress: crate::progress::Progress,
 }
 
 impl StormChecker {
     /// A checker with `workers` worker processes (started lazily) and a timeout per check.
     pub fn new(workers: usize, timeout: Duration) -> Result<StormChecker> {
-        let runtime = tokio::runtime::Builder::new_multi_thread()
-            .worker_threads(workers.max(1))
-            .enable_all()
-            .build()
-            .map_err(Error::Runtime)?;
         Ok(StormChecker {
-            runtime,
             workers: (0..workers.max(1)).map(|_| None).collect(),
             timeout,
             programs: HashMap::new(),
             stopped: Stopped::SelfLoop,
+            progress: crate::progress::Progress::default(),
         })
+    }
+
+    /// The checker that reports its retries to `progress`.
+    pub fn with_progress(mut self, progress: crate::progress::Progress) -> StormChecker {
+        self.progress = progress;
+        self
     }
 
     /// The checker for programs whose stopped agents are written as `stopped` (the same values; the
@@ -273,14 +278,16 @@ fn refuse_too_large(model: &RetryModel, query: &Query) -> Result<()> {
         Scope::Mission => "the mission's product".to_string(),
     };
     let states = if states >= u64::MAX as u128 { format!("at least {}", u64::MAX) } else { states.to_string() };
-    Err(Error::invalid(
-        "--checker storm",
+    Err(Error::setting(
+        Setting::Checker,
+        Some("storm"),
         format!(
             "{what} has {states} states at bounds {:?}, above the limit of {MAX_STATES} states Storm is asked to \
-             build; use --checker native (closed form) or smaller number_of_retries",
+             build (or give smaller number_of_retries)",
             query.attempts
         ),
-    ))
+    )
+    .instead("native (closed form)"))
 }
 
 /// Runs one worker's share of jobs; on a failure, restarts the worker and retries that job once.
@@ -288,6 +295,7 @@ async fn run_share(
     slot: &mut Option<Worker>,
     jobs: Vec<(usize, Job)>,
     timeout: Duration,
+    progress: &crate::progress::Progress,
 ) -> Result<Vec<(usize, Measure)>> {
     let mut out = Vec::with_capacity(jobs.len());
     for (i, job) in jobs {
@@ -302,14 +310,17 @@ async fn run_share(
                     out.push((i, m));
                     break;
                 }
-                Err(e @ Error::Environment { .. }) => return Err(e),
+                Err(e @ (Error::Environment { .. } | Error::TooLarge(_) | Error::CheckerRefused(_))) => return Err(e),
                 Err(e) => {
-                    *slot = None; // a fresh worker for the retry
+                    // A fresh worker for the retry; the old one's tree ends off the runtime's threads.
+                    if let Some(old) = slot.take() {
+                        crate::process::drop_blocking(old).await;
+                    }
                     tries += 1;
-                    if tries > 1 {
+                    if tries > 1 || crate::process::stopping() {
                         return Err(e);
                     }
-                    eprintln!("warning: Storm check failed ({e}); retrying on a fresh worker");
+                    progress.warn(format!("Storm check failed ({e}); retrying on a fresh worker"));
                 }
             }
         }
@@ -329,10 +340,10 @@ impl Checker for StormChecker {
             let job = self.job(model, q)?;
             shares[i % n].push((i, job));
         }
-        let timeout = self.timeout;
+        let (timeout, progress) = (self.timeout, &self.progress);
         let workers = &mut self.workers;
-        let results = self.runtime.block_on(async {
-            let tasks = workers.iter_mut().zip(shares).map(|(slot, jobs)| run_share(slot, jobs, timeout));
+        let results = crate::process::runtime()?.block_on(async {
+            let tasks = workers.iter_mut().zip(shares).map(|(slot, jobs)| run_share(slot, jobs, timeout, progress));
             futures::future::join_all(tasks).await
         });
         let mut measures = vec![None; queries.len()];
@@ -347,7 +358,7 @@ impl Checker for StormChecker {
     fn versions(&mut self) -> Result<std::collections::BTreeMap<String, String>> {
         let timeout = self.timeout;
         let slot = &mut self.workers[0];
-        self.runtime.block_on(async {
+        crate::process::runtime()?.block_on(async {
             if slot.is_none() {
                 *slot = Some(Worker::start().await?);
             }
@@ -374,6 +385,7 @@ pub(crate) fn call_once(request: &Request<'_>, timeout: Duration) -> Result<Valu
         let mut worker = Worker::start().await?;
         let answer = worker.call(request, timeout).await;
         let _ = worker.child.kill().await;
+        crate::process::drop_blocking(worker).await;
         answer
     })
 }

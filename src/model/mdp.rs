@@ -2,7 +2,7 @@
 //!
 //! Nothing is fixed in advance: which agent moves where, which task it starts, the bound on its attempts
 //! (chosen once, when it starts the task) and when it stops are all choices of the policy. The retry
-//! semantics are those of the plan model (ARCHITECTURE): each attempt costs CostT and succeeds with
+//! semantics are those of the plan model (docs/ARCHITECTURE.md): each attempt costs CostT and succeeds with
 //! PSuccess; after the last failed attempt a give-up step, also costing CostT, halts the agent.
 //!
 //! Labels: "success" = every task done; "done" = success, or every agent halted (stopped or failed).

@@ -1,6 +1,6 @@
 //! S3: the retry model of a plan, a parametric DTMC with one module per agent.
 //!
-//! Semantics (ARCHITECTURE.md): a gene bounds the number of *attempts* of one task by one agent,
+//! Semantics (docs/ARCHITECTURE.md, "Model semantics"): a gene bounds the number of *attempts* of one task by one agent,
 //! 1 <= n <= number_of_retries. Each attempt costs CostT(a,t) and succeeds with PSuccess(a,t); after n
 //! failures one more give-up step, also costing CostT(a,t), moves the agent to Fail, where it stops. A
 //! move costs its path's distance and always succeeds. Agents share nothing, so the joint DTMC is the

@@ -66,16 +66,18 @@ pub fn integer_costs(mission: &Mission) -> Result<(u64, Vec<u64>)> {
     let worst = mission.paths.iter().max_by_key(|p| decimals(p.distance));
     let k = worst.map_or(0, |p| decimals(p.distance));
     let unfit = |p: &crate::spec::Path, why: &str| {
-        Error::invalid(
-            "--planner",
+        Error::setting(
+            crate::error::Setting::Planner,
+            None,
             format!(
                 "the path {}-{} has distance {}, {why}; an engine with integer costs (symk-opt, cpsat) cannot \
-                 plan this mission exactly: use --planner enhsp-opt",
+                 plan this mission exactly",
                 quoted(&p.from),
                 quoted(&p.to),
                 number(p.distance)
             ),
         )
+        .instead("enhsp-opt")
     };
     if let Some(p) = worst.filter(|_| k > MAX_DECIMALS) {
         return Err(unfit(p, &format!("more than {MAX_DECIMALS} decimals")));

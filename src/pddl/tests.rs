@@ -75,7 +75,7 @@ fn distances_become_integer_costs_or_a_clear_refusal() {
     assert!(pddl.problem.contains("; paths are bidirectional; a move costs the path's distance times 100"));
     let third = classical::integer_costs(&spec("0.3333333333333333")).unwrap_err().to_string();
     assert!(
-        third.starts_with("--planner: the path \"l1\"-\"l2\" has distance 0.3333333333333333, more than 6 decimals"),
+        third.starts_with("planner: the path \"l1\"-\"l2\" has distance 0.3333333333333333, more than 6 decimals"),
         "{third}"
     );
     let huge = classical::integer_costs(&spec("2000000")).unwrap_err().to_string();

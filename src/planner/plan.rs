@@ -29,7 +29,7 @@ use super::realise::{Blocked, realise};
 use super::routing::{Routes, RoutingProblem};
 use super::{Encoding, Engine, PlannerMode, Solver, bound};
 use crate::error::{Error, Result};
-use crate::output::{OutputDir, to_json};
+use crate::output::to_json;
 use crate::pddl::Pddl;
 use crate::pddl::classical::{Rounding, Units, render_classical};
 use crate::plan::Plan;
@@ -110,9 +110,23 @@ pub struct Planned {
     /// The largest proven lower bound on the travel of any plan that meets the mode's requirement.
     pub lower_bound: f64,
     pub solves: Vec<SolveRecord>,
+    /// What the plan solved.
+    problem: Problem,
 }
 
 impl Planned {
+    /// The files of the plan, by name: what it solved (domain.pddl and problem.pddl, or routing.json),
+    /// plan.txt and plan.json.
+    pub fn files(&self) -> Result<Vec<(&'static str, String)>> {
+        let mut files = match &self.problem {
+            Problem::Pddl(pddl) => vec![("domain.pddl", pddl.domain.clone()), ("problem.pddl", pddl.problem.clone())],
+            Problem::Routing(problem) => vec![("routing.json", to_json(&problem.request)?)],
+        };
+        files.push(("plan.txt", self.plan.to_text()));
+        files.push(("plan.json", to_json(&self.plan)?));
+        Ok(files)
+    }
+
     pub fn proven_optimal(&self) -> bool {
         self.travel <= self.lower_bound * (1.0 + 1e-12) + 1e-12
     }
@@ -178,6 +192,7 @@ struct Candidate {
 }
 
 /// What a kept plan solved, written beside it.
+#[derive(Debug, Clone)]
 enum Problem {
     Pddl(Pddl),
     Routing(Box<RoutingProblem>),
@@ -492,17 +507,16 @@ pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> 
     }
 }
 
-/// S1-S2 into `dir`: what the kept plan solved (domain.pddl and problem.pddl, or routing.json), plan.txt,
-/// plan.json, and the engines' logs in planner.log (also when no plan is found); every plan is replayed
-/// against the mission before anything trusts it. Callers check p_succ's reachability first (exit 5
-/// with the best P, before S1).
+/// S1-S2: the plan kept (every plan is replayed against the mission before anything trusts it), or why
+/// none, and the engines' logs (also when no plan is found). Nothing is written: [`Planned::files`]
+/// are the files of the plan. Callers check p_succ's reachability first (exit 5 with the best P, before
+/// S1).
 pub fn plan_mission(
     mission: &Mission,
     config: &PlannerConfig,
     solver: &mut dyn Solver,
-    dir: &OutputDir,
     stages: &mut Stages,
-) -> Result<Planned> {
+) -> (Result<Planned>, String) {
     let allowed = config.budget.unwrap_or(config.timeout);
     let mut planning = Planning {
         mission,
@@ -519,26 +533,15 @@ pub fn plan_mission(
         None => planning.procedure(engine, config.mode),
     };
     let log = planning.solver.take_log();
-    if !log.is_empty() {
-        dir.write("planner.log", &log)?;
-    }
-    let kept = kept?;
-    match &kept.problem {
-        Problem::Pddl(pddl) => {
-            dir.write("domain.pddl", &pddl.domain)?;
-            dir.write("problem.pddl", &pddl.problem)?;
-        }
-        Problem::Routing(problem) => dir.write("routing.json", to_json(&problem.request)?)?,
-    }
-    dir.write("plan.txt", kept.plan.to_text())?;
-    dir.write("plan.json", to_json(&kept.plan)?)?;
-    Ok(Planned {
+    let planned = kept.map(|kept| Planned {
         plan: kept.plan,
         engine: kept.engine,
         travel: kept.travel,
         lower_bound: planning.lower_bound,
         solves: planning.solves,
-    })
+        problem: kept.problem,
+    });
+    (planned, log)
 }
 
 /// The plan, checked against C1-C5 before anything trusts it.

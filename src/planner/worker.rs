@@ -64,8 +64,6 @@ struct Worker {
 /// Solves planning problems in one worker process, kept between solves. A clone starts its own.
 #[derive(Default)]
 pub struct Planner {
-    /// One runtime for every exchange with the worker, built on the first solve.
-    runtime: Option<tokio::runtime::Runtime>,
     worker: Option<Worker>,
     /// The engines' logs since the last `take_log`.
     log: String,
@@ -100,13 +98,9 @@ impl Planner {
         answer.map(|_| ())
     }
 
-    /// The runtime of every exchange and the worker, each started on first use.
-    fn started(&mut self) -> Result<(&tokio::runtime::Runtime, &mut Worker)> {
-        if self.runtime.is_none() {
-            let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(Error::Runtime)?;
-            self.runtime = Some(runtime);
-        }
-        let runtime = self.runtime.as_ref().expect("built above");
+    /// The runtime of every exchange and the worker, started on first use.
+    fn started(&mut self) -> Result<(&'static tokio::runtime::Runtime, &mut Worker)> {
+        let runtime = crate::process::runtime()?;
         if self.worker.is_none() {
             // Inside the runtime: the worker's stderr is drained by a task on it.
             self.worker = Some(runtime.block_on(async { Worker::start() })?);

@@ -297,10 +297,12 @@ pub fn exhaustive(evaluator: &mut Evaluator, limit: u128) -> Result<Vec<Solution
     let maxes: Vec<u32> = evaluator.model().genes.iter().map(|g| g.max_attempts).collect();
     let size = evaluator.model().space_size();
     if size > limit {
-        return Err(Error::invalid(
-            "--search exhaustive",
-            format!("{size} attempt vectors exceed the limit of {limit}; use --search exact or nsga2"),
-        ));
+        return Err(Error::setting(
+            crate::error::Setting::Search,
+            Some("exhaustive"),
+            format!("{size} attempt vectors exceed the limit of {limit}"),
+        )
+        .instead("exact or nsga2"));
     }
     let mut solutions = Vec::new();
     let mut next = Some(vec![1; maxes.len()]).filter(|_| size > 0);

@@ -50,7 +50,7 @@ pub fn run(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Vec<Solution>> {
     if config.population == 0 {
-        return Err(Error::invalid("--population", "must be at least 1"));
+        return Err(Error::setting(crate::error::Setting::Population, Some("0"), "must be at least 1"));
     }
     let maxes: Vec<u32> = evaluator.model().genes.iter().map(|g| g.max_attempts).collect();
     let budget = if maxes.is_empty() { config.evaluations.min(1) } else { config.evaluations };

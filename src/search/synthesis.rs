@@ -1,12 +1,13 @@
-//! S4 as one step: the configured search over the plan's attempt bounds, its progress on stderr, and
+//! S4 as one step: the configured search over the plan's attempt bounds, its progress as events, and
 //! the exact front that run.json's quality is measured against.
 
 use super::exact::{self, ExactFront, Exceeded};
 use super::nsga2::{self, Nsga2Config};
 use super::{EvaluationStats, Evaluator, ParetoSet, Preference, SearchKind, Solution, compare_solutions};
 use crate::checker::{Checker, CheckerKind, Composition};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::model::RetryModel;
+use crate::progress::{Event, Progress};
 use std::time::{Duration, Instant};
 
 /// How S3-S4 run.
@@ -19,8 +20,6 @@ pub struct SearchConfig {
     pub preference: Preference,
     pub checker_timeout: Duration,
     pub workers: usize,
-    /// Draw a progress bar on stderr.
-    pub progress: bool,
 }
 
 impl Default for SearchConfig {
@@ -33,7 +32,6 @@ impl Default for SearchConfig {
             preference: Preference::Cost,
             checker_timeout: Duration::from_secs(120),
             workers: crate::checker::default_workers(),
-            progress: false,
         }
     }
 }
@@ -68,22 +66,21 @@ pub fn run(
     checker: &mut dyn Checker,
     config: &SearchConfig,
     p_succ: f64,
+    progress: &Progress,
 ) -> Result<(ParetoSet, EvaluationStats, Reference)> {
     let mut evaluator = Evaluator::new(model, checker, config.composition);
     let (set, reference) = match config.search {
         SearchKind::Nsga2 => {
-            let bar = progress_bar(config.progress, config.nsga2.evaluations as u64);
             let population = nsga2::run(&mut evaluator, p_succ, &config.nsga2, &mut |done, total| {
-                bar.set_length(total);
-                bar.set_position(done);
+                progress.send(Event::Evaluations { done, total });
             })?;
-            bar.finish_and_clear();
             (ParetoSet::from_solutions(&population, p_succ), Reference::compute(model, exact::REFERENCE_BUDGET))
         }
         SearchKind::Exact => {
             let reference = Reference::compute(model, exact::SEARCH_BUDGET);
             let front = reference.front.as_ref().map_err(|e| {
-                Error::invalid("--search exact", format!("the exact front was given up: {e}; use --search nsga2"))
+                Error::setting(Setting::Search, Some("exact"), format!("the exact front was given up: {e}"))
+                    .instead("nsga2")
             })?;
             // The dynamic programme decides the front; the checker verifies every point, and a
             // disagreement beyond 1e-9 is an error (re-filtering verified values would let rounding
@@ -119,15 +116,4 @@ fn evaluator_name(config: &SearchConfig) -> &'static str {
         CheckerKind::Storm => "Storm",
         CheckerKind::Native => "the native checker",
     }
-}
-
-fn progress_bar(enabled: bool, total: u64) -> indicatif::ProgressBar {
-    if !enabled {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::with_draw_target(Some(total), indicatif::ProgressDrawTarget::stderr());
-    if let Ok(style) = indicatif::ProgressStyle::with_template("[S4] {bar:40} {pos}/{len} evaluations ({elapsed})") {
-        bar.set_style(style);
-    }
-    bar
 }

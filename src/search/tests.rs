@@ -325,7 +325,7 @@ fn nsga2_edge_cases() {
     let mut checker = NativeChecker;
     let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
     let zero = Nsga2Config { population: 0, ..Nsga2Config::default() };
-    assert!(matches!(run(&mut evaluator, 0.3, &zero, &mut |_, _| ()), Err(Error::Invalid { .. })));
+    assert!(matches!(run(&mut evaluator, 0.3, &zero, &mut |_, _| ()), Err(Error::Setting { .. })));
     // No tasks: the one (empty) vector, evaluated once.
     let taskless = model_without_tasks();
     let (population, stats, calls) = nsga2(&taskless, 0.3, &Nsga2Config::default());
@@ -464,7 +464,7 @@ fn exhaustive_enumerates_each_vector_once_within_the_limit() {
     assert!(all.windows(2).all(|w| w[0].attempts < w[1].attempts), "distinct, in lexicographic order");
     let mut checker = NativeChecker;
     let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
-    assert!(matches!(exhaustive(&mut evaluator, model.space_size() - 1), Err(Error::Invalid { .. })));
+    assert!(matches!(exhaustive(&mut evaluator, model.space_size() - 1), Err(Error::Setting { .. })));
     assert_eq!(evaluator.stats.evaluations, 0);
 }
 

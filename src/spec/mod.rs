@@ -134,7 +134,7 @@ pub struct Agent {
 }
 
 /// PSuccess, CostT and Retry of one agent for one task type. `max_attempts` is the spec's
-/// number_of_retries read as the largest number of attempts (see ARCHITECTURE: attempts, not retries).
+/// number_of_retries read as the largest number of attempts (docs/ARCHITECTURE.md: attempts, not retries).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Capability {
     pub task_type: String,

@@ -105,11 +105,9 @@ struct Outcome {
 }
 
 fn plan(mission: &Mission, config: PlannerConfig, mut solver: Scripted) -> Outcome {
-    let tmp = tempfile::tempdir().unwrap();
-    let dir = OutputDir::create(&tmp.path().join("out"), false, &[]).unwrap();
-    let planned = plan_mission(mission, &config, &mut solver, &dir, &mut Stages::default());
+    let (planned, log) = plan_mission(mission, &config, &mut solver, &mut Stages::default());
     assert!(solver.pddl.is_empty() && solver.routing.is_empty(), "answers left: {:?}", solver.asked);
-    let log = std::fs::read_to_string(dir.path().join("planner.log")).ok();
+    let log = Some(log).filter(|l| !l.is_empty());
     Outcome { planned, asked: solver.asked, log }
 }
 
