@@ -7,7 +7,7 @@
 use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
 use orchestrate::generate::{Generation, generate};
 use orchestrate::pipeline;
-use orchestrate::planner::{Engine, Planner, PlannerConfig, plan_mission};
+use orchestrate::planner::{Engine, PlannerConfig, PlannerWorker, plan_mission};
 use orchestrate::search::SearchConfig;
 use orchestrate::session::Session;
 use orchestrate::spec::Mission;
@@ -43,7 +43,7 @@ fn planners(limit: Duration) {
                 continue;
             }
             let pddl = engine.cost_only_pddl(&mission).unwrap();
-            match Planner::new().solve(&pddl, engine, limit) {
+            match PlannerWorker::new().solve(&pddl, engine, limit) {
                 Ok(s) => {
                     s.plan.replay(&mission).unwrap();
                     println!(
@@ -151,7 +151,7 @@ fn fleet() {
     );
     println!("|---|---|---:|---:|---:|---:|---:|---:|---|---:|");
     for mission in &missions {
-        let mut planner = Planner::new();
+        let mut planner = PlannerWorker::new();
         let start = Instant::now();
         let (planned, _) = plan_mission(mission, &PlannerConfig::default(), &mut planner, &mut Stages::default());
         let wall = start.elapsed().as_secs_f64();

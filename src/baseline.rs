@@ -4,7 +4,7 @@
 use crate::checker::storm::{Request, call_once};
 use crate::error::{Error, Result};
 use crate::model::mdp::full_mdp;
-use serde::{Deserialize, Serialize};
+use crate::record::{BaselinePoint, BaselineResult, BaselineStatus, SchemaVersion};
 use serde_json::Value;
 use std::time::{Duration, Instant};
 
@@ -19,35 +19,6 @@ pub struct BaselineConfig {
     pub timeout: Duration,
     /// Minimise the cost accumulated within k steps (R[C<=k], the paper's form) instead of R[F "done"].
     pub bounded_cost: Option<u32>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum BaselineStatus {
-    #[serde(rename = "solved")]
-    Solved,
-    #[serde(rename = "too large")]
-    TooLarge,
-    #[serde(rename = "timeout")]
-    Timeout,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BaselinePoint {
-    pub probability_of_success: f64,
-    pub expected_cost: f64,
-}
-
-/// What pareto-baseline.json holds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BaselineResult {
-    pub status: BaselineStatus,
-    /// The MDP's size; null unless solved (Storm stops building a model that is too large).
-    pub states: Option<u64>,
-    pub transitions: Option<u64>,
-    /// Storm's time to parse, build and check when solved; the wall-clock time spent otherwise.
-    pub seconds: f64,
-    /// The vertices of Storm's achievable front, by increasing probability; empty unless solved.
-    pub points: Vec<BaselinePoint>,
 }
 
 impl BaselineResult {
@@ -106,6 +77,7 @@ fn beyond_limit(mission: &crate::spec::Mission, config: &BaselineConfig) -> bool
 /// A result without an answer from Storm.
 fn unsolved(status: BaselineStatus, started: Instant) -> BaselineResult {
     BaselineResult {
+        schema_version: SchemaVersion::default(),
         status,
         states: None,
         transitions: None,
@@ -165,6 +137,7 @@ fn solved(answer: &Value) -> Result<BaselineResult> {
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(BaselineResult {
+        schema_version: SchemaVersion::default(),
         status: BaselineStatus::Solved,
         states: answer["states"].as_u64(),
         transitions: answer["transitions"].as_u64(),

@@ -10,7 +10,8 @@ use orchestrate::output::{Target, to_json};
 use orchestrate::pipeline;
 use orchestrate::planner::{Engine, PlannerConfig, PlannerMode};
 use orchestrate::progress::{Event, Progress};
-use orchestrate::report::{ParetoReport, compare, summary_table};
+use orchestrate::record::ParetoReport;
+use orchestrate::report::{compare, summary_table};
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Preference, SearchConfig, SearchKind};
 use orchestrate::session::Session;
@@ -190,7 +191,7 @@ struct GenerateArgs {
 /// S1-S2: the engine and how long it may take.
 #[derive(Args)]
 struct PlannerArgs {
-    /// Planner engine, pinned by name; auto is cpsat, or enhsp-opt where distances are not whole
+    /// PlannerWorker engine, pinned by name; auto is cpsat, or enhsp-opt where distances are not whole
     /// after scaling by a power of ten.
     #[arg(long, value_enum, default_value_t = Engine::Auto)]
     planner: Engine,
@@ -213,7 +214,7 @@ impl PlannerArgs {
             engine: self.planner,
             timeout: self.planner_timeout,
             mode: self.planner_mode,
-            budget: self.planner_budget,
+            anytime: self.planner_budget,
         }
     }
 }
@@ -430,11 +431,8 @@ fn adapt_command(
     let live = events == "-";
     // A file is read and split before the session starts, so a missing or unparsable one leaves
     // the run's adaptation.json alone.
-    let file = if live {
-        None
-    } else {
-        Some(read_events(&orchestrate::error::read_to_string(std::path::Path::new(&events))?)?)
-    };
+    let file =
+        if live { None } else { Some(read_events(&orchestrate::files::read_record(std::path::Path::new(&events))?)?) };
     let mut monitor = Monitor::open(&run, config)?;
     let status = match file {
         None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session),
@@ -491,7 +489,7 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
     let spec = generate(&Generation { tasks, agents, seed, width, height, apart, max_distance, varied, p_succ })?;
     let text = to_json(&spec)?;
     match out {
-        Some(path) => orchestrate::error::write(&path, text),
+        Some(path) => orchestrate::files::write(&path, text),
         None => {
             print!("{text}");
             Ok(())

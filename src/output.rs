@@ -5,7 +5,8 @@
 //! folder or empty; anything else is refused before any work starts (`--force` overrides that, never for
 //! `/`, the home folder, the working folder or one above it, or a folder holding the run's own inputs).
 
-use crate::error::{Error, Result, write};
+use crate::error::{Error, Result};
+use crate::files::write;
 use std::path::{Path, PathBuf};
 
 /// The file that marks a folder as orchestrate's own output.
@@ -77,7 +78,7 @@ impl OutputDir {
             None
         };
         let path = temp.keep();
-        crate::process::keep(&path);
+        crate::process::stop_removing(&path);
         swap_in(&path, &self.target, aside.as_deref())?;
         if let Some(aside) = aside {
             std::fs::remove_dir_all(&aside).map_err(|e| Error::io(&aside, e))?;
@@ -89,7 +90,7 @@ impl OutputDir {
 impl Drop for OutputDir {
     fn drop(&mut self) {
         if let Some(temp) = &self.temp {
-            crate::process::keep(temp.path());
+            crate::process::stop_removing(temp.path());
         }
     }
 }
@@ -213,7 +214,7 @@ pub fn file_name(name: &str) -> String {
 /// Reads one of our JSON files back (run.json, pareto.json, plan.json, ...); what does not parse is
 /// the input error of that file, with serde's place in it.
 pub fn from_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = crate::error::read_to_string(path)?;
+    let text = crate::files::read_record(path)?;
     serde_json::from_str(&text).map_err(|source| Error::Json { place: path.display().to_string(), source })
 }
 

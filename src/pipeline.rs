@@ -9,8 +9,9 @@ use crate::output::{OutputDir, Target, to_json};
 use crate::plan::Plan;
 use crate::plan::schedule::Schedule;
 use crate::planner::{self, PlannerConfig};
+use crate::record::ParetoReport;
 use crate::record::{Origin, Quality, RunConfig, RunRecord, StageRecord};
-use crate::report::{self, ParetoReport};
+use crate::report;
 use crate::search::{SearchConfig, front};
 use crate::session::Session;
 use crate::spec::Mission;
@@ -65,11 +66,11 @@ pub fn run(
     for (name, text) in planned.files()? {
         dir.write(name, text)?;
     }
-    let origin = Origin::Planned {
+    let origin = Origin::KeptPlan {
         spec: spec_path.display().to_string(),
         planner: planner_config.engine,
         planner_timeout_s: planner_config.timeout.as_secs_f64(),
-        planner_budget_s: planner_config.budget.map(|b| b.as_secs_f64()),
+        planner_budget_s: planner_config.anytime.map(|b| b.as_secs_f64()),
         planner_mode: planner_config.mode,
     };
     let ran = Ran { stages, origin, planner: Some(planned.record()) };
@@ -86,7 +87,7 @@ pub fn synthesize(
     let target = target.into();
     let mut stages = session.stages();
     let spec_path = run_dir.join("spec.json");
-    let spec_text = crate::error::read_to_string(&spec_path)?;
+    let spec_text = crate::files::read_record(&spec_path)?;
     let name = previous_mission_name(run_dir);
     let mission = stages.time(Stage::S0, || Mission::parse(&name, &spec_text))?;
     let plan = Plan::load(&run_dir.join("plan.json"))?;
@@ -168,6 +169,7 @@ fn finish(
         })
         .collect();
     let run = RunRecord {
+        schema_version: Default::default(),
         mission: mission.name.clone(),
         config: RunConfig {
             origin,

@@ -84,7 +84,7 @@ impl Drop for Tree {
         registry().trees.remove(&self.token);
         if let Some(t) = &self.temp {
             let _ = std::fs::remove_dir_all(t);
-            keep(t);
+            stop_removing(t);
         }
     }
 }
@@ -126,14 +126,14 @@ fn is_zombie(proc_dir: &Path) -> bool {
         .unwrap_or(false)
 }
 
-/// Removes `path` (a folder) on a signal and at exit, unless [`keep`] is called first.
+/// Removes `path` (a folder) on a signal and at exit, unless [`stop_removing`] is called first.
 pub fn remove_at_exit(path: &Path) {
     registry().paths.insert(path.to_path_buf());
     at_exit_and_signals();
 }
 
 /// Stops removing `path` (it has been renamed into place, or removed already).
-pub fn keep(path: &Path) {
+pub fn stop_removing(path: &Path) {
     registry().paths.remove(path);
 }
 

@@ -5,7 +5,7 @@
 use crate::checker::{Checker, CheckerKind};
 use crate::error::Result;
 use crate::model::RetryModel;
-use crate::planner::{Engine, Planned, Planner, PlannerConfig};
+use crate::planner::{Engine, KeptPlan, PlannerConfig, PlannerWorker};
 use crate::progress::Progress;
 use crate::search::synthesis::Reference;
 use crate::search::{EvaluationStats, ParetoSet, SearchConfig};
@@ -17,7 +17,7 @@ use std::time::Duration;
 /// The live workers of one command, ended with it.
 #[derive(Default)]
 pub struct Session {
-    planner: Planner,
+    planner: PlannerWorker,
     checkers: Vec<(CheckerKey, Box<dyn Checker>)>,
     progress: Progress,
 }
@@ -56,7 +56,7 @@ impl Session {
         mission: &Mission,
         config: &PlannerConfig,
         stages: &mut Stages,
-    ) -> (Result<Planned>, String) {
+    ) -> (Result<KeptPlan>, String) {
         crate::planner::plan_mission(mission, config, &mut self.planner, stages)
     }
 

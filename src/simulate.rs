@@ -15,10 +15,10 @@
 use crate::adapt::{Adaptation, Change, DecisionKind, Event, timeline};
 use crate::error::{Error, Result, Setting};
 use crate::plan::Step;
+use crate::record::{AdaptiveReport, SchemaVersion, SimulationReport};
 use crate::session::Session;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationConfig {
@@ -34,31 +34,6 @@ impl Default for SimulationConfig {
     fn default() -> Self {
         SimulationConfig { runs: 10_000, seed: 1, confidence: 0.999, adaptive: false }
     }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SimulationReport {
-    pub runs: usize,
-    pub success_rate: f64,
-    pub success_interval: [f64; 2],
-    pub mean_cost: f64,
-    pub cost_interval: [f64; 2],
-    /// The deployed plan's P and E from the native checker.
-    pub verified_probability: f64,
-    pub verified_cost: f64,
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub adaptive: Option<AdaptiveReport>,
-}
-
-/// The same runs with the adaptation loop.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AdaptiveReport {
-    pub success_rate: f64,
-    pub success_interval: [f64; 2],
-    pub mean_cost: f64,
-    pub cost_interval: [f64; 2],
-    /// Decisions that deployed another plan (A1; A2 and A3 cannot occur here), over all runs.
-    pub adaptations: u64,
 }
 
 impl SimulationReport {
@@ -132,6 +107,7 @@ pub fn simulate(knowledge: &Adaptation, config: &SimulationConfig, session: &mut
         None
     };
     Ok(SimulationReport {
+        schema_version: SchemaVersion::default(),
         runs: config.runs,
         success_rate: plain.success_rate,
         success_interval: plain.success_interval,

@@ -9,7 +9,7 @@ use orchestrate::assert_near;
 use orchestrate::pipeline;
 use orchestrate::plan::Step;
 use orchestrate::planner::{PlannerConfig, PlannerMode};
-use orchestrate::report::ParetoReport;
+use orchestrate::record::ParetoReport;
 use orchestrate::search::SearchConfig;
 use orchestrate::search::SearchKind;
 use orchestrate::session::Session;

@@ -10,7 +10,8 @@ mod common;
 
 use common::*;
 use orchestrate::assert_near;
-use orchestrate::baseline::{BaselineConfig, BaselinePoint, BaselineResult, BaselineStatus, run_baseline};
+use orchestrate::baseline::{BaselineConfig, run_baseline};
+use orchestrate::record::{BaselinePoint, BaselineResult, BaselineStatus};
 use std::time::Duration;
 
 /// Storm's multi-objective precision, which the baseline asks for.
@@ -198,7 +199,7 @@ fn the_vineyard_is_too_large_and_serialises_as_pareto_baseline_json() {
     assert!(result.points.is_empty() && result.states.is_none());
     let json = serde_json::to_value(&result).unwrap();
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
-    assert_eq!(keys, ["status", "states", "transitions", "seconds", "points"]);
+    assert_eq!(keys, ["schema_version", "status", "states", "transitions", "seconds", "points"]);
     assert_eq!(json["status"], "too large");
 }
 

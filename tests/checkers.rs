@@ -284,7 +284,7 @@ fn the_pinned_storm_solver_is_exact_to_1e_12() {
     let mut checker = storm();
     let ours = Evaluator::new(&model, &mut checker, Composition::PerAgent).evaluate(&vectors).unwrap();
     for s in ours {
-        let bounds = orchestrate::report::attempts_by_agent(&model, &s.attempts);
+        let bounds = orchestrate::record::attempts_by_agent(&model, &s.attempts);
         let (p, e) = closed_form(&mission, &plan, &bounds);
         assert_near!(s.probability_of_success, p, 1e-12, "{s:?} vs {p} {e}");
         assert_near!(s.expected_cost, e, 1e-12, "{s:?} vs {p} {e}");

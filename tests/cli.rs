@@ -103,7 +103,7 @@ fn no_feasible_solution_exits_5_and_keeps_the_files() {
     let o = run(&spec, &out, &["--checker", "native", "--json", "--planner-mode", "paper"], &[]);
     assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
     assert!(stderr(&o).contains("no solution reaches P >= 1"), "{}", stderr(&o));
-    let report = orchestrate::report::ParetoReport::load(&out.join("pareto.json")).unwrap();
+    let report = orchestrate::record::ParetoReport::load(&out.join("pareto.json")).unwrap();
     assert!(report.deployed.is_none());
     assert!(report.solutions.iter().all(|s| !s.feasible && s.probability_of_success < 1.0));
 }

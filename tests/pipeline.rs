@@ -10,7 +10,7 @@ use orchestrate::model::RetryModel;
 use orchestrate::pipeline;
 use orchestrate::plan::{Plan, Step};
 use orchestrate::planner::{Engine, PlannerConfig};
-use orchestrate::report::{ParetoReport, attempts_of};
+use orchestrate::record::{ParetoReport, attempts_of};
 use orchestrate::search::Evaluator;
 use orchestrate::search::SearchConfig;
 use orchestrate::session::Session;

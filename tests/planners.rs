@@ -6,7 +6,7 @@
 
 use orchestrate::assert_near;
 use orchestrate::generate::{Generation, generate};
-use orchestrate::planner::{Engine, Planned, Planner, PlannerConfig, PlannerMode, Solution, plan_mission};
+use orchestrate::planner::{Engine, KeptPlan, PlannerConfig, PlannerMode, PlannerWorker, Solution, plan_mission};
 use orchestrate::spec::Mission;
 use orchestrate::stages::Stages;
 use serde_json::Value;
@@ -27,7 +27,7 @@ fn uneven(mut spec: Value) -> Value {
     spec
 }
 
-fn solve(planner: &mut Planner, mission: &Mission, engine: Engine) -> Solution {
+fn solve(planner: &mut PlannerWorker, mission: &Mission, engine: Engine) -> Solution {
     let pddl = engine.cost_only_pddl(mission).unwrap();
     let solution = planner.solve(&pddl, engine, Duration::from_secs(300)).unwrap();
     solution.plan.replay(mission).unwrap_or_else(|e| panic!("{engine} on {}: {e}", mission.name));
@@ -45,7 +45,7 @@ fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
         ("g8x3-uneven", uneven(generated(8, 3, 6))),
     ];
     // One worker for all solves, as a run or an adaptation keeps it.
-    let mut planner = Planner::new();
+    let mut planner = PlannerWorker::new();
     for (name, spec) in missions {
         let mission = Mission::parse(name, &spec.to_string()).unwrap();
         let symk = solve(&mut planner, &mission, Engine::SymkOpt);
@@ -65,8 +65,8 @@ fn planned(
     mission: &Mission,
     engine: Engine,
     mode: PlannerMode,
-    planner: &mut Planner,
-) -> orchestrate::Result<Planned> {
+    planner: &mut PlannerWorker,
+) -> orchestrate::Result<KeptPlan> {
     let config = PlannerConfig { engine, mode, ..PlannerConfig::default() };
     plan_mission(mission, &config, planner, &mut Stages::default()).0
 }
@@ -124,7 +124,7 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
             .unwrap(),
         );
     }
-    let mut planner = Planner::new();
+    let mut planner = PlannerWorker::new();
     let mut occupancy_bound = 0;
     for mission in &missions {
         let name = &mission.name;

@@ -4,8 +4,8 @@
 use orchestrate::assert_near;
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::plan::{Action, Plan, Step};
+use orchestrate::record::{ParetoReport, ReportedSolution};
 use orchestrate::report::html::write_report;
-use orchestrate::report::{ParetoReport, ReportedSolution};
 use orchestrate::search::SearchKind;
 use regex::Regex;
 use serde_json::{Value, json};
@@ -53,6 +53,7 @@ fn output_folder() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     let p_succ = 0.9;
     let report = ParetoReport {
+        schema_version: Default::default(),
         spec: SPEC.into(),
         mission_probability_of_success: p_succ,
         checker: CheckerKind::Native,
@@ -67,6 +68,7 @@ fn output_folder() -> tempfile::TempDir {
         ],
     };
     let run = json!({
+        "schema_version": orchestrate::record::SCHEMA_VERSION,
         "mission": "hand",
         "config": {"synthesized_from": "hand", "checker": "native", "composition": "per-agent", "search": "exact",
                    "population": 30, "evaluations": 150, "preference": "cost"},
@@ -78,7 +80,7 @@ fn output_folder() -> tempfile::TempDir {
         },
         "quality": {"hypervolume": 0.8125, "exact_front": "computed: 4 points in 0.001 s"}
     });
-    let adaptation = json!({"decisions": [{
+    let adaptation = json!({"schema_version": orchestrate::record::SCHEMA_VERSION, "decisions": [{
         "time": 3, "change": "t2 <failed> twice", "decision": "A2", "stages": ["S3", "S4"],
         "probability_of_success": 0.93, "expected_cost": 13.25, "latency_ms": 41.5
     }]});

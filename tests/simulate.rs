@@ -9,7 +9,7 @@ use orchestrate::assert_near;
 use orchestrate::checker::CheckerKind;
 use orchestrate::pipeline;
 use orchestrate::plan::{Action, Plan, Step};
-use orchestrate::report::ReportedSolution;
+use orchestrate::record::ReportedSolution;
 use orchestrate::search::SearchConfig;
 use orchestrate::session::Session;
 use orchestrate::simulate::{SimulationConfig, normal_cdf, normal_quantile, simulate};
@@ -98,6 +98,7 @@ fn one_task_matches_the_closed_form_with_and_without_adaptation() {
     let json = serde_json::to_value(&report).unwrap();
     let keys: Vec<&str> = json.as_object().unwrap().keys().map(String::as_str).collect();
     let expected = [
+        "schema_version",
         "runs",
         "success_rate",
         "success_interval",

@@ -6,7 +6,7 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Query, Scope};
 use orchestrate::model::RetryModel;
 use orchestrate::model::prism::Stopped;
-use orchestrate::planner::{Engine, Planner, Solution};
+use orchestrate::planner::{Engine, PlannerWorker, Solution};
 use orchestrate::search::nsga2::{self, Nsga2Config};
 use orchestrate::search::{Evaluator, ParetoSet, Solution as Point};
 use orchestrate::spec::{Mission, Spec};
@@ -86,7 +86,7 @@ pub fn seconds(x: f64) -> String {
 
 /// One cost-only solve (the paper's planning) with `engine`, resolved for the mission if auto.
 pub fn solve(
-    planner: &mut Planner,
+    planner: &mut PlannerWorker,
     mission: &Mission,
     engine: Engine,
     timeout: Duration,
@@ -97,8 +97,8 @@ pub fn solve(
 
 /// A planner whose worker has started and loaded `engine` (one untimed solve of M1), so that no timed
 /// solve pays for either.
-pub fn warm_planner(engine: Engine) -> Planner {
-    let mut planner = Planner::new();
+pub fn warm_planner(engine: Engine) -> PlannerWorker {
+    let mut planner = PlannerWorker::new();
     let m1 = Mission::load(&root().join("specs/m1.json")).unwrap();
     solve(&mut planner, &m1, engine, Duration::from_secs(300)).expect("M1 plans");
     planner

@@ -3,14 +3,15 @@
 
 use crate::common::*;
 use crate::paper::{self, RQ1, RQ1_TABLE};
-use orchestrate::baseline::{BaselineConfig, BaselineStatus, run_baseline};
+use orchestrate::baseline::{BaselineConfig, run_baseline};
 use orchestrate::checker::native::NativeChecker;
 use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Composition};
 use orchestrate::model::RetryModel;
 use orchestrate::model::prism::Stopped;
 use orchestrate::plan::Plan;
-use orchestrate::planner::{Engine, Planner};
+use orchestrate::planner::{Engine, PlannerWorker};
+use orchestrate::record::BaselineStatus;
 use orchestrate::report::compare::{mixture_boundary, mixtures_weakly_dominate};
 use orchestrate::report::svg::{Panel, Series, chart_svg};
 use orchestrate::search::SearchConfig;
@@ -129,7 +130,12 @@ fn points(runs: &[GaRun]) -> Vec<f64> {
     runs.iter().map(|r| r.front.solutions.len() as f64).collect()
 }
 
-fn planner_times(planner: &mut Planner, mission: &Mission, engine: Engine, runs: usize) -> (Plan, Engine, Vec<f64>) {
+fn planner_times(
+    planner: &mut PlannerWorker,
+    mission: &Mission,
+    engine: Engine,
+    runs: usize,
+) -> (Plan, Engine, Vec<f64>) {
     let mut out = Vec::new();
     let mut first = None;
     for _ in 0..runs {

@@ -9,7 +9,7 @@ use orchestrate::checker::storm::StormChecker;
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
 use orchestrate::model::prism::Stopped;
-use orchestrate::planner::{Engine, Planner};
+use orchestrate::planner::{Engine, PlannerWorker};
 use orchestrate::report::svg::{Panel, Series, chart_svg};
 use orchestrate::search::SearchConfig;
 use orchestrate::search::{Evaluator, SearchKind};
@@ -98,7 +98,7 @@ fn exact_front(model: &RetryModel, p_succ: f64) -> Option<(f64, usize)> {
     Some((start.elapsed().as_secs_f64(), set.solutions.len()))
 }
 
-fn task_row(c: &Config, enhsp: &mut Planner, planner: &mut Planner, tasks: usize) -> Row {
+fn task_row(c: &Config, enhsp: &mut PlannerWorker, planner: &mut PlannerWorker, tasks: usize) -> Row {
     let mut row = Row::default();
     let mut storm = StormChecker::new(2, Duration::from_secs(600)).unwrap();
     for seed in 1..=c.missions as u64 {
@@ -284,7 +284,7 @@ pub fn run(quick: bool) -> (String, String) {
         let mission = vineyard_with(p.agents);
         let p_succ = mission.requirements.mission_probability_of_success;
         eprintln!("RQ3 the vineyard with {} agents", p.agents);
-        let runs = |planner: &mut Planner, engine: Engine| {
+        let runs = |planner: &mut PlannerWorker, engine: Engine| {
             let solved: Vec<_> = (0..c.agent_runs)
                 .map(|_| solve(planner, &mission, engine, c.planner_timeout).expect("the vineyard plans"))
                 .collect();

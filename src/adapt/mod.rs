@@ -42,14 +42,14 @@
 //!   C1 of a task not being attempted then, a C4 for a capability the agent lacks) are errors naming
 //!   `events[i]` (i counts the events given to the adaptation) and change nothing.
 
+mod execution;
 mod monitor;
-mod progress;
 #[cfg(test)]
 mod tests;
 
 pub use crate::record::{AdaptationLog, Decision, DecisionKind, StageError};
+pub(crate) use execution::timeline;
 pub use monitor::Monitor;
-pub(crate) use progress::timeline;
 
 use crate::checker::CheckerKind;
 use crate::error::{Error, Result};
@@ -57,13 +57,13 @@ use crate::model::RetryModel;
 use crate::output::{OutputDir, to_json};
 use crate::plan::{Plan, Step};
 use crate::planner::{Engine, PlannerConfig};
-use crate::report::{ParetoReport, ReportedSolution, attempts_of};
+use crate::record::{ParetoReport, ReportedSolution, attempts_of};
 use crate::search::SearchConfig;
 use crate::search::Solution;
 use crate::session::Session;
 use crate::spec::{Mission, ProbabilityOverride, check_fraction};
 use crate::stages::Stage;
-use progress::{Phase, Snapshot, unallocatable};
+use execution::{Phase, Snapshot, unallocatable};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -150,6 +150,13 @@ pub struct AgentState {
     pub tasks_left: Vec<String>,
 }
 
+/// What a change did to the verified values of the set: stale ones need A2's re-synthesis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Values {
+    Current,
+    Stale,
+}
+
 /// The knowledge of the MAPE-K loop: mission, deployed plan and its Pareto set, execution state.
 #[derive(Debug, Clone)]
 pub struct Adaptation {
@@ -174,7 +181,7 @@ impl Adaptation {
     /// Loads an earlier run's spec.json, plan.json and pareto.json.
     pub fn open(run_dir: &Path, config: AdaptConfig) -> Result<Adaptation> {
         let report = ParetoReport::load(&run_dir.join("pareto.json"))?;
-        let spec = crate::error::read_to_string(&run_dir.join("spec.json"))?;
+        let spec = crate::files::read_record(&run_dir.join("spec.json"))?;
         let mission = Mission::parse(&report.spec, &spec)?;
         let plan = Plan::load(&run_dir.join("plan.json"))?;
         let deployed = config.deploy.or(report.deployed).ok_or_else(|| {
@@ -336,10 +343,10 @@ impl Adaptation {
         self.received += 1;
         self.check(&place, event)?;
         self.time = Some(event.time);
-        let resynthesise = self.record(event);
+        let values = self.learn(event);
         // From here on the knowledge has changed, so every outcome, a failure included, is a decision.
         let mut stages = Vec::new();
-        let outcome = self.decide(event.time, resynthesise, &mut stages, session).and_then(|(decision, reason)| {
+        let outcome = self.decide(event.time, values, &mut stages, session).and_then(|(decision, reason)| {
             let measured = match decision {
                 DecisionKind::NoPlan => None,
                 _ => self.deployed_measure(event.time)?,
@@ -428,21 +435,22 @@ impl Adaptation {
         Ok(())
     }
 
-    /// Applies the change to the knowledge; true for a C4 on a task of the plan not done yet.
-    fn record(&mut self, event: &Event) -> bool {
+    /// Applies the change to the knowledge, and says what it did to the set's verified values: a C4 on
+    /// a task of the plan not done yet makes them stale.
+    fn learn(&mut self, event: &Event) -> Values {
         match &event.change {
             Change::TaskFailure { agent, task } => {
                 let i = self.snapshot(event.time).task_action(agent, task).expect("checked");
                 self.failures[i] += 1;
-                false
+                Values::Current
             }
             Change::MissionProbability { value } => {
                 self.mission.requirements.mission_probability_of_success = *value;
-                false
+                Values::Current
             }
             Change::AssignmentThreshold { value } => {
                 self.mission.requirements.min_assignment_probability = *value;
-                false
+                Values::Current
             }
             Change::AgentProbability { agent, task, value } => {
                 self.mission.overrides.retain(|o| !(&o.agent == agent && &o.task == task));
@@ -451,7 +459,8 @@ impl Adaptation {
                     task: task.clone(),
                     probability_of_success: *value,
                 });
-                self.snapshot(event.time).undone_tasks().any(|(_, a, t)| a == agent && t == task)
+                let planned = self.snapshot(event.time).undone_tasks().any(|(_, a, t)| a == agent && t == task);
+                if planned { Values::Stale } else { Values::Current }
             }
         }
     }
@@ -460,7 +469,7 @@ impl Adaptation {
     fn decide(
         &mut self,
         time: u32,
-        resynthesise: bool,
+        values: Values,
         stages: &mut Vec<Stage>,
         session: &mut Session,
     ) -> Result<(DecisionKind, Option<String>)> {
@@ -472,7 +481,7 @@ impl Adaptation {
         if let Some(why) = misallocated {
             return self.replan(time, stages, why, session);
         }
-        if resynthesise {
+        if values == Values::Stale {
             if self.resynthesise(time, stages, session)? {
                 return Ok((DecisionKind::A2, None));
             }

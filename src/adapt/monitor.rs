@@ -42,7 +42,7 @@ impl Monitor {
     pub fn replay(&mut self, events: Vec<Result<Event>>, session: &mut Session) -> Result<()> {
         for event in events {
             let (_, failure) = self.adaptation.apply_reporting(&event?, session)?;
-            self.keep(failure)?;
+            self.save_decision(failure)?;
         }
         self.failure.take().map_or(Ok(()), Err)
     }
@@ -68,7 +68,7 @@ impl Monitor {
                 Ok(None) => {}
                 Ok(Some((decision, failure))) => {
                     // Saved before it is printed: whoever has read a decision finds it in the file.
-                    self.keep(failure)?;
+                    self.save_decision(failure)?;
                     let text = serde_json::to_string(&decision)?;
                     writeln!(output, "{text}").and_then(|_| output.flush()).map_err(|e| Error::io("stdout", e))?;
                 }
@@ -91,7 +91,7 @@ impl Monitor {
     }
 
     /// Saves the log with its new decision, remembering the first failure for the exit status.
-    fn keep(&mut self, failure: Option<Error>) -> Result<()> {
+    fn save_decision(&mut self, failure: Option<Error>) -> Result<()> {
         if self.failure.is_none() {
             self.failure = failure;
         }

@@ -7,7 +7,7 @@
 use super::{DOMAIN_NAME, PathView, Pddl, problem_name};
 use crate::error::{Error, Result};
 use crate::spec::Mission;
-use crate::spec::psucc::Budget;
+use crate::spec::psucc::RiskBudget;
 use crate::spec::symbols::{Symbols, quoted};
 use crate::template::{number, render, value};
 use serde::Serialize;
@@ -44,7 +44,7 @@ impl Units {
     }
 
     /// The units of one (agent, task), None where its risk alone exceeds the budget (or it may not do it).
-    pub(crate) fn of(&self, budget: &Budget, mission: &Mission, agent: &str, task: &str) -> Option<u32> {
+    pub(crate) fn of(&self, budget: &RiskBudget, mission: &Mission, agent: &str, task: &str) -> Option<u32> {
         let risk = budget.risk(mission, agent, task);
         if risk > budget.bound {
             return None;
@@ -65,7 +65,7 @@ pub fn integer_costs(mission: &Mission) -> Result<(u64, Vec<u64>)> {
     let decimals = |d: f64| number(d).split_once('.').map_or(0, |(_, f)| f.len());
     let worst = mission.paths.iter().max_by_key(|p| decimals(p.distance));
     let k = worst.map_or(0, |p| decimals(p.distance));
-    let unfit = |p: &crate::spec::Path, why: &str| {
+    let unfit = |p: &crate::spec::Edge, why: &str| {
         Error::setting(
             crate::error::Setting::Planner,
             None,
@@ -133,7 +133,7 @@ fn level(i: u32) -> String {
 pub fn render_classical(mission: &Mission, units: Option<Units>) -> Result<Pddl> {
     let (scale, costs) = integer_costs(mission)?;
     let symbols = &Symbols::new(mission);
-    let budget = Budget::new(mission);
+    let budget = RiskBudget::new(mission);
     let domain = render(
         "classical-domain.pddl.j2",
         DOMAIN_TEMPLATE,

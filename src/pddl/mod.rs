@@ -5,7 +5,7 @@ pub mod classical;
 
 use crate::error::Result;
 use crate::spec::Mission;
-use crate::spec::psucc::Budget;
+use crate::spec::psucc::RiskBudget;
 use crate::spec::symbols::{Symbols, quoted};
 use crate::template::{number, render};
 use serde::Serialize;
@@ -59,7 +59,7 @@ pub fn render_pddl(mission: &Mission) -> Result<Pddl> {
 
 /// As [`render_pddl`], and with a budget also the p_succ-aware parts: the risk fluent that do_task
 /// increases, the per-(agent, task) risks and the goal that bounds their sum.
-pub fn render_pddl_with(mission: &Mission, budget: Option<&Budget>) -> Result<Pddl> {
+pub fn render_pddl_with(mission: &Mission, budget: Option<&RiskBudget>) -> Result<Pddl> {
     let symbols = Symbols::new(mission);
     let domain = render(
         "domain.pddl.j2",
@@ -75,7 +75,7 @@ pub fn render_pddl_with(mission: &Mission, budget: Option<&Budget>) -> Result<Pd
     Ok(Pddl { domain, problem, symbols })
 }
 
-fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&Budget>) -> Result<String> {
+fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&RiskBudget>) -> Result<String> {
     let occupancy: Vec<Occupancy> = mission
         .locations
         .iter()

@@ -29,7 +29,7 @@ fn occupancy_counts_agents_sharing_the_start() {
 #[test]
 fn m1_budgeted_domain_and_problem_snapshots() {
     let m1 = mission("m1");
-    let pddl = render_pddl_with(&m1, Some(&Budget::new(&m1))).unwrap();
+    let pddl = render_pddl_with(&m1, Some(&RiskBudget::new(&m1))).unwrap();
     insta::assert_snapshot!("m1_psucc_domain", pddl.domain);
     insta::assert_snapshot!("m1_psucc_problem", pddl.problem);
     // One attempt each: risk(r1, t3l4) = -ln 0.97, the goal bounds the risk by -ln 0.95.
@@ -48,7 +48,7 @@ fn m2_classical_domain_and_problem_snapshots() {
 fn classical_units_of_risk_round_each_task_down_or_up() {
     use classical::{Rounding, Units};
     let m1 = mission("m1");
-    let budget = Budget::new(&m1);
+    let budget = RiskBudget::new(&m1);
     // r1 does t3l4 at PSuccess 0.97, one attempt: -ln 0.97 of the budget -ln 0.95, in 64 units.
     let scaled = -(0.97f64.ln()) / budget.bound * 64.0;
     for (rounding, units) in [(Rounding::Down, scaled.floor()), (Rounding::Up, scaled.ceil())] {

@@ -5,33 +5,9 @@
 //! moving out. Everything else runs as early as possible.
 
 use super::{Plan, Step};
-use serde::{Deserialize, Serialize};
+use crate::record::SchemaVersion;
+pub use crate::record::{Schedule, ScheduledAction};
 use std::collections::HashMap;
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Schedule {
-    pub actions: Vec<ScheduledAction>,
-    /// The time the last action ends.
-    pub makespan: u32,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScheduledAction {
-    pub index: usize,
-    pub agent: String,
-    /// Start time of each attempt (a move has one); the action ends one unit after the last.
-    pub attempts: Vec<u32>,
-}
-
-impl ScheduledAction {
-    pub fn start(&self) -> u32 {
-        self.attempts[0]
-    }
-
-    pub fn end(&self) -> u32 {
-        self.attempts.last().expect("at least one attempt") + 1
-    }
-}
 
 impl Schedule {
     /// The schedule when action i takes `attempts[i]` units (1 for a move; the attempts made for a task).
@@ -56,7 +32,7 @@ impl Schedule {
             actions.push(scheduled);
         }
         let makespan = actions.iter().map(ScheduledAction::end).max().unwrap_or(0);
-        Schedule { actions, makespan }
+        Schedule { schema_version: SchemaVersion::default(), actions, makespan }
     }
 
     /// The nominal schedule: every task succeeds at its first attempt.

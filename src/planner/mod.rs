@@ -1,17 +1,17 @@
 //! S2: engines pinned by name behind one seam (`Solver`): PDDL engines through unified-planning and
 //! the relaxed routing model on CP-SAT (routing.rs, realised under occupancy by realise.rs), all in a
-//! long-lived Python worker (worker.rs), and the planning procedures over them (plan.rs): p_succ-aware,
+//! long-lived Python worker (worker.rs), and the planning procedures over them (procedure.rs): p_succ-aware,
 //! anytime.
 
 pub mod bound;
 pub mod graph;
-mod plan;
+mod procedure;
 pub mod realise;
 pub mod routing;
 mod worker;
 
-pub use plan::{Planned, PlannerConfig, PlannerRecord, SolveRecord, check_reachable, plan_mission};
-pub use worker::Planner;
+pub use procedure::{KeptPlan, PlannerConfig, PlannerRecord, SolveRecord, check_reachable, plan_mission};
+pub use worker::PlannerWorker;
 
 use crate::error::{Error, Result};
 use crate::pddl::Pddl;
@@ -123,7 +123,7 @@ pub struct Routed {
     pub engine_peak_kb: u64,
 }
 
-/// S2's engines, one seam: the procedure of plan.rs asks, the worker (or a test's fake) answers. Each
+/// S2's engines, one seam: the procedure of procedure.rs asks, the worker (or a test's fake) answers. Each
 /// solve gets the time left and stops itself at it (a `Timeout` error).
 pub trait Solver {
     /// A PDDL problem by a PDDL engine (not auto, not cpsat).
@@ -136,7 +136,7 @@ pub trait Solver {
 
 /// One solve in a worker of its own, which ends with it.
 pub fn solve(pddl: &Pddl, engine: Engine, timeout: Duration) -> Result<Solution> {
-    Planner::new().solve_pddl(pddl, engine, timeout)
+    PlannerWorker::new().solve_pddl(pddl, engine, timeout)
 }
 
 /// The worker's reply (scripts/plan.py), by its machine-readable kind.

@@ -10,7 +10,7 @@
 use super::graph::Graph;
 use crate::error::{Error, Result};
 use crate::pddl::classical::{Rounding, Units};
-use crate::spec::psucc::Budget;
+use crate::spec::psucc::RiskBudget;
 use crate::spec::{Mission, Reach};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -102,7 +102,7 @@ impl RoutingProblem {
     /// The problem of `mission`, with p_succ's budget in `units` where given (None: cost-only).
     pub fn new(mission: &Mission, graph: &Graph, units: Option<Units>) -> Result<RoutingProblem> {
         let reach = Reach::new(mission);
-        let budget = Budget::new(mission);
+        let budget = RiskBudget::new(mission);
         // Agents alike: the same start, and the same capability (PSuccess, attempts) for every task.
         let mut by_kind: BTreeMap<(String, Vec<Option<(u64, u32)>>), Vec<String>> = BTreeMap::new();
         for a in &mission.agents {

@@ -1,5 +1,5 @@
 //! The long-lived planner worker (scripts/plan.py): unified-planning is imported once, so a solve
-//! costs the engine's run, not a Python start (A3's latency). One worker per Planner, started on the
+//! costs the engine's run, not a Python start (A3's latency). One worker per PlannerWorker, started on the
 //! first solve; a time-out or a worker that died ends its whole process tree (ENHSP's JVM, SymK's
 //! search), and the next solve starts a fresh one.
 
@@ -63,27 +63,27 @@ struct Worker {
 
 /// Solves planning problems in one worker process, kept between solves. A clone starts its own.
 #[derive(Default)]
-pub struct Planner {
+pub struct PlannerWorker {
     worker: Option<Worker>,
     /// The engines' logs since the last `take_log`.
     log: String,
 }
 
-impl Clone for Planner {
-    fn clone(&self) -> Planner {
-        Planner::default()
+impl Clone for PlannerWorker {
+    fn clone(&self) -> PlannerWorker {
+        PlannerWorker::default()
     }
 }
 
-impl std::fmt::Debug for Planner {
+impl std::fmt::Debug for PlannerWorker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Planner").field("worker", &self.worker.as_ref().map(|w| w.child.id())).finish()
+        f.debug_struct("PlannerWorker").field("worker", &self.worker.as_ref().map(|w| w.child.id())).finish()
     }
 }
 
-impl Planner {
-    pub fn new() -> Planner {
-        Planner::default()
+impl PlannerWorker {
+    pub fn new() -> PlannerWorker {
+        PlannerWorker::default()
     }
 
     /// Starts the worker now and loads `engine`'s packages (unified-planning, or OR-Tools), so that the
@@ -147,7 +147,7 @@ impl Planner {
     }
 }
 
-impl Solver for Planner {
+impl Solver for PlannerWorker {
     fn solve_pddl(&mut self, pddl: &Pddl, engine: Engine, timeout: Duration) -> Result<Solution> {
         if engine == Engine::Auto || engine == Engine::Cpsat {
             return Err(Error::Internal(format!("the PDDL planner was asked for \"{engine}\"")));

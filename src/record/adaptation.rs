@@ -64,6 +64,7 @@ impl From<&Error> for StageError {
 /// adaptation.json.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct AdaptationLog {
+    pub schema_version: super::SchemaVersion,
     pub decisions: Vec<Decision>,
 }
 
@@ -74,7 +75,7 @@ impl AdaptationLog {
     pub fn save(&self, path: &Path) -> Result<()> {
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("adaptation.json");
         let temp = path.with_file_name(format!(".{name}.partial"));
-        crate::error::write(&temp, to_json(self)?)?;
+        crate::files::write(&temp, to_json(self)?)?;
         std::fs::rename(&temp, path).map_err(|e| Error::io(path, e))
     }
 

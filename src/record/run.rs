@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
+    pub schema_version: super::SchemaVersion,
     pub mission: String,
     pub config: RunConfig,
     pub seed: u64,
@@ -35,7 +36,7 @@ pub struct RunConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Origin {
-    Planned {
+    KeptPlan {
         spec: String,
         planner: Engine,
         planner_timeout_s: f64,

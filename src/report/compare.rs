@@ -1,6 +1,6 @@
 //! `orchestrate compare A.json B.json`: two Pareto fronts side by side (hypervolume, IGD, dominance).
 
-use super::ParetoReport;
+use crate::record::ParetoReport;
 use crate::search::dominance;
 use crate::search::front::{hypervolume, igd, reference_cost};
 use serde::Serialize;

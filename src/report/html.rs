@@ -1,12 +1,13 @@
 //! report.html: one self-contained page for a run's output folder (the front, the timeline, the bounds,
 //! the stage timings, the adaptation log). CSS and SVG are inline, so opening it fetches nothing.
 
-use super::{ParetoReport, ReportedSolution, svg};
+use super::svg;
 use crate::checker::{CheckerKind, Composition};
 use crate::error::{Error, Result};
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
 use crate::record::{AdaptationLog, RunRecord};
+use crate::record::{ParetoReport, ReportedSolution};
 use crate::search::SearchKind;
 use serde::Serialize;
 use serde_json::Value;
@@ -91,7 +92,7 @@ pub fn write_report_of(
     let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
     let pareto_svg = svg::pareto_svg(&report)?;
     let timeline_svg = svg::gantt_svg(plan, &schedule, bounds.as_deref())?;
-    crate::error::write(&dir.join("pareto.svg"), &pareto_svg)?;
+    crate::files::write(&dir.join("pareto.svg"), &pareto_svg)?;
 
     let agents = bound_columns(&report);
     let page = Page {
@@ -116,7 +117,7 @@ pub fn write_report_of(
         adaptation: adaptation.map(adaptation_table),
     };
     let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
-    crate::error::write(&dir.join("report.html"), html)
+    crate::files::write(&dir.join("report.html"), html)
 }
 
 /// The most solutions a page plots and lists; an exact front can hold 10^5 points, which would make the

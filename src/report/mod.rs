@@ -1,105 +1,14 @@
-//! Output files: pareto.json, the EvoChecker Front and Set files, run.json, and the stdout summary.
+//! What a person reads of a run: the EvoChecker Front and Set files, the stdout summary, the
+//! comparison of two fronts, the SVG figures and the HTML report (the records they show are
+//! `record`'s).
 
 pub mod compare;
 pub mod html;
 pub mod svg;
 
-use crate::checker::{CheckerKind, Composition};
-use crate::error::{Error, Result};
 use crate::model::RetryModel;
-use crate::search::{ParetoSet, Preference, SearchKind};
-use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
-use std::path::Path;
-
-/// pareto.json: the Pareto set of a run, with each solution's bounds by agent and task.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ParetoReport {
-    pub spec: String,
-    pub mission_probability_of_success: f64,
-    pub checker: CheckerKind,
-    pub composition: Composition,
-    pub search: SearchKind,
-    /// Index in `solutions` of the plan deployed by the selection policy (none if nothing is feasible).
-    pub deployed: Option<usize>,
-    pub solutions: Vec<ReportedSolution>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ReportedSolution {
-    pub probability_of_success: f64,
-    pub expected_cost: f64,
-    pub feasible: bool,
-    /// Attempt vectors of the exact front that the exact search merged into this one (with these values,
-    /// or equal or dominated within the tolerance).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub merged: Option<u64>,
-    pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
-}
-
-/// The bounds of a vector keyed by agent and task.
-pub fn attempts_by_agent(model: &RetryModel, attempts: &[u32]) -> BTreeMap<String, BTreeMap<String, u32>> {
-    let mut out: BTreeMap<String, BTreeMap<String, u32>> = BTreeMap::new();
-    for a in &model.agents {
-        out.entry(a.agent.clone()).or_default();
-    }
-    for (g, &n) in model.genes.iter().zip(attempts) {
-        out.entry(g.agent.clone()).or_default().insert(g.task.clone(), n);
-    }
-    out
-}
-
-/// The vector of a solution read back from pareto.json, in the model's gene order.
-pub fn attempts_of(model: &RetryModel, solution: &ReportedSolution) -> Result<Vec<u32>> {
-    model
-        .genes
-        .iter()
-        .map(|g| {
-            solution.max_attempts.get(&g.agent).and_then(|m| m.get(&g.task)).copied().ok_or_else(|| {
-                Error::invalid(format!("pareto.json max_attempts.{}.{}", g.agent, g.task), "missing bound")
-            })
-        })
-        .collect()
-}
-
-impl ParetoReport {
-    pub fn new(
-        spec: &str,
-        model: &RetryModel,
-        set: &ParetoSet,
-        checker: CheckerKind,
-        composition: Composition,
-        search: SearchKind,
-        preference: Preference,
-    ) -> ParetoReport {
-        let p_succ = set.mission_probability_of_success;
-        let solutions = set
-            .solutions
-            .iter()
-            .enumerate()
-            .map(|(i, s)| ReportedSolution {
-                probability_of_success: s.probability_of_success,
-                expected_cost: s.expected_cost,
-                feasible: s.feasible(p_succ),
-                merged: set.merged.get(i).copied(),
-                max_attempts: attempts_by_agent(model, &s.attempts),
-            })
-            .collect();
-        ParetoReport {
-            spec: spec.to_string(),
-            mission_probability_of_success: p_succ,
-            checker,
-            composition,
-            search,
-            deployed: preference.select(&set.solutions, p_succ),
-            solutions,
-        }
-    }
-
-    pub fn load(path: &Path) -> Result<ParetoReport> {
-        crate::output::from_json(path)
-    }
-}
+use crate::record::ParetoReport;
+use crate::search::ParetoSet;
 
 /// The EvoChecker Front file: one row of objective values per solution.
 pub fn evochecker_front(set: &ParetoSet) -> String {

@@ -8,7 +8,7 @@
 use crate::error::{Error, Result};
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
-use crate::report::ParetoReport;
+use crate::record::ParetoReport;
 
 const FEASIBLE: &str = "#2a9d8f";
 const INFEASIBLE: &str = "#e76f51";
@@ -578,10 +578,11 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::ReportedSolution;
+    use crate::record::ReportedSolution;
 
     fn report(points: &[(f64, f64)], deployed: Option<usize>) -> ParetoReport {
         ParetoReport {
+            schema_version: Default::default(),
             spec: "m".into(),
             mission_probability_of_success: 1.0,
             checker: crate::checker::CheckerKind::Native,

@@ -13,7 +13,7 @@
 //!
 //! The work is bounded: each task's bounds stop where its success rounds to 1 (larger bounds tie, see
 //! `useful_bounds`, and are counted, not enumerated), memory stays proportional to the largest front
-//! kept, and a [`Budget`] in points and seconds gives up with [`Exceeded`] instead of running away.
+//! kept, and a [`FrontBudget`] in points and seconds gives up with [`Exceeded`] instead of running away.
 
 use super::{Evaluator, Solution, front};
 use crate::checker::native::{task_measure, useful_bounds};
@@ -23,22 +23,22 @@ use std::time::{Duration, Instant};
 
 /// How large a front, and how long, the exact front may take before it is given up.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Budget {
+pub struct FrontBudget {
     /// Points any front (per agent step, or of the agents so far) may keep.
     pub points: usize,
     pub time: Duration,
 }
 
 /// The yardstick of run.json's quality: small, so that a large mission's run is not held up by it.
-pub const REFERENCE_BUDGET: Budget = Budget { points: 1_000_000, time: Duration::from_secs(5) };
+pub const REFERENCE_BUDGET: FrontBudget = FrontBudget { points: 1_000_000, time: Duration::from_secs(5) };
 
 /// `--search exact`, which the user asked for: the same points, more time.
-pub const SEARCH_BUDGET: Budget = Budget { points: 1_000_000, time: Duration::from_secs(300) };
+pub const SEARCH_BUDGET: FrontBudget = FrontBudget { points: 1_000_000, time: Duration::from_secs(300) };
 
 /// Why the exact front was given up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Exceeded {
-    pub budget: Budget,
+    pub budget: FrontBudget,
     /// The points of the front that ran over, or kept when the time ran out.
     pub points: usize,
     pub seconds: f64,
@@ -66,7 +66,7 @@ impl std::fmt::Display for Exceeded {
 
 /// A budget being spent.
 struct Meter {
-    budget: Budget,
+    budget: FrontBudget,
     start: Instant,
 }
 
@@ -227,7 +227,7 @@ fn agent_front(
 
 /// The exact Pareto front of the model's attempt vectors under the per-agent composition, unless it
 /// exceeds `budget`.
-pub fn pareto_front(model: &RetryModel, budget: Budget) -> std::result::Result<ExactFront, Exceeded> {
+pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Result<ExactFront, Exceeded> {
     let meter = Meter { budget, start: Instant::now() };
     // Per agent, per step: the useful bounds of a task (none for a move).
     let bounds: Vec<Vec<Vec<Bound>>> = model

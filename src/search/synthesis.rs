@@ -44,7 +44,7 @@ pub struct Reference {
 }
 
 impl Reference {
-    pub fn compute(model: &RetryModel, budget: exact::Budget) -> Reference {
+    pub fn compute(model: &RetryModel, budget: exact::FrontBudget) -> Reference {
         let start = Instant::now();
         let front = exact::pareto_front(model, budget).map(ExactFront::distinct);
         Reference { front, seconds: start.elapsed().as_secs_f64() }

@@ -1,5 +1,5 @@
 use super::dominance;
-use super::exact::{Budget, ExactFront, exhaustive};
+use super::exact::{ExactFront, FrontBudget, exhaustive};
 use super::front::{hypervolume, igd, non_dominated, quality, reference_cost};
 use super::nsga2::{Nsga2Config, first_front, offspring, run, survivors};
 use super::*;
@@ -519,10 +519,10 @@ proptest! {
 #[test]
 fn the_budget_gives_up_instead_of_running_away() {
     let big = model(&[vec![S::Task(0.3, 1.0, 2000), S::Task(0.4, 2.0, 2000)], vec![S::Task(1e-7, 1.0, 1_000_000_000)]]);
-    let tight = Budget { points: 1000, time: std::time::Duration::from_secs(60) };
+    let tight = FrontBudget { points: 1000, time: std::time::Duration::from_secs(60) };
     let e = super::exact::pareto_front(&big, tight).unwrap_err();
     assert!(e.points > 1000 && e.to_string().starts_with("points budget 1000 exceeded"), "{e}");
-    let no_time = Budget { points: 1_000_000, time: std::time::Duration::ZERO };
+    let no_time = FrontBudget { points: 1_000_000, time: std::time::Duration::ZERO };
     assert!(super::exact::pareto_front(&big, no_time).unwrap_err().to_string().starts_with("time budget 0 s"));
 }
 

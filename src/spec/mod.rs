@@ -7,7 +7,7 @@
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap, VecDeque};
-use std::path::Path as FsPath;
+use std::path::Path;
 use symbols::quoted;
 
 pub mod psucc;
@@ -92,7 +92,7 @@ pub struct ConstraintsSpec {
 pub struct Mission {
     pub name: String,
     pub locations: Vec<String>,
-    pub paths: Vec<Path>,
+    pub paths: Vec<Edge>,
     pub tasks: Vec<Task>,
     pub agents: Vec<Agent>,
     pub requirements: Requirements,
@@ -109,9 +109,9 @@ pub struct ProbabilityOverride {
     pub probability_of_success: f64,
 }
 
-/// A bidirectional path; a move along it costs `distance`.
+/// A bidirectional path of the spec, an edge of the mission's roadmap; a move along it costs `distance`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Path {
+pub struct Edge {
     pub from: String,
     pub to: String,
     pub distance: f64,
@@ -152,7 +152,7 @@ pub struct Requirements {
 
 impl Mission {
     /// Reads and validates a spec file; the mission is named after the file stem.
-    pub fn load(path: &FsPath) -> Result<Mission> {
+    pub fn load(path: &Path) -> Result<Mission> {
         Mission::parse(&mission_name(path), &read_spec(path)?)
     }
 
@@ -264,12 +264,12 @@ impl Mission {
 pub const SPEC_SIZE_LIMIT: u64 = 64 << 20;
 
 /// The text of a spec file.
-pub fn read_spec(path: &FsPath) -> Result<String> {
-    crate::error::read_text(path, SPEC_SIZE_LIMIT)
+pub fn read_spec(path: &Path) -> Result<String> {
+    crate::files::read_text(path, SPEC_SIZE_LIMIT)
 }
 
 /// A mission is named after its spec file's stem, as the paper's are.
-pub fn mission_name(path: &FsPath) -> String {
+pub fn mission_name(path: &Path) -> String {
     path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "mission".to_string())
 }
 
@@ -436,7 +436,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         }
         // Paths are bidirectional: a second one between the same two locations is a copy (dropped) or
         // a contradiction (refused), never a choice left to the planner.
-        let same = |q: &Path| {
+        let same = |q: &Edge| {
             (q.from == p.start_location && q.to == p.end_location)
                 || (q.from == p.end_location && q.to == p.start_location)
         };
@@ -456,7 +456,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
                 ));
             }
             None => {
-                paths.push(Path { from: p.start_location.clone(), to: p.end_location.clone(), distance: p.distance });
+                paths.push(Edge { from: p.start_location.clone(), to: p.end_location.clone(), distance: p.distance });
                 path_places.push(i);
             }
         }

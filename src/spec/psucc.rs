@@ -81,13 +81,13 @@ pub fn check_reachable(mission: &Mission) -> Result<()> {
 /// The risk budget of the p_succ-aware PDDL: do_task adds risk(a, t) = -ln(1 - (1 - p)^R), and the
 /// goal asks for a total of at most `bound` = -ln(p_succ), i.e. the plan's best P >= p_succ.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Budget {
+pub struct RiskBudget {
     pub bound: f64,
 }
 
-impl Budget {
-    pub fn new(mission: &Mission) -> Budget {
-        Budget { bound: -mission.requirements.mission_probability_of_success.ln() }
+impl RiskBudget {
+    pub fn new(mission: &Mission) -> RiskBudget {
+        RiskBudget { bound: -mission.requirements.mission_probability_of_success.ln() }
     }
 
     /// The risk of one task done by one agent. A factor whose risk alone exceeds the bound (including
@@ -105,12 +105,12 @@ impl Budget {
     /// The bound after `k` plans at the rounding edge (accepted by the planner's float sum, below
     /// p_succ by the closed form): smaller by a relative margin growing 16-fold a try, from
     /// (tasks + 2) * 16 ulps, above the error of summing `tasks` rounded logarithms; k = 0 is the bound.
-    pub fn tightened(&self, mission: &Mission, k: u32) -> Budget {
+    pub fn tightened(&self, mission: &Mission, k: u32) -> RiskBudget {
         if k == 0 {
             return self.clone();
         }
         let margin = (mission.tasks.len() as f64 + 2.0) * f64::EPSILON * 16f64.powi(k as i32);
-        Budget { bound: self.bound * (1.0 - margin) }
+        RiskBudget { bound: self.bound * (1.0 - margin) }
     }
 }
 
@@ -202,7 +202,7 @@ mod tests {
     #[test]
     fn risks_sum_to_minus_ln_p_and_stay_finite() {
         let m = mission([[1.0, 0.9, 0.0], [0.5, 0.6, 0.99], [0.0, 0.2, 0.6]], [1, 2, 1], 0.1, 0.9, false);
-        let budget = Budget::new(&m);
+        let budget = RiskBudget::new(&m);
         assert_eq!(budget.bound, -(0.9f64.ln()));
         assert_eq!(budget.risk(&m, "a0", "t1"), 0.0);
         let r = budget.risk(&m, "a1", "t3");

@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::model::RetryModel;
 use crate::plan::schedule::Schedule;
 use crate::plan::{Action, Plan, Step};
-use crate::report::{ReportedSolution, attempts_of};
+use crate::record::{ReportedSolution, attempts_of};
 use crate::search::{Evaluator, Solution};
 use crate::spec::{Agent, Mission, Reach};
 use std::collections::BTreeMap;

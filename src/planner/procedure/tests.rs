@@ -99,7 +99,7 @@ fn routes(routes: Vec<Route>, travel: f64, optimal: bool) -> Result<Routes> {
 }
 
 struct Outcome {
-    planned: Result<Planned>,
+    planned: Result<KeptPlan>,
     asked: Vec<(Engine, String)>,
     log: Option<String>,
 }
@@ -126,7 +126,7 @@ fn a_cost_only_plan_below_p_succ_leads_to_the_risk_budget_and_a_proof() {
     // The cost-only optimum (1) bounds the constrained one below: b's plan of travel 1 is proven.
     assert!(planned.proven_optimal());
     assert_eq!(planned.solves.len(), 2);
-    assert_eq!(planned.solves[1].constraint, Constraint::RiskBudget { bound: Budget::new(&mission).bound });
+    assert_eq!(planned.solves[1].constraint, Constraint::RiskBudget { bound: RiskBudget::new(&mission).bound });
     assert!(!out.asked[0].1.contains("(risk)") && out.asked[1].1.contains("(risk)"));
     assert_eq!(out.log.as_deref(), Some("scripted log\n"));
 }
@@ -143,7 +143,7 @@ fn a_plan_at_the_rounding_edge_tightens_the_budget() {
     ]);
     let planned = plan(&mission, config(Engine::EnhspOpt), solver).planned.unwrap();
     let bounds: Vec<Constraint> = planned.solves.iter().map(|s| s.constraint).collect();
-    let budget = Budget::new(&mission);
+    let budget = RiskBudget::new(&mission);
     assert_eq!(
         bounds,
         [
@@ -184,7 +184,7 @@ fn anytime_keeps_the_quick_plan_with_its_gap_when_the_optimal_search_times_out()
     let mut solver = Scripted::default();
     let timeout = || Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 });
     solver.pddl.extend([by("a", "l0", Engine::Enhsp, false), by("b", "l2", Engine::Enhsp, false), timeout()]);
-    let config = PlannerConfig { budget: Some(Duration::from_secs(10)), ..config(Engine::SymkOpt) };
+    let config = PlannerConfig { anytime: Some(Duration::from_secs(10)), ..config(Engine::SymkOpt) };
     let out = plan(&mission, config, solver);
     let planned = out.planned.unwrap();
     assert_eq!((planned.engine, planned.plan.actions[0].agent.as_str()), (Engine::Enhsp, "b"));

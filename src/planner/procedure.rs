@@ -34,7 +34,7 @@ use crate::pddl::Pddl;
 use crate::pddl::classical::{Rounding, Units, render_classical};
 use crate::plan::Plan;
 use crate::spec::Mission;
-use crate::spec::psucc::{self, Budget};
+use crate::spec::psucc::{self, RiskBudget};
 use crate::stages::{Stage, Stages};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -47,7 +47,7 @@ pub struct PlannerConfig {
     pub timeout: Duration,
     pub mode: PlannerMode,
     /// Anytime: the best plan found within this many seconds, proven optimal or with its gap.
-    pub budget: Option<Duration>,
+    pub anytime: Option<Duration>,
 }
 
 impl Default for PlannerConfig {
@@ -56,7 +56,7 @@ impl Default for PlannerConfig {
             engine: Engine::default(),
             timeout: Duration::from_secs(300),
             mode: PlannerMode::default(),
-            budget: None,
+            anytime: None,
         }
     }
 }
@@ -103,7 +103,7 @@ pub struct SolveRecord {
 
 /// The plan S2 keeps and what is known of it.
 #[derive(Debug, Clone)]
-pub struct Planned {
+pub struct KeptPlan {
     pub plan: Plan,
     pub engine: Engine,
     pub travel: f64,
@@ -114,7 +114,7 @@ pub struct Planned {
     problem: Problem,
 }
 
-impl Planned {
+impl KeptPlan {
     /// The files of the plan, by name: what it solved (domain.pddl and problem.pddl, or routing.json),
     /// plan.txt and plan.json.
     pub fn files(&self) -> Result<Vec<(&'static str, String)>> {
@@ -170,7 +170,7 @@ pub struct PlannerRecord {
 }
 
 /// One planning of a mission: its solves share the deadline and the solver.
-struct Planning<'a> {
+struct Procedure<'a> {
     mission: &'a Mission,
     solver: &'a mut dyn Solver,
     stages: &'a mut Stages,
@@ -198,7 +198,7 @@ enum Problem {
     Routing(Box<RoutingProblem>),
 }
 
-impl Planning<'_> {
+impl Procedure<'_> {
     fn solve(&mut self, engine: Engine, constraint: Constraint) -> Result<Candidate> {
         let left = self.deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
@@ -207,7 +207,7 @@ impl Planning<'_> {
         let mission = self.mission;
         let pddl = self.stages.time(Stage::S1, || match (engine.encoding(), constraint) {
             (Encoding::Numeric, Constraint::RiskBudget { bound }) => {
-                crate::pddl::render_pddl_with(mission, Some(&Budget { bound }))
+                crate::pddl::render_pddl_with(mission, Some(&RiskBudget { bound }))
             }
             (Encoding::Classical, Constraint::RiskUnits(units)) => render_classical(mission, Some(units)),
             _ => engine.cost_only_pddl(mission),
@@ -224,7 +224,7 @@ impl Planning<'_> {
         let relaxation = match constraint {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
-            Constraint::RiskBudget { bound } => bound >= Budget::new(mission).bound,
+            Constraint::RiskBudget { bound } => bound >= RiskBudget::new(mission).bound,
             Constraint::OtherOptimum(_) | Constraint::DistinctEnds(_) => false,
         };
         if solution.proven_optimal && relaxation {
@@ -387,7 +387,7 @@ impl Planning<'_> {
                 ))
             });
         }
-        match (self.procedure(Engine::SymkOpt, mode), detoured) {
+        match (self.run_engine(Engine::SymkOpt, mode), detoured) {
             (Ok(exact), Some(d)) => Ok(if d.travel < exact.travel { d } else { exact }),
             (Ok(exact), None) => Ok(exact),
             (Err(Error::Timeout { .. }), Some(d)) => Ok(d),
@@ -422,7 +422,7 @@ impl Planning<'_> {
     }
 
     /// The engine's procedure for the mode (see the module's comment).
-    fn procedure(&mut self, engine: Engine, mode: PlannerMode) -> Result<Candidate> {
+    fn run_engine(&mut self, engine: Engine, mode: PlannerMode) -> Result<Candidate> {
         if engine == Engine::Cpsat {
             return self.routing(mode);
         }
@@ -460,7 +460,7 @@ impl Planning<'_> {
 
     /// The numeric risk budget, tightened after plans at the rounding edge.
     fn risk_budget(&mut self, engine: Engine) -> Result<Candidate> {
-        let budget = Budget::new(self.mission);
+        let budget = RiskBudget::new(self.mission);
         for k in 0..=TIGHTENINGS {
             let bound = budget.tightened(self.mission, k).bound;
             let c = self.solve(engine, Constraint::RiskBudget { bound })?;
@@ -479,17 +479,17 @@ impl Planning<'_> {
     /// A quick satisficing plan, then the engine's procedure in the time left.
     fn anytime(&mut self, engine: Engine, mode: PlannerMode, budget: Duration) -> Result<Candidate> {
         if engine == Engine::Cpsat {
-            return self.procedure(engine, mode);
+            return self.run_engine(engine, mode);
         }
         let end = self.deadline;
         self.deadline = Instant::now() + budget / 2;
         // The quick plan is a head start: whatever stops it, the engine's own procedure decides.
-        let quick = self.procedure(Engine::Enhsp, mode).ok();
+        let quick = self.run_engine(Engine::Enhsp, mode).ok();
         self.deadline = end;
         if engine == Engine::Enhsp {
             return quick.ok_or_else(|| self.timed_out(engine));
         }
-        match (self.procedure(engine, mode), quick) {
+        match (self.run_engine(engine, mode), quick) {
             (Ok(best), Some(quick)) if quick.travel < best.travel => Ok(quick),
             (Ok(best), _) => Ok(best),
             (Err(Error::Timeout { .. }), Some(quick)) => Ok(quick),
@@ -508,7 +508,7 @@ pub fn check_reachable(mission: &Mission, config: &PlannerConfig) -> Result<()> 
 }
 
 /// S1-S2: the plan kept (every plan is replayed against the mission before anything trusts it), or why
-/// none, and the engines' logs (also when no plan is found). Nothing is written: [`Planned::files`]
+/// none, and the engines' logs (also when no plan is found). Nothing is written: [`KeptPlan::files`]
 /// are the files of the plan. Callers check p_succ's reachability first (exit 5 with the best P, before
 /// S1).
 pub fn plan_mission(
@@ -516,9 +516,9 @@ pub fn plan_mission(
     config: &PlannerConfig,
     solver: &mut dyn Solver,
     stages: &mut Stages,
-) -> (Result<Planned>, String) {
-    let allowed = config.budget.unwrap_or(config.timeout);
-    let mut planning = Planning {
+) -> (Result<KeptPlan>, String) {
+    let allowed = config.anytime.unwrap_or(config.timeout);
+    let mut planning = Procedure {
         mission,
         solver,
         stages,
@@ -528,12 +528,12 @@ pub fn plan_mission(
         allowed,
     };
     let engine = config.engine.resolve(mission);
-    let kept = match config.budget {
+    let kept = match config.anytime {
         Some(budget) => planning.anytime(engine, config.mode, budget),
-        None => planning.procedure(engine, config.mode),
+        None => planning.run_engine(engine, config.mode),
     };
     let log = planning.solver.take_log();
-    let planned = kept.map(|kept| Planned {
+    let planned = kept.map(|kept| KeptPlan {
         plan: kept.plan,
         engine: kept.engine,
         travel: kept.travel,

@@ -1,0 +1,34 @@
+//! pareto-baseline.json: the full MDP's Pareto front from Storm's multi-objective engine, or why not.
+
+use super::SchemaVersion;
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BaselineStatus {
+    #[serde(rename = "solved")]
+    Solved,
+    #[serde(rename = "too large")]
+    TooLarge,
+    #[serde(rename = "timeout")]
+    Timeout,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BaselinePoint {
+    pub probability_of_success: f64,
+    pub expected_cost: f64,
+}
+
+/// What pareto-baseline.json holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BaselineResult {
+    pub schema_version: SchemaVersion,
+    pub status: BaselineStatus,
+    /// The MDP's size; null unless solved (Storm stops building a model that is too large).
+    pub states: Option<u64>,
+    pub transitions: Option<u64>,
+    /// Storm's time to parse, build and check when solved; the wall-clock time spent otherwise.
+    pub seconds: f64,
+    /// The vertices of Storm's achievable front, by increasing probability; empty unless solved.
+    pub points: Vec<BaselinePoint>,
+}
