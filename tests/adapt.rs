@@ -6,6 +6,7 @@ mod common;
 use common::*;
 use orchestrate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Change, Decision, DecisionKind, Event, parse_events};
 use orchestrate::assert_near;
+use orchestrate::error::exit;
 use orchestrate::pipeline;
 use orchestrate::plan::Step;
 use orchestrate::planner::{PlannerConfig, PlannerMode};
@@ -237,7 +238,7 @@ fn assert_whole_plan_values(d: &Decision) {
 fn assert_timed_out(d: &Decision) {
     assert_eq!((d.decision, d.stages.as_slice()), (DecisionKind::NoPlan, &[Stage::S0, Stage::S1, Stage::S2][..]));
     let error = d.error.as_ref().unwrap();
-    assert_eq!(error.exit_code, 4);
+    assert_eq!(error.exit_code, exit::TIMEOUT);
     assert!(error.message.contains("timed out after 0.05 s"), "{error:?}");
     assert_eq!((d.probability_of_success, d.expected_cost, &d.reason), (None, None, &None));
 }
@@ -255,7 +256,7 @@ fn a_live_session_killed_after_a_decision_leaves_that_decision_in_adaptation_jso
     let printed: Decision = serde_json::from_str(&line).unwrap();
     // Killed while it waits for the next event, stdin still open.
     child.kill().unwrap();
-    assert_eq!(child.wait().unwrap().signal(), Some(9));
+    assert_eq!(child.wait().unwrap().signal(), Some(libc::SIGKILL));
     drop(stdin);
     let log = saved_log(&run);
     assert_eq!(log.decisions, std::slice::from_ref(&printed));
@@ -271,7 +272,7 @@ fn a3_whose_planner_times_out_is_logged_as_no_plan_with_its_error_and_the_change
     let events = dir.path().join("events.jsonl");
     std::fs::write(&events, [forcing_a3(0), same_p_succ(1)].join("\n")).unwrap();
     let o = adapt(&run, &[&["--events", events.to_str().unwrap()], &NO_TIME_TO_PLAN[..]].concat()).output().unwrap();
-    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", String::from_utf8_lossy(&o.stderr));
     let log = saved_log(&run);
     assert_eq!(log.decisions.len(), 2);
     // The C4 stays in force: the harmless C2 after it needs A3 again, which times out again.
@@ -285,7 +286,8 @@ fn a3_whose_planner_times_out_is_logged_as_no_plan_with_its_error_and_the_change
     assert_eq!(stderr_tail(&o), format!("error: {}", log.decisions[0].error.as_ref().unwrap().message));
     // The table names the failure; the failed A3 left no folder behind.
     let table = String::from_utf8_lossy(&o.stdout).to_string();
-    assert!(table.contains("at 0: agent_probability failed (exit code 4): "), "{table}");
+    let failed = format!("at 0: agent_probability failed (exit code {}): ", exit::TIMEOUT);
+    assert!(table.contains(&failed), "{table}");
     let names: Vec<_> = std::fs::read_dir(&run).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(!names.iter().any(|n| n.to_string_lossy().contains("a3-t")), "{names:?}");
 }
@@ -295,17 +297,17 @@ fn a_live_session_exits_0_2_or_the_failures_code_once_the_stream_ends() {
     let (_dir, run) = run_copy();
     // Nothing refused, nothing failed.
     let (o, printed) = follow(&run, &[], &[same_p_succ(0)]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     assert_whole_plan_values(&printed[0]);
     // A3's planner times out: logged, the loop goes on, the session ends with the timeout's code.
     let (o, printed) = follow(&run, &NO_TIME_TO_PLAN, &[forcing_a3(0), same_p_succ(1)]);
-    assert_eq!(o.status.code(), Some(4), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!((printed.len(), &saved_log(&run).decisions), (2, &printed));
     printed.iter().for_each(assert_timed_out);
     // A refused line changes nothing, the next lines are answered, and it wins over the failure.
     let lines = [same_p_succ(0), "{oops".into(), forcing_a3(0)];
     let (o, printed) = follow(&run, &NO_TIME_TO_PLAN, &lines);
-    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!((printed.len(), &saved_log(&run).decisions), (2, &printed));
     assert_whole_plan_values(&printed[0]);
     assert_timed_out(&printed[1]);
@@ -328,7 +330,7 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
     let events = dir.path().join("events.jsonl");
     std::fs::write(&events, [&good[..], &[bad.into(), same_p_succ(3)]].concat().join("\n")).unwrap();
     let o = adapt(&run, &["--events", events.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert_eq!(stderr_tail(&o), "error: events[2].value: 1.7 is not in (0, 1]");
     let log = saved_log(&run);
     assert_eq!(log.decisions.len(), 2);
@@ -344,7 +346,7 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
     let array = dir.path().join("events.json");
     std::fs::write(&array, format!(r#"[{}, {{"time": 1, "change": "weather"}}]"#, same_p_succ(0))).unwrap();
     let o = adapt(&run, &["--events", array.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert!(stderr_tail(&o).starts_with("error: events[1]: unknown variant `weather`"), "{}", stderr_tail(&o));
     assert_eq!(saved_log(&run).decisions.len(), 1);
 }

@@ -7,6 +7,7 @@ use orchestrate::assert_near;
 use orchestrate::checker::native::{NativeChecker, agent_size, product_size};
 use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, Composition, Query, Scope};
+use orchestrate::error::exit;
 use orchestrate::generate::{Generation, generate};
 use orchestrate::model::RetryModel;
 use orchestrate::model::prism::Stopped;
@@ -247,7 +248,7 @@ fn a_failing_check_is_retried_once_then_an_error_never_a_value() {
     let model = RetryModel::new(&mission, &example3()).unwrap();
     let mut checker = StormChecker::new(1, Duration::from_millis(1)).unwrap();
     let e = Evaluator::new(&model, &mut checker, Composition::PerAgent).evaluate(&[model.max_attempts()]).unwrap_err();
-    assert_eq!(e.exit_code(), 4, "{e}");
+    assert_eq!(e.exit_code(), exit::TIMEOUT, "{e}");
     assert!(e.to_string().contains("a Storm check timed out"), "{e}");
 }
 

@@ -3,6 +3,7 @@
 mod common;
 
 use common::*;
+use orchestrate::error::exit;
 use std::path::Path;
 
 fn stderr(o: &std::process::Output) -> String {
@@ -30,7 +31,7 @@ fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
     let spec = write_spec(dir.path(), "bad", |v| v["agents"][1]["tasks"][0]["probability_of_success"] = 1.3.into());
     let out = dir.path().join("out");
     let o = run(&spec, &out, &[], &[]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert_eq!(
         stderr(&o).lines().last().unwrap(),
         "error: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]"
@@ -39,12 +40,12 @@ fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary folder left behind");
 
     let o = orchestrate(&["run", "--spec", dir.path().join("missing.json").to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert!(stderr(&o).contains("missing.json: no such file"), "{}", stderr(&o));
 
     std::fs::write(dir.path().join("broken.json"), "{\n \"locations\": [\n").unwrap();
     let o = orchestrate(&["run", "--spec", dir.path().join("broken.json").to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert!(stderr(&o).contains("line 3 column 0: malformed JSON"), "{}", stderr(&o));
 }
 
@@ -61,7 +62,7 @@ fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
     });
     let out = dir.path().join("out");
     let o = run(&spec, &out, &["--checker", "native"], &[]);
-    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::UNSOLVABLE), "{}", stderr(&o));
     // The relaxation (2) is realised by no order of moves, and SymK proves there is no plan.
     assert!(
         stderr(&o).contains("the planner found no plan: without the one-agent-per-location rule"),
@@ -78,7 +79,7 @@ fn a_planner_timeout_exits_4() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner", "symk-opt", "--planner-timeout", "0.5"], &[]);
-    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", stderr(&o));
     assert!(stderr(&o).contains("the planner symk-opt timed out after 0.5 s"), "{}", stderr(&o));
     assert!(!out.exists());
 }
@@ -88,7 +89,7 @@ fn a_missing_python_exits_2_with_the_setup_command() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let o = run(spec("m2").to_str().unwrap(), &out, &[], &[("ORCHESTRATE_PYTHON", "/nonexistent/python")]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert!(stderr(&o).contains("fix: bash scripts/setup.sh"), "{}", stderr(&o));
     assert!(!out.exists());
 }
@@ -101,7 +102,7 @@ fn no_feasible_solution_exits_5_and_keeps_the_files() {
     // The paper's cost-only planning, so that S4 is what finds no solution (the default mode knows
     // before S1 that no allocation reaches P = 1: tests/psucc.rs).
     let o = run(&spec, &out, &["--checker", "native", "--json", "--planner-mode", "paper"], &[]);
-    assert_eq!(o.status.code(), Some(5), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::NO_FEASIBLE), "{}", stderr(&o));
     assert!(stderr(&o).contains("no solution reaches P >= 1"), "{}", stderr(&o));
     let report = orchestrate::report::ParetoReport::load(&out.join("pareto.json")).unwrap();
     assert!(report.deployed.is_none());
@@ -113,7 +114,7 @@ fn json_output_is_pareto_json() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("m2");
     let o = run(spec("m2").to_str().unwrap(), &out, &["--checker", "native", "--search", "exact", "--json"], &[]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
@@ -125,16 +126,17 @@ fn json_output_is_pareto_json() {
 
 #[test]
 fn a_missing_java_exits_2_naming_the_package() {
-    // The venv's Python, but a PATH without java, which ENHSP needs.
+    // The project's Python, but a PATH without java, which ENHSP needs.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
+    let python = python();
     let o = run(
         spec("m2").to_str().unwrap(),
         &out,
         &["--planner", "enhsp-opt"],
-        &[("PATH", "/nonexistent"), ("ORCHESTRATE_PYTHON", root().join(".venv/bin/python").to_str().unwrap())],
+        &[("PATH", "/nonexistent"), ("ORCHESTRATE_PYTHON", python.to_str().unwrap())],
     );
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("openjdk-17-jre-headless"), "{}", stderr(&o));
     assert!(!out.exists());
 }
@@ -154,7 +156,7 @@ fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
         "--checker",
         "native",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
         .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
         .stdin(std::process::Stdio::piped())
@@ -181,7 +183,7 @@ fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
     assert_eq!((second["time"].as_u64(), second["decision"].as_str()), (Some(4), Some("none")));
     let o = child.wait_with_output().unwrap();
     // The refused line makes the session end with the input-error code once the stream is done.
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert!(stderr(&o).contains("events[1].value: 1.7 is not in (0, 1]"), "{}", stderr(&o));
     let log: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("adaptation.json")).unwrap()).unwrap();

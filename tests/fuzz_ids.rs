@@ -9,6 +9,7 @@
 mod common;
 
 use common::closed_form;
+use orchestrate::error::exit;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use serde_json::{Value, json};
@@ -165,12 +166,12 @@ fn check(case: &Case) -> std::result::Result<(), TestCaseError> {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     if case.poison.is_some() {
-        prop_assert_eq!(o.status.code(), Some(2), "{}", stderr);
+        prop_assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr);
         prop_assert!(stderr.contains("control character '\\u{7}'"), "{}", stderr);
         prop_assert!(!stderr.contains('\u{7}'), "echoed raw: {}", stderr);
         return Ok(());
     }
-    prop_assert_eq!(o.status.code(), Some(0), "{}", stderr);
+    prop_assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr);
     let mission = orchestrate::spec::Mission::load(&spec).unwrap();
     let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
     plan.replay(&mission).map_err(|e| TestCaseError::fail(e.to_string()))?;

@@ -5,6 +5,7 @@
 //! where occupancy costs travel or forbids every plan.
 
 use orchestrate::assert_near;
+use orchestrate::error::exit;
 use orchestrate::generate::{Generation, generate};
 use orchestrate::output::OutputDir;
 use orchestrate::planner::{Engine, Planned, Planner, PlannerConfig, PlannerMode, Solution, plan_mission};
@@ -168,7 +169,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     };
     let out = dir.path().join("pocket");
     let o = plan_fixture("corridor-pocket", &out);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     let run: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     let s2 = &run["stages"]["S2"]["planner"];
     assert_eq!((s2["travel"].as_f64(), s2["proven_optimal"].as_bool()), (Some(3.0), Some(true)), "{s2}");
@@ -178,7 +179,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
 
     let closed = dir.path().join("closed");
     let o = plan_fixture("corridor-closed", &closed);
-    assert_eq!(o.status.code(), Some(orchestrate::error::exit::UNSOLVABLE));
+    assert_eq!(o.status.code(), Some(exit::UNSOLVABLE));
     let stderr = String::from_utf8_lossy(&o.stderr);
     let last = stderr.lines().last().unwrap();
     assert!(
@@ -212,7 +213,7 @@ fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
         "--planner-budget",
         "120",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     let run: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(run["config"]["planner_budget_s"].as_f64(), Some(120.0));
     let planner = &run["stages"]["S2"]["planner"];
@@ -252,7 +253,11 @@ fn runs_side_by_side_in_one_folder_plan_their_own_missions() {
     for (name, child) in runs {
         let o = child.wait_with_output().unwrap();
         // M1's plan has no feasible solution (exit 5), with its files.
-        assert!(matches!(o.status.code(), Some(0 | 5)), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            matches!(o.status.code(), Some(exit::SUCCESS | exit::NO_FEASIBLE)),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let mission = common::mission(name);
         let plan = orchestrate::plan::Plan::load(&dir.path().join(name).join("plan.json")).unwrap();
         plan.replay(&mission).unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -6,6 +6,7 @@ mod common;
 
 use common::*;
 use orchestrate::assert_near;
+use orchestrate::error::exit;
 use serde_json::{Value, json};
 use std::path::{Path, PathBuf};
 
@@ -54,7 +55,7 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
     let mission = orchestrate::spec::Mission::load(&spec).unwrap();
 
     let paper = run(&spec, &dir.path().join("paper"), &["--planner-mode", "paper"]);
-    assert_eq!(paper.status.code(), Some(5), "{}", String::from_utf8_lossy(&paper.stderr));
+    assert_eq!(paper.status.code(), Some(exit::NO_FEASIBLE), "{}", String::from_utf8_lossy(&paper.stderr));
     let paper_plan = orchestrate::plan::Plan::load(&dir.path().join("paper/plan.json")).unwrap();
     assert!(paper_plan.actions.iter().all(|a| a.agent == "r1"), "{paper_plan:?}");
 
@@ -63,7 +64,7 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
     for engine in ["symk-opt", "enhsp-opt", "cpsat"] {
         let out = dir.path().join(format!("psucc-{engine}"));
         let o = run(&spec, &out, &["--planner", engine]);
-        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
         let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
         plan.replay(&mission).unwrap();
         // r1's factor 0.8 alone is below p_succ, so w1 does both tasks.
@@ -134,7 +135,7 @@ fn a_gap_left_by_rounding_is_closed_by_the_exact_budget() {
     // The default's fine units (10^9 of the budget) tell 0.8998 from 0.9: one solve, proven.
     let fine = dir.path().join("fine");
     let o = run(&spec, &fine, &[]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     let run_json: Value = serde_json::from_str(&std::fs::read_to_string(fine.join("run.json")).unwrap()).unwrap();
     let planner = &run_json["stages"]["S2"]["planner"];
     assert_eq!((planner["engine"].as_str(), planner["proven_optimal"].as_bool()), (Some("cpsat"), Some(true)));
@@ -144,7 +145,7 @@ fn a_gap_left_by_rounding_is_closed_by_the_exact_budget() {
 
     let out = dir.path().join("out");
     let o = run(&spec, &out, &["--planner", "symk-opt"]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
     plan.replay(&mission).unwrap();
     assert!(plan.actions.iter().all(|a| a.agent == "w1"), "{plan:?}");
@@ -184,7 +185,7 @@ fn a_p_succ_no_allocation_reaches_stops_before_planning_with_the_best_p() {
     let out = dir.path().join("out");
     let o = run(&spec, &out, &[]);
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(5), "{stderr}");
+    assert_eq!(o.status.code(), Some(exit::NO_FEASIBLE), "{stderr}");
     assert!(!stderr.contains("[S1]") && !stderr.contains("[S2]"), "{stderr}");
     // Each task's best agent is w1: 1 - 0.01^2 (r1: 1 - 0.2).
     let factor = (1.0 - 0.01f64.powi(2)).max(0.8);

@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use orchestrate::error::exit;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -40,7 +41,7 @@ fn native(command: &str, input: &Path, out: &Path) {
     let flag = if command == "run" { "--spec" } else { "--run" };
     let args = [command, flag, input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"];
     let o = bin().args(args).output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{args:?}: {}", stderr(&o));
 }
 
 // --- 1. data loss -----------------------------------------------------------------------------------
@@ -53,7 +54,7 @@ fn a_folder_orchestrate_did_not_write_is_refused_before_planning() {
     std::fs::write(mine.join("thesis.tex"), "years of work").unwrap();
     let o =
         bin().args(["run", "--spec", spec("m2").to_str().unwrap(), "--out", mine.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("holds files that orchestrate did not write"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("[S2]"), "refused before the planner ran: {}", stderr(&o));
     assert_eq!(std::fs::read_to_string(mine.join("thesis.tex")).unwrap(), "years of work");
@@ -63,7 +64,7 @@ fn a_folder_orchestrate_did_not_write_is_refused_before_planning() {
     std::fs::write(&file, "keep").unwrap();
     let o =
         bin().args(["run", "--spec", spec("m2").to_str().unwrap(), "--out", file.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(exit::INVALID));
     assert!(stderr(&o).contains("is a file, not a folder"), "{}", stderr(&o));
     for out in [".", "..", "/"] {
         let o = bin()
@@ -71,7 +72,7 @@ fn a_folder_orchestrate_did_not_write_is_refused_before_planning() {
             .args(["run", "--spec", spec("m2").to_str().unwrap(), "--out", out, "--force"])
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(2), "--out {out}: {}", stderr(&o));
+        assert_eq!(o.status.code(), Some(exit::INVALID), "--out {out}: {}", stderr(&o));
         assert!(stderr(&o).contains("must be a folder of its own"), "{}", stderr(&o));
     }
     assert_eq!(files(&mine), ["thesis.tex"]);
@@ -89,7 +90,7 @@ fn a_spec_whose_name_is_dots_writes_to_its_own_folder() {
         .args(["run", "--spec", spec.to_str().unwrap(), "--checker", "native"])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     assert_eq!(files(dir.path()), ["...json", "data.csv", "out"]);
     assert_eq!(files(&dir.path().join("out")), ["mission"]);
     let run: Value =
@@ -109,7 +110,7 @@ fn synthesize_never_replaces_the_run_it_reads_and_force_replaces_only_other_fold
             args.push("--force");
         }
         let o = bin().args(&args).output().unwrap();
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
         assert!(stderr(&o).contains("which this run reads"), "{}", stderr(&o));
         assert!(run_dir.join("adaptation.json").exists());
     }
@@ -118,13 +119,13 @@ fn synthesize_never_replaces_the_run_it_reads_and_force_replaces_only_other_fold
         .args(["synthesize", "--run", run_dir.to_str().unwrap(), "--out", dir.path().join("again").to_str().unwrap()])
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     let theirs = dir.path().join("theirs");
     std::fs::create_dir(&theirs).unwrap();
     std::fs::write(theirs.join("x"), "").unwrap();
     let args = ["synthesize", "--run", run_dir.to_str().unwrap(), "--out", theirs.to_str().unwrap(), "--force"];
     let o = bin().args(args).output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     assert!(!theirs.join("x").exists() && theirs.join("pareto.json").exists());
 }
 
@@ -202,7 +203,7 @@ fn a_planner_timeout_ends_the_engine_and_leaves_no_file() {
         let o = marked_run(dir.path(), &spec_path, &mark, &["--planner", engine, "--planner-timeout", "3"])
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(4), "{engine}: {}", stderr(&o));
+        assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{engine}: {}", stderr(&o));
         assert!(stderr(&o).contains(&format!("the planner {engine} timed out after 3 s")), "{}", stderr(&o));
         assert_nothing_left(dir.path(), &mark, true);
     }
@@ -215,7 +216,7 @@ fn a_signal_during_planning_ends_every_process() {
     let scratch = tempfile::tempdir().unwrap();
     let large = large_mission(scratch.path());
     for (engine, process, spec_path) in [("enhsp-opt", "java", spec("vineyard")), ("symk-opt", "downward", large)] {
-        for (signal, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130), (libc::SIGKILL, 137)] {
+        for (signal, code) in [libc::SIGTERM, libc::SIGINT, libc::SIGKILL].map(|s| (s, exit::SIGNALLED + s)) {
             let dir = tempfile::tempdir().unwrap();
             let mark = format!("signal-{engine}-{signal}-{}", std::process::id());
             let mut child = marked_run(dir.path(), &spec_path, &mark, &["--planner", engine]).spawn().unwrap();
@@ -227,7 +228,7 @@ fn a_signal_during_planning_ends_every_process() {
             }
             let status = child.wait().unwrap();
             use std::os::unix::process::ExitStatusExt;
-            let got = status.code().or(status.signal().map(|s| 128 + s));
+            let got = status.code().or(status.signal().map(|s| exit::SIGNALLED + s));
             assert_eq!(got, Some(code), "{engine}, signal {signal}");
             // SIGKILL gives orchestrate no chance to tidy its files; its processes must end all the same.
             assert_nothing_left(dir.path(), &mark, signal != libc::SIGKILL);
@@ -265,7 +266,7 @@ fn a_signal_during_an_a3_replan_ends_every_process() {
     unsafe {
         libc::kill(child.id() as libc::pid_t, libc::SIGTERM);
     }
-    assert_eq!(child.wait().unwrap().code(), Some(143));
+    assert_eq!(child.wait().unwrap().code(), Some(exit::SIGNALLED + libc::SIGTERM));
     drop(stdin);
     assert_nothing_left(dir.path(), &mark, false);
 }
@@ -307,7 +308,7 @@ fn any_ids_plan_verify_and_come_back_as_written() {
             .args(["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", checker])
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(0), "{checker}: {}", stderr(&o));
+        assert_eq!(o.status.code(), Some(exit::SUCCESS), "{checker}: {}", stderr(&o));
         assert_close(&closed_form_of(&out, &mission));
         let plan = std::fs::read_to_string(out.join("plan.json")).unwrap();
         assert!(plan.contains("\"Worker-1\"") || plan.contains("\"module\""), "{plan}");
@@ -319,7 +320,7 @@ fn any_ids_plan_verify_and_come_back_as_written() {
         assert!(model.contains("\"Worker-1\""), "the header maps the symbols back:\n{model}");
         let fixed = evolve.replace_all(&model, "const int $1 = 1;");
         std::fs::write(dir.path().join("fixed.pm"), fixed.as_ref()).unwrap();
-        let parse = Command::new(root().join(".venv/bin/python"))
+        let parse = Command::new(python())
             .args(["-c", "import stormpy, sys; stormpy.parse_prism_program(sys.argv[1])"])
             .arg(dir.path().join("fixed.pm"))
             .output()
@@ -367,7 +368,7 @@ fn tiny_and_huge_numbers_reach_every_tool_exactly() {
     let mission = orchestrate::spec::Mission::load(&spec).unwrap();
     let out = dir.path().join("out");
     let o = bin().args(["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     assert_close(&closed_form_of(&out, &mission));
     let problem = std::fs::read_to_string(out.join("problem.pddl")).unwrap();
     assert!(problem.contains(" 0.00005)") && problem.contains(" 0.00009)"), "{problem}");
@@ -398,7 +399,7 @@ fn numbers_no_tool_can_take_are_refused_with_the_reason() {
     ];
     for (args, says) in cases {
         let o = bin().current_dir(dir.path()).args(&args).output().unwrap();
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
         assert!(!stderr(&o).contains("[S2]"), "refused before planning: {}", stderr(&o));
     }
@@ -429,7 +430,7 @@ fn files_that_are_not_utf8_json_specs_are_input_errors() {
     ];
     for (spec, says) in cases {
         let o = bin().current_dir(dir.path()).args(["run", "--spec", &spec]).output().unwrap();
-        assert_eq!(o.status.code(), Some(2), "{spec}: {}", stderr(&o));
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{spec}: {}", stderr(&o));
         assert!(stderr(&o).contains(says), "{spec}: {}", stderr(&o));
         assert!(!stderr(&o).contains('\u{1b}'), "a control character echoed raw");
     }
@@ -443,7 +444,7 @@ fn an_interpreter_that_is_not_python_is_an_environment_error() {
         .env("ORCHESTRATE_PYTHON", "/bin/false")
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("/bin/false exited (exit status: 1) without an answer"), "{}", stderr(&o));
     assert!(stderr(&o).contains("fix: bash scripts/setup.sh"), "{}", stderr(&o));
 }
@@ -456,7 +457,7 @@ fn a_baseline_with_a_billion_retries_is_too_large_before_it_is_rendered() {
     let out = dir.path().join("b");
     let o =
         bin().args(["baseline", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     let result: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("pareto-baseline.json")).unwrap()).unwrap();
     assert_eq!(result["status"], "too large");

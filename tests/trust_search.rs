@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use orchestrate::assert_near;
+use orchestrate::error::exit;
 use orchestrate::plan::Plan;
 use orchestrate::spec::Mission;
 use serde_json::Value;
@@ -164,7 +165,7 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
 
     // Storm would build a chain with a state per counter value: refused before it is asked.
     let o = synthesize(&run, &dir.path().join("storm"), &[], 4 * GIB);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     let message = stderr(&o);
     assert!(
         message.contains("--checker storm: agent r1's chain has ")
@@ -173,7 +174,7 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
     );
 
     let o = synthesize(&run, &dir.path().join("exhaustive"), &["--checker", "native", "--search", "exhaustive"], GIB);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("attempt vectors exceed the limit of 1000000"), "{}", stderr(&o));
 }
 

@@ -1,4 +1,5 @@
-//! Helpers shared by the integration tests: paths, the CLI, and an independent closed form.
+//! Helpers shared by the integration tests: paths, the Python interpreter, the CLI, and an independent
+//! closed form.
 #![allow(dead_code)]
 
 use orchestrate::assert_near;
@@ -28,6 +29,13 @@ pub fn example3() -> Plan {
 /// A file of the authors' published front (tests/fixtures/published-front, its source named there).
 pub fn reference(name: &str) -> PathBuf {
     root().join("tests/fixtures/published-front").join(name)
+}
+
+/// The Python interpreter the library runs its drivers with, found as the library finds it
+/// (`orchestrate::python::interpreter`: `ORCHESTRATE_PYTHON` if set, else the repository's `.venv`),
+/// so that a test calling Python itself (stormpy) uses the same one as the binary.
+pub fn python() -> PathBuf {
+    orchestrate::python::interpreter()
 }
 
 pub fn orchestrate(args: &[&str]) -> Output {
