@@ -1,5 +1,6 @@
-//! report.html from a hand-made output folder: the page's text, then (where chromium is installed) the
-//! page as a headless browser loads it, and proof that loading it makes no network request.
+//! report.html from a hand-made output folder: the page's text, then the page as headless chromium
+//! loads it, and proof that loading it makes no network request. Without chromium the browser test
+//! fails, unless ORCHESTRATE_SKIP_BROWSER=1 lets it skip (saying so).
 
 use orchestrate::assert_near;
 use orchestrate::checker::{CheckerKind, Composition};
@@ -248,8 +249,19 @@ fn load_in_chromium(chromium: &Path, work: &Path, name: &str, page: &Path) -> (S
 #[test]
 fn chromium_renders_the_report_without_network_requests() {
     let Some(chromium) = on_path(&["chromium", "chromium-browser"]) else {
-        eprintln!("skipped: chromium not installed");
-        return;
+        // A missing browser is a failure, not a pass that checked nothing; a machine without one may say
+        // so explicitly.
+        if std::env::var("ORCHESTRATE_SKIP_BROWSER").is_ok_and(|v| v == "1") {
+            eprintln!(
+                "SKIPPED chromium_renders_the_report_without_network_requests: neither chromium nor \
+                 chromium-browser is on PATH, and ORCHESTRATE_SKIP_BROWSER=1 is set: the page was not loaded"
+            );
+            return;
+        }
+        panic!(
+            "neither chromium nor chromium-browser is on PATH, so the report cannot be loaded in a browser: \
+             install chromium (apt-get install chromium), or set ORCHESTRATE_SKIP_BROWSER=1 to skip this test"
+        );
     };
     let dir = output_folder();
     write_report(dir.path()).unwrap();
