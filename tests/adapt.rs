@@ -293,6 +293,7 @@ fn a3_whose_planner_times_out_is_logged_as_no_plan_with_its_error_and_the_change
 }
 
 #[test]
+#[ignore = "heavy: three live sessions, two starting ENHSP for an A3 that times out (~6 s)"]
 fn a_live_session_exits_0_2_or_the_failures_code_once_the_stream_ends() {
     let (_dir, run) = run_copy();
     // Nothing refused, nothing failed.

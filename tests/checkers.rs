@@ -92,6 +92,7 @@ fn assert_close(a: &[orchestrate::search::Solution], b: &[orchestrate::search::S
 }
 
 #[test]
+#[ignore = "heavy: Storm checks 500 vineyard vectors and the exact front (~13 s)"]
 fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
     let mission = mission("vineyard");
     let model = RetryModel::new(&mission, &example3()).unwrap();
@@ -115,6 +116,7 @@ fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
 }
 
 #[test]
+#[ignore = "heavy: Storm checks 100 generated missions (~85 s)"]
 fn native_equals_storm_on_100_generated_missions() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let mut storm = storm();
@@ -136,6 +138,7 @@ fn native_equals_storm_on_100_generated_missions() {
 }
 
 #[test]
+#[ignore = "heavy: Storm builds 12 monolithic products of up to a million states (~9 s)"]
 fn native_equals_storm_monolithic_up_to_a_million_states() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let mut storm = storm();
@@ -165,6 +168,7 @@ fn native_equals_storm_monolithic_up_to_a_million_states() {
 }
 
 #[test]
+#[ignore = "heavy: Storm builds the 1.8-million-state Example 3 product twice (~18 s)"]
 fn storm_builds_the_example3_product_with_the_papers_states_and_each_forms_transitions() {
     // The paper's Table RQ1, row M4 (and its RQ3 table, 10 tasks and 4 agents): 1,825,976 states and
     // 3,822,145 transitions for the Example 3 plan at maximum bounds. Storm builds the same states; our
@@ -190,6 +194,7 @@ fn storm_builds_the_example3_product_with_the_papers_states_and_each_forms_trans
 }
 
 #[test]
+#[ignore = "heavy: ENHSP-opt plans m1 and m2, then every attempt vector of 22 missions is checked (~6 s)"]
 fn exact_equals_exhaustive_on_m1_m2_and_20_generated_missions() {
     let mut missions: Vec<(String, RetryModel)> = Vec::new();
     for name in ["m1", "m2"] {

@@ -4,7 +4,8 @@
 //! ids), and every other run succeeds, names the ids as the spec does, and reports values equal to the
 //! closed form. Never exit 1, 3, 6 or 101.
 //!
-//! CI runs a few cases; run it long with `ORCHESTRATE_FUZZ_CASES=500 cargo test --release --test fuzz_ids`.
+//! scripts/test.sh (CI) runs a few cases; the test is heavy, so a plain `cargo test` leaves it out. Run it
+//! long with `ORCHESTRATE_FUZZ_CASES=500 cargo test --release --test fuzz_ids -- --include-ignored`.
 
 mod common;
 
@@ -194,6 +195,7 @@ fn check(case: &Case) -> std::result::Result<(), TestCaseError> {
 }
 
 #[test]
+#[ignore = "heavy: 8 generated missions through the binary with the real ENHSP and Storm (~10 s)"]
 fn generated_ids_and_numbers_plan_and_verify_or_are_refused_at_s0() {
     let cases = std::env::var("ORCHESTRATE_FUZZ_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(8);
     let config = Config { cases, max_shrink_iters: 8, failure_persistence: None, ..Config::default() };

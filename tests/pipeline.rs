@@ -55,6 +55,7 @@ fn assert_plan_respects_the_spec(plan: &Plan, mission: &orchestrate::spec::Missi
 }
 
 #[test]
+#[ignore = "heavy: the vineyard's whole pipeline with Storm, then S3-S4 again (~11 s)"]
 fn vineyard_run_is_verified_replayable_and_reproducible() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("vineyard");
@@ -134,6 +135,7 @@ fn assert_compositions_agree(model: &RetryModel, vectors: &[Vec<u32>]) {
 }
 
 #[test]
+#[ignore = "heavy: ENHSP-opt plans m1-m3, Storm checks them per agent and monolithic (~8 s)"]
 fn per_agent_and_monolithic_agree() {
     for name in ["m1", "m2", "m3"] {
         let mission = mission(name);

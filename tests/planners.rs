@@ -37,6 +37,7 @@ fn solve(planner: &mut Planner, mission: &Mission, engine: Engine) -> Solution {
 }
 
 #[test]
+#[ignore = "heavy: SymK, ENHSP-opt and ENHSP on 6 generated missions (~26 s)"]
 fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
     let missions = [
         ("g6x2", generated(6, 2, 1)),
@@ -88,6 +89,7 @@ fn binding(tasks: usize, agents: usize, seed: u64) -> Mission {
 }
 
 #[test]
+#[ignore = "heavy: CP-SAT and SymK on 24 missions (~3 min)"]
 fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where_occupancy_binds() {
     let mut missions: Vec<Mission> = Vec::new();
     let mut n = 0;
@@ -158,6 +160,7 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
 }
 
 #[test]
+#[ignore = "heavy: two runs through the binary, one a SymK proof of unsolvability (~4 s)"]
 fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     let dir = tempfile::tempdir().unwrap();
     let fixture =
@@ -197,6 +200,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
 }
 
 #[test]
+#[ignore = "heavy: ENHSP, then SymK to a proven optimum on the vineyard (~5 s)"]
 fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
@@ -234,6 +238,7 @@ fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
 /// Fast Downward's driver (under SymK) writes its task file into the working folder: two runs started
 /// side by side from one folder must each plan their own mission.
 #[test]
+#[ignore = "heavy: three SymK runs side by side (~4 s)"]
 fn runs_side_by_side_in_one_folder_plan_their_own_missions() {
     let dir = tempfile::tempdir().unwrap();
     let runs: Vec<_> = ["m1", "m2", "m3"]

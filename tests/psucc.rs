@@ -49,6 +49,7 @@ fn run(spec: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
 }
 
 #[test]
+#[ignore = "heavy: four runs through the binary, the paper's mode and three engines (~5 s)"]
 fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot() {
     let dir = tempfile::tempdir().unwrap();
     let spec = spec_file(dir.path(), 0.9);
@@ -128,6 +129,7 @@ fn the_default_plans_an_allocation_that_reaches_p_succ_where_least_travel_cannot
 /// up it may not (66). SymK's conservative plan (w1 does both, travel 5) has a gap to the relaxed
 /// optimum (1), which ENHSP-opt's exact budget closes: proven.
 #[test]
+#[ignore = "heavy: two runs, one of four solves with SymK and ENHSP-opt (~4 s)"]
 fn a_gap_left_by_rounding_is_closed_by_the_exact_budget() {
     let dir = tempfile::tempdir().unwrap();
     let spec = spec_with_robot(dir.path(), 0.9486, 0.9);

@@ -20,6 +20,7 @@ fn inside(value: f64, interval: [f64; 2]) -> bool {
 }
 
 #[test]
+#[ignore = "heavy: 20000 simulated executions with adaptation (~1 s in release, ~6 s in debug)"]
 fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     let dir = tempfile::tempdir().unwrap();
     let input = run_folder(dir.path(), "vineyard", &example3());

@@ -195,6 +195,7 @@ fn large_mission(dir: &Path) -> PathBuf {
 }
 
 #[test]
+#[ignore = "heavy: waits out two 3 s planner timeouts, ENHSP and SymK (~9 s)"]
 fn a_planner_timeout_ends_the_engine_and_leaves_no_file() {
     let scratch = tempfile::tempdir().unwrap();
     for (engine, spec_path) in [("enhsp-opt", spec("vineyard")), ("symk-opt", large_mission(scratch.path()))] {
@@ -210,6 +211,7 @@ fn a_planner_timeout_ends_the_engine_and_leaves_no_file() {
 }
 
 #[test]
+#[ignore = "heavy: six runs of ENHSP and SymK, each stopped by a signal once planning (~9 s)"]
 fn a_signal_during_planning_ends_every_process() {
     // ENHSP's JVM runs in a session of its own; SymK's search is a grandchild of the worker (a 20-task
     // mission keeps it busy for seconds).

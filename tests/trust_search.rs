@@ -91,6 +91,7 @@ fn assert_distinct(what: &str, points: &[(f64, f64)]) {
 }
 
 #[test]
+#[ignore = "heavy: ENHSP plans a 30-task, 6-agent mission, then NSGA-II (~10 s)"]
 fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
     let dir = tempfile::tempdir().unwrap();
     let spec = dir.path().join("g30.json");
@@ -179,6 +180,7 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
 }
 
 #[test]
+#[ignore = "heavy: two whole vineyard runs, Storm's and the exact front (~4 s)"]
 fn vineyard_fronts_hold_no_two_solutions_within_the_tolerance() {
     let dir = tempfile::tempdir().unwrap();
     let vineyard = spec("vineyard");
