@@ -6,12 +6,15 @@ cd "$(dirname "$0")/.."
 
 bash scripts/setup.sh
 # The report test renders report.html in headless Chromium; install it where apt can (CI runs as root).
+# Without chromium that test fails (ORCHESTRATE_SKIP_BROWSER=1 makes it skip, saying so): CI does not
+# set it, so a CI machine that cannot get chromium fails instead of passing a check it did not make.
 if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
     echo "test: installing chromium for the report test" >&2
     (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 ||
-        echo "test: chromium could not be installed; the browser check will be skipped" >&2
+        echo "test: chromium could not be installed; the browser test will fail (ORCHESTRATE_SKIP_BROWSER=1 skips it)" >&2
 fi
-cargo test --release
+# Every test, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test` leaves out).
+cargo test --release -- --include-ignored
 if [ -f scripts/reproduce.sh ]; then
     bash scripts/reproduce.sh --quick
 fi
