@@ -4,11 +4,13 @@
 //! ids), and every other run succeeds, names the ids as the spec does, and reports values equal to the
 //! closed form. Never exit 1, 3, 6 or 101.
 //!
-//! CI runs a few cases; run it long with `ORCHESTRATE_FUZZ_CASES=500 cargo test --release --test fuzz_ids`.
+//! scripts/test.sh (CI) runs a few cases; the test is heavy, so a plain `cargo test` leaves it out. Run it
+//! long with `ORCHESTRATE_FUZZ_CASES=500 cargo test --release --test fuzz_ids -- --include-ignored`.
 
 mod common;
 
 use common::closed_form;
+use orchestrate::error::exit;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 use serde_json::{Value, json};
@@ -165,12 +167,12 @@ fn check(case: &Case) -> std::result::Result<(), TestCaseError> {
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     if case.poison.is_some() {
-        prop_assert_eq!(o.status.code(), Some(2), "{}", stderr);
+        prop_assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr);
         prop_assert!(stderr.contains("control character '\\u{7}'"), "{}", stderr);
         prop_assert!(!stderr.contains('\u{7}'), "echoed raw: {}", stderr);
         return Ok(());
     }
-    prop_assert_eq!(o.status.code(), Some(0), "{}", stderr);
+    prop_assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr);
     let mission = orchestrate::spec::Mission::load(&spec).unwrap();
     let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
     plan.replay(&mission).map_err(|e| TestCaseError::fail(e.to_string()))?;
@@ -193,6 +195,7 @@ fn check(case: &Case) -> std::result::Result<(), TestCaseError> {
 }
 
 #[test]
+#[ignore = "heavy: 8 generated missions through the binary with the real ENHSP and Storm (~10 s)"]
 fn generated_ids_and_numbers_plan_and_verify_or_are_refused_at_s0() {
     let cases = std::env::var("ORCHESTRATE_FUZZ_CASES").ok().and_then(|n| n.parse().ok()).unwrap_or(8);
     let config = Config { cases, max_shrink_iters: 8, failure_persistence: None, ..Config::default() };

@@ -5,6 +5,7 @@
 //! where occupancy costs travel or forbids every plan.
 
 use orchestrate::assert_near;
+use orchestrate::error::exit;
 use orchestrate::generate::{Generation, generate};
 use orchestrate::planner::{Engine, KeptPlan, PlannerConfig, PlannerMode, PlannerWorker, Solution, plan_mission};
 use orchestrate::spec::Mission;
@@ -35,6 +36,7 @@ fn solve(planner: &mut PlannerWorker, mission: &Mission, engine: Engine) -> Solu
 }
 
 #[test]
+#[ignore = "heavy: SymK, ENHSP-opt and ENHSP on 6 generated missions (~26 s)"]
 fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
     let missions = [
         ("g6x2", generated(6, 2, 1)),
@@ -84,6 +86,7 @@ fn binding(tasks: usize, agents: usize, seed: u64) -> Mission {
 }
 
 #[test]
+#[ignore = "heavy: CP-SAT and SymK on 24 missions (~3 min)"]
 fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where_occupancy_binds() {
     let mut missions: Vec<Mission> = Vec::new();
     let mut n = 0;
@@ -154,6 +157,7 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
 }
 
 #[test]
+#[ignore = "heavy: two runs through the binary, one a SymK proof of unsolvability (~4 s)"]
 fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     let dir = tempfile::tempdir().unwrap();
     let fixture =
@@ -165,7 +169,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     };
     let out = dir.path().join("pocket");
     let o = plan_fixture("corridor-pocket", &out);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     let run: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     let s2 = &run["stages"]["S2"]["planner"];
     assert_eq!((s2["travel"].as_f64(), s2["proven_optimal"].as_bool()), (Some(3.0), Some(true)), "{s2}");
@@ -175,7 +179,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
 
     let closed = dir.path().join("closed");
     let o = plan_fixture("corridor-closed", &closed);
-    assert_eq!(o.status.code(), Some(orchestrate::error::exit::UNSOLVABLE));
+    assert_eq!(o.status.code(), Some(exit::UNSOLVABLE));
     let stderr = String::from_utf8_lossy(&o.stderr);
     let last = stderr.lines().last().unwrap();
     assert!(
@@ -193,6 +197,7 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
 }
 
 #[test]
+#[ignore = "heavy: ENHSP, then SymK to a proven optimum on the vineyard (~5 s)"]
 fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
@@ -209,7 +214,7 @@ fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
         "--planner-budget",
         "120",
     ]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", String::from_utf8_lossy(&o.stderr));
     let run: Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
     assert_eq!(run["config"]["planner_budget_s"].as_f64(), Some(120.0));
     let planner = &run["stages"]["S2"]["planner"];
@@ -230,6 +235,7 @@ fn an_anytime_budget_keeps_a_quick_plan_and_then_the_proven_optimal_one() {
 /// Fast Downward's driver (under SymK) writes its task file into the working folder: two runs started
 /// side by side from one folder must each plan their own mission.
 #[test]
+#[ignore = "heavy: three SymK runs side by side (~4 s)"]
 fn runs_side_by_side_in_one_folder_plan_their_own_missions() {
     let dir = tempfile::tempdir().unwrap();
     let runs: Vec<_> = ["m1", "m2", "m3"]
@@ -249,7 +255,11 @@ fn runs_side_by_side_in_one_folder_plan_their_own_missions() {
     for (name, child) in runs {
         let o = child.wait_with_output().unwrap();
         // M1's plan has no feasible solution (exit 5), with its files.
-        assert!(matches!(o.status.code(), Some(0 | 5)), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            matches!(o.status.code(), Some(exit::SUCCESS | exit::NO_FEASIBLE)),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let mission = common::mission(name);
         let plan = orchestrate::plan::Plan::load(&dir.path().join(name).join("plan.json")).unwrap();
         plan.replay(&mission).unwrap_or_else(|e| panic!("{name}: {e}"));

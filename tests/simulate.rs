@@ -21,6 +21,7 @@ fn inside(value: f64, interval: [f64; 2]) -> bool {
 }
 
 #[test]
+#[ignore = "heavy: 20000 simulated executions with adaptation (~1 s in release, ~6 s in debug)"]
 fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();

@@ -5,6 +5,7 @@ mod common;
 
 use common::*;
 use orchestrate::assert_near;
+use orchestrate::error::exit;
 use orchestrate::plan::Plan;
 use orchestrate::spec::Mission;
 use serde_json::Value;
@@ -90,6 +91,7 @@ fn assert_distinct(what: &str, points: &[(f64, f64)]) {
 }
 
 #[test]
+#[ignore = "heavy: ENHSP plans a 30-task, 6-agent mission, then NSGA-II (~10 s)"]
 fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
     let dir = tempfile::tempdir().unwrap();
     let spec = dir.path().join("g30.json");
@@ -164,7 +166,7 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
 
     // Storm would build a chain with a state per counter value: refused before it is asked.
     let o = synthesize(&run, &dir.path().join("storm"), &[], 4 * GIB);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     let message = stderr(&o);
     assert!(
         message.contains("--checker storm: agent r1's chain has ")
@@ -173,11 +175,12 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
     );
 
     let o = synthesize(&run, &dir.path().join("exhaustive"), &["--checker", "native", "--search", "exhaustive"], GIB);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("attempt vectors exceed the limit of 1000000"), "{}", stderr(&o));
 }
 
 #[test]
+#[ignore = "heavy: two whole vineyard runs, Storm's and the exact front (~4 s)"]
 fn vineyard_fronts_hold_no_two_solutions_within_the_tolerance() {
     let dir = tempfile::tempdir().unwrap();
     let vineyard = spec("vineyard");
