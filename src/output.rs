@@ -211,6 +211,34 @@ pub fn file_name(name: &str) -> String {
     if out.is_empty() { "mission".to_string() } else { out }
 }
 
+/// The layout of the records this orchestrate writes and reads: raised when a field changes meaning or
+/// goes, so that a record of another layout is refused by name rather than misread.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A record's `schema_version`: this orchestrate's when written; on reading, any other is refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(transparent)]
+pub struct SchemaVersion(u32);
+
+impl Default for SchemaVersion {
+    fn default() -> Self {
+        SchemaVersion(SCHEMA_VERSION)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for SchemaVersion {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+        let version = <u32 as serde::Deserialize>::deserialize(deserializer)?;
+        if version != SCHEMA_VERSION {
+            return Err(serde::de::Error::custom(format!(
+                "schema_version {version}: this orchestrate reads records of schema_version {SCHEMA_VERSION}; \
+                 write the record again with it"
+            )));
+        }
+        Ok(SchemaVersion(version))
+    }
+}
+
 /// Reads one of our JSON files back (run.json, pareto.json, plan.json, ...); what does not parse is
 /// the input error of that file, with serde's place in it.
 pub fn from_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {

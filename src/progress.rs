@@ -2,14 +2,13 @@
 //! itself; the command line renders them (a line per stage, S4's bar, warnings), and a test collects
 //! them.
 
-use crate::stages::Stage;
 use std::sync::{Arc, Mutex};
 
 /// What the library reports while it works.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Event {
-    /// A stage starts: what it does.
-    Stage { stage: Stage, doing: &'static str },
+    /// A stage starts (S0-S4, by its name): what it does.
+    Stage { stage: &'static str, doing: &'static str },
     /// S4's search has made `done` of its `total` evaluations.
     Evaluations { done: u64, total: u64 },
     /// Something a user should know that does not stop the work (a check retried on a fresh worker).

@@ -74,7 +74,7 @@ impl Stages {
     /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
     /// counts every run).
     pub fn time<T>(&mut self, stage: Stage, f: impl FnOnce() -> Result<T>) -> Result<T> {
-        self.progress.send(Event::Stage { stage, doing: stage.doing() });
+        self.progress.send(Event::Stage { stage: stage.name(), doing: stage.doing() });
         let start = Instant::now();
         let out = f()?;
         *self.seconds.entry(stage).or_default() += start.elapsed().as_secs_f64();

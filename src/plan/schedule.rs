@@ -2,12 +2,39 @@
 //!
 //! The sequential plan fixes each agent's order and, through occupancy (C3), some cross-agent order: an
 //! agent may enter a location only after the agent that left it before (in plan order) has finished
-//! moving out. Everything else runs as early as possible.
+//! moving out. Everything else runs as early as possible. The schedule is also schedule.json, a record
+//! with its `schema_version`.
 
 use super::{Plan, Step};
-use crate::record::SchemaVersion;
-pub use crate::record::{Schedule, ScheduledAction};
+use crate::output::SchemaVersion;
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Schedule {
+    pub schema_version: SchemaVersion,
+    pub actions: Vec<ScheduledAction>,
+    /// The time the last action ends.
+    pub makespan: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScheduledAction {
+    pub index: usize,
+    pub agent: String,
+    /// Start time of each attempt (a move has one); the action ends one unit after the last.
+    pub attempts: Vec<u32>,
+}
+
+impl ScheduledAction {
+    pub fn start(&self) -> u32 {
+        self.attempts[0]
+    }
+
+    pub fn end(&self) -> u32 {
+        self.attempts.last().expect("at least one attempt") + 1
+    }
+}
 
 impl Schedule {
     /// The schedule when action i takes `attempts[i]` units (1 for a move; the attempts made for a task).
