@@ -171,7 +171,7 @@ fn run_once(knowledge: &Adaptation, adaptive: bool, rng: &mut ChaCha8Rng, sessio
             let time = a.start + s.actions[i].attempts.last().expect("an attempt");
             let event = Event { time, change: Change::TaskFailure { agent: agent.to_string(), task: task.clone() } };
             // A decision that failed (its checker erred) is an error here, not a run without adaptation.
-            let decision = match a.apply_reporting(&event, session)? {
+            let decision = match a.apply_set(std::slice::from_ref(&event), session)? {
                 (_, Some(failure)) => return Err(failure),
                 (decision, None) => decision,
             };

@@ -78,7 +78,7 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     let mut adaptation = open(AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() });
     let text = std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap();
     let mut kinds = Vec::new();
-    for event in parse_events(&text).unwrap() {
+    for event in parse_events(&text).unwrap().concat() {
         let d = adaptation.apply(&event, &mut session).unwrap();
         assert_feasible(&adaptation, &d);
         kinds.push(d.decision);
@@ -291,7 +291,7 @@ fn a3_whose_planner_times_out_is_logged_as_no_plan_with_its_error_and_the_change
         assert_timed_out(d);
     }
     assert_eq!(
-        [log.decisions[0].change.as_str(), &log.decisions[1].change],
+        [log.decisions[0].change_names(), log.decisions[1].change_names()],
         ["agent_probability", "mission_probability"]
     );
     assert_eq!(stderr_tail(&o), format!("error: {}", log.decisions[0].error.as_ref().unwrap().message));
@@ -339,7 +339,7 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
     // The library's decisions on the same events.
     let mut expected = open(AdaptConfig::default());
     let expected: Vec<Decision> =
-        good.iter().map(|l| expected.apply(&parse_events(l).unwrap()[0], &mut session).unwrap()).collect();
+        good.iter().map(|l| expected.apply(&parse_events(l).unwrap()[0][0], &mut session).unwrap()).collect();
     let bad = r#"{"time": 2, "change": "mission_probability", "value": 1.7}"#;
     let events = dir.path().join("events.jsonl");
     std::fs::write(&events, [&good[..], &[bad.into(), same_p_succ(3)]].concat().join("\n")).unwrap();
@@ -349,7 +349,7 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
     let log = saved_log(&run);
     assert_eq!(log.decisions.len(), 2);
     for (d, e) in log.decisions.iter().zip(&expected) {
-        assert_eq!((d.time, &d.change, d.decision, &d.stages), (e.time, &e.change, e.decision, &e.stages));
+        assert_eq!((d.time, &d.changes, d.decision, &d.stages), (e.time, &e.changes, e.decision, &e.stages));
         assert_near!(d.probability_of_success.unwrap(), e.probability_of_success.unwrap(), 1e-9);
         assert_near!(d.expected_cost.unwrap(), e.expected_cost.unwrap(), 1e-9);
     }

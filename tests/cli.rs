@@ -172,7 +172,7 @@ fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
     stdout.read_line(&mut line).unwrap();
     let first: serde_json::Value = serde_json::from_str(&line).unwrap();
     assert_eq!(first["time"], 1);
-    assert_eq!(first["change"], "task_failure");
+    assert_eq!(first["changes"][0]["change"], "task_failure");
     // A bad event is refused and changes nothing; the next good one is answered.
     writeln!(stdin, r#"{{"time": 3, "change": "mission_probability", "value": 1.7}}"#).unwrap();
     writeln!(stdin, r#"{{"time": 4, "change": "mission_probability", "value": 0.8}}"#).unwrap();

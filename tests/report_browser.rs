@@ -82,8 +82,10 @@ fn output_folder() -> tempfile::TempDir {
         "quality": {"hypervolume": 0.8125, "exact_front": "computed: 4 points in 0.001 s"}
     });
     let adaptation = json!({"schema_version": orchestrate::record::SCHEMA_VERSION, "decisions": [{
-        "time": 3, "change": "t2 <failed> twice", "decision": "A2", "stages": ["S3", "S4"],
-        "probability_of_success": 0.93, "expected_cost": 13.25, "latency_ms": 41.5
+        "time": 3, "changes": [{"change": "agent_probability", "agent": "r1", "task": "t2", "value": 0.8}],
+        "decision": "A2", "stages": ["S3", "S4"],
+        "probability_of_success": 0.93, "expected_cost": 13.25, "latency_ms": 41.5,
+        "deployed": {"plan": "plan.json", "max_attempts": {"r1": {"t2": 3}}}
     }]});
     let write = |name: &str, value: &Value| {
         std::fs::write(dir.path().join(name), serde_json::to_string_pretty(value).unwrap()).unwrap()
@@ -168,7 +170,7 @@ fn report_is_one_self_contained_page_with_both_charts() {
     // Text is escaped, in the SVG and the page alike.
     assert!(svg.contains("vine&lt;yard&gt; &amp; co") && !svg.contains(SPEC));
     assert!(html.contains("vine&lt;yard&gt; &amp; co") && !html.contains(SPEC));
-    assert!(html.contains("t2 &lt;failed&gt; twice"));
+    assert!(html.contains("<td>agent_probability</td>"));
 
     // Nothing to fetch: no scripts, no links, no URLs but the SVG namespace.
     let rest = html.replace("http://www.w3.org/2000/svg", "");

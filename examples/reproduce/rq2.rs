@@ -26,7 +26,7 @@ pub fn run(quick: bool) -> (String, String) {
         .min_by(|&i, &j| report.solutions[i].expected_cost.total_cmp(&report.solutions[j].expected_cost))
         .expect("Plan A");
     let events =
-        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap();
+        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap().concat();
     let repeats = if quick { 1 } else { 5 };
     let mut latencies = vec![Vec::new(); events.len()];
     let mut decisions = Vec::new();
@@ -52,7 +52,7 @@ pub fn run(quick: bool) -> (String, String) {
             out,
             "| {} | {} | {p} | {} | {} | {} | {} | {:.3} |",
             d.time,
-            d.change,
+            d.change_names(),
             serde_json::to_value(d.decision).unwrap().as_str().unwrap_or(""),
             if d.stages.is_empty() {
                 "-".into()

@@ -47,7 +47,7 @@ mod monitor;
 #[cfg(test)]
 mod tests;
 
-pub use crate::record::{AdaptationLog, Decision, DecisionKind, StageError};
+pub use crate::record::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Event, StageError};
 pub(crate) use execution::timeline;
 pub use monitor::Monitor;
 
@@ -64,42 +64,10 @@ use crate::session::Session;
 use crate::spec::{Mission, ProbabilityOverride, check_fraction};
 use crate::stages::Stage;
 use execution::{Phase, Snapshot, unallocatable};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// A monitored change at a time of the schedule.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Event {
-    pub time: u32,
-    #[serde(flatten)]
-    pub change: Change,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "change", rename_all = "snake_case")]
-pub enum Change {
-    /// C1: an attempt of `task` by `agent` failed.
-    TaskFailure { agent: String, task: String },
-    /// C2: a new p_succ.
-    MissionProbability { value: f64 },
-    /// C3: a new gamma.
-    AssignmentThreshold { value: f64 },
-    /// C4: a new PSuccess of one agent for one task instance.
-    AgentProbability { agent: String, task: String, value: f64 },
-}
-
-impl Change {
-    pub fn name(&self) -> &'static str {
-        match self {
-            Change::TaskFailure { .. } => "task_failure",
-            Change::MissionProbability { .. } => "mission_probability",
-            Change::AssignmentThreshold { .. } => "assignment_threshold",
-            Change::AgentProbability { .. } => "agent_probability",
-        }
-    }
-}
 
 #[derive(Debug, Clone)]
 pub struct AdaptConfig {
@@ -175,6 +143,8 @@ pub struct Adaptation {
     time: Option<u32>,
     received: usize,
     log: AdaptationLog,
+    /// The deployed plan's file in the run folder: plan.json, then an A3's; none when not kept.
+    plan_file: Option<String>,
 }
 
 impl Adaptation {
@@ -222,6 +192,7 @@ impl Adaptation {
             time: None,
             received: 0,
             log: AdaptationLog::default(),
+            plan_file: Some("plan.json".to_string()),
         })
     }
 
@@ -305,15 +276,14 @@ impl Adaptation {
         State { time: self.time, agents, done_tasks }
     }
 
-    /// Algorithm 1 for one event; the decision is also appended to the log. An error refuses the event
-    /// and changes nothing; a stage that fails after the change was recorded gives a "no plan" decision
-    /// with its error.
+    /// Algorithm 1 for one event, a change set of one (see [`Adaptation::apply_set`]).
     pub fn apply(&mut self, event: &Event, session: &mut Session) -> Result<Decision> {
-        self.apply_reporting(event, session).map(|(d, _)| d)
+        self.apply_set(std::slice::from_ref(event), session).map(|(d, _)| d)
     }
 
-    /// Parses one line of the live mode and applies it as [`Adaptation::apply_reporting`] does; a
-    /// blank line is no event.
+    /// Parses one line of the live mode, an event or a JSON array of the events of one time, and
+    /// applies it as [`Adaptation::apply_set`] does; a blank line is no event. A set at the time of the
+    /// set before is refused: one instant, one decision.
     pub(crate) fn apply_line(
         &mut self,
         line: &str,
@@ -322,34 +292,59 @@ impl Adaptation {
         if line.trim().is_empty() {
             return Ok(None);
         }
-        let event = match parse_event(line, self.received) {
-            Ok(e) => e,
-            Err(e) => {
-                self.received += 1;
+        let set = match parse_line(line, self.received) {
+            Ok(set) => set,
+            Err((e, count)) => {
+                self.received += count;
                 return Err(e);
             }
         };
-        self.apply_reporting(&event, session).map(Some)
+        if let Some(last) = self.log.decisions.last().map(|d| d.time).filter(|&t| set[0].time == t) {
+            let place = format!("events[{}].time", self.received);
+            self.received += set.len();
+            return Err(Error::invalid(
+                place,
+                format!("the changes of time {last} were decided already; send the changes of one time as one JSON array"),
+            ));
+        }
+        self.apply_set(&set, session).map(Some)
     }
 
-    /// [`Adaptation::apply`], with the failure behind the decision's error (the caller's exit status).
-    pub(crate) fn apply_reporting(
-        &mut self,
-        event: &Event,
-        session: &mut Session,
-    ) -> Result<(Decision, Option<Error>)> {
+    /// Algorithm 1 for one change set, the events of one time: each is checked on the state that the
+    /// ones before it make, then one decision is made on the state after all of them, with the
+    /// strongest tactic any of them needs (A3 over A2 over A1). A bad member refuses the whole set and
+    /// changes nothing; a stage that fails after the set was recorded gives a "no plan" decision with
+    /// its error, returned beside it (the caller's exit status).
+    pub(crate) fn apply_set(&mut self, set: &[Event], session: &mut Session) -> Result<(Decision, Option<Error>)> {
         let clock = Instant::now();
-        let place = format!("events[{}]", self.received);
-        self.received += 1;
-        self.check(&place, event)?;
-        self.time = Some(event.time);
-        let values = self.learn(event);
+        let first = self.received;
+        self.received += set.len();
+        let Some(time) = set.first().map(|e| e.time) else {
+            return Err(Error::invalid(format!("events[{first}]"), "an empty change set"));
+        };
+        let mut next = self.clone();
+        let mut values = Values::Current;
+        for (k, event) in set.iter().enumerate() {
+            let place = format!("events[{}]", first + k);
+            if event.time != time {
+                return Err(Error::invalid(
+                    format!("{place}.time"),
+                    format!("{} differs from the set's time {time}: a change set is the events of one time", event.time),
+                ));
+            }
+            next.check(&place, event)?;
+            next.time = Some(time);
+            if next.learn(event) == Values::Stale {
+                values = Values::Stale;
+            }
+        }
+        *self = next;
         // From here on the knowledge has changed, so every outcome, a failure included, is a decision.
         let mut stages = Vec::new();
-        let outcome = self.decide(event.time, values, &mut stages, session).and_then(|(decision, reason)| {
+        let outcome = self.decide(time, values, &mut stages, session).and_then(|(decision, reason)| {
             let measured = match decision {
                 DecisionKind::NoPlan => None,
-                _ => self.deployed_measure(event.time)?,
+                _ => self.deployed_measure(time)?,
             };
             Ok((decision, reason, measured))
         });
@@ -358,8 +353,8 @@ impl Adaptation {
             Err(e) => (DecisionKind::NoPlan, None, None, Some(e)),
         };
         let decision = Decision {
-            time: event.time,
-            change: event.change.name().to_string(),
+            time,
+            changes: set.iter().map(|e| e.change.clone()).collect(),
             decision,
             stages,
             probability_of_success: measured.as_ref().map(|s| s.probability_of_success),
@@ -367,6 +362,7 @@ impl Adaptation {
             latency_ms: clock.elapsed().as_secs_f64() * 1e3,
             reason,
             error: failure.as_ref().map(StageError::from),
+            deployed: Deployed { plan: self.plan_file.clone(), max_attempts: self.deployed().max_attempts.clone() },
         };
         self.log.decisions.push(decision.clone());
         Ok((decision, failure))
@@ -605,6 +601,7 @@ impl Adaptation {
         self.failures = vec![0; plan.actions.len()];
         self.mission = mission;
         self.plan = plan;
+        self.plan_file = self.config.work_dir.as_ref().map(|_| format!("a3-t{time}/plan.json"));
         self.start = time + 1;
         self.set = report.solutions;
         self.deployed = k;
@@ -621,22 +618,91 @@ impl Adaptation {
     }
 }
 
-/// Parses an events file: a JSON array of events, or one event per line.
-pub fn parse_events(text: &str) -> Result<Vec<Event>> {
+/// Parses an events file into its change sets (see [`read_events`]).
+pub fn parse_events(text: &str) -> Result<Vec<Vec<Event>>> {
     read_events(text)?.into_iter().collect()
 }
 
-/// The events of a file, each parsed on its own so that a bad one refuses only itself and those
-/// after it, not the decisions before it; an array that is not JSON is refused whole.
-pub fn read_events(text: &str) -> Result<Vec<Result<Event>>> {
-    if text.trim_start().starts_with('[') {
+/// The change sets of an events file: a JSON array of events, or JSON lines of events or arrays of
+/// events. Consecutive events of one time form one set (a line's array is one set as given). Each set
+/// is parsed on its own, so that a bad one refuses only itself and those after it, not the decisions
+/// before it; an array that is not JSON is refused whole. Errors name `events[i]`, i counting events.
+pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
+    /// An entry of the file: one event, a line's array, or a line that is not JSON.
+    enum Entry {
+        One(serde_json::Value),
+        Set(Vec<serde_json::Value>),
+        Malformed(serde_json::Error),
+    }
+    let entries: Vec<Entry> = if text.trim_start().starts_with('[') {
         let values: Vec<serde_json::Value> = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!("events: line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
         })?;
-        Ok(values.into_iter().enumerate().map(|(i, v)| event_from(v, i)).collect())
+        values.into_iter().map(Entry::One).collect()
     } else {
-        Ok(text.lines().filter(|l| !l.trim().is_empty()).enumerate().map(|(i, line)| parse_event(line, i)).collect())
+        let entry = |line: &str| match serde_json::from_str(line) {
+            Ok(serde_json::Value::Array(set)) => Entry::Set(set),
+            Ok(value) => Entry::One(value),
+            Err(e) => Entry::Malformed(e),
+        };
+        text.lines().filter(|l| !l.trim().is_empty()).map(entry).collect()
+    };
+    let time_of = |v: &serde_json::Value| v.get("time").and_then(serde_json::Value::as_u64);
+    let mut sets: Vec<Result<Vec<Event>>> = Vec::new();
+    let (mut index, mut pending): (usize, Vec<serde_json::Value>) = (0, Vec::new());
+    let flush = |pending: &mut Vec<serde_json::Value>, index: &mut usize, sets: &mut Vec<Result<Vec<Event>>>| {
+        if !pending.is_empty() {
+            let set = std::mem::take(pending);
+            let count = set.len();
+            sets.push(set_from(set, *index));
+            *index += count;
+        }
+    };
+    for entry in entries {
+        match entry {
+            Entry::One(value) => {
+                let joins = pending.last().and_then(time_of).is_some_and(|t| time_of(&value) == Some(t));
+                if !joins {
+                    flush(&mut pending, &mut index, &mut sets);
+                }
+                pending.push(value);
+            }
+            Entry::Set(set) => {
+                flush(&mut pending, &mut index, &mut sets);
+                let count = set.len().max(1);
+                sets.push(set_from(set, index));
+                index += count;
+            }
+            Entry::Malformed(e) => {
+                flush(&mut pending, &mut index, &mut sets);
+                sets.push(Err(Error::invalid(format!("events[{index}]"), format!("malformed JSON: {e}"))));
+                index += 1;
+            }
+        }
     }
+    flush(&mut pending, &mut index, &mut sets);
+    Ok(sets)
+}
+
+/// One line of the live mode: an event, or a JSON array of the events of one time. On an error, also
+/// how many events the line held (to number the next line's).
+fn parse_line(text: &str, index: usize) -> std::result::Result<Vec<Event>, (Error, usize)> {
+    let value: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| (Error::invalid(format!("events[{index}]"), format!("malformed JSON: {e}")), 1))?;
+    let values = match value {
+        serde_json::Value::Array(set) => set,
+        value => vec![value],
+    };
+    let count = values.len().max(1);
+    set_from(values, index).map_err(|e| (e, count))
+}
+
+/// A change set from its JSON values, the first numbered `index`.
+fn set_from(values: Vec<serde_json::Value>, index: usize) -> Result<Vec<Event>> {
+    if values.is_empty() {
+        return Err(Error::invalid(format!("events[{index}]"), "an empty change set"));
+    }
+    values.into_iter().enumerate().map(|(k, v)| event_from(v, index + k)).collect()
 }
 
 /// Parses one event (a JSON object); errors name `events[index]`.

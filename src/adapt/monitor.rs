@@ -38,10 +38,10 @@ impl Monitor {
         self.adaptation.log()
     }
 
-    /// File mode: the events in order; the first refused one ends the session with its error.
-    pub fn replay(&mut self, events: Vec<Result<Event>>, session: &mut Session) -> Result<()> {
-        for event in events {
-            let (_, failure) = self.adaptation.apply_reporting(&event?, session)?;
+    /// File mode: the change sets in order; the first refused one ends the session with its error.
+    pub fn replay(&mut self, sets: Vec<Result<Vec<Event>>>, session: &mut Session) -> Result<()> {
+        for set in sets {
+            let (_, failure) = self.adaptation.apply_set(&set?, session)?;
             self.save_decision(failure)?;
         }
         self.failure.take().map_or(Ok(()), Err)

@@ -100,7 +100,7 @@ fn c1_within_the_bound_needs_no_adaptation_and_reports_the_rest_of_the_mission()
     let ((px, ex), (py, ey)) = (task(0.9, 2.0, 1), task(0.7, 1.0, 1));
     assert_close(d.probability_of_success, px * py);
     assert_close(d.expected_cost, ex + ey);
-    assert_eq!(d.change, "task_failure");
+    assert_eq!(d.change_names(), "task_failure");
 }
 
 #[test]
@@ -360,8 +360,8 @@ fn events_parse_from_an_array_or_json_lines_and_name_the_bad_one() {
 {"time": 13, "change": "assignment_threshold", "value": 0.9}"#;
     let events = parse_events(lines).unwrap();
     assert_eq!(events.len(), 4);
-    assert_eq!(events[0], fail(1, "worker2", "t1l4"));
-    assert_eq!(events[3], event(13, Change::AssignmentThreshold { value: 0.9 }));
+    assert_eq!(events[0], [fail(1, "worker2", "t1l4")]);
+    assert_eq!(events[3], [event(13, Change::AssignmentThreshold { value: 0.9 })]);
     let array = format!("[{}]", lines.lines().filter(|l| !l.is_empty()).collect::<Vec<_>>().join(",\n"));
     assert_eq!(parse_events(&array).unwrap(), events);
     let e = parse_events(
@@ -387,7 +387,7 @@ fn the_live_mode_numbers_every_line_it_is_given() {
         .unwrap();
     assert_eq!(d.decision, DecisionKind::None);
     let e =
-        a.apply_line(r#"{"time": 1, "change": "task_failure", "agent": "w9", "task": "x"}"#, &mut session).unwrap_err();
+        a.apply_line(r#"{"time": 2, "change": "task_failure", "agent": "w9", "task": "x"}"#, &mut session).unwrap_err();
     assert_eq!(e.to_string(), "events[2].agent: unknown agent \"w9\"");
     let json = serde_json::to_value(a.log()).unwrap();
     assert_eq!(json["decisions"][0]["decision"], "none");
@@ -433,7 +433,7 @@ fn a_stage_failing_after_the_change_is_no_plan_with_its_error_and_the_change_sta
     let mut session = Session::default();
     let dir = tempfile::tempdir().unwrap();
     let mut a = failing_replan(dir.path());
-    let (d, failure) = a.apply_reporting(&event(0, Change::AssignmentThreshold { value: 0.8 }), &mut session).unwrap();
+    let (d, failure) = a.apply_set(&[event(0, Change::AssignmentThreshold { value: 0.8 })], &mut session).unwrap();
     let failure = failure.unwrap();
     assert!(matches!(failure, Error::Io { .. }), "{failure:?}");
     assert_eq!((d.decision, d.reason.as_deref()), (DecisionKind::NoPlan, None));
@@ -513,8 +513,8 @@ fn a_session_goes_on_past_a_failed_stage_and_ends_with_its_code() {
     let path = dir.path().join("adaptation.json");
     let mut m = Monitor::new(failing_replan(dir.path()), path.clone()).unwrap();
     let events = vec![
-        Ok(event(0, Change::AssignmentThreshold { value: 0.8 })),
-        Ok(event(1, Change::MissionProbability { value: 0.5 })),
+        Ok(vec![event(0, Change::AssignmentThreshold { value: 0.8 })]),
+        Ok(vec![event(1, Change::MissionProbability { value: 0.5 })]),
     ];
     let e = m.replay(events, &mut session).unwrap_err();
     assert!(matches!(e, Error::Io { .. }), "{e:?}");
@@ -529,4 +529,86 @@ fn a_session_goes_on_past_a_failed_stage_and_ends_with_its_code() {
     let mut m = Monitor::new(failing_replan(dir.path()), path).unwrap();
     let e = m.follow(format!("{line}\n{{oops").as_bytes(), Vec::new(), Vec::new(), &mut session).unwrap_err();
     assert_eq!(e.exit_code(), 2);
+}
+
+#[test]
+fn a_change_set_is_one_decision_made_on_the_state_after_all_of_it() {
+    let mut session = Session::default();
+    let c4 = event(1, Change::AgentProbability { agent: "a".into(), task: "x".into(), value: 0.5 });
+    // One at a time: the failure needs nothing, the C4 then re-synthesises.
+    let mut apart = adaptation(3, false);
+    assert_eq!(apart.apply(&fail(1, "a", "x"), &mut session).unwrap().decision, DecisionKind::None);
+    let second = apart.apply(&c4, &mut session).unwrap();
+    assert_eq!(second.decision, DecisionKind::A2);
+    // As one set: one decision, the strongest tactic (A2), on the state after both.
+    let mut together = adaptation(3, false);
+    let (d, failure) = together.apply_set(&[fail(1, "a", "x"), c4.clone()], &mut session).unwrap();
+    assert!(failure.is_none());
+    assert_eq!((d.decision, &d.stages, d.time), (DecisionKind::A2, &second.stages, 1));
+    assert_eq!(d.changes, [fail(1, "a", "x").change, c4.change.clone()]);
+    assert_eq!(d.change_names(), "task_failure+agent_probability");
+    assert_close(d.probability_of_success, second.probability_of_success.unwrap());
+    assert_close(d.expected_cost, second.expected_cost.unwrap());
+    assert_eq!(together.log().decisions.len(), 1);
+    assert_eq!(format!("{:?}", together.state()), format!("{:?}", apart.state()));
+    assert_eq!(together.deployed().max_attempts, apart.deployed().max_attempts);
+    assert_eq!(d.deployed.max_attempts, together.deployed().max_attempts);
+    // The set's members are numbered as events: the next one is events[2].
+    let e = together.apply(&fail(1, "w9", "x"), &mut session).unwrap_err();
+    assert!(e.to_string().starts_with("events[2].agent"), "{e}");
+}
+
+#[test]
+fn a_bad_member_refuses_the_whole_set_and_changes_nothing() {
+    let mut session = Session::default();
+    let mut a = adaptation(3, false);
+    let before = (format!("{:?}", a.state()), a.mission().clone(), a.log().clone(), a.deployed().clone());
+    let c4 = event(1, Change::AgentProbability { agent: "a".into(), task: "x".into(), value: 0.5 });
+    let unknown = fail(1, "w9", "x");
+    let e = a.apply_set(&[c4.clone(), unknown], &mut session).unwrap_err();
+    assert_eq!(e.to_string(), "events[1].agent: unknown agent \"w9\"");
+    // Checked on the state its earlier members make: a second failure of the attempt at 1 is refused.
+    let e = a.apply_set(&[fail(1, "a", "x"), fail(1, "a", "x")], &mut session).unwrap_err();
+    assert!(e.to_string().starts_with("events[3]: x is not being attempted by a at time 1"), "{e}");
+    let e = a.apply_set(&[c4.clone(), event(2, Change::MissionProbability { value: 0.6 })], &mut session).unwrap_err();
+    assert_eq!(e.to_string(), "events[5].time: 2 differs from the set's time 1: a change set is the events of one time");
+    let after = (format!("{:?}", a.state()), a.mission().clone(), a.log().clone(), a.deployed().clone());
+    assert_eq!(before, after);
+    assert!(a.time().is_none());
+}
+
+#[test]
+fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
+    let array = r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"},
+                    {"time": 1, "change": "agent_probability", "agent": "a", "task": "x", "value": 0.5},
+                    {"time": 2, "change": "mission_probability", "value": 0.6}]"#;
+    let sets = parse_events(array).unwrap();
+    assert_eq!(sets.iter().map(Vec::len).collect::<Vec<_>>(), [2, 1]);
+    // JSON lines: consecutive events of one time join; a line's array is one set as given.
+    let lines = r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}
+{"time": 1, "change": "agent_probability", "agent": "a", "task": "x", "value": 0.5}
+[{"time": 3, "change": "mission_probability", "value": 0.6}, {"time": 3, "change": "assignment_threshold", "value": 0.6}]
+{"time": 3, "change": "mission_probability", "value": 0.7}"#;
+    let sets = read_events(lines).unwrap();
+    assert_eq!(sets.iter().map(|s| s.as_ref().unwrap().len()).collect::<Vec<_>>(), [2, 2, 1]);
+    // A bad member refuses its set, named by its number among the events.
+    let sets = read_events(
+        r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}, {"time": 1, "change": "weather"}]"#,
+    )
+    .unwrap();
+    assert!(sets[0].as_ref().unwrap_err().to_string().starts_with("events[1]: unknown variant `weather`"));
+
+    // Live: an array is one set and one decision; the same time again is refused, and read past.
+    let mut session = Session::default();
+    let mut a = adaptation(3, false);
+    let line = r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"},
+                   {"time": 1, "change": "agent_probability", "agent": "a", "task": "x", "value": 0.5}]"#
+        .replace('\n', " ");
+    let (d, _) = a.apply_line(&line, &mut session).unwrap().unwrap();
+    assert_eq!((d.decision, d.changes.len()), (DecisionKind::A2, 2));
+    let e = a.apply_line(r#"{"time": 1, "change": "mission_probability", "value": 0.6}"#, &mut session).unwrap_err();
+    assert!(e.to_string().starts_with("events[2].time: the changes of time 1 were decided already"), "{e}");
+    let (d, _) = a.apply_line(r#"{"time": 2, "change": "mission_probability", "value": 0.6}"#, &mut session).unwrap().unwrap();
+    assert_eq!(d.time, 2);
+    assert_eq!(a.log().decisions.len(), 2);
 }

@@ -4,6 +4,7 @@ use crate::error::{Error, Result};
 use crate::output::to_json;
 use crate::stages::Stage;
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -26,12 +27,45 @@ impl std::fmt::Display for DecisionKind {
     }
 }
 
-/// What one event led to. P and E are the deployed plan's for the rest of the mission (null when no
-/// plan was found).
+/// A monitored change at a time of the schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    pub time: u32,
+    #[serde(flatten)]
+    pub change: Change,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "change", rename_all = "snake_case")]
+pub enum Change {
+    /// C1: an attempt of `task` by `agent` failed.
+    TaskFailure { agent: String, task: String },
+    /// C2: a new p_succ.
+    MissionProbability { value: f64 },
+    /// C3: a new gamma.
+    AssignmentThreshold { value: f64 },
+    /// C4: a new PSuccess of one agent for one task instance.
+    AgentProbability { agent: String, task: String, value: f64 },
+}
+
+impl Change {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Change::TaskFailure { .. } => "task_failure",
+            Change::MissionProbability { .. } => "mission_probability",
+            Change::AssignmentThreshold { .. } => "assignment_threshold",
+            Change::AgentProbability { .. } => "agent_probability",
+        }
+    }
+}
+
+/// What one change set (the events of one time) led to. P and E are the deployed plan's for the rest
+/// of the mission (null when no plan was found).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Decision {
     pub time: u32,
-    pub change: String,
+    /// The change set, in the order given.
+    pub changes: Vec<Change>,
     pub decision: DecisionKind,
     /// The stages re-run, in order (up to the failed one, if a stage failed).
     pub stages: Vec<Stage>,
@@ -46,6 +80,23 @@ pub struct Decision {
     /// plan exists is unknown. A "no plan" decision has a reason or an error, never both.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<StageError>,
+    /// The plan deployed after the decision (the old one after "none" and "no plan").
+    pub deployed: Deployed,
+}
+
+/// A deployed plan: its file in the run folder (none when it was not kept in a file) and each task's
+/// total bound of attempts by agent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Deployed {
+    pub plan: Option<String>,
+    pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
+}
+
+impl Decision {
+    /// The names of the set's changes, as the table shows them ("task_failure+agent_probability").
+    pub fn change_names(&self) -> String {
+        self.changes.iter().map(Change::name).collect::<Vec<_>>().join("+")
+    }
 }
 
 /// A failure as adaptation.json records it: the exit code its kind maps to, and its message.
@@ -93,9 +144,9 @@ impl AdaptationLog {
         }
         for d in &self.decisions {
             if let Some(e) = &d.error {
-                let _ = writeln!(out, "at {}: {} failed (exit code {}): {}", d.time, d.change, e.exit_code, e.message);
+                let _ = writeln!(out, "at {}: {} failed (exit code {}): {}", d.time, d.change_names(), e.exit_code, e.message);
             } else if let Some(why) = &d.reason {
-                let _ = writeln!(out, "at {}: {}: no plan: {why}", d.time, d.change);
+                let _ = writeln!(out, "at {}: {}: no plan: {why}", d.time, d.change_names());
             }
         }
         out
@@ -108,7 +159,7 @@ impl Decision {
         let value = |x: Option<f64>, decimals: usize| x.map_or("-".to_string(), |v| format!("{v:.decimals$}"));
         [
             self.time.to_string(),
-            self.change.clone(),
+            self.change_names(),
             self.decision.to_string(),
             self.stages.iter().map(Stage::to_string).collect::<Vec<_>>().join(","),
             value(self.probability_of_success, 9),
