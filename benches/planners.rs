@@ -75,8 +75,9 @@ fn a3_latency(dir: &Path) {
     std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
     let run = dir.join("example3-run");
     pipeline::synthesize(&input, &run, &SearchConfig::default(), &mut Session::default()).unwrap();
-    let events =
-        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap().concat();
+    let events = parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap())
+        .unwrap()
+        .concat();
     println!("| A3 on the vineyard (RQ2 events, Example 3 plan, native checker) | engine | latency ms |");
     println!("|---|---|---:|");
     for engine in [Engine::Auto, Engine::EnhspOpt] {

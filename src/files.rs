@@ -49,3 +49,17 @@ pub fn read_text(path: &std::path::Path, limit: u64) -> Result<String> {
 pub fn write(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
     std::fs::write(path, contents).map_err(|e| Error::io(path, e))
 }
+
+/// Writes a file anew: into a temporary file beside it, renamed over the path, so that a reader (or
+/// a kill) finds the old file or the new one, and a link at the path is replaced, never followed.
+pub fn write_new(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    let mut temp = tempfile::Builder::new().prefix(".orchestrate-").tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
+    temp.write_all(contents.as_ref()).map_err(|e| Error::io(temp.path(), e))?;
+    temp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}

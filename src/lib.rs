@@ -37,6 +37,7 @@ pub mod adapt;
 pub mod baseline;
 pub mod checker;
 pub mod error;
+pub mod export;
 pub mod files;
 pub mod generate;
 pub mod model;

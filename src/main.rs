@@ -50,6 +50,8 @@ enum Command {
     Compare(CompareArgs),
     /// Write an RQ3-style random mission spec (vineyard grid, task types t1-t3, agents at l1).
     Generate(GenerateArgs),
+    /// Export the deployed plan of a run folder for execution: a BehaviorTree.CPP v4 XML file.
+    Export(ExportArgs),
 }
 
 #[derive(Args)]
@@ -144,6 +146,28 @@ struct SimulateArgs {
     adaptive: bool,
     #[arg(long)]
     json: bool,
+}
+
+#[derive(Args)]
+struct ExportArgs {
+    /// The run's output folder.
+    #[arg(long)]
+    run: PathBuf,
+    #[arg(long, value_enum, default_value_t = ExportFormat::Behaviortree)]
+    format: ExportFormat,
+    /// Export this solution of pareto.json [default: the plan deployed last: adaptation.json's, else
+    /// pareto.json's deployed one].
+    #[arg(long)]
+    solution: Option<usize>,
+    /// The file to write, `-` for stdout [default: <run>/behaviortree.xml].
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ExportFormat {
+    /// BehaviorTree.CPP v4 XML (Nav2, Groot2).
+    Behaviortree,
 }
 
 #[derive(Args)]
@@ -376,6 +400,7 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Report(args) => report_command(args),
         Command::Compare(args) => compare_command(args),
         Command::Generate(args) => generate_command(args),
+        Command::Export(args) => export_command(args),
     }
 }
 
@@ -479,6 +504,22 @@ fn compare_command(CompareArgs { a, b, json }: CompareArgs) -> Result<()> {
     } else {
         print!("{}", c.table())
     }
+    Ok(())
+}
+
+/// `orchestrate export`: the deployed plan as a behaviour tree.
+fn export_command(ExportArgs { run, format, solution, out }: ExportArgs) -> Result<()> {
+    let deployment = orchestrate::export::deployment(&run, solution)?;
+    let text = match format {
+        ExportFormat::Behaviortree => orchestrate::export::behaviour_tree(&deployment)?,
+    };
+    let out = out.unwrap_or_else(|| run.join("behaviortree.xml"));
+    if out.as_os_str() == "-" {
+        print!("{text}");
+        return Ok(());
+    }
+    orchestrate::files::write_new(&out, text)?;
+    println!("{}", out.display());
     Ok(())
 }
 

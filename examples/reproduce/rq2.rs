@@ -25,8 +25,9 @@ pub fn run(quick: bool) -> (String, String) {
         .filter(|&i| report.solutions[i].feasible && report.solutions[i].max_attempts["worker2"]["t1l4"] == 2)
         .min_by(|&i, &j| report.solutions[i].expected_cost.total_cmp(&report.solutions[j].expected_cost))
         .expect("Plan A");
-    let events =
-        parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap()).unwrap().concat();
+    let events = parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap())
+        .unwrap()
+        .concat();
     let repeats = if quick { 1 } else { 5 };
     let mut latencies = vec![Vec::new(); events.len()];
     let mut decisions = Vec::new();

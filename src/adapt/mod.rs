@@ -304,7 +304,9 @@ impl Adaptation {
             self.received += set.len();
             return Err(Error::invalid(
                 place,
-                format!("the changes of time {last} were decided already; send the changes of one time as one JSON array"),
+                format!(
+                    "the changes of time {last} were decided already; send the changes of one time as one JSON array"
+                ),
             ));
         }
         self.apply_set(&set, session).map(Some)
@@ -329,7 +331,10 @@ impl Adaptation {
             if event.time != time {
                 return Err(Error::invalid(
                     format!("{place}.time"),
-                    format!("{} differs from the set's time {time}: a change set is the events of one time", event.time),
+                    format!(
+                        "{} differs from the set's time {time}: a change set is the events of one time",
+                        event.time
+                    ),
                 ));
             }
             next.check(&place, event)?;

@@ -571,7 +571,10 @@ fn a_bad_member_refuses_the_whole_set_and_changes_nothing() {
     let e = a.apply_set(&[fail(1, "a", "x"), fail(1, "a", "x")], &mut session).unwrap_err();
     assert!(e.to_string().starts_with("events[3]: x is not being attempted by a at time 1"), "{e}");
     let e = a.apply_set(&[c4.clone(), event(2, Change::MissionProbability { value: 0.6 })], &mut session).unwrap_err();
-    assert_eq!(e.to_string(), "events[5].time: 2 differs from the set's time 1: a change set is the events of one time");
+    assert_eq!(
+        e.to_string(),
+        "events[5].time: 2 differs from the set's time 1: a change set is the events of one time"
+    );
     let after = (format!("{:?}", a.state()), a.mission().clone(), a.log().clone(), a.deployed().clone());
     assert_eq!(before, after);
     assert!(a.time().is_none());
@@ -608,7 +611,8 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
     assert_eq!((d.decision, d.changes.len()), (DecisionKind::A2, 2));
     let e = a.apply_line(r#"{"time": 1, "change": "mission_probability", "value": 0.6}"#, &mut session).unwrap_err();
     assert!(e.to_string().starts_with("events[2].time: the changes of time 1 were decided already"), "{e}");
-    let (d, _) = a.apply_line(r#"{"time": 2, "change": "mission_probability", "value": 0.6}"#, &mut session).unwrap().unwrap();
+    let (d, _) =
+        a.apply_line(r#"{"time": 2, "change": "mission_probability", "value": 0.6}"#, &mut session).unwrap().unwrap();
     assert_eq!(d.time, 2);
     assert_eq!(a.log().decisions.len(), 2);
 }

@@ -144,7 +144,14 @@ impl AdaptationLog {
         }
         for d in &self.decisions {
             if let Some(e) = &d.error {
-                let _ = writeln!(out, "at {}: {} failed (exit code {}): {}", d.time, d.change_names(), e.exit_code, e.message);
+                let _ = writeln!(
+                    out,
+                    "at {}: {} failed (exit code {}): {}",
+                    d.time,
+                    d.change_names(),
+                    e.exit_code,
+                    e.message
+                );
             } else if let Some(why) = &d.reason {
                 let _ = writeln!(out, "at {}: {}: no plan: {why}", d.time, d.change_names());
             }
