@@ -92,8 +92,9 @@ pub fn write_baseline(
     mission: &crate::spec::Mission,
     config: &BaselineConfig,
     target: &crate::output::Target,
+    spec: &std::path::Path,
 ) -> Result<(BaselineResult, std::path::PathBuf)> {
-    let dir = crate::output::OutputDir::create(&target.out, target.force, &[])?;
+    let dir = crate::output::OutputDir::create(&target.out, target.force, &[spec])?;
     if beyond_limit(mission, config) {
         let result = unsolved(BaselineStatus::TooLarge, Instant::now());
         dir.write("pareto-baseline.json", crate::output::to_json(&result)?)?;

@@ -4,8 +4,11 @@ use crate::error::{Error, Result};
 
 /// Reads an input file of ours (a run folder's JSON), naming it in the error; see [`read_text`].
 pub fn read_record(path: &std::path::Path) -> Result<String> {
-    read_text(path, 1 << 30)
+    read_text(path, MAX_INPUT)
 }
+
+/// The largest file orchestrate reads, its own or a user's (a spec, an events file): 64 MiB.
+pub const MAX_INPUT: u64 = 64 << 20;
 
 /// Reads a user's text file of at most `limit` bytes as UTF-8 (a UTF-8 byte order mark is dropped).
 /// What is not such a file (missing, a folder, a device that never ends, UTF-16 or Latin-1 text) is the
@@ -13,6 +16,14 @@ pub fn read_record(path: &std::path::Path) -> Result<String> {
 pub fn read_text(path: &std::path::Path, limit: u64) -> Result<String> {
     use std::io::Read;
     let place = path.display().to_string();
+    // Opening a FIFO without a writer would block for ever: only a regular file is read.
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(Error::invalid(place, "is a folder, not a file")),
+        Ok(m) if !m.is_file() => {
+            return Err(Error::invalid(place, "is not a regular file (a pipe, a socket or a device); give a file"));
+        }
+        _ => {}
+    }
     let file = std::fs::File::open(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => Error::invalid(&place, "no such file"),
         _ => Error::io(path, e),

@@ -21,6 +21,21 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
 
+/// Writes to stdout; a closed pipe ends orchestrate quietly (see `main`), another failure is an I/O
+/// error naming stdout.
+fn out(text: &str) -> Result<()> {
+    let mut stdout = std::io::stdout().lock();
+    stdout.write_all(text.as_bytes()).and_then(|()| stdout.flush()).map_err(|e| orchestrate::Error::io("stdout", e))
+}
+
+macro_rules! say {
+    ($($arg:tt)*) => { out(&format!($($arg)*))? };
+}
+
+macro_rules! sayln {
+    ($($arg:tt)*) => { out(&format!("{}\n", format_args!($($arg)*)))? };
+}
+
 #[derive(Parser)]
 #[command(
     name = "orchestrate",
@@ -92,7 +107,7 @@ struct BaselineArgs {
     #[arg(long)]
     force: bool,
     /// Stop with "too large" past this many states.
-    #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 1_000_000, value_parser = clap::value_parser!(u64).range(1..=10_000_000))]
     max_states: u64,
     /// Stop with "timeout" after this many seconds.
     #[arg(long, default_value = "600", value_parser = parse_seconds)]
@@ -207,9 +222,12 @@ struct GenerateArgs {
     /// The mission's p_succ.
     #[arg(long, default_value_t = 0.95, value_parser = parse_probability)]
     p_succ: f64,
-    /// Spec file to write [default: stdout].
+    /// Spec file to write [default: stdout]; an existing file is replaced only if `generate` wrote it.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace the --out file even if orchestrate did not write it.
+    #[arg(long)]
+    force: bool,
 }
 
 /// S1-S2: the engine and how long it may take.
@@ -292,13 +310,20 @@ fn parse_probability(text: &str) -> std::result::Result<f64, String> {
 
 fn parse_grid(text: &str) -> std::result::Result<(usize, usize), String> {
     let (w, h) = text.split_once('x').ok_or("expected WxH, e.g. 3x3")?;
-    Ok((w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?))
+    let (w, h): (usize, usize) =
+        (w.parse().map_err(|e| format!("width: {e}"))?, h.parse().map_err(|e| format!("height: {e}"))?);
+    // A larger grid writes a spec past what `run` reads (64 MiB).
+    const MAX_LOCATIONS: usize = 100_000;
+    if w.checked_mul(h).is_none_or(|n| n > MAX_LOCATIONS) {
+        return Err(format!("{w}x{h} is more than {MAX_LOCATIONS} locations"));
+    }
+    Ok((w, h))
 }
 
 #[derive(Args)]
 struct SearchArgs {
     /// NSGA-II population size.
-    #[arg(long, default_value = "30", value_parser = parse_count::<1, 100_000>)]
+    #[arg(long, default_value = "30", value_parser = parse_count::<1, 10_000>)]
     population: usize,
     /// NSGA-II evaluation budget.
     #[arg(long, default_value = "150", value_parser = parse_count::<1, 1_000_000_000>)]
@@ -338,10 +363,10 @@ impl SearchArgs {
 
 fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
     if json {
-        print!("{}", to_json(&outcome.report)?);
+        say!("{}", to_json(&outcome.report)?);
     } else {
-        print!("{}", summary_table(&outcome.report));
-        println!("files: {}", outcome.out.display());
+        say!("{}", summary_table(&outcome.report));
+        sayln!("files: {}", outcome.out.display());
     }
     Ok(())
 }
@@ -434,12 +459,12 @@ fn baseline_command(
         PathBuf::from(p)
     });
     let config = BaselineConfig { max_states, timeout, bounded_cost };
-    let (result, out) = write_baseline(&mission, &config, &Target { out, force })?;
+    let (result, out) = write_baseline(&mission, &config, &Target { out, force }, &spec)?;
     if json {
-        print!("{}", to_json(&result)?);
+        say!("{}", to_json(&result)?);
     } else {
-        print!("{}", result.summary(&mission.name));
-        println!("files: {}", out.display());
+        say!("{}", result.summary(&mission.name));
+        sayln!("files: {}", out.display());
     }
     Ok(())
 }
@@ -456,8 +481,15 @@ fn adapt_command(
     let live = events == "-";
     // A file is read and split before the session starts, so a missing or unparsable one leaves
     // the run's adaptation.json alone.
-    let file =
-        if live { None } else { Some(read_events(&orchestrate::files::read_record(std::path::Path::new(&events))?)?) };
+    let file = if live {
+        None
+    } else {
+        let sets = read_events(&orchestrate::files::read_record(std::path::Path::new(&events))?)?;
+        if sets.is_empty() {
+            return Err(orchestrate::Error::invalid(events, "holds no events"));
+        }
+        Some(sets)
+    };
     let mut monitor = Monitor::open(&run, config)?;
     let status = match file {
         None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session),
@@ -466,9 +498,9 @@ fn adapt_command(
     // The report and the table show the decisions kept, also when the session ends in an error.
     orchestrate::report::html::write_report(&run)?;
     if json {
-        print!("{}", to_json(monitor.log())?);
+        say!("{}", to_json(monitor.log())?);
     } else if !live {
-        print!("{}", monitor.log().table());
+        say!("{}", monitor.log().table());
     }
     status
 }
@@ -481,17 +513,18 @@ fn simulate_command(
     let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
     let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive }, session)?;
     if json {
-        print!("{}", to_json(&report)?);
+        say!("{}", to_json(&report)?);
     } else {
-        print!("{}", report.summary(confidence));
+        say!("{}", report.summary(confidence));
     }
     Ok(())
 }
 
 /// `orchestrate report`: report.html again.
 fn report_command(ReportArgs { dir }: ReportArgs) -> Result<()> {
+    orchestrate::output::check_ours(&dir, "report writes report.html and pareto.svg")?;
     orchestrate::report::html::write_report(&dir)?;
-    println!("{}", dir.join("report.html").display());
+    sayln!("{}", dir.join("report.html").display());
     Ok(())
 }
 
@@ -500,9 +533,9 @@ fn compare_command(CompareArgs { a, b, json }: CompareArgs) -> Result<()> {
     let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
     let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
     if json {
-        print!("{}", to_json(&c)?)
+        say!("{}", to_json(&c)?)
     } else {
-        print!("{}", c.table())
+        say!("{}", c.table())
     }
     Ok(())
 }
@@ -513,26 +546,32 @@ fn export_command(ExportArgs { run, format, solution, out }: ExportArgs) -> Resu
     let text = match format {
         ExportFormat::Behaviortree => orchestrate::export::behaviour_tree(&deployment)?,
     };
-    let out = out.unwrap_or_else(|| run.join("behaviortree.xml"));
+    let out = match out {
+        Some(out) => out,
+        None => {
+            orchestrate::output::check_ours(&run, "export writes behaviortree.xml")?;
+            run.join("behaviortree.xml")
+        }
+    };
     if out.as_os_str() == "-" {
-        print!("{text}");
+        say!("{text}");
         return Ok(());
     }
     orchestrate::files::write_new(&out, text)?;
-    println!("{}", out.display());
+    sayln!("{}", out.display());
     Ok(())
 }
 
 /// `orchestrate generate`: a random mission spec.
 fn generate_command(args: GenerateArgs) -> Result<()> {
-    let GenerateArgs { tasks, agents, seed, grid, apart, max_distance, varied, p_succ, out } = args;
+    let GenerateArgs { tasks, agents, seed, grid, apart, max_distance, varied, p_succ, out, force } = args;
     let (width, height) = grid;
     let spec = generate(&Generation { tasks, agents, seed, width, height, apart, max_distance, varied, p_succ })?;
-    let text = to_json(&spec)?;
+    let text = orchestrate::generate::spec_text(&spec)?;
     match out {
-        Some(path) => orchestrate::files::write(&path, text),
+        Some(path) => orchestrate::generate::write_spec(&path, &text, force),
         None => {
-            print!("{text}");
+            say!("{text}");
             Ok(())
         }
     }
@@ -555,6 +594,10 @@ fn main() {
     let cli = Cli::parse();
     orchestrate::process::handle_signals();
     if let Err(e) = execute(cli) {
+        // A closed pipe (`orchestrate run ... | head`) is the reader's choice, not a failure.
+        if matches!(&e, orchestrate::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe) {
+            std::process::exit(orchestrate::error::exit::SUCCESS);
+        }
         if orchestrate::process::stopping() {
             // The signal's clean-up is under way and exits with the signal's code.
             loop {

@@ -12,6 +12,25 @@ use std::path::{Path, PathBuf};
 /// The file that marks a folder as orchestrate's own output.
 pub const MARKER: &str = ".orchestrate-output";
 
+/// The file of a folder being written that names the process writing it.
+const WRITER: &str = ".orchestrate-writer";
+
+/// Removes the folders `<prefix>*` in `parent` whose writer process is gone.
+fn remove_stale_partials(parent: &Path, prefix: &str) {
+    let Ok(entries) = std::fs::read_dir(parent) else { return };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let ours = entry.file_name().to_str().is_some_and(|n| n.starts_with(prefix))
+            && std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir());
+        let writer = std::fs::read_to_string(path.join(WRITER)).ok().and_then(|p| p.trim().parse::<i32>().ok());
+        // SAFETY: kill(pid, 0) only asks whether the process exists.
+        let gone = writer.is_some_and(|pid| unsafe { libc::kill(pid, 0) } != 0 && pid != std::process::id() as i32);
+        if ours && gone {
+            let _ = std::fs::remove_dir_all(&path);
+        }
+    }
+}
+
 /// A folder written in full or not at all.
 pub struct OutputDir {
     temp: Option<tempfile::TempDir>,
@@ -30,13 +49,21 @@ impl OutputDir {
     pub fn create(target: &Path, force: bool, inputs: &[&Path]) -> Result<OutputDir> {
         check_target(target, force, inputs)?;
         let parent = parent_of(target);
-        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        std::fs::create_dir_all(&parent).map_err(|e| match parent.ancestors().find(|a| a.is_file()) {
+            Some(file) => Error::invalid(
+                target.display().to_string(),
+                format!("cannot be made: {} is a file, not a folder", file.display()),
+            ),
+            None => Error::io(&parent, e),
+        })?;
         let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-        let temp = tempfile::Builder::new()
-            .prefix(&format!(".{name}.partial-"))
-            .tempdir_in(&parent)
-            .map_err(|e| Error::io(&parent, e))?;
+        let prefix = format!(".{name}.partial-");
+        remove_stale_partials(&parent, &prefix);
+        let temp = tempfile::Builder::new().prefix(&prefix).tempdir_in(&parent).map_err(|e| Error::io(&parent, e))?;
         crate::process::remove_at_exit(temp.path());
+        // Whose folder this is while it is written: a later run removes it if this process is gone
+        // (killed outright, or by a signal it could not handle).
+        write(&temp.path().join(WRITER), std::process::id().to_string())?;
         let dir = OutputDir { temp: Some(temp), target: target.to_path_buf(), force };
         dir.write(
             MARKER,
@@ -79,6 +106,7 @@ impl OutputDir {
         };
         let path = temp.keep();
         crate::process::stop_removing(&path);
+        let _ = std::fs::remove_file(path.join(WRITER));
         swap_in(&path, &self.target, aside.as_deref())?;
         if let Some(aside) = aside {
             std::fs::remove_dir_all(&aside).map_err(|e| Error::io(&aside, e))?;
@@ -122,6 +150,65 @@ fn parent_of(target: &Path) -> PathBuf {
     }
 }
 
+/// Refuses a folder that is not orchestrate's own output before anything is written into it.
+pub fn check_ours(dir: &Path, writes: &str) -> Result<()> {
+    if is_ours(dir) {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        dir.display().to_string(),
+        format!("is not an output folder of orchestrate (it has no {MARKER}); {writes} only into one"),
+    ))
+}
+
+/// A lock on a folder for one process at a time: a folder `name` inside it holding the owner's pid,
+/// taken over when that process is gone, removed when dropped (and on a signal).
+pub struct FolderLock {
+    path: PathBuf,
+}
+
+impl FolderLock {
+    /// Takes the lock, or says which process holds it.
+    pub fn take(dir: &Path, name: &str, what: &str) -> Result<FolderLock> {
+        let path = dir.join(name);
+        for _ in 0..2 {
+            match std::fs::create_dir(&path) {
+                Ok(()) => {
+                    crate::process::remove_at_exit(&path);
+                    write(&path.join("pid"), std::process::id().to_string())?;
+                    return Ok(FolderLock { path });
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let owner =
+                        std::fs::read_to_string(path.join("pid")).ok().and_then(|p| p.trim().parse::<i32>().ok());
+                    // SAFETY: kill(pid, 0) only asks whether the process exists.
+                    match owner.filter(|&pid| unsafe { libc::kill(pid, 0) } == 0) {
+                        Some(pid) => {
+                            return Err(Error::invalid(
+                                dir.display().to_string(),
+                                format!("{what} (process {pid}) is using it; wait for it to end"),
+                            ));
+                        }
+                        // Its owner is gone (or had not written its pid yet, a moment ago at most).
+                        None => {
+                            let _ = std::fs::remove_dir_all(&path);
+                        }
+                    }
+                }
+                Err(e) => return Err(Error::io(&path, e)),
+            }
+        }
+        Err(Error::invalid(dir.display().to_string(), format!("{what} is starting on it; wait for it")))
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.path);
+        crate::process::stop_removing(&self.path);
+    }
+}
+
 /// Whether the folder is orchestrate's own output: it holds the marker, a plain file (a link to one is
 /// anybody's).
 pub fn is_ours(dir: &Path) -> bool {
@@ -162,25 +249,61 @@ fn resolve(path: &Path) -> PathBuf {
     out
 }
 
+/// The user's home folder, from HOME and from the passwd entry (HOME may be unset or changed).
+fn home_folders() -> Vec<PathBuf> {
+    let mut homes: Vec<PathBuf> =
+        std::env::var_os("HOME").filter(|h| !h.is_empty()).map(PathBuf::from).into_iter().collect();
+    // SAFETY: getpwuid returns a pointer into static storage or null; it is read at once.
+    unsafe {
+        let entry = libc::getpwuid(libc::getuid());
+        if !entry.is_null() && !(*entry).pw_dir.is_null() {
+            let dir = std::ffi::CStr::from_ptr((*entry).pw_dir);
+            use std::os::unix::ffi::OsStrExt;
+            homes.push(PathBuf::from(std::ffi::OsStr::from_bytes(dir.to_bytes())));
+        }
+    }
+    homes
+}
+
+/// Whether `dir` is a folder on another file system than its parent's (a mount, a Docker bind mount).
+fn is_mount_point(dir: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    let parent = resolve(dir).parent().map(Path::to_path_buf);
+    match (std::fs::metadata(dir), parent.map(std::fs::metadata)) {
+        (Ok(d), Some(Ok(p))) => d.is_dir() && (d.dev() != p.dev() || d.ino() == p.ino()),
+        _ => false,
+    }
+}
+
 fn check_target(target: &Path, force: bool, inputs: &[&Path]) -> Result<()> {
     let place = target.display().to_string();
     let refuse = |why: String| Err(Error::invalid(&place, why));
+    if std::fs::symlink_metadata(target).is_ok_and(|m| m.file_type().is_symlink()) {
+        return refuse("is a symbolic link; the output folder is replaced whole, so give the folder itself".into());
+    }
     if target.exists() && !target.is_dir() {
         return refuse("is a file, not a folder; the output is a folder".into());
     }
+    if is_mount_point(target) {
+        return refuse(
+            "is a mount point, which cannot be replaced whole; give a folder inside it (e.g. <mount>/out)".into(),
+        );
+    }
     let resolved = resolve(target);
     let cwd = resolve(Path::new("."));
-    let home = std::env::var_os("HOME").map(|h| resolve(Path::new(&h)));
-    if resolved.parent().is_none() || Some(&resolved) == home.as_ref() || cwd.starts_with(&resolved) {
+    let homes: Vec<PathBuf> = home_folders().iter().map(|h| resolve(h)).collect();
+    let what = if resolved.parent().is_none() {
+        Some("the root folder")
+    } else if homes.iter().any(|h| h.starts_with(&resolved)) {
+        Some("the home folder or one above it")
+    } else if cwd.starts_with(&resolved) {
+        Some("the working folder or one above it")
+    } else {
+        None
+    };
+    if let Some(what) = what {
         return refuse(format!(
-            "is {}; the output folder is replaced whole, so it must be a folder of its own (e.g. out/<name>)",
-            if resolved.parent().is_none() {
-                "the root folder"
-            } else if Some(&resolved) == home.as_ref() {
-                "the home folder"
-            } else {
-                "the working folder or one above it"
-            }
+            "is {what}; the output folder is replaced whole, so it must be a folder of its own (e.g. out/<name>)"
         ));
     }
     for input in inputs {

@@ -8,8 +8,8 @@
 //! drivers see their standard input close and end their own trees (scripts/driver_io.py).
 //!
 //! Files that must not outlive orchestrate (the temporary output folder, the drivers' folder) are
-//! registered here too: removed on SIGINT, SIGTERM and SIGHUP (exit 128 + the signal: 130, 143, 129)
-//! and at exit.
+//! registered here too: removed on SIGINT, SIGTERM, SIGHUP, SIGQUIT and SIGXFSZ (exit 128 + the
+//! signal: 130, 143, 129, 131, 153) and at exit. What SIGKILL leaves, a later run removes (output.rs).
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -164,8 +164,8 @@ fn at_exit_and_signals() {
         unsafe {
             libc::atexit(clean_up_at_exit);
         }
-        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
-        match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM, SIGXFSZ};
+        match signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGXFSZ]) {
             Ok(mut signals) => {
                 std::thread::spawn(move || {
                     if let Some(signal) = signals.forever().next() {

@@ -17,7 +17,7 @@ const ROUTING: &str = include_str!("../scripts/routing.py");
 pub const SETUP_COMMAND: &str = "bash scripts/setup.sh";
 
 pub fn interpreter() -> PathBuf {
-    if let Some(p) = std::env::var_os("ORCHESTRATE_PYTHON") {
+    if let Some(p) = std::env::var_os("ORCHESTRATE_PYTHON").filter(|p| !p.is_empty()) {
         return PathBuf::from(p);
     }
     let mut candidates = Vec::new();
@@ -104,6 +104,11 @@ pub fn missing(what: impl std::fmt::Display) -> Error {
 /// Python with the packages, a missing file) is the environment's fault; anything else is the tool's.
 pub fn failed(python: &Path, status: std::process::ExitStatus, stderr: &str) -> Error {
     let stderr = stderr.trim();
+    // Killed from outside (by a user, the OOM killer, a limit): the environment is not at fault.
+    if let Some(signal) = std::os::unix::process::ExitStatusExt::signal(&status) {
+        let said = if stderr.is_empty() { String::new() } else { format!("; it said {stderr:?}") };
+        return Error::Planner(format!("the worker ({}) was ended by signal {signal}{said}", python.display()));
+    }
     if stderr.is_empty() || stderr.contains("No module named") || stderr.contains("can't open file") {
         let said = if stderr.is_empty() { "nothing".to_string() } else { format!("{stderr:?}") };
         return Error::Environment {

@@ -89,9 +89,12 @@ pub fn simulate(knowledge: &Adaptation, config: &SimulationConfig, session: &mut
     let verified = knowledge.verified()?;
     let mut batch = |adaptive: bool| -> Result<(Summary, u64)> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
-        let runs: Vec<RunOutcome> =
-            (0..config.runs).map(|_| run_once(knowledge, adaptive, &mut rng, session)).collect::<Result<_>>()?;
-        Ok((Summary::of(&runs, z), runs.iter().map(|r| r.adaptations).sum()))
+        // Running sums, not the runs: memory stays the same for any number of runs.
+        let mut sums = Sums::default();
+        for _ in 0..config.runs {
+            sums.add(&run_once(knowledge, adaptive, &mut rng, session)?);
+        }
+        Ok((sums.summary(z), sums.adaptations))
     };
     let (plain, _) = batch(false)?;
     let adaptive = if config.adaptive {
@@ -195,16 +198,38 @@ struct Summary {
     cost_interval: [f64; 2],
 }
 
-impl Summary {
-    fn of(runs: &[RunOutcome], z: f64) -> Summary {
-        let n = runs.len() as f64;
-        let p = runs.iter().filter(|r| r.success).count() as f64 / n;
+/// The runs so far: their count, successes, adaptations, the sum of their costs, and the running mean
+/// and sum of squared deviations of the costs (Welford's update, stable for any count).
+#[derive(Default)]
+struct Sums {
+    runs: u64,
+    successes: u64,
+    adaptations: u64,
+    cost: f64,
+    mean: f64,
+    squares: f64,
+}
+
+impl Sums {
+    fn add(&mut self, run: &RunOutcome) {
+        self.runs += 1;
+        self.successes += u64::from(run.success);
+        self.adaptations += run.adaptations;
+        self.cost += run.cost;
+        let delta = run.cost - self.mean;
+        self.mean += delta / self.runs as f64;
+        self.squares += delta * (run.cost - self.mean);
+    }
+
+    fn summary(&self, z: f64) -> Summary {
+        let n = self.runs as f64;
+        let p = self.successes as f64 / n;
         let z2 = z * z;
         let scale = 1.0 + z2 / n;
         let centre = (p + z2 / (2.0 * n)) / scale;
         let half = z / scale * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-        let mean = runs.iter().map(|r| r.cost).sum::<f64>() / n;
-        let variance = runs.iter().map(|r| (r.cost - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        let mean = self.cost / n;
+        let variance = self.squares / (n - 1.0);
         let spread = z * (variance / n).sqrt();
         Summary {
             success_rate: p,

@@ -317,7 +317,7 @@ fn a_live_session_exits_0_2_or_the_failures_code_once_the_stream_ends() {
     assert_eq!((printed.len(), &saved_log(&run).decisions), (2, &printed));
     printed.iter().for_each(assert_timed_out);
     // A refused line changes nothing, the next lines are answered, and it wins over the failure.
-    let lines = [same_p_succ(0), "{oops".into(), forcing_a3(0)];
+    let lines = [same_p_succ(0), "{oops".into(), forcing_a3(1)];
     let (o, printed) = follow(&run, &NO_TIME_TO_PLAN, &lines);
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!((printed.len(), &saved_log(&run).decisions), (2, &printed));

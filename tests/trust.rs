@@ -427,7 +427,7 @@ fn files_that_are_not_utf8_json_specs_are_input_errors() {
         (path("bom.json"), "constraints.mission_probability_of_success: 1.3 is not in (0, 1]"),
         (path("array.json"), "spec: expected an object, found an array"),
         (dir.path().display().to_string(), "is a folder, not a file"),
-        ("/dev/zero".to_string(), "is larger than"),
+        ("/dev/zero".to_string(), "is not a regular file"),
         (path("escape.json"), "\\u{1b}[31m"),
     ];
     for (spec, says) in cases {

@@ -570,6 +570,8 @@ impl Adaptation {
             return Ok((DecisionKind::NoPlan, Some(e.to_string())));
         }
         let scratch = tempfile::tempdir().map_err(|e| Error::io(std::env::temp_dir(), e))?;
+        // Removed on a signal too, not only when dropped.
+        crate::process::remove_at_exit(scratch.path());
         let target = match &self.config.work_dir {
             Some(dir) => dir.join(format!("a3-t{time}")),
             None => scratch.path().join("a3"),

@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 
 pub struct Monitor {
     adaptation: Adaptation,
+    /// One session a run folder at a time.
+    _lock: Option<crate::output::FolderLock>,
     /// adaptation.json.
     path: PathBuf,
     /// The first stage failure behind a decision.
@@ -24,14 +26,18 @@ pub struct Monitor {
 impl Monitor {
     /// A session on a run folder (see [`Monitor::new`]).
     pub fn open(run_dir: &Path, config: AdaptConfig) -> Result<Monitor> {
-        Monitor::new(Adaptation::open(run_dir, config)?, run_dir.join("adaptation.json"))
+        crate::output::check_ours(run_dir, "adapt writes adaptation.json")?;
+        let lock = crate::output::FolderLock::take(run_dir, ".orchestrate-adapt.lock", "another adapt session")?;
+        let mut monitor = Monitor::new(Adaptation::open(run_dir, config)?, run_dir.join("adaptation.json"))?;
+        monitor._lock = Some(lock);
+        Ok(monitor)
     }
 
     /// A session that saves its log to `path`, starting with an empty log there: a kill before the
     /// first decision must not leave an earlier session's log looking like this one's.
     pub fn new(adaptation: Adaptation, path: PathBuf) -> Result<Monitor> {
         adaptation.log().save(&path)?;
-        Ok(Monitor { adaptation, path, failure: None })
+        Ok(Monitor { adaptation, _lock: None, path, failure: None })
     }
 
     pub fn log(&self) -> &AdaptationLog {
@@ -51,7 +57,7 @@ impl Monitor {
     /// it is saved; a refused line is reported on `errors`, changes nothing, and the loop reads on.
     pub fn follow(
         &mut self,
-        input: impl BufRead,
+        mut input: impl BufRead,
         mut output: impl Write,
         mut errors: impl Write,
         session: &mut Session,
@@ -62,8 +68,21 @@ impl Monitor {
             session.start_planner(engine)?;
         }
         let (mut refused, mut first_refused) = (0, None);
-        for line in input.lines() {
-            let line = line.map_err(|e| Error::io("stdin", e))?;
+        let mut first = true;
+        while let Some(line) = next_line(&mut input, MAX_LINE)? {
+            let line = match line {
+                Ok(text) if first => text.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(text),
+                Ok(text) => text,
+                Err(why) => {
+                    let e = Error::invalid(format!("events[{}]", self.adaptation.received), why);
+                    self.adaptation.received += 1;
+                    let _ = writeln!(errors, "error: {e}");
+                    refused += 1;
+                    first_refused.get_or_insert(e);
+                    continue;
+                }
+            };
+            first = false;
             match self.adaptation.apply_line(&line, session) {
                 Ok(None) => {}
                 Ok(Some((decision, failure))) => {
@@ -73,7 +92,8 @@ impl Monitor {
                     writeln!(output, "{text}").and_then(|_| output.flush()).map_err(|e| Error::io("stdout", e))?;
                 }
                 Err(e) => {
-                    writeln!(errors, "error: {e}").map_err(|e| Error::io("stderr", e))?;
+                    // A closed stderr loses the message, not the session.
+                    let _ = writeln!(errors, "error: {e}");
                     refused += 1;
                     first_refused.get_or_insert(e);
                 }
@@ -97,4 +117,43 @@ impl Monitor {
         }
         self.adaptation.log().save(&self.path)
     }
+}
+
+/// The longest line the live mode reads: an event set of this size is already far past any mission.
+pub const MAX_LINE: usize = 1 << 20;
+
+/// The next line of `input` without its end, None at the end of the stream; a line that is longer than
+/// `limit` bytes (skipped to its end) or not UTF-8 is the reason it is refused.
+fn next_line(input: &mut impl BufRead, limit: usize) -> Result<Option<std::result::Result<String, String>>> {
+    let mut bytes = Vec::new();
+    let read = std::io::Read::take(&mut *input, limit as u64 + 1)
+        .read_until(b'\n', &mut bytes)
+        .map_err(|e| Error::io("stdin", e))?;
+    if read == 0 {
+        return Ok(None);
+    }
+    if bytes.last() != Some(&b'\n') && bytes.len() > limit {
+        // Skip the rest of the line, a bounded piece at a time.
+        let mut rest = Vec::new();
+        loop {
+            rest.clear();
+            let n = std::io::Read::take(&mut *input, 1 << 16)
+                .read_until(b'\n', &mut rest)
+                .map_err(|e| Error::io("stdin", e))?;
+            if n == 0 || rest.last() == Some(&b'\n') {
+                break;
+            }
+        }
+        return Ok(Some(Err(format!("the line is longer than {limit} bytes"))));
+    }
+    while matches!(bytes.last(), Some(b'\n' | b'\r')) {
+        bytes.pop();
+    }
+    Ok(Some(String::from_utf8(bytes).map_err(|e| {
+        format!(
+            "the line is not UTF-8 text (byte 0x{:02X} at offset {})",
+            e.as_bytes()[e.utf8_error().valid_up_to()],
+            e.utf8_error().valid_up_to()
+        )
+    })))
 }

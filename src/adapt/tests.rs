@@ -420,9 +420,13 @@ fn a_set_that_misses_a_bound_or_a_bad_deployment_is_refused() {
 }
 
 /// C3 at 0.8 takes y from c; b may do it, so A3 gets past S0 and fails making its folder under a file.
+/// A3 fails at its folder: the work folder is a link to nowhere, so nothing can be made in it (an I/O
+/// error, exit 1).
 fn failing_replan(dir: &Path) -> Adaptation {
-    let blocker = dir.join("not-a-folder");
-    std::fs::write(&blocker, "").unwrap();
+    let blocker = dir.join("gone");
+    if std::fs::symlink_metadata(&blocker).is_err() {
+        std::os::unix::fs::symlink(dir.join("nowhere"), &blocker).unwrap();
+    }
     let mission = Mission::parse("tiny", SPEC).unwrap();
     let config = AdaptConfig { work_dir: Some(blocker), ..AdaptConfig::default() };
     Adaptation::new(mission, plan(), set(), 0, config).unwrap()

@@ -124,10 +124,7 @@ impl AdaptationLog {
     /// is atomic, so a reader, or a kill at any moment, finds the previous complete log or this one.
     /// (No fsync: the promise is about the process being killed, not about power loss.)
     pub fn save(&self, path: &Path) -> Result<()> {
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("adaptation.json");
-        let temp = path.with_file_name(format!(".{name}.partial"));
-        crate::files::write(&temp, to_json(self)?)?;
-        std::fs::rename(&temp, path).map_err(|e| Error::io(path, e))
+        crate::files::write_new(path, to_json(self)?)
     }
 
     /// The columns of the log's table, text and HTML alike.

@@ -95,7 +95,47 @@ impl ParetoReport {
         }
     }
 
+    /// Reads pareto.json back and checks it as strictly as a spec: what a tampered file claims (a P
+    /// outside [0, 1], a negative cost, a `feasible` flag that P contradicts, a deployed plan that is
+    /// not feasible) is refused, naming the place.
     pub fn load(path: &Path) -> Result<ParetoReport> {
-        crate::output::from_json(path)
+        let report: ParetoReport = crate::output::from_json(path)?;
+        let file = path.display().to_string();
+        let bad = |place: String, message: String| Err(Error::invalid(format!("{file}: {place}"), message));
+        let p_succ = report.mission_probability_of_success;
+        if !(0.0..=1.0).contains(&p_succ) {
+            return bad("mission_probability_of_success".into(), format!("{p_succ} is not in [0, 1]"));
+        }
+        for (i, s) in report.solutions.iter().enumerate() {
+            let place = |field: &str| format!("solutions[{i}].{field}");
+            if !(0.0..=1.0).contains(&s.probability_of_success) {
+                return bad(place("probability_of_success"), format!("{} is not in [0, 1]", s.probability_of_success));
+            }
+            if !(s.expected_cost.is_finite() && s.expected_cost >= 0.0) {
+                return bad(place("expected_cost"), format!("{} is not a cost (finite, >= 0)", s.expected_cost));
+            }
+            if s.feasible != (s.probability_of_success >= p_succ) {
+                return bad(
+                    place("feasible"),
+                    format!("{} contradicts P = {} and p_succ = {p_succ}", s.feasible, s.probability_of_success),
+                );
+            }
+            if let Some((agent, task, _)) =
+                s.max_attempts.iter().flat_map(|(a, t)| t.iter().map(move |(t, n)| (a, t, *n))).find(|x| x.2 == 0)
+            {
+                return bad(
+                    place(&format!("max_attempts.{agent}.{task}")),
+                    "0 is not a bound of attempts (>= 1)".into(),
+                );
+            }
+        }
+        match report.deployed {
+            Some(d) if d >= report.solutions.len() => bad(
+                "deployed".into(),
+                format!("{d} is not the index of one of the {} solutions", report.solutions.len()),
+            ),
+            Some(d) if !report.solutions[d].feasible => bad("deployed".into(), format!("solution {d} is not feasible")),
+            _ => Ok(report),
+        }
     }
 }

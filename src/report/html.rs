@@ -92,7 +92,7 @@ pub fn write_report_of(
     let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
     let pareto_svg = svg::pareto_svg(&report)?;
     let timeline_svg = svg::gantt_svg(plan, &schedule, bounds.as_deref())?;
-    crate::files::write(&dir.join("pareto.svg"), &pareto_svg)?;
+    crate::files::write_new(&dir.join("pareto.svg"), &pareto_svg)?;
 
     let agents = bound_columns(&report);
     let page = Page {
@@ -117,7 +117,7 @@ pub fn write_report_of(
         adaptation: adaptation.map(adaptation_table),
     };
     let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
-    crate::files::write(&dir.join("report.html"), html)
+    crate::files::write_new(&dir.join("report.html"), html)
 }
 
 /// The most solutions a page plots and lists; an exact front can hold 10^5 points, which would make the

@@ -261,7 +261,7 @@ impl Mission {
 }
 
 /// The largest spec file read (a mission of a million tasks is far smaller).
-pub const SPEC_SIZE_LIMIT: u64 = 64 << 20;
+pub const SPEC_SIZE_LIMIT: u64 = crate::files::MAX_INPUT;
 
 /// The text of a spec file.
 pub fn read_spec(path: &Path) -> Result<String> {
