@@ -49,11 +49,15 @@ pub fn property(bounded_cost: Option<u32>) -> String {
 }
 
 /// Renders the mission's full MDP and asks Storm for its Pareto front.
-pub fn run_baseline(mission: &crate::spec::Mission, config: &BaselineConfig) -> Result<BaselineResult> {
+pub fn run_baseline(
+    mission: &crate::spec::Mission,
+    config: &BaselineConfig,
+    progress: &crate::progress::Progress,
+) -> Result<BaselineResult> {
     if beyond_limit(mission, config) {
         return Ok(unsolved(BaselineStatus::TooLarge, Instant::now()));
     }
-    check_program(full_mdp(mission)?, config)
+    check_program(full_mdp(mission)?, config, progress)
 }
 
 /// Whether the MDP has more states than the limit before it is even rendered: each bound n of an
@@ -93,6 +97,7 @@ pub fn write_baseline(
     config: &BaselineConfig,
     target: &crate::output::Target,
     spec: &std::path::Path,
+    progress: &crate::progress::Progress,
 ) -> Result<(BaselineResult, std::path::PathBuf)> {
     let dir = crate::output::OutputDir::create(&target.out, target.force, &[spec])?;
     if beyond_limit(mission, config) {
@@ -103,12 +108,16 @@ pub fn write_baseline(
     let program = full_mdp(mission)?;
     dir.write("mdp.pm", &program)?;
     dir.write("mdp.props", property(config.bounded_cost) + "\n")?;
-    let result = check_program(program, config)?;
+    let result = check_program(program, config, progress)?;
     dir.write("pareto-baseline.json", crate::output::to_json(&result)?)?;
     Ok((result, dir.commit()?))
 }
 
-fn check_program(program: String, config: &BaselineConfig) -> Result<BaselineResult> {
+fn check_program(
+    program: String,
+    config: &BaselineConfig,
+    progress: &crate::progress::Progress,
+) -> Result<BaselineResult> {
     if config.max_states == 0 {
         return Err(Error::invalid("max_states", "0 is not a positive number of states"));
     }
@@ -116,7 +125,7 @@ fn check_program(program: String, config: &BaselineConfig) -> Result<BaselineRes
     let request =
         Request::Pareto { program: &program, property: &property, max_states: config.max_states, precision: PRECISION };
     let started = Instant::now();
-    match call_once(&request, config.timeout) {
+    match call_once(&request, config.timeout, progress) {
         Ok(answer) => solved(&answer),
         Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout, started)),
         Err(Error::TooLarge(_)) => Ok(unsolved(BaselineStatus::TooLarge, started)),

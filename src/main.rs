@@ -405,6 +405,7 @@ fn stderr_progress() -> Progress {
                     *bar = None;
                 }
             }
+            Event::Working { what, seconds } => line(format!("  ... {what} still running ({seconds} s)")),
             Event::Warning(message) => match bar.as_ref() {
                 Some(b) => b.suspend(|| line(format!("warning: {message}"))),
                 None => line(format!("warning: {message}")),
@@ -459,7 +460,7 @@ fn baseline_command(
         PathBuf::from(p)
     });
     let config = BaselineConfig { max_states, timeout, bounded_cost };
-    let (result, out) = write_baseline(&mission, &config, &Target { out, force }, &spec)?;
+    let (result, out) = write_baseline(&mission, &config, &Target { out, force }, &spec, &stderr_progress())?;
     if json {
         say!("{}", to_json(&result)?);
     } else {

@@ -202,6 +202,29 @@ pub fn runtime() -> crate::error::Result<&'static tokio::runtime::Runtime> {
         .map_err(|e| crate::error::Error::Runtime(std::io::Error::other(e.clone())))
 }
 
+/// How often a long wait on a subprocess says that it goes on.
+const HEARTBEAT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Runs `work`, telling `progress` every ten seconds that `what` is still running.
+pub async fn with_heartbeat<T>(
+    work: impl std::future::Future<Output = T>,
+    progress: &crate::progress::Progress,
+    what: &str,
+) -> T {
+    let start = tokio::time::Instant::now();
+    let mut beats = tokio::time::interval_at(start + HEARTBEAT, HEARTBEAT);
+    tokio::pin!(work);
+    loop {
+        tokio::select! {
+            out = &mut work => return out,
+            _ = beats.tick() => progress.send(crate::progress::Event::Working {
+                what: what.to_string(),
+                seconds: start.elapsed().as_secs(),
+            }),
+        }
+    }
+}
+
 /// Drops `value` (a worker, whose process tree's end scans /proc and waits) off the runtime's threads,
 /// so that the other exchanges go on meanwhile.
 pub async fn drop_blocking<T: Send + 'static>(value: T) {

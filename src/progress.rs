@@ -13,6 +13,8 @@ pub enum Event {
     Evaluations { done: u64, total: u64 },
     /// Something a user should know that does not stop the work (a check retried on a fresh worker).
     Warning(String),
+    /// A long wait on a subprocess goes on: what runs, and for how many seconds so far.
+    Working { what: String, seconds: u64 },
 }
 
 type Sink = dyn Fn(&Event) + Send + Sync;

@@ -33,7 +33,7 @@ struct CheckerKey {
 impl Session {
     /// A session whose progress goes to `progress`.
     pub fn new(progress: Progress) -> Session {
-        Session { progress, ..Session::default() }
+        Session { planner: PlannerWorker::with_progress(progress.clone()), progress, ..Session::default() }
     }
 
     pub fn progress(&self) -> &Progress {

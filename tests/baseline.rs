@@ -22,7 +22,7 @@ fn config(max_states: u64) -> BaselineConfig {
 }
 
 fn solve(name: &str, config: &BaselineConfig) -> BaselineResult {
-    let result = run_baseline(&mission(name), config).unwrap();
+    let result = run_baseline(&mission(name), config, &Default::default()).unwrap();
     println!(
         "{name}: {:?}, {:?} states, {:?} transitions, {:.3} s, front {:?}",
         result.status,

@@ -378,3 +378,22 @@ fn tampered_records_are_refused_naming_the_place() {
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+#[ignore = "heavy: waits out an 11 s planner timeout"]
+fn a_long_solve_says_on_stderr_that_it_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let large = dir.path().join("g20.json");
+    let o =
+        bin().args(["generate", "--tasks", "20", "--agents", "4", "--out", large.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = dir.path().join("out");
+    let o = bin()
+        .args(["run", "--spec", large.to_str().unwrap(), "--out", out.to_str().unwrap(), "--planner", "enhsp-opt"])
+        .args(["--planner-timeout", "11"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", stderr(&o));
+    assert!(stderr(&o).contains("  ... the planner enhsp-opt still running (10 s)\n"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

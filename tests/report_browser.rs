@@ -93,6 +93,21 @@ fn output_folder() -> tempfile::TempDir {
     write("pareto.json", &serde_json::to_value(&report).unwrap());
     write("plan.json", &serde_json::to_value(plan()).unwrap());
     write("run.json", &run);
+    // The mission the plan replays against (the report refuses a plan that does not).
+    let capability =
+        |kind: &str| json!([{"type": kind, "probability_of_success": 0.9, "cost": 1, "number_of_retries": 3}]);
+    let spec = json!({
+        "locations": [{"id": "l0"}, {"id": "l1"}, {"id": "l2"}, {"id": "l3"}],
+        "paths": [{"start_location": "l0", "end_location": "l1", "distance": 1},
+                  {"start_location": "l1", "end_location": "l2", "distance": 1},
+                  {"start_location": "l2", "end_location": "l3", "distance": 1}],
+        "tasks": [{"id": "a", "instances": [{"id": "t1", "location": "l2"}, {"id": "t3", "location": "l2"}]},
+                  {"id": "b", "instances": [{"id": "t2", "location": "l1"}, {"id": "t4", "location": "l2"}]}],
+        "agents": [{"id": "w1", "type": "human", "initial_location": "l1", "tasks": capability("a")},
+                   {"id": "r1", "type": "robot", "initial_location": "l0", "tasks": capability("b")}],
+        "constraints": {"mission_probability_of_success": 0.9, "min_assignment_probability": 0.5}
+    });
+    write("spec.json", &spec);
     write("adaptation.json", &adaptation);
     dir
 }

@@ -73,7 +73,7 @@ fn baseline(mission: &Mission, bounded_cost: Option<u32>, runs: usize, max_state
     let mut seconds = Vec::new();
     let mut last = None;
     for _ in 0..runs {
-        let r = run_baseline(mission, &config).expect("baseline");
+        let r = run_baseline(mission, &config, &Default::default()).expect("baseline");
         let solved = r.status == BaselineStatus::Solved;
         seconds.push(r.seconds);
         last = Some(r);

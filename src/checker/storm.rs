@@ -380,10 +380,14 @@ impl Drop for StormChecker {
 
 /// Starts a fresh worker, sends it one request and returns the answer, then kills the worker: for
 /// one-off jobs (the full-MDP baseline) whose timeout, worker start included, must stop Storm itself.
-pub(crate) fn call_once(request: &Request<'_>, timeout: Duration) -> Result<Value> {
+pub(crate) fn call_once(
+    request: &Request<'_>,
+    timeout: Duration,
+    progress: &crate::progress::Progress,
+) -> Result<Value> {
     python::block_on(async {
         let mut worker = Worker::start().await?;
-        let answer = worker.call(request, timeout).await;
+        let answer = crate::process::with_heartbeat(worker.call(request, timeout), progress, "Storm").await;
         let _ = worker.child.kill().await;
         crate::process::drop_blocking(worker).await;
         answer

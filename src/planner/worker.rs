@@ -65,6 +65,8 @@ struct Worker {
 #[derive(Default)]
 pub struct PlannerWorker {
     worker: Option<Worker>,
+    /// Where a long solve says that it goes on.
+    progress: crate::progress::Progress,
     /// The engines' logs since the last `take_log`.
     log: String,
 }
@@ -84,6 +86,11 @@ impl std::fmt::Debug for PlannerWorker {
 impl PlannerWorker {
     pub fn new() -> PlannerWorker {
         PlannerWorker::default()
+    }
+
+    /// The worker whose long solves report to `progress`.
+    pub fn with_progress(progress: crate::progress::Progress) -> PlannerWorker {
+        PlannerWorker { progress, ..PlannerWorker::default() }
     }
 
     /// Starts the worker now and loads `engine`'s packages (unified-planning, or OR-Tools), so that the
@@ -117,9 +124,12 @@ impl PlannerWorker {
     /// lost or late ends the worker (and whatever the engine left running with its tree).
     fn exchange(&mut self, engine: Engine, problem: Problem<'_>, timeout: Duration) -> Result<String> {
         let request = Request { id: 0, engine, timeout: timeout.as_secs_f64(), problem };
+        let progress = self.progress.clone();
+        let what = format!("the planner {engine}");
         let line = self.started().and_then(|(runtime, worker)| {
             runtime.block_on(async {
-                match tokio::time::timeout(timeout + grace(timeout), worker.exchange(request)).await {
+                let answer = crate::process::with_heartbeat(worker.exchange(request), &progress, &what);
+                match tokio::time::timeout(timeout + grace(timeout), answer).await {
                     Ok(answer) => answer,
                     Err(_) => {
                         Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })

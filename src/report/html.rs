@@ -60,6 +60,9 @@ struct Row {
 pub fn write_report(dir: &Path) -> Result<()> {
     let full = ParetoReport::load(&dir.join("pareto.json"))?;
     let plan = Plan::load(&dir.join("plan.json"))?;
+    // A tampered spec or plan is refused, not rendered: the plan must replay against the spec.
+    let spec = crate::files::read_record(&dir.join("spec.json"))?;
+    plan.replay(&crate::spec::Mission::parse(&full.spec, &spec)?)?;
     let run = RunRecord::load(&dir.join("run.json"))?;
     let schedule_path = dir.join("schedule.json");
     let schedule = if schedule_path.exists() { Some(crate::output::from_json(&schedule_path)?) } else { None };

@@ -78,7 +78,18 @@ pub struct CapabilitySpec {
     pub task_type: String,
     pub probability_of_success: f64,
     pub cost: f64,
+    #[serde(deserialize_with = "whole_number")]
     pub number_of_retries: u32,
+}
+
+/// A whole number, written as JSON writes it: `2` and `2.0` are the same number.
+fn whole_number<'de, D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<u32, D::Error> {
+    let x = f64::deserialize(deserializer)?;
+    if x.fract() == 0.0 && (0.0..=f64::from(u32::MAX)).contains(&x) {
+        Ok(x as u32)
+    } else {
+        Err(serde::de::Error::custom(format!("{x} is not a whole number from 0 to {}", u32::MAX)))
+    }
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -62,7 +62,7 @@ fn wrong_type_names_the_path() {
     assert!(error(&v).starts_with("agents[1].tasks[0].cost: invalid type: string \"cheap\""), "{}", error(&v));
     let mut v = base();
     v["agents"][0]["tasks"][0]["number_of_retries"] = json!(-1);
-    assert!(error(&v).starts_with("agents[0].tasks[0].number_of_retries: invalid value"), "{}", error(&v));
+    assert!(error(&v).starts_with("agents[0].tasks[0].number_of_retries: -1 is not a whole number"), "{}", error(&v));
     let mut v = base();
     v.as_object_mut().unwrap().remove("constraints");
     assert!(error(&v).contains("missing field `constraints`"), "{}", error(&v));
@@ -255,8 +255,8 @@ fn type_errors_name_json_types_not_rust_ones() {
     );
     v = base();
     v["agents"][0]["tasks"][0]["number_of_retries"] = json!(2.5);
-    assert_eq!(
-        error(&v),
-        "agents[0].tasks[0].number_of_retries: invalid type: floating point `2.5`, expected a whole number from 0 to 4294967295"
-    );
+    assert_eq!(error(&v), "agents[0].tasks[0].number_of_retries: 2.5 is not a whole number from 0 to 4294967295");
+    // JSON's 2.0 is 2.
+    v["agents"][0]["tasks"][0]["number_of_retries"] = json!(2.0);
+    assert!(Mission::parse("m", &v.to_string()).is_ok());
 }
