@@ -397,3 +397,30 @@ fn a_long_solve_says_on_stderr_that_it_goes_on() {
     assert!(stderr(&o).contains("  ... the planner enhsp-opt still running (10 s)\n"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+#[test]
+fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m1")).unwrap()).unwrap();
+    v["agents"][0]["id"] = serde_json::json!("r".repeat(2000));
+    let long = dir.path().join("long.json");
+    std::fs::write(&long, v.to_string()).unwrap();
+    let o = bin()
+        .args(["run", "--spec", long.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains("agents[0].id: the id is 2000 bytes long, more than 1024"), "{}", stderr(&o));
+    let run = vineyard_run(dir.path());
+    let events = dir.path().join("events.json");
+    std::fs::write(&events, r#"[{"time": "soon", "change": "mission_probability", "value": 0.9}]"#).unwrap();
+    let o =
+        bin().args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("events[0].time: invalid type: string \"soon\", expected a whole number"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("u32"), "{}", stderr(&o));
+}

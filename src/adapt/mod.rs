@@ -723,6 +723,6 @@ fn event_from(value: serde_json::Value, index: usize) -> Result<Event> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
         let place = if path == "." { format!("events[{index}]") } else { format!("events[{index}].{path}") };
-        Error::invalid(place, e.inner().to_string())
+        Error::invalid(place, crate::spec::strip_position(&e.inner().to_string()))
     })
 }

@@ -60,10 +60,16 @@ pub fn summary_table(report: &ParetoReport) -> String {
             })
             .collect();
         let mark = if report.deployed == Some(i) { "*" } else { " " };
+        // A cost of 10^300 would print 300 digits: past 10^15, exponent form.
+        let cost = if s.expected_cost.abs() < 1e15 {
+            format!("{:.6}", s.expected_cost)
+        } else {
+            format!("{:.6e}", s.expected_cost)
+        };
         out.push_str(&format!(
-            "{mark}{i:>3}  {:>12.9}  {:>12.6}  {:>8}  {}\n",
+            "{mark}{i:>3}  {:>12.9}  {:>12}  {:>8}  {}\n",
             s.probability_of_success,
-            s.expected_cost,
+            cost,
             if s.feasible { "yes" } else { "no" },
             bounds.join(" ")
         ));

@@ -361,7 +361,7 @@ impl Spec {
 
 /// serde_json appends " at line L column C" to data errors; the path already says where.
 /// Rust's type names are said as a user reads the spec: "expected f64" is "expected a number".
-fn strip_position(message: &str) -> String {
+pub(crate) fn strip_position(message: &str) -> String {
     let message = match message.rfind(" at line ") {
         Some(i) => &message[..i],
         None => message,
@@ -369,7 +369,11 @@ fn strip_position(message: &str) -> String {
     message
         .replace("expected f64", "expected a number")
         .replace("expected u32", "expected a whole number from 0 to 4294967295")
+        .replace("expected struct Event", "expected an event (a JSON object)")
 }
+
+/// The longest id a spec may hold: every output names ids, so one id of megabytes would make gigabytes.
+pub const MAX_ID_BYTES: usize = 1024;
 
 /// Checks that ids are unique and representable, returning the place of the first offender. Any text
 /// is an id (the models use their own [`symbols`]) but an empty one, or one with a control character,
@@ -380,6 +384,9 @@ fn check_unique<'a>(ids: impl Iterator<Item = (String, &'a str)>) -> Result<()> 
         check_text(&place, id)?;
         if id.is_empty() {
             return Err(Error::invalid(place, "the id is empty"));
+        }
+        if id.len() > MAX_ID_BYTES {
+            return Err(Error::invalid(place, format!("the id is {} bytes long, more than {MAX_ID_BYTES}", id.len())));
         }
         if let Some(first) = seen.insert(id, place.clone()) {
             return Err(Error::invalid(place, format!("duplicate id {} (first at {first})", quoted(id))));
