@@ -5,42 +5,9 @@
 //! `assignment_threshold` (gamma) and C4 `agent_probability` (agent, task, PSuccess), one per JSON line
 //! or in a JSON array. Each gets a [`Decision`]: "none", "A1", "A2", "A3" or "no plan".
 //!
-//! Choices where the paper leaves one open:
-//! - Time. Every attempt of an action takes one unit on the schedule of `plan::schedule`; a failure
-//!   adds one attempt to that task and delays its agent (and whoever waits for its location). An event
-//!   at time τ happens during [τ, τ+1): actions that ended by τ are done, one running during the unit
-//!   is still to do. A C1 must name the task whose next attempt starts at τ.
-//! - P and E are those of the rest of the mission from the current state, computed exactly by the
-//!   native checker: the actions not done, each task bounded by its total bound less the attempts
-//!   it has failed. A plan is in PS' only if it is consistent with the progress (every task done
-//!   needed its failed attempts plus one, every task in progress has an attempt left) and meets
-//!   P >= p_succ from the current state, so a deployed plan always meets the requirement in force.
-//! - REDUCE is one function for all changes: if a task not done is allocated to an agent whose
-//!   PSuccess is below gamma (C3, or C4 below gamma), PS' is empty (all plans share the allocation of
-//!   S2) and A3 follows. A C4 on a task not done of the plan (at or above gamma) makes the set's
-//!   verified values stale, so A2 always re-synthesises, from S3, the rest of the plan with the new
-//!   PSuccess (the deployed plan is never kept as "none"); a C4 on anything else (a task done, an
-//!   agent or task outside the plan) only updates the knowledge for later re-plans. If
-//!   A2 finds no feasible solution, PS' is empty and A3 follows, as in Algorithm 1.
-//! - Otherwise: "none" when the deployed plan is in PS', "A1" when another plan is (picked by the
-//!   `Preference` of the configuration, default least expected cost), "A3" when PS' is empty.
-//!   "none" and A1 re-run no stage (their values are re-checked natively, in well under a
-//!   millisecond); A2 re-runs S3-S4; A3 S0-S4. Gamma follows the planner's rule: PSuccess >= gamma.
-//! - A3 re-plans from S0 the derived mission: all agents where they stand (a move in progress is
-//!   finished, a task attempt in progress is abandoned and its task left to do), the tasks done
-//!   dropped, the requirements and PSuccess overrides in force; then S3-S4 from scratch (attempts
-//!   made before are not carried over). The new plan starts at τ+1. Without a plan (proved
-//!   unsolvable, a task no agent may do) or without a feasible solution the decision is "no plan"
-//!   with its `reason`: it is recorded, the old plan stays deployed, and P and E are null.
-//! - A stage that fails once the change is recorded (the planner times out or errs, the checker
-//!   fails, A3's folder cannot be written) is no answer: the decision is "no plan" with that `error`
-//!   (its message and exit code), the change stays in the knowledge and the old plan deployed, so the
-//!   next event decides again on the knowledge in force (an A3 that timed out is tried again).
-//! - The plan deployed at the start is pareto.json's `deployed` unless `AdaptConfig::deploy` names
-//!   another solution of the set (the paper's RQ2 deploys a Plan A that is not the cheapest).
-//! - Bad events (unknown agent or task, a time before the previous event's, a value out of range, a
-//!   C1 of a task not being attempted then, a C4 for a capability the agent lacks) are errors naming
-//!   `events[i]` (i counts the events given to the adaptation) and change nothing.
+//! The choices where the paper leaves one open (time, the values of the rest of the mission, one
+//! REDUCE for every change, what A3 re-plans, change sets, failures that are no answers, bad events)
+//! are written once, in the README's "Run-time adaptation"; `tests.rs` pins each.
 
 mod execution;
 mod monitor;

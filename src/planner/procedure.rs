@@ -1,28 +1,13 @@
-//! S1-S2 as a procedure: which encodings to solve, in what order, and what the plan kept proves.
-//!
-//! - Paper mode: one cost-only solve, as the paper.
-//! - p_succ mode: the cost-only problem first, since a least-travel plan whose best P (closed form)
-//!   reaches p_succ is also least travel among the plans that reach it, and keeping it keeps the paper
-//!   mode's choice among equal plans. Else, on the numeric encoding, the risk budget in the PDDL (its plan
-//!   checked by the closed form again: the planner sums rounded logarithms, so the budget is tightened
-//!   after a plan a few ulps short); on the classical one, the budget in whole units of risk rounded down
-//!   (a relaxation: a plan of it that reaches p_succ is least travel) and then up (every plan of it reaches
-//!   p_succ), and the numeric budget with enhsp-opt where neither gives a plan that reaches p_succ.
-//! - cpsat: the routing relaxation (C3 dropped), with p_succ's budget in fine units rounded down (a
-//!   relaxation, whose optimum bounds travel below) then, if its allocation misses p_succ by the closed
-//!   form, up (sound); its routes realised under occupancy (realise.rs). A realised relaxed optimum is
-//!   proven least travel. Else routes with distinct ends (no two agents staying on one location) and
-//!   other optima of those are tried. Where none of them can be done at its travel (realise.rs tried
-//!   every order) and no other is left within the relaxed optimum, every plan travels one integer unit
-//!   more at least: a plan with step-asides at that travel is proven. Else, on a mission small enough,
-//!   symk-opt (which models occupancy) with the relaxed optimum as proven lower bound; else the best plan
-//!   realised with step-asides stands with its gap.
-//! - Anytime (a budget of seconds): a quick plan from ENHSP's satisficing search first, then the
-//!   engine's own procedure in the time left; the better plan proven is kept, else the quick one with the
-//!   gap to the best lower bound known. CP-SAT is anytime itself: its incumbent and bound at the budget.
+//! S1-S2 as a procedure: which encodings to solve, in what order, and what the plan kept proves: the
+//! paper's one cost-only solve; p_succ-aware (cost-only first, then the risk budget: numeric, tightened
+//! after a plan at the rounding edge; classical, in units rounded down then up); cpsat's routing
+//! relaxation, realised under occupancy, with its proof past the relaxation or its fallback; anytime.
+//! The README's "Planning that knows p_succ" and "The planner portfolio" say why each step is sound,
+//! once; `procedure/tests.rs` pins each step with a scripted solver.
 //!
 //! A plan is proven optimal when its travel equals a proven lower bound: an optimal engine's least
-//! travel on the cost-only problem or on a relaxation, or the admissible bound of bound.rs.
+//! travel on the cost-only problem or on a relaxation, the proof of `routing`, or the admissible bound
+//! of bound.rs.
 
 use super::graph::Graph;
 use super::realise::{Blocked, realise};
