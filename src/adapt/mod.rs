@@ -243,7 +243,7 @@ impl Adaptation {
         State { time: self.time, agents, done_tasks }
     }
 
-    /// Algorithm 1 for one event, a change set of one (see [`Adaptation::apply_set`]).
+    /// Algorithm 1 for one event: a change set of one (see `apply_set`).
     pub fn apply(&mut self, event: &Event, session: &mut Session) -> Result<Decision> {
         self.apply_set(std::slice::from_ref(event), session).map(|(d, _)| d)
     }
