@@ -92,23 +92,6 @@ fn verify(runs: &Executions, p: f64, e: f64) -> Result<(), String> {
     Ok(())
 }
 
-/// A run folder of the vineyard with the paper's Example 3 plan, synthesised with the native checker.
-fn vineyard_run(dir: &Path) -> PathBuf {
-    let input = run_folder(dir, "vineyard", &example3());
-    let out = dir.join("run");
-    let o = orchestrate(&[
-        "synthesize",
-        "--run",
-        input.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
-}
-
 fn export(run: &Path, extra: &[&str]) -> (PathBuf, String) {
     let out = run.join(format!("tree{}.xml", extra.join("")));
     let mut args = vec!["export", "--run", run.to_str().unwrap(), "--out", out.to_str().unwrap()];
@@ -122,7 +105,7 @@ fn export(run: &Path, extra: &[&str]) -> (PathBuf, String) {
 #[test]
 fn the_vineyards_tree_executes_with_the_verified_p_and_e_and_broken_trees_are_caught() {
     let dir = tempfile::tempdir().unwrap();
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let mission = mission("vineyard");
     let report = ParetoReport::load(&run.join("pareto.json")).unwrap();
     let deployed = &report.solutions[report.deployed.unwrap()];
@@ -174,7 +157,7 @@ fn the_vineyards_tree_executes_with_the_verified_p_and_e_and_broken_trees_are_ca
 #[test]
 fn export_writes_the_deployed_plan_a_chosen_solution_and_after_an_adaptation_the_plan_deployed_last() {
     let dir = tempfile::tempdir().unwrap();
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let report = ParetoReport::load(&run.join("pareto.json")).unwrap();
     let (_, deployed) = export(&run, &[]);
     assert!(deployed.contains(&format!("solution {} of pareto.json", report.deployed.unwrap())));

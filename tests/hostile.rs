@@ -26,22 +26,10 @@ fn names(dir: &Path) -> Vec<String> {
     names
 }
 
-/// A run folder of the vineyard with the paper's Example 3 plan, synthesised with the native checker.
-fn vineyard_run(dir: &Path) -> PathBuf {
-    let input = run_folder(dir, "vineyard", &example3());
-    let out = dir.join("run");
-    let o = bin()
-        .args(["synthesize", "--run", input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    out
-}
-
 #[test]
 fn files_written_into_a_run_folder_replace_planted_links_and_never_write_through_them() {
     let dir = tempfile::tempdir().unwrap();
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let victim = dir.path().join("victim.txt");
     std::fs::write(&victim, "mine").unwrap();
     let plant = |name: &str| {
@@ -145,7 +133,7 @@ fn adapt_writes_only_into_orchestrates_folders_and_one_session_at_a_time() {
     let dir = tempfile::tempdir().unwrap();
     // A folder that orchestrate did not write: the user's adaptation.json stays.
     let theirs = dir.path().join("theirs");
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     std::fs::create_dir(&theirs).unwrap();
     for f in ["spec.json", "plan.json", "pareto.json"] {
         std::fs::copy(run.join(f), theirs.join(f)).unwrap();
@@ -191,7 +179,7 @@ fn adapt_writes_only_into_orchestrates_folders_and_one_session_at_a_time() {
 #[test]
 fn the_live_mode_reports_lines_that_are_not_utf8_or_too_long_and_reads_on() {
     let dir = tempfile::tempdir().unwrap();
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let mut child = bin()
         .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
         .stdin(Stdio::piped())
@@ -292,7 +280,7 @@ fn inputs_that_would_block_or_mislead_are_refused_before_any_work() {
     assert!(stderr(&o).contains("is a file, not a folder"), "{}", stderr(&o));
     assert_eq!(names(dir.path()), ["file", "out-link", "spec.fifo"]);
     // An empty events file.
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let empty = dir.path().join("none.json");
     std::fs::write(&empty, "\n").unwrap();
     let o =
@@ -326,42 +314,37 @@ fn a_dead_runs_partial_folder_is_removed_by_the_next_run_beside_it() {
 #[test]
 fn tampered_records_are_refused_naming_the_place() {
     let dir = tempfile::tempdir().unwrap();
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let text = std::fs::read_to_string(run.join("pareto.json")).unwrap();
-    let mut report: serde_json::Value = serde_json::from_str(&text).unwrap();
-    report["solutions"][0]["probability_of_success"] = serde_json::json!(7.0);
     let tampered = dir.path().join("tampered.json");
-    std::fs::write(&tampered, serde_json::to_string(&report).unwrap()).unwrap();
-    let o = bin()
-        .args(["compare", tampered.to_str().unwrap(), run.join("pareto.json").to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
-    assert!(
-        stderr(&o)
-            .contains(&format!("{}: solutions[0].probability_of_success: 7 is not in [0, 1]", tampered.display()))
-    );
-    report["solutions"][0]["probability_of_success"] = serde_json::json!(0.1);
-    std::fs::write(&tampered, serde_json::to_string(&report).unwrap()).unwrap();
-    let o = bin()
-        .args(["compare", tampered.to_str().unwrap(), run.join("pareto.json").to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
-    assert!(stderr(&o).contains("solutions[0].feasible: true contradicts P = 0.1"), "{}", stderr(&o));
-    // Another schema_version is refused by name.
-    report["schema_version"] = serde_json::json!(99);
-    std::fs::write(&tampered, serde_json::to_string(&report).unwrap()).unwrap();
-    let o = bin()
-        .args(["compare", tampered.to_str().unwrap(), run.join("pareto.json").to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("schema_version 99: this orchestrate reads records of schema_version 1"),
-        "{}",
-        stderr(&o)
-    );
+    let cases: [(&str, serde_json::Value, String); 3] = [
+        (
+            "/solutions/0/probability_of_success",
+            serde_json::json!(7.0),
+            format!("{}: solutions[0].probability_of_success: 7 is not in [0, 1]", tampered.display()),
+        ),
+        (
+            "/solutions/0/probability_of_success",
+            serde_json::json!(0.1),
+            "solutions[0].feasible: true contradicts P = 0.1".into(),
+        ),
+        (
+            "/schema_version",
+            serde_json::json!(99),
+            "schema_version 99: this orchestrate reads records of schema_version 1".into(),
+        ),
+    ];
+    for (pointer, value, says) in cases {
+        let mut report: serde_json::Value = serde_json::from_str(&text).unwrap();
+        *report.pointer_mut(pointer).unwrap() = value;
+        std::fs::write(&tampered, serde_json::to_string(&report).unwrap()).unwrap();
+        let o = bin()
+            .args(["compare", tampered.to_str().unwrap(), run.join("pareto.json").to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+        assert!(stderr(&o).contains(&says), "{pointer}: {}", stderr(&o));
+    }
     // An empty ORCHESTRATE_PYTHON is no interpreter: the project's .venv runs the planner.
     let o = bin()
         .env("ORCHESTRATE_PYTHON", "")
@@ -411,7 +394,7 @@ fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
         .unwrap();
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("agents[0].id: the id is 2000 bytes long, more than 1024"), "{}", stderr(&o));
-    let run = vineyard_run(dir.path());
+    let run = native_vineyard_run(dir.path());
     let events = dir.path().join("events.json");
     std::fs::write(&events, r#"[{"time": "soon", "change": "mission_probability", "value": 0.9}]"#).unwrap();
     let o =

@@ -120,3 +120,21 @@ pub fn assert_close(pairs: &[Checked]) {
         assert_near!(e, f, 1e-9 * f.abs().max(1.0), "E {e} vs closed form {f}");
     }
 }
+
+/// A run folder of the vineyard with the paper's Example 3 plan, synthesised by the binary with the
+/// native checker.
+pub fn native_vineyard_run(dir: &Path) -> PathBuf {
+    let input = run_folder(dir, "vineyard", &example3());
+    let out = dir.join("run");
+    let o = orchestrate(&[
+        "synthesize",
+        "--run",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
