@@ -158,6 +158,38 @@ pub fn generate(g: &Generation) -> Result<Spec> {
     })
 }
 
+/// The first line of a spec that `generate` wrote: a later `generate` may replace such a file.
+const WRITTEN_BY: &str =
+    "  \"_comment\": \"Written by orchestrate generate; a later generate --out may replace this file.\",";
+
+/// The spec's JSON text, marked as `generate`'s (specs ignore "_comment").
+pub fn spec_text(spec: &Spec) -> Result<String> {
+    let text = crate::output::to_json(spec)?;
+    Ok(text.replacen("{\n", &format!("{{\n{WRITTEN_BY}\n"), 1))
+}
+
+/// Writes a generated spec to `path` anew (never through a link), refusing a file or folder there that
+/// `generate` did not write unless `force`.
+pub fn write_spec(path: &std::path::Path, text: &str, force: bool) -> Result<()> {
+    let place = path.display().to_string();
+    if let Ok(meta) = std::fs::symlink_metadata(path) {
+        if meta.is_dir() {
+            return Err(Error::invalid(place, "is a folder; --out names the spec file to write"));
+        }
+        let ours = meta.is_file()
+            && std::fs::read(path)
+                .is_ok_and(|bytes| bytes.split(|&b| b == b'\n').nth(1) == Some(WRITTEN_BY.as_bytes()));
+        if !ours && !force {
+            return Err(Error::invalid(
+                place,
+                "holds a file that orchestrate generate did not write; choose another file, or pass --force to \
+                 replace it",
+            ));
+        }
+    }
+    crate::files::write_new(path, text)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -208,36 +240,4 @@ mod tests {
         assert!(paths.iter().any(|p| p.start_location == "l1" && p.end_location == "l4"));
         assert!(paths.iter().any(|p| p.start_location == "l8" && p.end_location == "l9"));
     }
-}
-
-/// The first line of a spec that `generate` wrote: a later `generate` may replace such a file.
-const WRITTEN_BY: &str =
-    "  \"_comment\": \"Written by orchestrate generate; a later generate --out may replace this file.\",";
-
-/// The spec's JSON text, marked as `generate`'s (specs ignore "_comment").
-pub fn spec_text(spec: &Spec) -> Result<String> {
-    let text = crate::output::to_json(spec)?;
-    Ok(text.replacen("{\n", &format!("{{\n{WRITTEN_BY}\n"), 1))
-}
-
-/// Writes a generated spec to `path` anew (never through a link), refusing a file or folder there that
-/// `generate` did not write unless `force`.
-pub fn write_spec(path: &std::path::Path, text: &str, force: bool) -> Result<()> {
-    let place = path.display().to_string();
-    if let Ok(meta) = std::fs::symlink_metadata(path) {
-        if meta.is_dir() {
-            return Err(Error::invalid(place, "is a folder; --out names the spec file to write"));
-        }
-        let ours = meta.is_file()
-            && std::fs::read(path)
-                .is_ok_and(|bytes| bytes.split(|&b| b == b'\n').nth(1) == Some(WRITTEN_BY.as_bytes()));
-        if !ours && !force {
-            return Err(Error::invalid(
-                place,
-                "holds a file that orchestrate generate did not write; choose another file, or pass --force to \
-                 replace it",
-            ));
-        }
-    }
-    crate::files::write_new(path, text)
 }

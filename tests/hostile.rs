@@ -8,7 +8,7 @@ mod common;
 use common::*;
 use orchestrate::error::exit;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
 fn bin() -> Command {

@@ -104,7 +104,9 @@ impl RoutingProblem {
         let reach = Reach::new(mission);
         let budget = RiskBudget::new(mission);
         // Agents alike: the same start, and the same capability (PSuccess, attempts) for every task.
-        let mut by_kind: BTreeMap<(String, Vec<Option<(u64, u32)>>), Vec<String>> = BTreeMap::new();
+        // (start, each task's (PSuccess bits, attempts) where the agent may do it) -> the agents.
+        type Kind = (String, Vec<Option<(u64, u32)>>);
+        let mut by_kind: BTreeMap<Kind, Vec<String>> = BTreeMap::new();
         for a in &mission.agents {
             let capabilities = mission
                 .tasks
