@@ -602,26 +602,31 @@ pub fn parse_events(text: &str) -> Result<Vec<Vec<Event>>> {
 /// is parsed on its own, so that a bad one refuses only itself and those after it, not the decisions
 /// before it; an array that is not JSON is refused whole. Errors name `events[i]`, i counting events.
 pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
-    /// An entry of the file: one event, a line's array, or a line that is not JSON.
+    /// An entry of the file: one event, a line's array, or a line that is not JSON or repeats a key.
     enum Entry {
         One(serde_json::Value),
         Set(Vec<serde_json::Value>),
-        Malformed(serde_json::Error),
+        Bad { message: String, time: Option<u64> },
     }
+    let time_of = |v: &serde_json::Value| v.get("time").and_then(serde_json::Value::as_u64);
+    let bad = |text: &str, message: String| Entry::Bad {
+        message,
+        time: serde_json::from_str::<serde_json::Value>(text).ok().as_ref().and_then(time_of),
+    };
+    let entry = |text: &str, alone: bool| match (serde_json::from_str(text), unique_keys(text)) {
+        (Err(e), _) => bad(text, format!("malformed JSON: {e}")),
+        (Ok(_), Err(message)) => bad(text, message),
+        (Ok(serde_json::Value::Array(set)), Ok(())) if alone => Entry::Set(set),
+        (Ok(value), Ok(())) => Entry::One(value),
+    };
     let entries: Vec<Entry> = if text.trim_start().starts_with('[') {
-        let values: Vec<serde_json::Value> = serde_json::from_str(text).map_err(|e| {
+        let raw: Vec<Box<serde_json::value::RawValue>> = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!("events: line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
         })?;
-        values.into_iter().map(Entry::One).collect()
+        raw.iter().map(|r| entry(r.get(), false)).collect()
     } else {
-        let entry = |line: &str| match serde_json::from_str(line) {
-            Ok(serde_json::Value::Array(set)) => Entry::Set(set),
-            Ok(value) => Entry::One(value),
-            Err(e) => Entry::Malformed(e),
-        };
-        text.lines().filter(|l| !l.trim().is_empty()).map(entry).collect()
+        text.lines().filter(|l| !l.trim().is_empty()).map(|l| entry(l, true)).collect()
     };
-    let time_of = |v: &serde_json::Value| v.get("time").and_then(serde_json::Value::as_u64);
     let mut sets: Vec<Result<Vec<Event>>> = Vec::new();
     let (mut index, mut pending): (usize, Vec<serde_json::Value>) = (0, Vec::new());
     let flush = |pending: &mut Vec<serde_json::Value>, index: &mut usize, sets: &mut Vec<Result<Vec<Event>>>| {
@@ -647,10 +652,16 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
                 sets.push(set_from(set, index));
                 index += count;
             }
-            Entry::Malformed(e) => {
-                flush(&mut pending, &mut index, &mut sets);
-                sets.push(Err(Error::invalid(format!("events[{index}]"), format!("malformed JSON: {e}"))));
-                index += 1;
+            Entry::Bad { message, time } => {
+                // A bad member of the set of its time refuses that set whole.
+                let member = time.is_some() && pending.last().and_then(time_of) == time;
+                if !member {
+                    flush(&mut pending, &mut index, &mut sets);
+                }
+                let place = format!("events[{}]", index + pending.len());
+                index += pending.len() + 1;
+                pending.clear();
+                sets.push(Err(Error::invalid(place, message)));
             }
         }
     }
@@ -663,12 +674,64 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
 fn parse_line(text: &str, index: usize) -> std::result::Result<Vec<Event>, (Error, usize)> {
     let value: serde_json::Value = serde_json::from_str(text)
         .map_err(|e| (Error::invalid(format!("events[{index}]"), format!("malformed JSON: {e}")), 1))?;
+    unique_keys(text).map_err(|message| (Error::invalid(format!("events[{index}]"), message), 1))?;
     let values = match value {
         serde_json::Value::Array(set) => set,
         value => vec![value],
     };
     let count = values.len().max(1);
     set_from(values, index).map_err(|e| (e, count))
+}
+
+/// Refuses JSON whose objects repeat a key (serde_json would keep the last one silently), as the spec's
+/// parser does: which of two values was meant is the user's to say.
+fn unique_keys(text: &str) -> std::result::Result<(), String> {
+    use serde::de::{Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
+    struct Unique;
+    impl<'de> Deserialize<'de> for Unique {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> std::result::Result<Unique, D::Error> {
+            deserializer.deserialize_any(Unique)
+        }
+    }
+    impl<'de> Visitor<'de> for Unique {
+        type Value = Unique;
+        fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+            f.write_str("JSON")
+        }
+        fn visit_bool<E>(self, _: bool) -> std::result::Result<Unique, E> {
+            Ok(Unique)
+        }
+        fn visit_i64<E>(self, _: i64) -> std::result::Result<Unique, E> {
+            Ok(Unique)
+        }
+        fn visit_u64<E>(self, _: u64) -> std::result::Result<Unique, E> {
+            Ok(Unique)
+        }
+        fn visit_f64<E>(self, _: f64) -> std::result::Result<Unique, E> {
+            Ok(Unique)
+        }
+        fn visit_str<E>(self, _: &str) -> std::result::Result<Unique, E> {
+            Ok(Unique)
+        }
+        fn visit_unit<E>(self) -> std::result::Result<Unique, E> {
+            Ok(Unique)
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> std::result::Result<Unique, A::Error> {
+            while seq.next_element::<Unique>()?.is_some() {}
+            Ok(Unique)
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<Unique, A::Error> {
+            let mut seen = std::collections::HashSet::new();
+            while let Some(key) = map.next_key::<String>()? {
+                if !seen.insert(key.clone()) {
+                    return Err(serde::de::Error::custom(format!("duplicate key \"{key}\"")));
+                }
+                map.next_value::<Unique>()?;
+            }
+            Ok(Unique)
+        }
+    }
+    serde_json::from_str::<Unique>(text).map(|_| ()).map_err(|e| crate::spec::strip_position(&e.to_string()))
 }
 
 /// A change set from its JSON values, the first numbered `index`.

@@ -604,6 +604,16 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
     )
     .unwrap();
     assert!(sets[0].as_ref().unwrap_err().to_string().starts_with("events[1]: unknown variant `weather`"));
+    // A repeated key is refused, as in a spec, with the set of its time: which value was meant is unknown.
+    let sets = read_events(
+        r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"},
+            {"time": 1, "change": "mission_probability", "value": 0.9, "value": 0.2},
+            {"time": 2, "change": "mission_probability", "value": 0.6}]"#,
+    )
+    .unwrap();
+    assert_eq!(sets.len(), 2);
+    assert_eq!(sets[0].as_ref().unwrap_err().to_string(), "events[1]: duplicate key \"value\"");
+    assert_eq!(sets[1].as_ref().unwrap().len(), 1);
 
     // Live: an array is one set and one decision; the same time again is refused, and read past.
     let mut session = Session::default();
