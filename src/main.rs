@@ -594,7 +594,7 @@ fn in_flags(e: &orchestrate::Error) -> String {
 fn main() {
     let cli = Cli::parse();
     orchestrate::process::handle_signals();
-    if let Err(e) = execute(cli) {
+    if let Err(e) = orchestrate::process::ensure_open_files().and_then(|()| execute(cli)) {
         // A closed pipe (`orchestrate run ... | head`) is the reader's choice, not a failure.
         if matches!(&e, orchestrate::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe) {
             std::process::exit(orchestrate::error::exit::SUCCESS);

@@ -231,6 +231,36 @@ pub async fn drop_blocking<T: Send + 'static>(value: T) {
     let _ = tokio::task::spawn_blocking(move || drop(value)).await;
 }
 
+/// The fewest open files orchestrate works with: each worker takes pipes, and tokio's child handling
+/// a few descriptors of its own (below that it panics instead of failing).
+const MIN_OPEN_FILES: u64 = 64;
+
+/// Raises the soft limit of open files toward the hard one where it is below what the workers need, or
+/// says that the limit (`ulimit -n`) is too low.
+pub fn ensure_open_files() -> crate::error::Result<()> {
+    let mut limit = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    // SAFETY: getrlimit and setrlimit with a struct of our own.
+    unsafe {
+        if libc::getrlimit(libc::RLIMIT_NOFILE, &mut limit) != 0 || limit.rlim_cur >= 1024 {
+            return Ok(());
+        }
+        let wanted = libc::rlimit { rlim_cur: limit.rlim_max.min(1024), rlim_max: limit.rlim_max };
+        if libc::setrlimit(libc::RLIMIT_NOFILE, &wanted) == 0 {
+            limit = wanted;
+        }
+    }
+    if (limit.rlim_cur as u64) < MIN_OPEN_FILES {
+        return Err(crate::error::Error::invalid(
+            "ulimit -n",
+            format!(
+                "{} open files are allowed (hard limit {}); orchestrate's workers need {MIN_OPEN_FILES}",
+                limit.rlim_cur, limit.rlim_max
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Installs the signal handling now, for a process that starts no tree yet but writes an output folder.
 pub fn handle_signals() {
     at_exit_and_signals();

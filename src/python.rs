@@ -86,7 +86,14 @@ pub fn spawn(
     let mut command = tree.command(&python);
     command.arg(&script).stdin(std::process::Stdio::piped()).stdout(std::process::Stdio::piped()).stderr(stderr);
     setup(&mut command);
-    let mut child = command.spawn().map_err(|e| missing(format!("cannot start {}: {e}", python.display())))?;
+    let mut child = command.spawn().map_err(|e| match e.kind() {
+        // No such interpreter, or not one that may run: the environment's fault.
+        std::io::ErrorKind::NotFound | std::io::ErrorKind::PermissionDenied => {
+            missing(format!("cannot start {}: {e}", python.display()))
+        }
+        // Out of processes, descriptors or memory: this machine's limits, named as they are.
+        _ => Error::Planner(format!("cannot start the worker {}: {e}", python.display())),
+    })?;
     let stdin = child.stdin.take().expect("piped stdin");
     let stdout = tokio::io::BufReader::new(child.stdout.take().expect("piped stdout")).lines();
     Ok(Spawned { child, tree, stdin, stdout })

@@ -407,3 +407,19 @@ fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
     );
     assert!(!stderr(&o).contains("u32"), "{}", stderr(&o));
 }
+
+#[test]
+fn too_few_open_files_is_said_before_any_work_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let command = format!(
+        "ulimit -n 8; exec '{}' run --spec '{}' --out '{}'",
+        env!("CARGO_BIN_EXE_orchestrate"),
+        spec("m1").display(),
+        out.display()
+    );
+    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).starts_with("error: ulimit -n: 8 open files are allowed"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
