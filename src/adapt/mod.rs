@@ -291,7 +291,10 @@ impl Adaptation {
         let Some(time) = set.first().map(|e| e.time) else {
             return Err(Error::invalid(format!("events[{first}]"), "an empty change set"));
         };
+        // The set is tried on a copy of the knowledge; the log, which only grows, is not copied.
+        let log = std::mem::take(&mut self.log);
         let mut next = self.clone();
+        self.log = log;
         let mut values = Values::Current;
         for (k, event) in set.iter().enumerate() {
             let place = format!("events[{}]", first + k);
@@ -310,6 +313,7 @@ impl Adaptation {
                 values = Values::Stale;
             }
         }
+        next.log = std::mem::take(&mut self.log);
         *self = next;
         // From here on the knowledge has changed, so every outcome, a failure included, is a decision.
         let mut stages = Vec::new();

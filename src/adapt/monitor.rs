@@ -17,8 +17,8 @@ pub struct Monitor {
     adaptation: Adaptation,
     /// One session a run folder at a time.
     _lock: Option<crate::output::FolderLock>,
-    /// adaptation.json.
-    path: PathBuf,
+    /// adaptation.json, grown a decision at a time.
+    file: crate::record::LogFile,
     /// The first stage failure behind a decision.
     failure: Option<Error>,
 }
@@ -36,8 +36,8 @@ impl Monitor {
     /// A session that saves its log to `path`, starting with an empty log there: a kill before the
     /// first decision must not leave an earlier session's log looking like this one's.
     pub fn new(adaptation: Adaptation, path: PathBuf) -> Result<Monitor> {
-        adaptation.log().save(&path)?;
-        Ok(Monitor { adaptation, _lock: None, path, failure: None })
+        let file = adaptation.log().create_file(&path)?;
+        Ok(Monitor { adaptation, _lock: None, file, failure: None })
     }
 
     pub fn log(&self) -> &AdaptationLog {
@@ -115,7 +115,7 @@ impl Monitor {
         if self.failure.is_none() {
             self.failure = failure;
         }
-        self.adaptation.log().save(&self.path)
+        self.file.append(self.adaptation.log())
     }
 }
 

@@ -10,7 +10,7 @@ pub mod pareto;
 pub mod run;
 pub mod simulation;
 
-pub use adaptation::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Event, StageError};
+pub use adaptation::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Event, LogFile, StageError};
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
 pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of};
 pub use run::{Origin, Quality, RunConfig, RunRecord, StageRecord};
