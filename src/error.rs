@@ -52,12 +52,19 @@ impl Setting {
     }
 }
 
-/// "name value" of a setting, as `Error::Setting` shows it; the command line writes "--name value".
-fn setting_with(setting: &Setting, value: &Option<String>) -> String {
-    match value {
-        Some(v) => format!("{} {v}", setting.name()),
-        None => setting.name().to_string(),
-    }
+/// A setting's error, its name behind `dashes`: "" in the library's terms, "--" as the command line
+/// says it ("--search exhaustive: ...; use --search exact or nsga2").
+fn setting_text(
+    setting: &Setting,
+    value: &Option<String>,
+    message: &str,
+    instead: &Option<String>,
+    dashes: &str,
+) -> String {
+    let name = format!("{dashes}{}", setting.name());
+    let set = value.as_ref().map_or(name.clone(), |v| format!("{name} {v}"));
+    let instead = instead.as_ref().map_or(String::new(), |i| format!("; use {name} {i}"));
+    format!("{set}: {message}{instead}")
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -68,7 +75,7 @@ pub enum Error {
 
     /// A setting (with its value, where one is at fault) that cannot serve this mission; `instead` is
     /// the value of the same setting that can.
-    #[error("{}: {message}{}", setting_with(setting, value), instead.as_ref().map_or(String::new(), |i| format!("; use {} {i}", setting.name())))]
+    #[error("{}", setting_text(setting, value, message, instead, ""))]
     Setting { setting: Setting, value: Option<String>, message: String, instead: Option<String> },
 
     /// Python, Java or a package is missing; `fix` is the command that installs it.
@@ -145,6 +152,14 @@ impl Error {
 
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
+    }
+
+    /// The error as the command line says it: a setting by its flag.
+    pub fn for_command_line(&self) -> String {
+        match self {
+            Error::Setting { setting, value, message, instead } => setting_text(setting, value, message, instead, "--"),
+            e => e.to_string(),
+        }
     }
 
     pub fn exit_code(&self) -> i32 {

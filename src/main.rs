@@ -578,19 +578,6 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
     }
 }
 
-/// An error as the command line says it: a setting by its flag.
-fn in_flags(e: &orchestrate::Error) -> String {
-    match e {
-        orchestrate::Error::Setting { setting, value, message, instead } => {
-            let flag = format!("--{}", setting.name());
-            let set = value.as_ref().map_or(flag.clone(), |v| format!("{flag} {v}"));
-            let instead = instead.as_ref().map_or(String::new(), |i| format!("; use {flag} {i}"));
-            format!("{set}: {message}{instead}")
-        }
-        e => e.to_string(),
-    }
-}
-
 fn main() {
     let cli = Cli::parse();
     orchestrate::process::handle_signals();
@@ -605,7 +592,7 @@ fn main() {
                 std::thread::park();
             }
         }
-        let _ = writeln!(std::io::stderr(), "error: {}", in_flags(&e));
+        let _ = writeln!(std::io::stderr(), "error: {}", e.for_command_line());
         std::process::exit(e.exit_code());
     }
 }

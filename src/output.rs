@@ -15,6 +15,15 @@ pub const MARKER: &str = ".orchestrate-output";
 /// The file of a folder being written that names the process writing it.
 const WRITER: &str = ".orchestrate-writer";
 
+/// The pid written in `file`, and whether that process still runs; none where no pid is written.
+fn recorded_process(file: &Path) -> Option<(i32, bool)> {
+    let pid = std::fs::read_to_string(file).ok()?.trim().parse::<i32>().ok()?;
+    // SAFETY: kill(pid, 0) only asks whether the process exists; EPERM says it does, another user's.
+    let running =
+        unsafe { libc::kill(pid, 0) } == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM);
+    Some((pid, pid == std::process::id() as i32 || running))
+}
+
 /// Removes the folders `<prefix>*` in `parent` whose writer process is gone.
 fn remove_stale_partials(parent: &Path, prefix: &str) {
     let Ok(entries) = std::fs::read_dir(parent) else { return };
@@ -22,9 +31,7 @@ fn remove_stale_partials(parent: &Path, prefix: &str) {
         let path = entry.path();
         let ours = entry.file_name().to_str().is_some_and(|n| n.starts_with(prefix))
             && std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir());
-        let writer = std::fs::read_to_string(path.join(WRITER)).ok().and_then(|p| p.trim().parse::<i32>().ok());
-        // SAFETY: kill(pid, 0) only asks whether the process exists.
-        let gone = writer.is_some_and(|pid| unsafe { libc::kill(pid, 0) } != 0 && pid != std::process::id() as i32);
+        let gone = recorded_process(&path.join(WRITER)).is_some_and(|(_, running)| !running);
         if ours && gone {
             let _ = std::fs::remove_dir_all(&path);
         }
@@ -179,18 +186,15 @@ impl FolderLock {
                     return Ok(FolderLock { path });
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let owner =
-                        std::fs::read_to_string(path.join("pid")).ok().and_then(|p| p.trim().parse::<i32>().ok());
-                    // SAFETY: kill(pid, 0) only asks whether the process exists.
-                    match owner.filter(|&pid| unsafe { libc::kill(pid, 0) } == 0) {
-                        Some(pid) => {
+                    match recorded_process(&path.join("pid")) {
+                        Some((pid, true)) => {
                             return Err(Error::invalid(
                                 dir.display().to_string(),
                                 format!("{what} (process {pid}) is using it; wait for it to end"),
                             ));
                         }
                         // Its owner is gone (or had not written its pid yet, a moment ago at most).
-                        None => {
+                        _ => {
                             let _ = std::fs::remove_dir_all(&path);
                         }
                     }

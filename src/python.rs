@@ -31,6 +31,7 @@ pub fn interpreter() -> PathBuf {
     candidates.into_iter().find(|p| p.exists()).unwrap_or_else(|| PathBuf::from("python3"))
 }
 
+#[derive(Debug, Clone, Copy)]
 pub enum Driver {
     Plan,
     StormWorker,
@@ -91,8 +92,15 @@ pub fn spawn(
         std::io::ErrorKind::NotFound | std::io::ErrorKind::PermissionDenied => {
             missing(format!("cannot start {}: {e}", python.display()))
         }
-        // Out of processes, descriptors or memory: this machine's limits, named as they are.
-        _ => Error::Planner(format!("cannot start the worker {}: {e}", python.display())),
+        // Out of processes, descriptors or memory: this machine's limits, named as they are, and
+        // blamed on the tool whose worker it is.
+        _ => {
+            let why = format!("cannot start the worker {}: {e}", python.display());
+            match which {
+                Driver::Plan => Error::Planner(why),
+                Driver::StormWorker => Error::Checker(why),
+            }
+        }
     })?;
     let stdin = child.stdin.take().expect("piped stdin");
     let stdout = tokio::io::BufReader::new(child.stdout.take().expect("piped stdout")).lines();
