@@ -233,10 +233,16 @@ fn flags_past_what_the_tool_can_honour_are_refused_by_the_parser() {
     let dir = tempfile::tempdir().unwrap();
     let m1 = spec("m1");
     let cases: [(&[&str], &str); 5] = [
-        (&["run", "--spec", m1.to_str().unwrap(), "--population", "100000"], "--population"),
+        (
+            &["run", "--spec", m1.to_str().unwrap(), "--population", "100000"],
+            "--population <POPULATION>': 100000 is not in [1, 10000]",
+        ),
         (&["generate", "--tasks", "3", "--agents", "2", "--grid", "1000x1000"], "more than 100000 locations"),
-        (&["baseline", "--spec", m1.to_str().unwrap(), "--max-states", "4294967295"], "--max-states"),
-        (&["simulate", "--run", "x", "--runs", "1"], "--runs"),
+        (
+            &["baseline", "--spec", m1.to_str().unwrap(), "--max-states", "4294967295"],
+            "--max-states <MAX_STATES>': 4294967295 is not in 1..=10000000",
+        ),
+        (&["simulate", "--run", "x", "--runs", "1"], "--runs <RUNS>': 1 is not in [2, 1000000000]"),
         (
             &["generate", "--tasks", "3", "--agents", "2", "--grid", "0x3"],
             "needs at least one task, one agent and two locations",
@@ -293,19 +299,13 @@ fn inputs_that_would_block_or_mislead_are_refused_before_any_work() {
 #[test]
 fn a_dead_runs_partial_folder_is_removed_by_the_next_run_beside_it() {
     let dir = tempfile::tempdir().unwrap();
-    let input = run_folder(dir.path(), "vineyard", &example3());
     // Left by a run killed outright: its writer's pid names no process (pid_max is at most 2^22).
     let stale = dir.path().join(".run.partial-dead");
     std::fs::create_dir(&stale).unwrap();
     std::fs::write(stale.join(".orchestrate-writer"), "99999999").unwrap();
     let someone = dir.path().join(".run.partial-notes");
     std::fs::create_dir(&someone).unwrap();
-    let out = dir.path().join("run");
-    let o = bin()
-        .args(["synthesize", "--run", input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    let out = native_vineyard_run(dir.path());
     assert!(!stale.exists(), "the dead run's folder is gone");
     assert!(someone.exists(), "a folder without a writer is not orchestrate's to remove");
     assert!(!out.join(".orchestrate-writer").exists());

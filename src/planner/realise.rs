@@ -531,9 +531,14 @@ mod tests {
         let b = realised.plan.unwrap_err();
         let held = b.held.unwrap();
         assert!(held.only_way && !b.gave_up);
-        // Whichever meets the other first: one stands on l2, the other on its end of the corridor.
-        assert!(["l2", "l1", "l3"].contains(&held.location.as_str()), "{held:?}");
-        assert!([("a", "b"), ("b", "a")].contains(&(held.agent.as_str(), held.holder.as_str())), "{held:?}");
+        // Whichever meets the other first: the holder stands on l2 or on its own end of the corridor (a
+        // on l1, b on l3), where the other must pass.
+        let places: &[&str] = match (held.agent.as_str(), held.holder.as_str()) {
+            ("b", "a") => &["l1", "l2"],
+            ("a", "b") => &["l2", "l3"],
+            _ => panic!("{held:?}"),
+        };
+        assert!(places.contains(&held.location.as_str()), "{held:?}");
     }
 
     #[test]
