@@ -688,7 +688,7 @@ fn parse_line(text: &str, index: usize) -> std::result::Result<Vec<Event>, (Erro
 }
 
 /// Refuses JSON whose objects repeat a key (serde_json would keep the last one silently), as the spec's
-/// parser does: which of two values was meant is the user's to say.
+/// parser refuses a repeated field: which of two values was meant is the user's to say.
 fn unique_keys(text: &str) -> std::result::Result<(), String> {
     use serde::de::{Deserialize, Deserializer, MapAccess, SeqAccess, Visitor};
     struct Unique;

@@ -15,6 +15,9 @@ use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt, BufReader, Lines};
 use tokio::process::{Child, ChildStdin, ChildStdout};
 
+/// How long loading an engine's packages (unified-planning and its engine, or OR-Tools) may take.
+const WARM_UP: Duration = Duration::from_secs(60);
+
 /// The last bytes of the worker's stderr kept for an error message.
 const STDERR_TAIL: usize = 8192;
 
@@ -96,12 +99,13 @@ impl PlannerWorker {
     /// Starts the worker now and loads `engine`'s packages (unified-planning, or OR-Tools), so that the
     /// first solve pays neither (an adaptation session's first A3).
     pub fn start(&mut self, engine: Engine) -> Result<()> {
-        let timeout = Duration::from_secs(60);
-        let line = self.exchange(engine, Problem::Warm { warm: true }, timeout)?;
-        let (answer, _) = parse_reply(&line, engine, timeout, |reply| match reply {
+        let line = self.exchange(engine, Problem::Warm { warm: true }, WARM_UP)?;
+        let (answer, log) = parse_reply(&line, engine, WARM_UP, |reply| match reply {
             super::Reply::Ready => Ok(Answer { found: (), proven_optimal: false, seconds: 0.0, peak_rss_kb: 0 }),
             _ => Err(Error::Planner(format!("{engine} answered a warm-up with a solve"))),
         });
+        // As after a solve: a worker that erred is not kept.
+        self.answered(engine, log, &answer);
         answer.map(|_| ())
     }
 
@@ -131,9 +135,7 @@ impl PlannerWorker {
                 let answer = crate::process::with_heartbeat(worker.exchange(request), &progress, &what);
                 match tokio::time::timeout(timeout + grace(timeout), answer).await {
                     Ok(answer) => answer,
-                    Err(_) => {
-                        Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })
-                    }
+                    Err(_) => Err(Error::Timeout { what: what.clone(), seconds: timeout.as_secs_f64() }),
                 }
             })
         });
