@@ -286,6 +286,8 @@ impl Procedure<'_> {
         // The travel of the first routes: a plan that realises it is kept at once (proven, or with the
         // rounding's gap); one that travels more is an incumbent.
         let target = routes.travel * (1.0 + 1e-12);
+        // The same travel in the problem's integer units: the other routes asked for travel no more.
+        let within = (routes.travel * problem.scale as f64).round() as u64;
         let mut incumbent: Option<(Plan, RoutingProblem)> = None;
         let mut first_arcs = Vec::new();
         let mut blocked: Option<Blocked> = None;
@@ -316,7 +318,6 @@ impl Procedure<'_> {
             }
             // Routes whose ends occupancy allows, then other optima of those, may realise the travel;
             // where those with distinct ends travel more, other optima of the relaxation.
-            let within = (target / (1.0 + 1e-12) * problem.scale as f64).round() as u64;
             let constraint = if other == 0 {
                 first_arcs = routes.arcs.clone();
                 problem.request.distinct_ends = true;
@@ -342,8 +343,9 @@ impl Procedure<'_> {
             match answer {
                 Ok(r) => routes = r,
                 Err(Error::Unsolvable { .. }) => {
-                    // The relaxation has no solution within `within` but those tried.
-                    enumerated = !problem.request.distinct_ends;
+                    // The relaxation (distinct ends were relaxed above) has no solution within
+                    // `within` but those tried.
+                    enumerated = true;
                     break;
                 }
                 Err(Error::Timeout { .. }) => break,
@@ -353,9 +355,8 @@ impl Procedure<'_> {
         if exhausted && enumerated {
             // Every plan's routes are a solution of the relaxation: one tried, which no plan does at its
             // travel, so a plan of them travels one integer unit more at least; or another, which
-            // travels more than `within`.
-            let within = (target / (1.0 + 1e-12) * problem.scale as f64).round() as u64;
-            let proven = (within.min(least_tried) + 1) as f64 / problem.scale as f64;
+            // travels more than `within` (no less than the least tried, which is within at most).
+            let proven = (least_tried + 1) as f64 / problem.scale as f64;
             self.lower_bound = self.lower_bound.max(proven);
         }
         let mut detoured = incumbent.map(|(plan, problem)| self.routed(plan, problem));
