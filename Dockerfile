@@ -3,6 +3,8 @@
 #
 #   docker build -t orchestrate .                 # default: compiles the binary in a Rust stage
 #   docker run --rm orchestrate                   # = orchestrate run --spec specs/vineyard.json
+#   docker run --rm -e ORCHESTRATE_IMAGE_DIGEST=$(docker image inspect -f '{{.Id}}' orchestrate) \
+#       orchestrate reproduce --quick             # the paper's evaluation, quick, stamped with the image
 #
 # The prebuilt target takes target/release/orchestrate from the build context instead (built first by
 # scripts/setup.sh on a bookworm-compatible glibc); CI (scripts/docker-ci.sh) builds it with buildah:
@@ -51,6 +53,9 @@ COPY target/release/orchestrate /usr/local/bin/orchestrate
 # --- build: compile from source (only for the default target) --------------------------------------
 FROM ${RUST_IMAGE} AS build
 WORKDIR /src
+# The commit the binary names (`orchestrate reproduce` stamps its results with it): the build context
+# holds no .git, so give it: --build-arg ORCHESTRATE_COMMIT=$(git rev-parse HEAD).
+ARG ORCHESTRATE_COMMIT
 COPY . .
 RUN cargo build --release --locked \
  && install -m 0755 target/release/orchestrate /orchestrate

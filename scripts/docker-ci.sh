@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # CI's Docker check: build the image's runtime (Dockerfile, --target prebuilt: the binary that
 # scripts/setup.sh built) with buildah, then inside it run the vineyard (exit 0, pareto.json parseable)
-# and one bad spec (an out-of-range probability: exit 2). scripts/test.sh runs it after the tests.
+# and one bad spec (an out-of-range probability: exit 2), and the quick reproduction's RQ2 (stamped with
+# the commit and the image). scripts/test.sh runs it after the tests.
 #
 #   bash scripts/docker-ci.sh            # reuses the cached base image and build layers
 #   bash scripts/docker-ci.sh --clean    # removes this script's images and storage, then exits
@@ -189,6 +190,27 @@ sed 's/^/docker-ci:   | /' "$DIR/tmp/run2.out" "$DIR/tmp/run2.err" >&2
 log "run 2: exit code $rc in $((SECONDS - t))s"
 [ "$rc" = 2 ] || die "the bad spec exited $rc inside the image, not 2"
 
+# --- run 3: the reproduction from the image (its quickest part), stamped with the commit and image ----
+digest="$("${B[@]}" images --no-trunc --format '{{.ID}}' "$IMAGE" | head -n 1)"
+t=$SECONDS
+log "run 3: ${ENTRY[*]} reproduce --quick --only rq2   (ORCHESTRATE_IMAGE_DIGEST=$digest)"
+set +e
+"${B[@]}" run --isolation chroot --env "ORCHESTRATE_IMAGE_DIGEST=$digest" "$c" -- \
+    "${ENTRY[@]}" reproduce --quick --only rq2 >"$DIR/tmp/run3.out" 2>"$DIR/tmp/run3.err"
+rc=$?
+set -e
+log "run 3: exit code $rc in $((SECONDS - t))s"
+if [ "$rc" != 0 ]; then tail -n 30 "$DIR/tmp/run3.err" >&2; die "the reproduction inside the image exited $rc, not 0"; fi
+"${R[@]}" /opt/orchestrate/.venv/bin/python - "$(git rev-parse HEAD 2>/dev/null || echo unknown)" "$digest" <<'PYEOF' >"$DIR/tmp/check3" 2>&1 || { cat "$DIR/tmp/check3" >&2; die "results-quick/ inside the image is not the stamped reproduction"; }
+import json, sys
+p = json.load(open("results-quick/provenance.json"))
+assert p["commit"] == sys.argv[1], f"provenance names commit {p['commit']}, the tree is at {sys.argv[1]}"
+assert p["image"] == sys.argv[2], f"provenance names image {p['image']}, not {sys.argv[2]}"
+assert "| A3 |" in open("results-quick/RQ2.md").read(), "RQ2.md has no A3 decision"
+print("provenance: commit %s, image %s, %s" % (p["commit"][:12], p["image"][:19], p["versions"]["stormpy"]))
+PYEOF
+log "run 3: $(cat "$DIR/tmp/check3")"
+
 log "image size: $("${B[@]}" images --format '{{.Size}}' "$IMAGE")"
 log "done in $(elapsed)"
-echo "docker-ci: 2 passed, 0 failed"
+echo "docker-ci: 3 passed, 0 failed"

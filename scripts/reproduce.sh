@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Reproduces the paper's evaluation into results/RQ1.md, RQ2.md and RQ3.md. `--quick` (CI) runs fewer
-# missions and GA runs and writes to target/reproduce-quick/ instead, leaving the committed tables alone.
+# The paper's evaluation: `orchestrate reproduce` after setup (which builds the binary). Without flags it
+# writes results/ (one to two hours on 2 cores); `--quick` (CI) runs a few missions and runs and writes
+# results-quick/ (ignored by git), leaving the committed results alone. Other flags go to the command.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >&2
-cargo run --quiet --release --example reproduce -- "$@"
+exec ./target/release/orchestrate reproduce "$@"

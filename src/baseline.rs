@@ -19,6 +19,9 @@ pub struct BaselineConfig {
     pub timeout: Duration,
     /// Minimise the cost accumulated within k steps (R[C<=k], the paper's form) instead of R[F "done"].
     pub bounded_cost: Option<u32>,
+    /// The Storm worker's address space in bytes ("out of memory" beyond it), as a machine's memory
+    /// bounds the paper's PRISM; None: the machine's.
+    pub memory_limit: Option<u64>,
 }
 
 impl BaselineResult {
@@ -125,12 +128,23 @@ fn check_program(
     let request =
         Request::Pareto { program: &program, property: &property, max_states: config.max_states, precision: PRECISION };
     let started = Instant::now();
-    match call_once(&request, config.timeout, progress) {
+    match call_once(&request, config.timeout, config.memory_limit, progress) {
         Ok(answer) => solved(&answer),
         Err(Error::Timeout { .. }) => Ok(unsolved(BaselineStatus::Timeout, started)),
         Err(Error::TooLarge(_)) => Ok(unsolved(BaselineStatus::TooLarge, started)),
+        Err(Error::Checker(why)) if config.memory_limit.is_some() && out_of_memory(&why) => {
+            Ok(unsolved(BaselineStatus::OutOfMemory, started))
+        }
         Err(e) => Err(e),
     }
+}
+
+/// Whether a failed Storm call ran out of its address space: the allocation failed inside Storm
+/// (std::bad_alloc, which stormpy raises as MemoryError) or the worker died of it.
+fn out_of_memory(why: &str) -> bool {
+    ["MemoryError", "bad_alloc", "Cannot allocate memory", "out of memory", "the Storm worker exited"]
+        .iter()
+        .any(|s| why.contains(s))
 }
 
 fn solved(answer: &Value) -> Result<BaselineResult> {

@@ -51,6 +51,7 @@ pub mod progress;
 pub mod python;
 pub mod record;
 pub mod report;
+pub mod reproduce;
 pub mod search;
 pub mod session;
 pub mod simulate;

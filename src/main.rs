@@ -67,6 +67,28 @@ enum Command {
     Generate(GenerateArgs),
     /// Export the deployed plan of a run folder for execution: a BehaviorTree.CPP v4 XML file.
     Export(ExportArgs),
+    /// The paper's evaluation (RQ1-RQ3) beside ours, with CLAIMS.md and the results' provenance.
+    Reproduce(ReproduceArgs),
+}
+
+#[derive(Args)]
+struct ReproduceArgs {
+    /// A few missions and runs (minutes), not the full evaluation (one to two hours on 2 cores).
+    #[arg(long)]
+    quick: bool,
+    /// Only these parts (rq1, rq2, rq3) [default: all, and CLAIMS.md].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    only: Vec<PartArg>,
+    /// Results folder [default: results, or results-quick with --quick]; its files are written anew.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum PartArg {
+    Rq1,
+    Rq2,
+    Rq3,
 }
 
 #[derive(Args)]
@@ -115,6 +137,9 @@ struct BaselineArgs {
     /// Use the paper's bounded cumulative cost C<=K instead of the reachability reward.
     #[arg(long)]
     bounded_cost: Option<u32>,
+    /// Stop with "out of memory" when Storm's address space passes this many GiB [default: the machine's].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    memory_limit: Option<u64>,
     /// Print pareto-baseline.json on stdout.
     #[arg(long)]
     json: bool,
@@ -406,6 +431,10 @@ fn stderr_progress() -> Progress {
                 }
             }
             Event::Working { what, seconds } => line(format!("  ... {what} still running ({seconds} s)")),
+            Event::Step(text) => match bar.as_ref() {
+                Some(b) => b.suspend(|| line(text.clone())),
+                None => line(text.clone()),
+            },
             Event::Warning(message) => match bar.as_ref() {
                 Some(b) => b.suspend(|| line(format!("warning: {message}"))),
                 None => line(format!("warning: {message}")),
@@ -427,7 +456,28 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Compare(args) => compare_command(args),
         Command::Generate(args) => generate_command(args),
         Command::Export(args) => export_command(args),
+        Command::Reproduce(args) => reproduce_command(args),
     }
+}
+
+/// `orchestrate reproduce`: the paper's evaluation into a results folder.
+fn reproduce_command(ReproduceArgs { quick, only, out }: ReproduceArgs) -> Result<()> {
+    use orchestrate::reproduce::{Part, ReproduceConfig, reproduce};
+    let parts = if only.is_empty() {
+        Part::ALL.to_vec()
+    } else {
+        Part::ALL
+            .into_iter()
+            .filter(|p| only.iter().any(|o| matches!((o, p), (PartArg::Rq1, Part::Rq1) | (PartArg::Rq2, Part::Rq2) | (PartArg::Rq3, Part::Rq3))))
+            .collect()
+    };
+    let out = out.unwrap_or_else(|| PathBuf::from(if quick { "results-quick" } else { "results" }));
+    let command = std::iter::once("orchestrate".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let written = reproduce(&ReproduceConfig { quick, parts, out, command }, &stderr_progress())?;
+    for path in written {
+        sayln!("{}", path.display());
+    }
+    Ok(())
 }
 
 /// `orchestrate run`: S0-S4.
@@ -451,7 +501,7 @@ fn synthesize_command(SynthesizeArgs { run, out, force, search }: SynthesizeArgs
 
 /// `orchestrate baseline`: the full-MDP baseline.
 fn baseline_command(
-    BaselineArgs { spec, out, force, max_states, timeout, bounded_cost, json }: BaselineArgs,
+    BaselineArgs { spec, out, force, max_states, timeout, bounded_cost, memory_limit, json }: BaselineArgs,
 ) -> Result<()> {
     let mission = Mission::load(&spec)?;
     let out = out.unwrap_or_else(|| {
@@ -459,7 +509,7 @@ fn baseline_command(
         p.push("-baseline");
         PathBuf::from(p)
     });
-    let config = BaselineConfig { max_states, timeout, bounded_cost };
+    let config = BaselineConfig { max_states, timeout, bounded_cost, memory_limit: memory_limit.map(|g| g << 30) };
     let (result, out) = write_baseline(&mission, &config, &Target { out, force }, &spec, &stderr_progress())?;
     if json {
         say!("{}", to_json(&result)?);

@@ -15,6 +15,8 @@ pub enum Event {
     Warning(String),
     /// A long wait on a subprocess goes on: what runs, and for how many seconds so far.
     Working { what: String, seconds: u64 },
+    /// A step of long work made of many runs (the reproduction): what it does now.
+    Step(String),
 }
 
 type Sink = dyn Fn(&Event) + Send + Sync;

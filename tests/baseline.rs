@@ -18,7 +18,7 @@ use std::time::Duration;
 const TOLERANCE: f64 = 1e-6;
 
 fn config(max_states: u64) -> BaselineConfig {
-    BaselineConfig { max_states, timeout: Duration::from_secs(300), bounded_cost: None }
+    BaselineConfig { max_states, timeout: Duration::from_secs(300), bounded_cost: None, memory_limit: None }
 }
 
 fn solve(name: &str, config: &BaselineConfig) -> BaselineResult {
@@ -219,4 +219,23 @@ fn solved_results_serialise_their_points() {
     assert_eq!(json["status"], "solved");
     assert_eq!(json["states"], result.states.unwrap());
     assert_eq!(json["points"][0], serde_json::json!({"probability_of_success": 0.0, "expected_cost": 0.0}));
+}
+
+#[test]
+fn a_memory_budget_changes_nothing_of_a_model_within_it() {
+    let free = solve("m2", &config(1_000_000));
+    let budgeted = solve("m2", &BaselineConfig { memory_limit: Some(4 << 30), ..config(1_000_000) });
+    assert_eq!(budgeted.status, BaselineStatus::Solved);
+    assert_eq!((budgeted.states, budgeted.transitions), (free.states, free.transitions));
+    assert_eq!(budgeted.points, free.points);
+}
+
+#[test]
+#[ignore = "heavy: Storm explores the vineyard's full MDP until 1 GiB is spent (about 50 s)"]
+fn storm_past_its_memory_budget_is_out_of_memory_not_an_error() {
+    // No state cap below 10^8: only the budget stops the build.
+    let result = solve("vineyard", &BaselineConfig { memory_limit: Some(1 << 30), ..config(100_000_000) });
+    assert_eq!(result.status, BaselineStatus::OutOfMemory);
+    assert_eq!((result.states, result.points.len()), (None, 0));
+    assert_eq!(serde_json::to_value(&result).unwrap()["status"], "out of memory");
 }

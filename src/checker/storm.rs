@@ -82,13 +82,22 @@ struct Worker {
 }
 
 impl Worker {
-    async fn start() -> Result<Worker> {
+    /// A worker whose address space is at most `memory` bytes if given (a memory budget: Storm's
+    /// allocation then fails inside the worker instead of the machine running out).
+    async fn start(memory: Option<u64>) -> Result<Worker> {
         let spawned = python::spawn(Driver::StormWorker, Stdio::inherit(), |command| {
-            // SAFETY: prctl is async-signal-safe. A worker busy inside Storm reads no EOF on its stdin,
-            // so the kernel ends it when the thread that started it (and so orchestrate) goes.
+            // SAFETY: prctl and setrlimit are async-signal-safe. A worker busy inside Storm reads no
+            // EOF on its stdin, so the kernel ends it when the thread that started it (and so
+            // orchestrate) goes.
             unsafe {
-                command.pre_exec(|| {
+                command.pre_exec(move || {
                     libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL);
+                    if let Some(bytes) = memory {
+                        let limit = libc::rlimit { rlim_cur: bytes, rlim_max: bytes };
+                        if libc::setrlimit(libc::RLIMIT_AS, &limit) != 0 {
+                            return Err(std::io::Error::last_os_error());
+                        }
+                    }
                     Ok(())
                 });
             }
@@ -302,7 +311,7 @@ async fn run_share(
         let mut tries = 0;
         loop {
             if slot.is_none() {
-                *slot = Some(Worker::start().await?);
+                *slot = Some(Worker::start(None).await?);
             }
             let worker = slot.as_mut().expect("worker started");
             match worker.check(&job, timeout).await {
@@ -360,7 +369,7 @@ impl Checker for StormChecker {
         let slot = &mut self.workers[0];
         crate::process::runtime()?.block_on(async {
             if slot.is_none() {
-                *slot = Some(Worker::start().await?);
+                *slot = Some(Worker::start(None).await?);
             }
             let answer = slot.as_mut().expect("worker started").call(&Request::Version, timeout).await?;
             let v: Versions =
@@ -379,14 +388,16 @@ impl Drop for StormChecker {
 }
 
 /// Starts a fresh worker, sends it one request and returns the answer, then kills the worker: for
-/// one-off jobs (the full-MDP baseline) whose timeout, worker start included, must stop Storm itself.
+/// one-off jobs (the full-MDP baseline) whose timeout, worker start included, must stop Storm itself,
+/// within `memory` bytes of address space if given.
 pub(crate) fn call_once(
     request: &Request<'_>,
     timeout: Duration,
+    memory: Option<u64>,
     progress: &crate::progress::Progress,
 ) -> Result<Value> {
     python::block_on(async {
-        let mut worker = Worker::start().await?;
+        let mut worker = Worker::start(memory).await?;
         let answer = crate::process::with_heartbeat(worker.call(request, timeout), progress, "Storm").await;
         let _ = worker.child.kill().await;
         crate::process::drop_blocking(worker).await;

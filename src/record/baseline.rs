@@ -11,6 +11,9 @@ pub enum BaselineStatus {
     TooLarge,
     #[serde(rename = "timeout")]
     Timeout,
+    /// Storm ran out of the memory budget given to it (`--memory-limit`).
+    #[serde(rename = "out of memory")]
+    OutOfMemory,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

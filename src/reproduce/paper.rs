@@ -259,3 +259,6 @@ pub const RQ2_DECISIONS: [&str; 5] = [
 ];
 /// The paper's times of the C4 and C3 events (Results, RQ2: "At time 11", "At time 13").
 pub const RQ2_C4_C3_TIMES: (u32, u32) = (11, 13);
+/// The scenario's values (Results, RQ2): C4 sets PSuccess(w2, t3l9) to 0.89, C3 sets gamma' = 0.9.
+pub const RQ2_C4_PROBABILITY: f64 = 0.89;
+pub const RQ2_C3_GAMMA: f64 = 0.9;

@@ -1,42 +1,43 @@
 //! RQ2: the paper's adaptation scenario on its Example 3 plan (results/RQ2.md and RQ2.svg).
 
-use crate::common::*;
-use crate::paper;
-use orchestrate::adapt::{AdaptConfig, Adaptation, Change, parse_events};
-use orchestrate::pipeline;
-use orchestrate::plan::schedule::Schedule;
-use orchestrate::plan::{Plan, Step};
-use orchestrate::report::svg::gantt_svg;
-use orchestrate::search::SearchConfig;
-use orchestrate::session::Session;
+use super::PartResult;
+use super::claims::{Facts, Rq2Fact};
+use super::common::*;
+use super::paper;
+use crate::error::Result;
+use crate::adapt::{AdaptConfig, Adaptation, Change, parse_events};
+use crate::record::adaptation::DecisionKind;
+use crate::pipeline;
+use crate::plan::schedule::Schedule;
+use crate::plan::{Plan, Step};
+use crate::report::svg::gantt_svg;
+use crate::search::SearchConfig;
+use crate::session::Session;
 use std::fmt::Write;
 
-pub fn run(quick: bool) -> (String, String) {
-    let dir = tempfile::tempdir().unwrap();
+pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
+    let dir = tempfile::tempdir().map_err(|e| crate::Error::io(std::env::temp_dir(), e))?;
     let input = dir.path().join("example3");
-    std::fs::create_dir(&input).unwrap();
-    std::fs::copy(root().join("specs/vineyard.json"), input.join("spec.json")).unwrap();
-    std::fs::copy(root().join("tests/fixtures/example3-plan.json"), input.join("plan.json")).unwrap();
+    std::fs::create_dir(&input).map_err(|e| crate::Error::io(&input, e))?;
+    crate::files::write(&input.join("spec.json"), VINEYARD.1)?;
+    crate::files::write(&input.join("plan.json"), EXAMPLE3_PLAN)?;
     let run = dir.path().join("run");
-    let synthesis =
-        pipeline::synthesize(&input, &run, &SearchConfig::default(), &mut Session::default()).expect("synthesize");
+    say.line("RQ2: S3-S4 on the Example 3 plan, then the scenario's events");
+    let synthesis = pipeline::synthesize(&input, &run, &SearchConfig::default(), &mut Session::default())?;
     let report = synthesis.report;
     let plan_a = (0..report.solutions.len())
         .filter(|&i| report.solutions[i].feasible && report.solutions[i].max_attempts["worker2"]["t1l4"] == 2)
         .min_by(|&i, &j| report.solutions[i].expected_cost.total_cmp(&report.solutions[j].expected_cost))
-        .expect("Plan A");
-    let events = parse_events(&std::fs::read_to_string(root().join("specs/vineyard-rq2-events.json")).unwrap())
-        .unwrap()
-        .concat();
+        .ok_or_else(|| crate::Error::Internal("no Plan A (two attempts of t1l4) in the Pareto set".into()))?;
+    let events = parse_events(RQ2_EVENTS)?.concat();
     let repeats = if quick { 1 } else { 5 };
     let mut latencies = vec![Vec::new(); events.len()];
     let mut decisions = Vec::new();
     for _ in 0..repeats {
         // A session each time, as each `orchestrate adapt` has: its first A3 starts the planner worker.
         let mut session = Session::default();
-        let mut adaptation =
-            Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() }).unwrap();
-        decisions = events.iter().map(|e| adaptation.apply(e, &mut session).unwrap()).collect();
+        let mut adaptation = Adaptation::open(&run, AdaptConfig { deploy: Some(plan_a), ..AdaptConfig::default() })?;
+        decisions = events.iter().map(|e| adaptation.apply(e, &mut session)).collect::<Result<Vec<_>>>()?;
         for (l, d) in latencies.iter_mut().zip(&decisions) {
             l.push(d.latency_ms);
         }
@@ -67,7 +68,7 @@ pub fn run(quick: bool) -> (String, String) {
         .unwrap();
     }
     // The executed timeline: each failure of the scenario adds an attempt to its action.
-    let plan = Plan::load(&input.join("plan.json")).unwrap();
+    let plan = Plan::load(&input.join("plan.json"))?;
     let attempts: Vec<u32> = plan
         .actions
         .iter()
@@ -101,6 +102,24 @@ pub fn run(quick: bool) -> (String, String) {
             Step::Do { task, .. } => solution.max_attempts[&a.agent][task],
         })
         .collect();
-    let svg = gantt_svg(&plan, &schedule, Some(&bounds)).expect("Gantt chart");
-    (out, svg)
+    let changed = |i: usize| events.get(i).map_or_else(|| "-".into(), |e| serde_json::to_string(&e.change).unwrap_or_default());
+    writeln!(out, "\nThe paper's C4 sets PSuccess(w2, t3l9) to {} and its C3 sets gamma' = {}; the events file gives C4 as {} and C3 as {}.",
+        paper::RQ2_C4_PROBABILITY, paper::RQ2_C3_GAMMA, changed(3), changed(4)).unwrap();
+    let svg = gantt_svg(&plan, &schedule, Some(&bounds))?;
+    let name = |d: &crate::adapt::Decision| match d.decision {
+        DecisionKind::None => "N/A".to_string(),
+        k => k.to_string(),
+    };
+    let latency = |kinds: &[DecisionKind]| -> Vec<f64> {
+        decisions.iter().zip(&latencies).filter(|(d, _)| kinds.contains(&d.decision)).map(|(_, l)| mean_sd(l).0).collect()
+    };
+    let facts = Facts {
+        rq2: Some(Rq2Fact {
+            decisions: decisions.iter().zip(paper::RQ2_DECISIONS).map(|(d, p)| (name(d), p.to_string())).collect(),
+            incremental_ms: latency(&[DecisionKind::A1, DecisionKind::A2]),
+            replan_ms: latency(&[DecisionKind::A3]),
+        }),
+        ..Facts::default()
+    };
+    Ok(PartResult { text: out, svg, facts })
 }

@@ -1,23 +1,26 @@
 //! RQ1: the paper's table "Hybrid approach compared to a full-MDP model", row by row beside ours
 //! measured the same way, then our own method (results/RQ1.md and RQ1.svg).
 
-use crate::common::*;
-use crate::paper::{self, RQ1, RQ1_TABLE};
-use orchestrate::baseline::{BaselineConfig, run_baseline};
-use orchestrate::checker::native::NativeChecker;
-use orchestrate::checker::storm::StormChecker;
-use orchestrate::checker::{Checker, Composition};
-use orchestrate::model::RetryModel;
-use orchestrate::model::prism::Stopped;
-use orchestrate::plan::Plan;
-use orchestrate::planner::{Engine, PlannerWorker};
-use orchestrate::record::BaselineStatus;
-use orchestrate::report::compare::{mixture_boundary, mixtures_weakly_dominate};
-use orchestrate::report::svg::{Panel, Series, chart_svg};
-use orchestrate::search::SearchConfig;
-use orchestrate::search::front::{hypervolume, reference_cost};
-use orchestrate::search::{Evaluator, SearchKind};
-use orchestrate::spec::Mission;
+use super::claims::{Facts, Rq1Fact};
+use super::common::*;
+use super::paper::{self, RQ1, RQ1_TABLE};
+use super::PartResult;
+use crate::error::Result;
+use crate::baseline::{BaselineConfig, run_baseline};
+use crate::checker::native::NativeChecker;
+use crate::checker::storm::StormChecker;
+use crate::checker::{Checker, Composition};
+use crate::model::RetryModel;
+use crate::model::prism::Stopped;
+use crate::plan::Plan;
+use crate::planner::{Engine, PlannerWorker};
+use crate::record::BaselineStatus;
+use crate::report::compare::{mixture_boundary, mixtures_weakly_dominate};
+use crate::report::svg::{Panel, Series, chart_svg};
+use crate::search::SearchConfig;
+use crate::search::front::{hypervolume, reference_cost};
+use crate::search::{Evaluator, SearchKind};
+use crate::spec::Mission;
 use std::fmt::Write;
 use std::time::Duration;
 
@@ -33,6 +36,9 @@ struct Config {
     /// Storm builds a monolithic model at most this large (closed-form states).
     build_limit: u128,
     baseline_max_states: u64,
+    /// M4's full MDP with no state cap, under the paper's machine's memory (8 GB) and this time limit;
+    /// None: not attempted (quick).
+    m4_budget: Option<(u64, Duration)>,
 }
 
 impl Config {
@@ -45,15 +51,19 @@ impl Config {
                 m4_monolithic_runs: (0, 0),
                 build_limit: 200_000,
                 baseline_max_states: 100_000,
+                m4_budget: None,
             }
         } else {
+            // 30 runs wherever the paper has 30 and a run takes under a minute (our enhsp-opt plan's
+            // monolithic run on M4 takes about two).
             Config {
-                planner_runs: 10,
-                baseline_runs: 10,
+                planner_runs: paper::RUNS,
+                baseline_runs: paper::RUNS,
                 ga_runs: paper::RUNS,
-                m4_monolithic_runs: (3, 1),
-                build_limit: crate::BUILD_LIMIT,
+                m4_monolithic_runs: (paper::RUNS, 3),
+                build_limit: super::BUILD_LIMIT,
                 baseline_max_states: 1_000_000,
+                m4_budget: Some((8 << 30, Duration::from_secs(1200))),
             }
         }
     }
@@ -65,15 +75,21 @@ struct Baseline {
     states: Option<u64>,
     transitions: Option<u64>,
     seconds: Vec<f64>,
+    /// The last run's seconds, solved or not.
+    last_seconds: f64,
     points: Vec<(f64, f64)>,
 }
 
-fn baseline(mission: &Mission, bounded_cost: Option<u32>, runs: usize, max_states: u64) -> Baseline {
-    let config = BaselineConfig { max_states, timeout: Duration::from_secs(600), bounded_cost };
+fn baseline(mission: &Mission, bounded_cost: Option<u32>, runs: usize, max_states: u64) -> Result<Baseline> {
+    let config = BaselineConfig { max_states, timeout: Duration::from_secs(600), bounded_cost, memory_limit: None };
+    baseline_with(mission, &config, runs)
+}
+
+fn baseline_with(mission: &Mission, config: &BaselineConfig, runs: usize) -> Result<Baseline> {
     let mut seconds = Vec::new();
     let mut last = None;
     for _ in 0..runs {
-        let r = run_baseline(mission, &config, &Default::default()).expect("baseline");
+        let r = run_baseline(mission, config, &Default::default())?;
         let solved = r.status == BaselineStatus::Solved;
         seconds.push(r.seconds);
         last = Some(r);
@@ -81,14 +97,15 @@ fn baseline(mission: &Mission, bounded_cost: Option<u32>, runs: usize, max_state
             break; // too large or a timeout: once is enough
         }
     }
-    let r = last.expect("one run");
-    Baseline {
+    let r = last.ok_or_else(|| crate::Error::Internal("no baseline run".into()))?;
+    Ok(Baseline {
         status: r.status,
         states: r.states,
         transitions: r.transitions,
         seconds: if r.status == BaselineStatus::Solved { seconds } else { Vec::new() },
+        last_seconds: r.seconds,
         points: r.points.iter().map(|p| (p.probability_of_success, p.expected_cost)).collect(),
-    }
+    })
 }
 
 fn status_text(b: &Baseline) -> String {
@@ -106,16 +123,17 @@ fn ga_runs(
     composition: Composition,
     runs: usize,
     p_succ: f64,
-) -> Vec<GaRun> {
+) -> Result<Vec<GaRun>> {
     if runs > 0 {
-        warm_up(model, checker, composition);
+        warm_up(model, checker, composition)?;
     }
     (1..=runs as u64)
-        .map(|seed| {
-            nsga2_run(&mut Evaluator::new(model, checker, composition), p_succ, paper::POPULATION, seed)
-                .expect("NSGA-II")
-        })
+        .map(|seed| nsga2_run(&mut Evaluator::new(model, checker, composition), p_succ, paper::POPULATION, seed))
         .collect()
+}
+
+fn checks(runs: &[GaRun]) -> Vec<f64> {
+    runs.iter().map(|r| r.checks as f64).collect()
 }
 
 fn times(runs: &[GaRun]) -> Vec<f64> {
@@ -135,16 +153,16 @@ fn planner_times(
     mission: &Mission,
     engine: Engine,
     runs: usize,
-) -> (Plan, Engine, Vec<f64>) {
+) -> Result<(Plan, Engine, Vec<f64>)> {
     let mut out = Vec::new();
     let mut first = None;
-    for _ in 0..runs {
-        let s = solve(planner, mission, engine, Duration::from_secs(600)).expect("plan");
+    for _ in 0..runs.max(1) {
+        let s = solve(planner, mission, engine, Duration::from_secs(600))?;
         out.push(s.solve_seconds);
         first.get_or_insert((s.plan, s.engine));
     }
-    let (plan, engine) = first.expect("one solve");
-    (plan, engine, out)
+    let (plan, engine) = first.expect("at least one solve");
+    Ok((plan, engine, out))
 }
 
 /// "N" when Storm built it, else the closed form's count marked as such.
@@ -155,30 +173,46 @@ fn built_text(built: Option<u64>, formula: u128, limit: u128) -> String {
     }
 }
 
-pub fn run(quick: bool) -> (String, String) {
+pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     let c = Config::new(quick);
-    let mut planner = warm_planner(Engine::EnhspOpt);
-    solve(
-        &mut planner,
-        &Mission::load(&root().join("specs/m1.json")).unwrap(),
-        Engine::SymkOpt,
-        Duration::from_secs(300),
-    )
-    .expect("M1 plans");
+    let mut facts = Facts::default();
+    let mut planner = warm_planner(Engine::EnhspOpt)?;
+    solve(&mut planner, &mission(M1)?, Engine::SymkOpt, Duration::from_secs(300))?;
     let mut same = String::new();
     let mut ours = String::new();
     let mut fronts = String::new();
     let mut single = String::new();
     let mut notes = Vec::new();
     let mut wins = Vec::new();
+    let mut per_agent_checks = Vec::new();
     let mut panels = Vec::new();
-    for (k, name) in ["m1", "m2", "m3", "vineyard"].into_iter().enumerate() {
+    for (k, input) in [M1, M2, M3, VINEYARD].into_iter().enumerate() {
+        let name = input.0;
         let p = &RQ1[k];
-        let mission = Mission::load(&root().join(format!("specs/{name}.json"))).unwrap();
+        let mission = mission(input)?;
         let p_succ = mission.requirements.mission_probability_of_success;
-        eprintln!("RQ1 {}: full MDP", p.id);
-        let paper_mdp = baseline(&mission, Some(paper::RQ1_COST_BOUND), c.baseline_runs, c.baseline_max_states);
-        let our_mdp = baseline(&mission, None, c.baseline_runs, c.baseline_max_states);
+        say.line(format!("RQ1 {}: full MDP x{}", p.id, c.baseline_runs));
+        let mut paper_mdp = baseline(&mission, Some(paper::RQ1_COST_BOUND), c.baseline_runs, c.baseline_max_states)?;
+        let our_mdp = baseline(&mission, None, c.baseline_runs, c.baseline_max_states)?;
+        // Where our state cap stops the full MDP, it runs again as the paper's did: no cap, the
+        // paper's machine's memory.
+        if let (BaselineStatus::TooLarge, Some((memory, timeout))) = (paper_mdp.status, c.m4_budget) {
+            say.line(format!("RQ1 {}: full MDP without a state cap, within {} GiB and {} s", p.id, memory >> 30, timeout.as_secs()));
+            let config = BaselineConfig {
+                max_states: u64::MAX / 2,
+                timeout,
+                bounded_cost: Some(paper::RQ1_COST_BOUND),
+                memory_limit: Some(memory),
+            };
+            paper_mdp = baseline_with(&mission, &config, 1)?;
+            let status = serde_json::to_value(paper_mdp.status)?.as_str().unwrap_or("").to_string();
+            facts.m4_full_mdp = Some(format!(
+                "{status} after {:.0} s (no state cap, {} GiB of address space for Storm, limit {} s)",
+                paper_mdp.last_seconds,
+                memory >> 30,
+                timeout.as_secs()
+            ));
+        }
         writeln!(
             same,
             "| {} | paper ({RQ1_TABLE}, row {}) | {} tasks, {} locations, retries {}, {} | {} | {} | {} | {} | {} | {} | {} | {} | - | {} |",
@@ -201,21 +235,21 @@ pub fn run(quick: bool) -> (String, String) {
         .unwrap();
 
         // S2 as the paper: ENHSP's optimal search on the paper's numeric domain, cost-only, timed in-process.
-        eprintln!("RQ1 {}: planner enhsp-opt x{}", p.id, c.planner_runs);
-        let (enhsp_plan, _, enhsp_s) = planner_times(&mut planner, &mission, Engine::EnhspOpt, c.planner_runs);
+        say.line(format!("RQ1 {}: planner enhsp-opt x{}", p.id, c.planner_runs));
+        let (enhsp_plan, _, enhsp_s) = planner_times(&mut planner, &mission, Engine::EnhspOpt, c.planner_runs)?;
         // Who could do it alone: each agent's own least-travel plan and its chain (explains M3's size).
         let mut paper_allocation = None;
         if name != "vineyard" {
-            let spec = load_spec(name);
+            let spec = load_spec(input)?;
             let mut matched = None;
             for agent in &spec.agents {
-                let alone = with_agents(&format!("{name}-{}", agent.id), &spec, |_, id| id == agent.id);
+                let alone = with_agents(&format!("{name}-{}", agent.id), &spec, |_, id| id == agent.id)?;
                 let Ok(s) = solve(&mut planner, &alone, Engine::EnhspOpt, Duration::from_secs(300)) else {
                     writeln!(single, "| {} | {} | cannot do every task alone | - | - |", p.id, agent.id).unwrap();
                     continue;
                 };
-                let model = RetryModel::new(&mission, &s.plan).unwrap();
-                let b = storm_monolithic(&model, Stopped::SelfLoop, c.build_limit).expect("a single chain is small");
+                let model = RetryModel::new(&mission, &s.plan)?;
+                let Some(b) = storm_monolithic(&model, Stopped::SelfLoop, c.build_limit)? else { continue };
                 writeln!(
                     single,
                     "| {} | {} | {} | {} | {} |",
@@ -230,7 +264,7 @@ pub fn run(quick: bool) -> (String, String) {
                     matched = Some((agent.id.clone(), s.plan.travel(&mission), b, s.plan));
                 }
             }
-            let ours_model = RetryModel::new(&mission, &enhsp_plan).unwrap();
+            let ours_model = RetryModel::new(&mission, &enhsp_plan)?;
             let ours_agents: Vec<&str> = enhsp_plan.agents();
             let ours_size = size(&ours_model);
             match matched {
@@ -259,25 +293,32 @@ pub fn run(quick: bool) -> (String, String) {
 
         let mut measured: Vec<(String, Plan, Option<Vec<f64>>, usize)> = Vec::new();
         if let Some((agent, plan)) = paper_allocation {
-            measured.push((format!("the paper's allocation: {agent} alone"), plan, None, c.ga_runs));
+            measured.push((
+                format!("a fitted hypothesis: {agent} alone (the allocation whose chain has the paper's size)"),
+                plan,
+                None,
+                c.ga_runs,
+            ));
         }
         if name == "vineyard" {
-            let example3 = Plan::load(&root().join("tests/fixtures/example3-plan.json")).unwrap();
+            let example3: Plan = serde_json::from_str(EXAMPLE3_PLAN)?;
             measured.push(("the paper's Example 3 plan".into(), example3, None, c.m4_monolithic_runs.0));
             measured.push(("our enhsp-opt plan".into(), enhsp_plan.clone(), Some(enhsp_s), c.m4_monolithic_runs.1));
         } else {
             measured.push(("our enhsp-opt plan".into(), enhsp_plan.clone(), Some(enhsp_s), c.ga_runs));
         }
+        let mut sizes_match: Option<bool> = None;
+        let mut ps_same = None;
         for (what, plan, planner_s, runs) in &measured {
-            let model = RetryModel::new(&mission, plan).unwrap();
+            let model = RetryModel::new(&mission, plan)?;
             let sz = size(&model);
-            eprintln!("RQ1 {}: Storm builds the product of {what} ({} states)", p.id, sz.states);
-            let built = storm_monolithic(&model, Stopped::SelfLoop, c.build_limit);
+            say.line(format!("RQ1 {}: Storm builds the product of {what} ({} states)", p.id, sz.states));
+            let built = storm_monolithic(&model, Stopped::SelfLoop, c.build_limit)?;
             let several = model.agents.len() > 1;
             // The paper's form differs only when several agents interleave; Storm builds it for the
             // Example 3 plan (the paper's own) and the closed form gives it otherwise.
             let paper_form = if several && planner_s.is_none() {
-                storm_monolithic(&model, Stopped::Deadlock, c.build_limit)
+                storm_monolithic(&model, Stopped::Deadlock, c.build_limit)?
             } else {
                 None
             };
@@ -309,12 +350,20 @@ pub fn run(quick: bool) -> (String, String) {
                     equal(f.transitions, p.dtmc_transitions),
                 ));
             }
-            eprintln!("RQ1 {}: NSGA-II x{runs} on {what}, Storm monolithic and per agent", p.id);
-            let mut mono = StormChecker::new(2, Duration::from_secs(1200)).unwrap();
-            let mono_runs = ga_runs(&model, &mut mono, Composition::Monolithic, *runs, p_succ);
-            let mut per = StormChecker::new(2, Duration::from_secs(600)).unwrap();
-            let per_runs = ga_runs(&model, &mut per, Composition::PerAgent, *runs, p_succ);
+            say.line(format!("RQ1 {}: NSGA-II x{runs} on {what}, Storm monolithic and per agent", p.id));
+            let mut mono = StormChecker::new(2, Duration::from_secs(1200))?;
+            let mono_runs = ga_runs(&model, &mut mono, Composition::Monolithic, *runs, p_succ)?;
+            let mut per = StormChecker::new(2, Duration::from_secs(600))?;
+            let per_runs = ga_runs(&model, &mut per, Composition::PerAgent, *runs, p_succ)?;
             let ps = |r: &[GaRun]| if r.is_empty() { "not run in --quick".into() } else { mean_sd_text(&plans(r), 2) };
+            let form = paper_form.map_or(sz.paper_transitions, |b| b.transitions as u128);
+            let matched = built.is_some_and(|b| {
+                b.states == p.dtmc_states && (b.transitions == p.dtmc_transitions || form == p.dtmc_transitions as u128)
+            });
+            sizes_match = Some(sizes_match.unwrap_or(false) || matched);
+            if ps_same.is_none() && !mono_runs.is_empty() {
+                ps_same = Some(mean_sd(&plans(&mono_runs)).0);
+            }
             writeln!(
                 same,
                 "| {} | ours, same way | {what}, travel {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -333,7 +382,11 @@ pub fn run(quick: bool) -> (String, String) {
                 built_text(built.map(|b| b.states), sz.states, c.build_limit),
                 transitions,
                 planner_s.as_ref().map_or("-".into(), |t| mean_sd_text(t, 2)),
-                if mono_runs.is_empty() { "not run in --quick".into() } else { mean_sd_text(&times(&mono_runs), 2) },
+                if mono_runs.is_empty() {
+                    "not run in --quick".into()
+                } else {
+                    format!("{}; {:.1} Storm checks a run", mean_sd_text(&times(&mono_runs), 2), mean_sd(&checks(&mono_runs)).0)
+                },
                 if per_runs.is_empty() { "not run in --quick".into() } else { mean_sd_text(&times(&per_runs), 2) },
                 ps(&mono_runs),
             )
@@ -351,24 +404,25 @@ pub fn run(quick: bool) -> (String, String) {
         }
 
         // Our method: the default planner, Storm per agent, the native checker, the exact front.
-        eprintln!("RQ1 {}: our method", p.id);
-        let (plan, engine, auto_s) = planner_times(&mut planner, &mission, Engine::SymkOpt, c.planner_runs);
-        let model = RetryModel::new(&mission, &plan).unwrap();
+        say.line(format!("RQ1 {}: our method", p.id));
+        let mut auto_s = Vec::new();
+        let mut planned = None;
+        for _ in 0..c.planner_runs {
+            let (plan, engine, seconds) = plan_default(&mut planner, &mission, Duration::from_secs(600))?;
+            auto_s.push(seconds);
+            planned.get_or_insert((plan, engine));
+        }
+        let (plan, engine) = planned.expect("at least one planner run");
+        let model = RetryModel::new(&mission, &plan)?;
         let sz = size(&model);
-        let (ps, pt) = storm_per_agent(&model);
-        let mut per = StormChecker::new(2, Duration::from_secs(600)).unwrap();
-        let per_runs = ga_runs(&model, &mut per, Composition::PerAgent, c.ga_runs, p_succ);
-        let native_runs = ga_runs(&model, &mut NativeChecker, Composition::PerAgent, c.ga_runs, p_succ);
+        let (ps, pt) = storm_per_agent(&model)?;
+        let mut per = StormChecker::new(2, Duration::from_secs(600))?;
+        let per_runs = ga_runs(&model, &mut per, Composition::PerAgent, c.ga_runs, p_succ)?;
+        let native_runs = ga_runs(&model, &mut NativeChecker, Composition::PerAgent, c.ga_runs, p_succ)?;
         let exact_config = SearchConfig { search: SearchKind::Exact, ..SearchConfig::default() };
         let start = std::time::Instant::now();
-        let (exact, _, _) = orchestrate::search::synthesis::run(
-            &model,
-            &mut NativeChecker,
-            &exact_config,
-            p_succ,
-            &orchestrate::progress::Progress::default(),
-        )
-        .expect("exact front");
+        let (exact, _, _) =
+            crate::search::synthesis::run(&model, &mut NativeChecker, &exact_config, p_succ, &Default::default())?;
         let exact_s = start.elapsed().as_secs_f64();
         let exact_plans: u64 = exact.merged.iter().sum();
         let (planner_mean, per_mean) = (mean_sd(&auto_s).0, mean_sd(&times(&per_runs)).0);
@@ -399,12 +453,25 @@ pub fn run(quick: bool) -> (String, String) {
         )
         .unwrap();
         let hybrid = planner_mean + per_mean;
-        wins.push((
-            p.id,
-            hybrid,
-            (our_mdp.status == BaselineStatus::Solved).then(|| mean_sd(&our_mdp.seconds).0),
-            our_mdp.states.unwrap_or(0),
-        ));
+        let mdp_seconds = (our_mdp.status == BaselineStatus::Solved).then(|| mean_sd(&our_mdp.seconds).0);
+        wins.push((p.id, hybrid, mdp_seconds, our_mdp.states.unwrap_or(0)));
+        per_agent_checks.extend(checks(&per_runs));
+        let vectors: u128 = model.genes.iter().map(|g| g.max_attempts as u128).product();
+        let best_p = |xs: &[(f64, f64)]| xs.iter().map(|x| x.0).fold(f64::NAN, f64::max);
+        match p.id {
+            "M1" => notes.push(format!(
+                "**M1's probabilities.** The paper's text: the full MDP's plans reach P = 0.99 (the human, whose P of success is 0.99) where the hybrid's robot plan reaches 0.97. Ours: the full MDP's largest P is {:.4} (the paper's property) and our {engine} plan ({}) reaches {:.4} at most.",
+                best_p(&paper_mdp.points),
+                plan.agents().join(", "),
+                exact.solutions.iter().map(|s| s.probability_of_success).fold(f64::NAN, f64::max),
+            )),
+            "M2" => notes.push(format!(
+                "**M2's vectors.** The paper's text: the plan's 3^2 = 9 attempt vectors, of which 4 are non-dominated. Ours: our {engine} plan has {vectors} attempt vectors, of which {} are on the exact front (the paper's 4 is its |PS|; our |PS| is the distinct vectors of the final population's first front, {}).",
+                exact.solutions.len(),
+                mean_sd_text(&plans(&per_runs), 2),
+            )),
+            _ => {}
+        }
 
         let exact_points: Vec<(f64, f64)> =
             exact.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
@@ -414,6 +481,7 @@ pub fn run(quick: bool) -> (String, String) {
             .unwrap_or_default();
         let flip = |xs: &[(f64, f64)]| xs.iter().map(|&(p, e)| (e, p)).collect::<Vec<_>>();
         let mut series = Vec::new();
+        let mut hv_ratio = None;
         if our_mdp.status == BaselineStatus::Solved {
             let curve = &our_mdp.points;
             let all: Vec<(f64, f64)> = curve.iter().chain(&exact_points).copied().collect();
@@ -431,6 +499,8 @@ pub fn run(quick: bool) -> (String, String) {
             )
             .unwrap();
             series.push(Series { name: "full MDP (Storm's vertices)".into(), points: flip(curve), line: true });
+            let hv = hypervolume(&mixture_boundary(curve), p_succ, e_ref);
+            hv_ratio = (hv > 0.0).then(|| hypervolume(&exact_points, p_succ, e_ref) / hv);
         } else {
             writeln!(fronts, "| {} | {} | - | - | - | - | - |", p.id, status_text(&our_mdp)).unwrap();
             // An empty series keeps the colours of the others as in every panel.
@@ -442,6 +512,16 @@ pub fn run(quick: bool) -> (String, String) {
         }
         series.push(Series { name: "exact front of our plan".into(), points: flip(&exact_points), line: false });
         series.push(Series { name: "NSGA-II, Storm per agent (last run)".into(), points: flip(&ga), line: false });
+        facts.rq1.push(Rq1Fact {
+            model: p.id,
+            hybrid_seconds: hybrid,
+            mdp_seconds,
+            hv_ratio,
+            feasible: exact.has_feasible(),
+            sizes_match,
+            ps: ps_same,
+            paper_ps: p.ps.mean,
+        });
         panels.push(Panel {
             title: format!("{} ({engine} plan)", p.id),
             x_title: "E[cost]".into(),
@@ -456,7 +536,7 @@ pub fn run(quick: bool) -> (String, String) {
     writeln!(out, "# RQ1: effectiveness against the full-MDP baseline\n").unwrap();
     writeln!(out, "![Pareto fronts](RQ1.svg)\n\n[RQ1.svg](RQ1.svg): per model, the full MDP's vertices (ours), the exact front of our plan and the last NSGA-II run, as the paper's figure of fronts.\n").unwrap();
     writeln!(out, "## The paper's table, like for like\n").unwrap();
-    writeln!(out, "Each model has the paper's printed row, then ours measured the same way: the paper's full-MDP property (multi(Pmax=?[F \"success\"], R{{\"cost\"}}min=?[C<={}])) on our full MDP with Storm's multi-objective engine (runs: {}); the planner as the paper's, ENHSP's optimal search (`enhsp-opt`) on the paper's numeric domain, cost-only, its solve timed in-process (runs: {}); the DTMC at maximum bounds as Storm builds it; verification and search as EvoChecker's: NSGA-II with population {} and {} evaluations, every evaluation a Storm check of the whole product (runs: {}, seeds 1, 2, ...; {} and {} on the vineyard's two plans, whose products reach millions of states), with the same runs checked per agent beside it, the Storm workers started before the clock; |PS| as the paper's: the distinct attempt vectors on the first front of the final population (EvoChecker's Set). Times are seconds, mean (SD).\n",
+    writeln!(out, "Each model has the paper's printed row, then ours measured the same way: the paper's full-MDP property (multi(Pmax=?[F \"success\"], R{{\"cost\"}}min=?[C<={}])) on our full MDP with Storm's multi-objective engine (runs: {}); the planner as the paper's, ENHSP's optimal search (`enhsp-opt`) on the paper's numeric domain, cost-only, its solve timed in-process (runs: {}); the DTMC at maximum bounds as Storm builds it; verification and search as EvoChecker's: NSGA-II with population {} and {} evaluations, each distinct attempt vector one Storm check of the whole product (the evaluator keeps each answer, so a vector met again is not checked again; the column gives the checks a run made) (runs: {}, seeds 1, 2, ...; {} and {} on the vineyard's two plans, whose products reach millions of states), with the same runs checked per agent beside it, the Storm workers started before the clock; |PS| as the paper's: the distinct attempt vectors on the first front of the final population (EvoChecker's Set). Times are seconds, mean (SD).\n",
         paper::RQ1_COST_BOUND, c.baseline_runs, c.planner_runs, paper::POPULATION, paper::EVALUATIONS, c.ga_runs, c.m4_monolithic_runs.0, c.m4_monolithic_runs.1).unwrap();
     writeln!(out, "| model | row | problem / plan | full MDP states | full MDP transitions | full MDP time s | full MDP \\|PS\\| | DTMC states* | DTMC transitions* | planner s | verif. & search s (monolithic) | same runs per agent s | \\|PS\\| |").unwrap();
     writeln!(out, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
@@ -468,6 +548,8 @@ pub fn run(quick: bool) -> (String, String) {
     let logged: Vec<String> = paper::LOGGED_SEARCH_SECONDS.iter().map(|(m, s, f)| format!("{m} {s} s ({f})")).collect();
     let planner_logged: Vec<String> = paper::LOGGED_PLANNER_SECONDS.iter().map(|(m, s)| format!("{m} {s} s")).collect();
     writeln!(out, "**The paper's search times.** The authors' published logs (their artifact's timings, read by hand, not at run time) give EvoChecker's seconds per run as {}: the printed verification-and-search column is 60 times those means, with M3's and M4's values those of the other model's log. Their planner logs give {}; the printed M1 and M2 planner times are the other way round.\n", logged.join(", "), planner_logged.join(", ")).unwrap();
+    writeln!(out, "**The full MDP's property.** The paper's text and our rows use R{{\"cost\"}}min=?[C<={}]; the authors' published full-MDP property file bounds the cost by C<=50 instead. Which one produced the printed row is not known; ours follows the text.\n", paper::RQ1_COST_BOUND).unwrap();
+    writeln!(out, "**M3's agents.** The paper's M3 has 2 humans and 2 robots; specs/m3.json, made from the authors' published M3 problem, has one of each. The row \"a fitted hypothesis\" is the one allocation whose chain has the paper's printed size: a plan chosen because its size matches, not one the paper names.\n").unwrap();
     writeln!(out, "**|PS|.** The first front of a population of {} holds at most {} distinct vectors, so the paper's 47.80 (M3) and 39.93 (M4) cannot be EvoChecker's Set of one run at the stated population; ours are.\n", paper::POPULATION, paper::POPULATION).unwrap();
 
     writeln!(out, "## Our method\n").unwrap();
@@ -492,9 +574,9 @@ pub fn run(quick: bool) -> (String, String) {
     let unsolved: Vec<&str> = wins.iter().filter(|(_, _, b, _)| b.is_none()).map(|(m, _, _, _)| *m).collect();
     writeln!(out).unwrap();
     if !slower.is_empty() {
-        writeln!(out, "**Hybrid against our baseline.** On {} our hybrid pipeline (planner solve plus NSGA-II with Storm per agent, means) is slower than our full-MDP baseline: our encoding keeps these MDPs small, and Storm's multi-objective engine solves each in one call, while the hybrid pays a planner solve and about {} Storm checks. {}The hybrid wins where the full MDP cannot be solved: {} (beyond {} states).\n",
+        writeln!(out, "**Hybrid against our baseline.** On {} our hybrid pipeline (planner solve plus NSGA-II with Storm per agent, means) is slower than our full-MDP baseline: our encoding keeps these MDPs small, and Storm's multi-objective engine solves each in one call, while the hybrid pays a planner solve and {:.0} Storm checks a run on average (each distinct per-agent query once: the evaluator keeps answers). {}The hybrid wins where the full MDP cannot be solved: {} (beyond {} states).\n",
             slower.join(", "),
-            paper::EVALUATIONS,
+            mean_sd(&per_agent_checks).0,
             if faster.is_empty() { String::new() } else { format!("It is faster on {}. ", faster.join(", ")) },
             if unsolved.is_empty() { "none here".into() } else { unsolved.join(", ") },
             thousands(c.baseline_max_states as u128)).unwrap();
@@ -510,5 +592,5 @@ pub fn run(quick: bool) -> (String, String) {
     writeln!(out, "|---|---:|---:|---:|---:|---|---|").unwrap();
     out.push_str(&fronts);
     let svg = chart_svg("rq1", "RQ1: Pareto fronts, full MDP and ours", &panels, 2);
-    (out, svg)
+    Ok(PartResult { text: out, svg, facts })
 }
