@@ -267,14 +267,9 @@ impl Adaptation {
             }
         };
         if let Some(last) = self.log.decisions.last().map(|d| d.time).filter(|&t| set[0].time == t) {
-            let place = format!("events[{}].time", self.received);
+            let error = decided_already(self.received, last);
             self.received += set.len();
-            return Err(Error::invalid(
-                place,
-                format!(
-                    "the changes of time {last} were decided already; send the changes of one time as one JSON array"
-                ),
-            ));
+            return Err(error);
         }
         self.apply_set(&set, session).map(Some)
     }
@@ -631,13 +626,14 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
     } else {
         text.lines().filter(|l| !l.trim().is_empty()).map(|l| entry(l, true)).collect()
     };
-    let mut sets: Vec<Result<Vec<Event>>> = Vec::new();
+    // Each set with the index of its first event.
+    let mut sets: Vec<(usize, Result<Vec<Event>>)> = Vec::new();
     let (mut index, mut pending): (usize, Vec<serde_json::Value>) = (0, Vec::new());
-    let flush = |pending: &mut Vec<serde_json::Value>, index: &mut usize, sets: &mut Vec<Result<Vec<Event>>>| {
+    let flush = |pending: &mut Vec<serde_json::Value>, index: &mut usize, sets: &mut Vec<(usize, Result<Vec<Event>>)>| {
         if !pending.is_empty() {
             let set = std::mem::take(pending);
             let count = set.len();
-            sets.push(set_from(set, *index));
+            sets.push((*index, set_from(set, *index)));
             *index += count;
         }
     };
@@ -653,7 +649,7 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
             Entry::Set(set) => {
                 flush(&mut pending, &mut index, &mut sets);
                 let count = set.len().max(1);
-                sets.push(set_from(set, index));
+                sets.push((index, set_from(set, index)));
                 index += count;
             }
             Entry::Bad { message, time } => {
@@ -665,12 +661,35 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
                 let place = format!("events[{}]", index + pending.len());
                 index += pending.len() + 1;
                 pending.clear();
-                sets.push(Err(Error::invalid(place, message)));
+                sets.push((index, Err(Error::invalid(place, message))));
             }
         }
     }
     flush(&mut pending, &mut index, &mut sets);
-    Ok(sets)
+    // One instant, one decision, as in the live mode: a set at the time of the set before (a line's
+    // array, then an event of its time) is refused.
+    let mut last = None;
+    Ok(sets
+        .into_iter()
+        .map(|(start, set)| {
+            let time = set.as_ref().ok().and_then(|s| s.first()).map(|e| e.time);
+            match (set, last) {
+                (Ok(_), Some(t)) if time == Some(t) => Err(decided_already(start, t)),
+                (set, _) => {
+                    last = time.or(last);
+                    set
+                }
+            }
+        })
+        .collect())
+}
+
+/// The refusal of a change set at a time already decided.
+fn decided_already(index: usize, time: u32) -> Error {
+    Error::invalid(
+        format!("events[{index}].time"),
+        format!("the changes of time {time} were decided already; send the changes of one time as one JSON array"),
+    )
 }
 
 /// One line of the live mode: an event, or a JSON array of the events of one time. On an error, also

@@ -591,13 +591,18 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
                     {"time": 2, "change": "mission_probability", "value": 0.6}]"#;
     let sets = parse_events(array).unwrap();
     assert_eq!(sets.iter().map(Vec::len).collect::<Vec<_>>(), [2, 1]);
-    // JSON lines: consecutive events of one time join; a line's array is one set as given.
+    // JSON lines: consecutive events of one time join; a line's array is one set as given, and an
+    // event of its time after it is refused as the live mode refuses it: one instant, one decision.
     let lines = r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}
 {"time": 1, "change": "agent_probability", "agent": "a", "task": "x", "value": 0.5}
 [{"time": 3, "change": "mission_probability", "value": 0.6}, {"time": 3, "change": "assignment_threshold", "value": 0.6}]
-{"time": 3, "change": "mission_probability", "value": 0.7}"#;
+{"time": 3, "change": "mission_probability", "value": 0.7}
+{"time": 4, "change": "mission_probability", "value": 0.7}"#;
     let sets = read_events(lines).unwrap();
-    assert_eq!(sets.iter().map(|s| s.as_ref().unwrap().len()).collect::<Vec<_>>(), [2, 2, 1]);
+    assert_eq!(sets.iter().take(2).map(|s| s.as_ref().unwrap().len()).collect::<Vec<_>>(), [2, 2]);
+    let e = sets[2].as_ref().unwrap_err().to_string();
+    assert!(e.starts_with("events[4].time: the changes of time 3 were decided already"), "{e}");
+    assert_eq!(sets[3].as_ref().unwrap()[0].time, 4);
     // A bad member refuses its set, named by its number among the events.
     let sets = read_events(
         r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}, {"time": 1, "change": "weather"}]"#,
