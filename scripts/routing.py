@@ -10,8 +10,8 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
                                                         the tasks they may do (C4, reachable)
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routes found before: at least one arc must differ
-     "max_travel": int | null,     the proven optimum of a problem with fewer constraints: a solution
-                                   within it is optimal, so the search stops at the first one
+     "max_travel": int | null,     the travel a solution may have at most; the search stops at the
+                                   first one within it (orchestrate knows whether that is optimal)
      "distinct_ends": bool}         no two routes end on one node, nor on a start some agent never leaves
 
 With distinct_ends the model is no longer a relaxation: it asks for routes whose ends occupancy allows
@@ -117,15 +117,13 @@ def solve(request):
     # sooner (24 tasks x 6 agents apart: 0.23 s against 2.4 s; 100 x 20: 0.28 s against 1.9 s).
     solver.parameters.linearization_level = 2
     if problem.get("max_travel") is not None:
-        # The travel asked for is a proven optimum of a problem with fewer constraints: any solution
-        # within it is optimal, so the search need not prove it.
+        # Any solution within the travel asked for is what is wanted (orchestrate asks for one within a
+        # proven optimum of a problem with fewer constraints), so the search need not prove it.
         solver.parameters.stop_after_first_solution = True
     t0 = time.perf_counter()
     status = solver.Solve(model)
     seconds = time.perf_counter() - t0
     name = solver.StatusName(status)
-    if status == cp_model.FEASIBLE and problem.get("max_travel") is not None:
-        name = "OPTIMAL"
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return {"kind": "routed", "engine": "cpsat", "planner_status": name, "seconds": seconds,
                 # CP-SAT runs in this worker: its peak is the worker's own.

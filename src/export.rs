@@ -45,7 +45,7 @@ pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
                 format!("the plan deployed at time {} was not kept in a file", last.time),
             )
         })?;
-        let plan = Plan::load(&run.join(file))?;
+        let plan = replayed(run, file)?;
         return Ok(Deployment {
             plan,
             max_attempts: last.deployed.max_attempts.clone(),
@@ -67,9 +67,7 @@ pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
         })?,
     };
     let chosen = &report.solutions[index];
-    let plan = Plan::load(&run.join("plan.json"))?;
-    let spec = crate::files::read_record(&run.join("spec.json"))?;
-    plan.replay(&crate::spec::Mission::parse(&report.spec, &spec)?)?;
+    let plan = replayed(run, "plan.json")?;
     Ok(Deployment {
         plan,
         max_attempts: chosen.max_attempts.clone(),
@@ -77,6 +75,17 @@ pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
         probability_of_success: Some(chosen.probability_of_success),
         expected_cost: Some(chosen.expected_cost),
     })
+}
+
+/// The plan of `file` (in the run folder), replayed against the mission beside it (its folder's
+/// spec.json: the run's, or an A3's derived mission) before anything is exported of it.
+fn replayed(run: &Path, file: &str) -> Result<Plan> {
+    let path = run.join(file);
+    let plan = Plan::load(&path)?;
+    let spec = path.with_file_name("spec.json");
+    let mission = crate::spec::Mission::parse(&file.to_string(), &crate::files::read_record(&spec)?)?;
+    plan.replay(&mission).map_err(|e| Error::invalid(path.display().to_string(), format!("does not replay against {}: {e}", spec.display())))?;
+    Ok(plan)
 }
 
 /// One node of an agent's sequence, as the template reads it.

@@ -223,21 +223,30 @@ impl Sums {
 
     fn summary(&self, z: f64) -> Summary {
         let n = self.runs as f64;
-        let p = self.successes as f64 / n;
-        let z2 = z * z;
-        let scale = 1.0 + z2 / n;
-        let centre = (p + z2 / (2.0 * n)) / scale;
-        let half = z / scale * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
         let mean = self.cost / n;
-        let variance = self.squares / (n - 1.0);
-        let spread = z * (variance / n).sqrt();
         Summary {
-            success_rate: p,
-            success_interval: [centre - half, centre + half],
+            success_rate: self.successes as f64 / n,
+            success_interval: rate_interval(self.successes as f64, n, z),
             mean_cost: mean,
-            cost_interval: [mean - spread, mean + spread],
+            cost_interval: mean_interval(mean, self.squares / (n - 1.0), n, z),
         }
     }
+}
+
+/// Wilson's score interval of a success rate, `successes` of `n`, at the normal quantile `z`.
+pub fn rate_interval(successes: f64, n: f64, z: f64) -> [f64; 2] {
+    let p = successes / n;
+    let z2 = z * z;
+    let scale = 1.0 + z2 / n;
+    let centre = (p + z2 / (2.0 * n)) / scale;
+    let half = z / scale * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    [centre - half, centre + half]
+}
+
+/// The normal interval of a mean of `n` values with sample variance `variance`.
+pub fn mean_interval(mean: f64, variance: f64, n: f64, z: f64) -> [f64; 2] {
+    let spread = z * (variance / n).sqrt();
+    [mean - spread, mean + spread]
 }
 
 /// The standard normal quantile: Acklam's rational approximation (relative error 1.2e-9), then one

@@ -76,18 +76,16 @@ fn verify(runs: &Executions, p: f64, e: f64) -> Result<(), String> {
             return Err(format!("{rule}: {} times", runs.violations[rule]));
         }
     }
-    let z = orchestrate::simulate::normal_quantile(0.9995);
-    let (n, rate) = (runs.runs, runs.successes / runs.runs);
-    let centre = (rate + z * z / (2.0 * n)) / (1.0 + z * z / n);
-    let half = z / (1.0 + z * z / n) * (rate * (1.0 - rate) / n + z * z / (4.0 * n * n)).sqrt();
-    if (p - centre).abs() > half {
-        return Err(format!("P = {p} outside [{}, {}] (rate {rate})", centre - half, centre + half));
+    use orchestrate::simulate::{mean_interval, normal_quantile, rate_interval};
+    let (z, n) = (normal_quantile(0.9995), runs.runs);
+    let [low, high] = rate_interval(runs.successes, n, z);
+    if !(low..=high).contains(&p) {
+        return Err(format!("P = {p} outside [{low}, {high}] (rate {})", runs.successes / n));
     }
     let mean = runs.cost_sum / n;
-    let variance = (runs.cost_squares - n * mean * mean) / (n - 1.0);
-    let spread = z * (variance / n).sqrt();
-    if (e - mean).abs() > spread {
-        return Err(format!("E = {e} outside [{}, {}]", mean - spread, mean + spread));
+    let [low, high] = mean_interval(mean, (runs.cost_squares - n * mean * mean) / (n - 1.0), n, z);
+    if !(low..=high).contains(&e) {
+        return Err(format!("E = {e} outside [{low}, {high}]"));
     }
     Ok(())
 }
@@ -185,6 +183,18 @@ fn export_writes_the_deployed_plan_a_chosen_solution_and_after_an_adaptation_the
     let (_, adapted) = export(&run, &[]);
     assert!(adapted.contains("the decision at time 10 of adaptation.json (a3-t10/plan.json)"), "{adapted}");
     let plan = orchestrate::plan::Plan::load(&run.join("a3-t10/plan.json")).unwrap();
+    // The A3 plan replays against its derived mission (agents where they stood at time 10): a plan that
+    // does not (an agent moved off its path) is refused, naming the file, and nothing is written.
+    let text = std::fs::read_to_string(run.join("a3-t10/plan.json")).unwrap();
+    let mut tampered: Value = serde_json::from_str(&text).unwrap();
+    let first_move = tampered["actions"].as_array().unwrap().iter().position(|a| a["kind"] == "move").unwrap();
+    tampered["actions"][first_move]["to"] = json!("nowhere");
+    std::fs::write(run.join("a3-t10/plan.json"), tampered.to_string()).unwrap();
+    let o = orchestrate(&["export", "--run", run.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("a3-t10/plan.json: does not replay against") && stderr.contains("a3-t10/spec.json"), "{stderr}");
+    std::fs::write(run.join("a3-t10/plan.json"), &text).unwrap();
     let tasks = plan.tasks().count();
     assert_eq!(adapted.matches("<DoTask ").count(), tasks);
     let bounds: Bounds = serde_json::from_value(last["deployed"]["max_attempts"].clone()).unwrap();

@@ -563,7 +563,9 @@ impl Adaptation {
         let model = RetryModel::new(&mission, &plan)?;
         let p_succ = mission.requirements.mission_probability_of_success;
         let report = self.synthesise(&model, p_succ, session)?;
-        dir.write("mission.json", to_json(&mission)?)?;
+        // The derived mission in the spec's format: what the plan replays against (export), and what
+        // a user can plan again (`orchestrate run --spec a3-t<time>/spec.json`).
+        dir.write("spec.json", to_json(&mission.to_spec())?)?;
         dir.write("pareto.json", to_json(&report)?)?;
         if self.config.work_dir.is_some() {
             dir.commit()?;

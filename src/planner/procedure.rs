@@ -243,7 +243,11 @@ impl Procedure<'_> {
                 Error::Timeout { .. } => self.timed_out(Engine::Cpsat),
                 e => e,
             })?;
-        let routes = routed.routes;
+        let mut routes = routed.routes;
+        let units = (routes.travel * problem.scale as f64).round() as u64;
+        if problem.max_travel_proven && problem.request.max_travel.is_some_and(|m| units <= m) {
+            routes.optimal = true;
+        }
         let relaxation = match constraint {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
@@ -288,6 +292,7 @@ impl Procedure<'_> {
         let target = routes.travel * (1.0 + 1e-12);
         // The same travel in the problem's integer units: the other routes asked for travel no more.
         let within = (routes.travel * problem.scale as f64).round() as u64;
+        let within_proven = routes.optimal;
         let mut incumbent: Option<(Plan, RoutingProblem)> = None;
         let mut first_arcs = Vec::new();
         let mut blocked: Option<Blocked> = None;
@@ -327,9 +332,10 @@ impl Procedure<'_> {
             } else if routes.optimal && routes.travel <= target {
                 problem.request.forbid.push(routes.arcs.clone());
                 problem.request.max_travel = Some(within);
+                problem.max_travel_proven = within_proven;
                 Constraint::OtherOptimum(units)
             } else if problem.request.distinct_ends {
-                Self::relax_ends(&mut problem, &mut first_arcs, within);
+                Self::relax_ends(&mut problem, &mut first_arcs, within, within_proven);
                 Constraint::OtherOptimum(units)
             } else {
                 break;
@@ -337,7 +343,7 @@ impl Procedure<'_> {
             let mut answer = self.route(&problem, constraint);
             if matches!(answer, Err(Error::Unsolvable { .. })) && problem.request.distinct_ends {
                 // No more routes with distinct ends at this travel: other optima of the relaxation.
-                Self::relax_ends(&mut problem, &mut first_arcs, within);
+                Self::relax_ends(&mut problem, &mut first_arcs, within, within_proven);
                 answer = self.route(&problem, Constraint::OtherOptimum(units));
             }
             match answer {
@@ -390,10 +396,11 @@ impl Procedure<'_> {
 
     /// From routes with distinct ends back to the relaxation's other optima within `within`, the
     /// relaxation's own first routes forbidden too.
-    fn relax_ends(problem: &mut RoutingProblem, first_arcs: &mut Vec<(usize, usize, usize)>, within: u64) {
+    fn relax_ends(problem: &mut RoutingProblem, first_arcs: &mut Vec<(usize, usize, usize)>, within: u64, proven: bool) {
         problem.request.distinct_ends = false;
         problem.request.forbid.push(std::mem::take(first_arcs));
         problem.request.max_travel = Some(within);
+        problem.max_travel_proven = proven;
     }
 
     fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {

@@ -30,7 +30,7 @@ pub struct Request {
     pub risk_budget: Option<u64>,
     /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
     pub forbid: Vec<Vec<(usize, usize, usize)>>,
-    /// The proven optimum of a problem with fewer constraints: the solver stops at a solution within it.
+    /// The travel a solution may have at most: the solver stops at the first one within it.
     pub max_travel: Option<u64>,
     /// No two routes end on one location, nor on a start some agent never leaves: not a relaxation,
     /// the routes whose ends occupancy allows.
@@ -55,6 +55,9 @@ pub struct RoutingProblem {
     groups: Vec<Vec<String>>,
     /// The integer cost of a unit of travel: distances times this.
     pub scale: u64,
+    /// `max_travel` is a proven optimum of a problem with fewer constraints (not sent): a solution
+    /// within it is then optimal though the solver stopped before proving it.
+    pub max_travel_proven: bool,
 }
 
 /// One route of the engine's reply: the nodes a group's agent visits after its start.
@@ -178,6 +181,7 @@ impl RoutingProblem {
             nodes,
             groups,
             scale: graph.scale,
+            max_travel_proven: false,
         })
     }
 

@@ -267,6 +267,25 @@ fn occupancy_that_costs_travel_is_proven_when_every_relaxed_optimum_was_tried() 
 }
 
 #[test]
+fn another_optimum_found_within_a_proven_optimum_is_proven_and_within_an_unproven_one_is_not() {
+    let mission = fixture("corridor-pocket");
+    let none = || Err(Error::Unsolvable { reason: "no other optimum".into() });
+    // CP-SAT stops at the first solution within the travel asked for, so it answers FEASIBLE.
+    let stopped_early = || corridor_routes().map(|r| Routes { optimal: false, ..r });
+    let mut solver = Scripted::default();
+    solver.routing.extend([corridor_routes(), corridor_routes(), stopped_early(), none(), none()]);
+    let planned = plan(&mission, config(Engine::Cpsat), solver).planned.unwrap();
+    assert!(matches!(planned.solves[2].constraint, Constraint::OtherOptimum(_)));
+    assert!(planned.solves[2].proven_optimal, "within the relaxation's proven optimum");
+    // The relaxation itself timed out with its routes unproven: what is found within them is not proven.
+    let mut solver = Scripted::default();
+    solver.routing.extend([stopped_early(), corridor_routes(), stopped_early(), none()]);
+    let planned = plan(&mission, config(Engine::Cpsat), solver).planned.unwrap();
+    assert!(matches!(planned.solves[2].constraint, Constraint::OtherOptimum(_)));
+    assert!(!planned.solves[2].proven_optimal, "within an unproven travel");
+}
+
+#[test]
 fn occupancy_that_costs_travel_falls_back_to_symk_with_the_relaxed_optimum_as_bound() {
     let mission = fixture("corridor-pocket");
     // The search for other optima times out, so not every relaxed optimum was tried: SymK is asked, and
