@@ -12,13 +12,17 @@
 //! when it is too far from its dominator, in P or in E, for the rounding still to come to close the gap.
 //!
 //! The work is bounded: each task's bounds stop where its success rounds to 1 (larger bounds tie, see
-//! `useful_bounds`, and are counted, not enumerated), memory stays proportional to the largest front
-//! kept, and a [`FrontBudget`] in points and seconds gives up with [`Exceeded`] instead of running away.
+//! `useful_bounds`, and are counted, not enumerated), and a [`FrontBudget`] in points and seconds gives
+//! up with [`Exceeded`] instead of running away, checked between at most a few thousand candidates or
+//! one pruning. A front entry's witness is a link to the one it extends ([`List`]), so memory follows
+//! the fronts kept and the links they still share, not fronts times tasks; attempt vectors are built
+//! only for the final front.
 
 use super::{Evaluator, Solution, front};
 use crate::checker::native::{task_measure, useful_bounds};
 use crate::error::{Error, Result};
 use crate::model::{AgentModel, Attempts, RetryModel, StepKind};
+use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 /// How large a front, and how long, the exact front may take before it is given up.
@@ -92,7 +96,37 @@ pub struct ExactFront {
     pub merged: Vec<u64>,
 }
 
-/// A (P, E) value, a witness (an attempt vector, or indices that build one) and how many vectors reach it.
+/// A persistent list: entries that extend the same one share its links, and a link no entry reaches
+/// any more is freed at once.
+struct Link<T> {
+    head: T,
+    rest: List<T>,
+}
+
+type List<T> = Option<Rc<Link<T>>>;
+
+fn push<T>(head: T, rest: &List<T>) -> List<T> {
+    Some(Rc::new(Link { head, rest: rest.clone() }))
+}
+
+fn items<T>(list: &List<T>) -> impl Iterator<Item = &T> {
+    std::iter::successors(list.as_deref(), |link| link.rest.as_deref()).map(|link| &link.head)
+}
+
+impl<T> Drop for Link<T> {
+    /// In a loop: an agent's list is as long as its tasks, too deep to drop recursively.
+    fn drop(&mut self) {
+        let mut rest = self.rest.take();
+        while let Some(link) = rest {
+            rest = Rc::try_unwrap(link).ok().and_then(|mut link| link.rest.take());
+        }
+    }
+}
+
+/// An agent's bounds from some step on: (gene, n) per task.
+type AgentWitness = List<(usize, u32)>;
+
+/// A (P, E) value, a witness (a list of choices, or indices that build one) and how many vectors reach it.
 struct Entry<T> {
     p: f64,
     e: f64,
@@ -115,6 +149,9 @@ fn slack(multiplications: usize, operations: usize, scale: f64, e_max: f64) -> (
 
 /// Above this many candidates, a product prunes before collecting more.
 const PRUNE_AT: usize = 1 << 20;
+
+/// Candidates a product collects between two looks at the clock.
+const CHECK_EVERY: usize = 1 << 12;
 
 /// The entries no other dominates by more than `slack`, exact ties merged into the first (counts added).
 fn prune<T>(entries: Vec<Entry<T>>, slack: (f64, f64)) -> Vec<Entry<T>> {
@@ -142,17 +179,19 @@ fn product<A, B>(
     let mut out = Vec::new();
     let mut prune_at = PRUNE_AT;
     for (i, l) in left.iter().enumerate() {
-        out.extend(right.iter().enumerate().map(|(j, r)| {
-            let (p, e, count) = join(l, r);
-            Entry { p, e, count, witness: (i, j) }
-        }));
+        for (chunk, rights) in right.chunks(CHECK_EVERY).enumerate() {
+            out.extend(rights.iter().enumerate().map(|(j, r)| {
+                let (p, e, count) = join(l, r);
+                Entry { p, e, count, witness: (i, chunk * CHECK_EVERY + j) }
+            }));
+            meter.check(0)?;
+        }
         if out.len() > prune_at {
             out = prune(out, slack);
             meter.check(out.len())?;
             // At least as many new candidates as survivors before the next pruning: linearithmic overall.
             prune_at = prune_at.max(2 * out.len());
         }
-        meter.check(0)?;
     }
     let out = prune(out, slack);
     meter.check(out.len())?;
@@ -179,16 +218,15 @@ struct Bound {
     count: u64,
 }
 
-/// The front of one agent's chain, witnesses indexed like `agent.genes`. `later` counts the mission
-/// products still to come once the agent is done (its own and the later agents').
+/// The front of one agent's chain. `later` counts the mission products still to come once the agent
+/// is done (its own and the later agents').
 fn agent_front(
     agent: &AgentModel,
     bounds: &[Vec<Bound>],
     later: usize,
     e_max: f64,
     meter: &Meter,
-) -> std::result::Result<Vec<Entry<Attempts>>, Exceeded> {
-    let first = agent.genes.start;
+) -> std::result::Result<Vec<Entry<AgentWitness>>, Exceeded> {
     // Before step s: how many tasks, and the least product of their q.
     let (mut tasks_before, mut scale_before) = (vec![0], vec![1.0]);
     for (step, bounds) in agent.steps.iter().zip(bounds) {
@@ -197,16 +235,18 @@ fn agent_front(
         tasks_before.push(tasks_before.last().unwrap() + tasks);
         scale_before.push(scale_before.last().unwrap() * scale);
     }
-    let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: vec![0; agent.genes.len()] }];
+    let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: None }];
     for (s, step) in agent.steps.iter().enumerate().rev() {
         let slack = slack(tasks_before[s] + later, s + later, scale_before[s], e_max);
         suffix = match &step.kind {
             StepKind::Move { distance, .. } => {
-                prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack)
+                let moved = prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack);
+                meter.check(moved.len())?;
+                moved
             }
             StepKind::Task { gene, .. } => {
                 let bounds = &bounds[s];
-                let join = |x: &Entry<Attempts>, b: &Bound| {
+                let join = |x: &Entry<AgentWitness>, b: &Bound| {
                     let (q, c) = b.measure;
                     (x.p * q, c + q * x.e, x.count.saturating_mul(b.count))
                 };
@@ -214,8 +254,7 @@ fn agent_front(
                     .into_iter()
                     .map(|x| {
                         let (i, j) = x.witness;
-                        let mut witness = suffix[i].witness.clone();
-                        witness[gene - first] = bounds[j].n;
+                        let witness = push((*gene, bounds[j].n), &suffix[i].witness);
                         Entry { p: x.p, e: x.e, count: x.count, witness }
                     })
                     .collect()
@@ -246,30 +285,34 @@ pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Res
             StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
         })
         .sum();
-    let mut mission = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: vec![0; model.genes.len()] }];
+    let mut mission: Vec<Entry<List<AgentWitness>>> = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: None }];
     for (k, (agent, bounds)) in model.agents.iter().zip(&bounds).enumerate() {
         let later = model.agents.len() - k;
         let own = agent_front(agent, bounds, later, e_max, &meter)?;
         let slack = slack(later - 1, later - 1, 1.0, e_max);
-        let join = |m: &Entry<Attempts>, a: &Entry<Attempts>| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count));
+        let join = |m: &Entry<List<AgentWitness>>, a: &Entry<AgentWitness>| {
+            (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count))
+        };
         mission = product(&mission, &own, slack, &meter, join)?
             .into_iter()
             .map(|x| {
                 let (i, j) = x.witness;
-                let mut witness = mission[i].witness.clone();
-                witness[agent.genes.clone()].copy_from_slice(&own[j].witness);
+                let witness = push(own[j].witness.clone(), &mission[i].witness);
                 Entry { p: x.p, e: x.e, count: x.count, witness }
             })
             .collect();
     }
     // The last pruning had no slack, so every entry left is a front point.
-    Ok(ExactFront {
-        merged: mission.iter().map(|x| x.count).collect(),
-        solutions: mission
-            .into_iter()
-            .map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e })
-            .collect(),
-    })
+    let mut solutions = Vec::with_capacity(mission.len());
+    for x in &mission {
+        let mut attempts = vec![0; model.genes.len()];
+        for &(gene, n) in items(&x.witness).flat_map(items) {
+            attempts[gene] = n;
+        }
+        solutions.push(Solution { attempts, probability_of_success: x.p, expected_cost: x.e });
+        meter.check(0)?;
+    }
+    Ok(ExactFront { merged: mission.iter().map(|x| x.count).collect(), solutions })
 }
 
 impl ExactFront {

@@ -544,3 +544,50 @@ fn huge_bounds_are_clamped_exactly() {
     }
     assert!(at_useful > 0, "no point at the useful bound: the clamp is untested");
 }
+
+/// Witnesses are rebuilt from links at the end: where each front point has one vector, the rebuilt
+/// vector is the brute-force one, across agents, moves and tasks of every agent.
+#[test]
+fn rebuilt_witnesses_are_the_brute_force_vectors() {
+    let distinct = model(&[
+        vec![S::Task(0.7, 3.0, 4), S::Move(1.5), S::Task(0.55, 1.25, 3)],
+        vec![S::Move(2.0)],
+        vec![S::Task(0.83, 2.5, 3), S::Task(0.61, 0.75, 4), S::Move(0.5), S::Task(0.92, 4.0, 2)],
+    ]);
+    let all = evaluate_all(&distinct);
+    let front = pareto_front(&distinct);
+    assert!(front.solutions.len() > 10, "a front worth checking: {}", front.solutions.len());
+    for (s, &count) in front.solutions.iter().zip(&front.merged) {
+        let brute: Vec<&Attempts> = all.iter().filter(|b| b.value() == s.value()).map(|b| &b.attempts).collect();
+        assert_eq!((count, brute), (1, vec![&s.attempts]), "{s:?}");
+    }
+}
+
+/// An agent of 100,000 tasks: its witness is a list that deep, dropped without overflowing the stack,
+/// and rebuilt to the vector that the evaluator agrees with.
+#[test]
+fn a_long_agent_keeps_its_witness() {
+    let tasks: Vec<S> = (0..100_000).map(|i| S::Task(0.999, 1.0, if i == 0 { 2 } else { 1 })).collect();
+    let long = model(&[tasks]);
+    let front = pareto_front(&long);
+    assert_eq!(front.solutions.len(), 2, "the first task at 2 or at 1, the others at 1");
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(&long, &mut checker, Composition::PerAgent);
+    let vectors: Vec<Attempts> = front.solutions.iter().map(|s| s.attempts.clone()).collect();
+    assert_eq!(evaluator.evaluate(&vectors).unwrap(), front.solutions, "bit-identical values");
+    for (v, first) in vectors.iter().zip([2, 1]) {
+        assert!(v.len() == 100_000 && v[0] == first && v[1..].iter().all(|&n| n == 1), "{:?}", &v[..3]);
+    }
+}
+
+/// The clock is read between a few thousand candidates, so a front that would grow for long stops
+/// soon after its time: 0.5 s of slack, where a check per step overran by seconds.
+#[test]
+fn the_time_budget_stops_soon_after_its_time() {
+    let tasks: Vec<S> =
+        (0..3000).map(|i| S::Task(0.5 + 0.49 * ((i * 7919) % 1000) as f64 / 1000.0, 1.0 + (i % 7) as f64, 6)).collect();
+    let budget = FrontBudget { points: usize::MAX, time: std::time::Duration::from_millis(200) };
+    let e = super::exact::pareto_front(&model(&[tasks]), budget).unwrap_err();
+    assert!(e.to_string().starts_with("time budget 0.2 s exceeded"), "{e}");
+    assert!(e.seconds >= 0.2 && e.seconds < 0.7, "{e}");
+}
