@@ -261,6 +261,38 @@ pub fn ensure_open_files() -> crate::error::Result<()> {
     Ok(())
 }
 
+/// What a program says when it cannot get memory: Python, C++, glibc, the dynamic loader (a library
+/// it cannot map), the JVM and OpenBLAS.
+const OUT_OF_MEMORY: [&str; 6] = [
+    "MemoryError",
+    "std::bad_alloc",
+    "Cannot allocate memory",
+    "failed to map segment",
+    "Could not reserve enough space",
+    "Memory allocation still failed",
+];
+
+/// The error for `who`, which failed saying `said`, when that tells of memory it could not get and an
+/// address-space limit (`ulimit -v`) is in force: the limit is at fault, not the environment.
+pub fn address_space_limited(who: &str, said: &str) -> Option<crate::error::Error> {
+    if !OUT_OF_MEMORY.iter().any(|m| said.contains(m)) {
+        return None;
+    }
+    let mut limit = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    // SAFETY: getrlimit with a struct of our own.
+    if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } != 0 || limit.rlim_cur == libc::RLIM_INFINITY {
+        return None;
+    }
+    Some(crate::error::Error::invalid(
+        "ulimit -v",
+        format!(
+            "the address-space limit of {} KiB is too small for {who}, which said {:?}; raise or lift it",
+            limit.rlim_cur / 1024,
+            said.trim()
+        ),
+    ))
+}
+
 /// Installs the signal handling now, for a process that starts no tree yet but writes an output folder.
 pub fn handle_signals() {
     at_exit_and_signals();

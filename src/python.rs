@@ -107,18 +107,27 @@ pub fn spawn(
     Ok(Spawned { child, tree, stdin, stdout })
 }
 
-/// The error for an interpreter or package that cannot be started or imported.
+/// The error for an interpreter or package that cannot be started or imported, unless an address-space
+/// limit is why.
 pub fn missing(what: impl std::fmt::Display) -> Error {
+    let what = what.to_string();
+    if let Some(limited) = crate::process::address_space_limited("a Python worker", &what) {
+        return limited;
+    }
     Error::Environment {
         message: format!("the Python environment is not ready: {what} (interpreter {})", interpreter().display()),
         fix: SETUP_COMMAND.to_string(),
     }
 }
 
-/// The error for a driver that exited without its answer: the interpreter could not run it (not a
-/// Python with the packages, a missing file) is the environment's fault; anything else is the tool's.
+/// The error for a driver that exited without its answer: an address-space limit that starved it is
+/// named; the interpreter could not run it (not a Python with the packages, a missing file) is the
+/// environment's fault; anything else is the tool's.
 pub fn failed(python: &Path, status: std::process::ExitStatus, stderr: &str) -> Error {
     let stderr = stderr.trim();
+    if let Some(limited) = crate::process::address_space_limited("the planner's worker", stderr) {
+        return limited;
+    }
     // Killed from outside (by a user, the OOM killer, a limit): the environment is not at fault.
     if let Some(signal) = std::os::unix::process::ExitStatusExt::signal(&status) {
         let said = if stderr.is_empty() { String::new() } else { format!("; it said {stderr:?}") };

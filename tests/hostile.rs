@@ -423,3 +423,24 @@ fn too_few_open_files_is_said_before_any_work_not_a_panic() {
     assert!(stderr(&o).starts_with("error: ulimit -n: 8 open files are allowed"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// Under `ulimit -v` the Python worker cannot map its libraries: the limit is named, not setup.sh.
+#[test]
+fn an_address_space_limit_is_named_not_blamed_on_the_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let command = format!(
+        "ulimit -v 400000; exec '{}' run --spec '{}' --out '{}' --planner enhsp-opt --checker native",
+        env!("CARGO_BIN_EXE_orchestrate"),
+        spec("m1").display(),
+        out.display()
+    );
+    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("error: ulimit -v: the address-space limit of 400000 KiB is too small for "),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!stderr(&o).contains("setup.sh") && !stderr(&o).contains("not ready"), "{}", stderr(&o));
+}

@@ -134,7 +134,9 @@ impl Worker {
                 Refusal::MissingDependency => python::missing(message),
                 Refusal::TooLarge => Error::TooLarge(message),
                 Refusal::BadRequest => Error::CheckerRefused(message),
-                Refusal::Error => Error::Checker(message),
+                Refusal::Error => {
+                    crate::process::address_space_limited("Storm", &message).unwrap_or(Error::Checker(message))
+                }
             });
         }
         Ok(answer)

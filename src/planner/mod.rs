@@ -268,7 +268,9 @@ fn parse_reply<T>(
             Err(Error::Timeout { what: format!("the planner {engine}"), seconds: timeout.as_secs_f64() })
         }
         Reply::Memout { reason, .. } => Err(Error::Planner(format!("{engine} ran out of memory: {reason}"))),
-        Reply::Error { reason, .. } => Err(Error::Planner(reason)),
+        Reply::Error { reason, .. } => {
+            Err(crate::process::address_space_limited("the planner", &reason).unwrap_or(Error::Planner(reason)))
+        }
         Reply::MissingDependency { reason } => Err(python::missing(reason)),
         solved => found(solved),
     };
