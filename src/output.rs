@@ -4,6 +4,11 @@
 //! Every folder orchestrate writes holds a marker file, [`MARKER`]. A target that exists must be such a
 //! folder or empty; anything else is refused before any work starts (`--force` overrides that, never for
 //! `/`, the home folder, the working folder or one above it, or a folder holding the run's own inputs).
+//!
+//! A mount point (a Docker bind mount) cannot be renamed: the folder is written in a hidden folder
+//! inside it and its entries renamed into place one by one. Its marker lists those entries, and a later
+//! run replaces only them, so a mount point must be empty or hold orchestrate's output; `--force`
+//! cannot lift that, since nothing tells which of a mount's files are whose.
 
 use crate::error::{Error, Result};
 use crate::files::write;
@@ -14,6 +19,18 @@ pub const MARKER: &str = ".orchestrate-output";
 
 /// The file of a folder being written that names the process writing it.
 const WRITER: &str = ".orchestrate-writer";
+
+/// Inside a mount point: the folder being written, and the entries it replaces, moved aside.
+const STAGING: &str = ".orchestrate-partial-";
+const REPLACED: &str = ".orchestrate-replaced-";
+
+/// What `adapt` and `export` add to a run folder afterwards; in a mount point they are replaced with
+/// the entries its marker lists, as they are with a folder replaced whole (A3's folders carry a marker).
+const WRITTEN_AFTER: [&str; 2] = ["adaptation.json", "behaviortree.xml"];
+
+/// The first line of a mount point's marker; the lines after it name the entries the run wrote.
+const MOUNT_MARKER: &str =
+    "This mount point holds output of orchestrate; a later run writing to it replaces these entries, and only these:";
 
 /// The pid written in `file`, and whether that process still runs; none where no pid is written.
 fn recorded_process(file: &Path) -> Option<(i32, bool)> {
@@ -43,6 +60,8 @@ pub struct OutputDir {
     temp: Option<tempfile::TempDir>,
     target: PathBuf,
     force: bool,
+    /// The target is a mount point, written into (see the module's comment).
+    inside: bool,
 }
 
 impl OutputDir {
@@ -54,7 +73,17 @@ impl OutputDir {
     /// As [`OutputDir::new`]; `force` allows replacing a folder of someone else's, and `inputs` are
     /// files or folders the run reads, which the target may neither be nor hold.
     pub fn create(target: &Path, force: bool, inputs: &[&Path]) -> Result<OutputDir> {
+        let inside = is_mount_point(target);
+        if inside {
+            // A dead run's folders in it are neither the user's nor in the way.
+            remove_stale_partials(target, STAGING);
+            remove_stale_partials(target, REPLACED);
+        }
         check_target(target, force, inputs)?;
+        if inside {
+            let temp = tempfile::Builder::new().prefix(STAGING).tempdir_in(target).map_err(|e| Error::io(target, e))?;
+            return OutputDir::begin(temp, target, force, true);
+        }
         let parent = parent_of(target);
         std::fs::create_dir_all(&parent).map_err(|e| match parent.ancestors().find(|a| a.is_file()) {
             Some(file) => Error::invalid(
@@ -67,11 +96,16 @@ impl OutputDir {
         let prefix = format!(".{name}.partial-");
         remove_stale_partials(&parent, &prefix);
         let temp = tempfile::Builder::new().prefix(&prefix).tempdir_in(&parent).map_err(|e| Error::io(&parent, e))?;
+        OutputDir::begin(temp, target, force, false)
+    }
+
+    /// The folder being written, `temp`, with its writer and marker.
+    fn begin(temp: tempfile::TempDir, target: &Path, force: bool, inside: bool) -> Result<OutputDir> {
         crate::process::remove_at_exit(temp.path());
         // Whose folder this is while it is written: a later run removes it if this process is gone
         // (killed outright, or by a signal it could not handle).
         write(&temp.path().join(WRITER), std::process::id().to_string())?;
-        let dir = OutputDir { temp: Some(temp), target: target.to_path_buf(), force };
+        let dir = OutputDir { temp: Some(temp), target: target.to_path_buf(), force, inside };
         dir.write(
             MARKER,
             format!(
@@ -94,6 +128,10 @@ impl OutputDir {
     /// target is at every moment either the old folder or the new one.
     pub fn commit(mut self) -> Result<PathBuf> {
         let temp = self.temp.take().expect("an uncommitted folder");
+        if self.inside {
+            commit_inside(temp, &self.target)?;
+            return Ok(self.target.clone());
+        }
         let aside = if self.target.exists() {
             if !self.force && !is_ours(&self.target) && !is_empty_dir(&self.target) {
                 return Err(Error::invalid(
@@ -148,6 +186,101 @@ fn swap_in(finished: &Path, target: &Path, aside: Option<&Path>) -> Result<()> {
             aside.join("old").display()
         ))),
     }
+}
+
+/// Moves the finished entries of `temp`, a folder inside the mount point `mount`, into it: first the
+/// entries the mount's marker lists aside, then the new marker, which lists the new entries, then each
+/// of them. A name taken meanwhile is never replaced: the entries moved in go, the old come back.
+fn commit_inside(temp: tempfile::TempDir, mount: &Path) -> Result<()> {
+    let staging = temp.path();
+    std::fs::remove_file(staging.join(WRITER)).map_err(|e| Error::io(staging, e))?;
+    let mut names: Vec<std::ffi::OsString> = entries(staging)?.into_iter().filter(|n| n != MARKER).collect();
+    names.sort();
+    let list: Vec<String> = names.iter().map(|n| n.to_string_lossy().into_owned()).collect();
+    write(&staging.join(MARKER), format!("{MOUNT_MARKER}\n{}\n", list.join("\n")))?;
+    let Some(old) = owned_entries(mount) else {
+        return Err(Error::invalid(
+            mount.display().to_string(),
+            "files that orchestrate did not write appeared in it during the run; it is left as it is",
+        ));
+    };
+    let aside = tempfile::Builder::new().prefix(REPLACED).tempdir_in(mount).map_err(|e| Error::io(mount, e))?;
+    write(&aside.path().join(WRITER), std::process::id().to_string())?;
+    let mut moved_aside = Vec::new();
+    let mut moved_in = Vec::new();
+    let mut result = Ok(());
+    for name in old.iter().filter(|n| std::fs::symlink_metadata(mount.join(n)).is_ok()) {
+        if let Err(e) = std::fs::rename(mount.join(name), aside.path().join(name)) {
+            result = Err(Error::io(mount.join(name), e));
+            break;
+        }
+        moved_aside.push(name);
+    }
+    let new = std::iter::once(std::ffi::OsString::from(MARKER)).chain(names);
+    for name in new.take_while(|_| result.is_ok()) {
+        let target = mount.join(&name);
+        if std::fs::symlink_metadata(&target).is_ok() {
+            result = Err(Error::invalid(target.display().to_string(), "appeared during the run; it is left as it is"));
+            break;
+        }
+        if let Err(e) = std::fs::rename(staging.join(&name), &target) {
+            result = Err(Error::io(&target, e));
+            break;
+        }
+        moved_in.push(name);
+    }
+    if result.is_err() {
+        for name in &moved_in {
+            let _ = std::fs::rename(mount.join(name), staging.join(name));
+        }
+        for name in &moved_aside {
+            let _ = std::fs::rename(aside.path().join(name), mount.join(name));
+        }
+    }
+    // The staging folder and the old entries go when `temp` and `aside` are dropped.
+    crate::process::stop_removing(staging);
+    result
+}
+
+/// The names in a folder.
+fn entries(dir: &Path) -> Result<Vec<std::ffi::OsString>> {
+    let read = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    read.map(|e| e.map(|e| e.file_name()).map_err(|e| Error::io(dir, e))).collect()
+}
+
+/// The entries of the mount point `mount` that orchestrate wrote, its marker with them: those its
+/// marker lists (each a plain name) and those written afterwards, or every one for a folder's marker
+/// (a folder orchestrate wrote whole, now mounted); none where it is empty. None where it holds files
+/// of anyone else's. The folders of runs writing into it, this one's too, count as neither.
+fn owned_entries(mount: &Path) -> Option<Vec<std::ffi::OsString>> {
+    let ours = |n: &std::ffi::OsString| {
+        let n = n.to_string_lossy();
+        n.starts_with(STAGING) || n.starts_with(REPLACED)
+    };
+    let present: Vec<std::ffi::OsString> = entries(mount).ok()?.into_iter().filter(|n| !ours(n)).collect();
+    if present.is_empty() {
+        return Some(Vec::new());
+    }
+    if !is_ours(mount) {
+        return None;
+    }
+    let marker = std::fs::read_to_string(mount.join(MARKER)).ok()?;
+    let mut lines = marker.lines();
+    if lines.next() != Some(MOUNT_MARKER) {
+        return Some(present);
+    }
+    let listed: Vec<&str> = lines.filter(|n| !n.is_empty() && *n != "." && *n != ".." && !n.contains('/')).collect();
+    let owned = present
+        .into_iter()
+        .filter(|n| {
+            let name = n.to_string_lossy();
+            name == MARKER
+                || listed.contains(&name.as_ref())
+                || WRITTEN_AFTER.contains(&name.as_ref())
+                || (std::fs::symlink_metadata(mount.join(n)).is_ok_and(|m| m.is_dir()) && is_ours(&mount.join(n)))
+        })
+        .collect();
+    Some(owned)
 }
 
 fn parent_of(target: &Path) -> PathBuf {
@@ -288,11 +421,6 @@ fn check_target(target: &Path, force: bool, inputs: &[&Path]) -> Result<()> {
     if target.exists() && !target.is_dir() {
         return refuse("is a file, not a folder; the output is a folder".into());
     }
-    if is_mount_point(target) {
-        return refuse(
-            "is a mount point, which cannot be replaced whole; give a folder inside it (e.g. <mount>/out)".into(),
-        );
-    }
     let resolved = resolve(target);
     let cwd = resolve(Path::new("."));
     let homes: Vec<PathBuf> = home_folders().iter().map(|h| resolve(h)).collect();
@@ -315,7 +443,15 @@ fn check_target(target: &Path, force: bool, inputs: &[&Path]) -> Result<()> {
             return refuse(format!("holds {}, which this run reads; choose another folder", input.display()));
         }
     }
-    if target.exists() && !force && !is_ours(target) && !is_empty_dir(target) {
+    if is_mount_point(target) {
+        if owned_entries(target).is_none() {
+            return refuse(format!(
+                "is a mount point holding files that orchestrate did not write (it has no {MARKER}); orchestrate \
+                 writes into a mount point only when it is empty or holds its output, even with --force; give an \
+                 empty one or a folder inside it"
+            ));
+        }
+    } else if target.exists() && !force && !is_ours(target) && !is_empty_dir(target) {
         return refuse(format!(
             "holds files that orchestrate did not write (it has no {MARKER}); choose another folder, or pass \
              --force to replace it"
@@ -417,6 +553,79 @@ mod tests {
         assert!(!input.exists());
         let leftovers: Vec<_> = std::fs::read_dir(root.path()).unwrap().flatten().map(|e| e.file_name()).collect();
         assert_eq!(leftovers.len(), 2, "{leftovers:?}");
+    }
+
+    /// A tmpfs mounted for the test, unmounted when dropped; none where mounting is not permitted.
+    struct Mount(PathBuf);
+
+    impl Mount {
+        fn new(at: &Path) -> Option<Mount> {
+            std::fs::create_dir(at).unwrap();
+            let mounted = std::process::Command::new("mount").args(["-t", "tmpfs", "tmpfs"]).arg(at).output();
+            mounted.is_ok_and(|o| o.status.success()).then(|| Mount(at.to_path_buf()))
+        }
+    }
+
+    impl Drop for Mount {
+        fn drop(&mut self) {
+            let _ = std::process::Command::new("umount").arg(&self.0).status();
+        }
+    }
+
+    #[test]
+    fn a_mount_point_is_written_into_and_only_its_own_entries_are_replaced() {
+        let root = tempfile::tempdir().unwrap();
+        let Some(mount) = Mount::new(&root.path().join("mnt")) else {
+            eprintln!("skipped: mounting a tmpfs is not permitted here");
+            return;
+        };
+        let mnt = mount.0.clone();
+        assert!(is_mount_point(&mnt));
+        let dir = OutputDir::new(&mnt).unwrap();
+        dir.write("a.txt", "1").unwrap();
+        std::fs::create_dir(dir.path().join("sub")).unwrap();
+        assert_eq!(dir.commit().unwrap(), mnt);
+        assert_eq!(names(&mnt), [MARKER, "a.txt", "sub"]);
+        let marker = std::fs::read_to_string(mnt.join(MARKER)).unwrap();
+        assert_eq!(marker, format!("{MOUNT_MARKER}\na.txt\nsub\n"));
+
+        // A user's file beside our output stays; our entries are replaced; a link planted at one of
+        // our names is moved away, never followed.
+        std::fs::write(mnt.join("notes.txt"), "mine").unwrap();
+        std::fs::write(mnt.join("adaptation.json"), "{}").unwrap();
+        let victim = root.path().join("victim.txt");
+        std::fs::write(&victim, "theirs").unwrap();
+        std::fs::remove_dir(mnt.join("sub")).unwrap();
+        std::os::unix::fs::symlink(&victim, mnt.join("sub")).unwrap();
+        let dir = OutputDir::new(&mnt).unwrap();
+        dir.write("b.txt", "2").unwrap();
+        dir.write("sub", "3").unwrap();
+        dir.commit().unwrap();
+        assert_eq!(names(&mnt), [MARKER, "b.txt", "notes.txt", "sub"]);
+        assert_eq!(std::fs::read_to_string(mnt.join("sub")).unwrap(), "3");
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "theirs");
+        assert_eq!(std::fs::read_to_string(mnt.join("notes.txt")).unwrap(), "mine");
+
+        // Without our marker, a mount point with a user's file is refused, even with --force.
+        std::fs::remove_file(mnt.join(MARKER)).unwrap();
+        for force in [false, true] {
+            let e = OutputDir::create(&mnt, force, &[]).err().unwrap();
+            assert_eq!(e.exit_code(), 2);
+            assert!(e.to_string().contains("is a mount point holding files that orchestrate did not write"), "{e}");
+        }
+        // An uncommitted run leaves nothing in it.
+        for name in ["b.txt", "notes.txt", "sub"] {
+            std::fs::remove_file(mnt.join(name)).unwrap();
+        }
+        drop(OutputDir::new(&mnt).unwrap());
+        assert!(names(&mnt).is_empty(), "{:?}", names(&mnt));
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut names: Vec<String> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        names.sort();
+        names
     }
 
     #[test]
