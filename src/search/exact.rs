@@ -14,15 +14,14 @@
 //! The work is bounded: each task's bounds stop where its success rounds to 1 (larger bounds tie, see
 //! `useful_bounds`, and are counted, not enumerated), and a [`FrontBudget`] in points and seconds gives
 //! up with [`Exceeded`] instead of running away, checked between at most a few thousand candidates or
-//! one pruning. A front entry's witness is a link to the one it extends ([`List`]), so memory follows
-//! the fronts kept and the links they still share, not fronts times tasks; attempt vectors are built
-//! only for the final front.
+//! one pruning. An agent's front entry's witness is its last choice in [`Choices`], linked to the
+//! choices of the entry it extends, so memory follows the fronts kept and the choices they still share,
+//! not fronts times tasks; attempt vectors are built only for the final front.
 
 use super::{Evaluator, Solution, front};
 use crate::checker::native::{task_measure, useful_bounds};
 use crate::error::{Error, Result};
 use crate::model::{AgentModel, Attempts, RetryModel, StepKind};
-use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 /// How large a front, and how long, the exact front may take before it is given up.
@@ -96,37 +95,67 @@ pub struct ExactFront {
     pub merged: Vec<u64>,
 }
 
-/// A persistent list: entries that extend the same one share its links, and a link no entry reaches
-/// any more is freed at once.
-struct Link<T> {
-    head: T,
-    rest: List<T>,
+/// One task's bound n, and where the choices of the later steps go on.
+#[derive(Clone, Copy)]
+struct Choice {
+    gene: u32,
+    n: u32,
+    rest: usize,
 }
 
-type List<T> = Option<Rc<Link<T>>>;
+/// No more choices.
+const END: usize = usize::MAX;
 
-fn push<T>(head: T, rest: &List<T>) -> List<T> {
-    Some(Rc::new(Link { head, rest: rest.clone() }))
+/// The choices of an agent's front entries, each after the ones it is linked to. Those no entry reaches
+/// any more are dropped now and then, so that their number follows the entries', and all go at once.
+#[derive(Default)]
+struct Choices {
+    choices: Vec<Choice>,
+    /// How many were left by the last compaction.
+    live: usize,
 }
 
-fn items<T>(list: &List<T>) -> impl Iterator<Item = &T> {
-    std::iter::successors(list.as_deref(), |link| link.rest.as_deref()).map(|link| &link.head)
-}
+impl Choices {
+    fn push(&mut self, gene: usize, n: u32, rest: usize) -> usize {
+        self.choices.push(Choice { gene: gene as u32, n, rest });
+        self.choices.len() - 1
+    }
 
-impl<T> Drop for Link<T> {
-    /// In a loop: an agent's list is as long as its tasks, too deep to drop recursively.
-    fn drop(&mut self) {
-        let mut rest = self.rest.take();
-        while let Some(link) = rest {
-            rest = Rc::try_unwrap(link).ok().and_then(|mut link| link.rest.take());
+    /// (gene, n) from `first` on.
+    fn walk(&self, first: usize) -> impl Iterator<Item = (usize, u32)> + '_ {
+        std::iter::successors(Some(first).filter(|&i| i != END), |&i| Some(self.choices[i].rest).filter(|&r| r != END))
+            .map(|i| (self.choices[i].gene as usize, self.choices[i].n))
+    }
+
+    /// Once there are more than twice (and 2^16 more than) the last compaction left: keeps only the
+    /// choices that `entries` reach, renumbered in order (a choice's rest stays before it).
+    fn compact(&mut self, entries: &mut [Entry<usize>]) {
+        if self.choices.len() <= 2 * self.live + (1 << 16) {
+            return;
         }
+        let mut reached = vec![false; self.choices.len()];
+        for x in entries.iter() {
+            let mut i = x.witness;
+            while i != END && !reached[i] {
+                reached[i] = true;
+                i = self.choices[i].rest;
+            }
+        }
+        let mut index = vec![END; self.choices.len()];
+        let mut kept = Vec::with_capacity(reached.iter().filter(|&&r| r).count());
+        for (i, c) in self.choices.iter().enumerate().filter(|&(i, _)| reached[i]) {
+            index[i] = kept.len();
+            kept.push(Choice { rest: if c.rest == END { END } else { index[c.rest] }, ..*c });
+        }
+        for x in entries.iter_mut().filter(|x| x.witness != END) {
+            x.witness = index[x.witness];
+        }
+        self.live = kept.len();
+        self.choices = kept;
     }
 }
 
-/// An agent's bounds from some step on: (gene, n) per task.
-type AgentWitness = List<(usize, u32)>;
-
-/// A (P, E) value, a witness (a list of choices, or indices that build one) and how many vectors reach it.
+/// A (P, E) value, a witness (choices, or indices that build them) and how many vectors reach it.
 struct Entry<T> {
     p: f64,
     e: f64,
@@ -226,7 +255,7 @@ fn agent_front(
     later: usize,
     e_max: f64,
     meter: &Meter,
-) -> std::result::Result<Vec<Entry<AgentWitness>>, Exceeded> {
+) -> std::result::Result<(Vec<Entry<usize>>, Choices), Exceeded> {
     // Before step s: how many tasks, and the least product of their q.
     let (mut tasks_before, mut scale_before) = (vec![0], vec![1.0]);
     for (step, bounds) in agent.steps.iter().zip(bounds) {
@@ -235,7 +264,8 @@ fn agent_front(
         tasks_before.push(tasks_before.last().unwrap() + tasks);
         scale_before.push(scale_before.last().unwrap() * scale);
     }
-    let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: None }];
+    let mut choices = Choices::default();
+    let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: END }];
     for (s, step) in agent.steps.iter().enumerate().rev() {
         let slack = slack(tasks_before[s] + later, s + later, scale_before[s], e_max);
         suffix = match &step.kind {
@@ -246,22 +276,24 @@ fn agent_front(
             }
             StepKind::Task { gene, .. } => {
                 let bounds = &bounds[s];
-                let join = |x: &Entry<AgentWitness>, b: &Bound| {
+                let join = |x: &Entry<usize>, b: &Bound| {
                     let (q, c) = b.measure;
                     (x.p * q, c + q * x.e, x.count.saturating_mul(b.count))
                 };
-                product(&suffix, bounds, slack, meter, join)?
+                let mut next: Vec<Entry<usize>> = product(&suffix, bounds, slack, meter, join)?
                     .into_iter()
                     .map(|x| {
                         let (i, j) = x.witness;
-                        let witness = push((*gene, bounds[j].n), &suffix[i].witness);
+                        let witness = choices.push(*gene, bounds[j].n, suffix[i].witness);
                         Entry { p: x.p, e: x.e, count: x.count, witness }
                     })
-                    .collect()
+                    .collect();
+                choices.compact(&mut next);
+                next
             }
         };
     }
-    Ok(suffix)
+    Ok((suffix, choices))
 }
 
 /// The exact Pareto front of the model's attempt vectors under the per-agent composition, unless it
@@ -285,19 +317,22 @@ pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Res
             StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
         })
         .sum();
-    let mut mission: Vec<Entry<List<AgentWitness>>> = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: None }];
+    // Per mission entry, each agent's first choice in its own `Choices`.
+    let mut mission: Vec<Entry<Vec<usize>>> = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: Vec::new() }];
+    let mut agents_choices = Vec::with_capacity(model.agents.len());
     for (k, (agent, bounds)) in model.agents.iter().zip(&bounds).enumerate() {
         let later = model.agents.len() - k;
-        let own = agent_front(agent, bounds, later, e_max, &meter)?;
+        let (own, choices) = agent_front(agent, bounds, later, e_max, &meter)?;
+        agents_choices.push(choices);
         let slack = slack(later - 1, later - 1, 1.0, e_max);
-        let join = |m: &Entry<List<AgentWitness>>, a: &Entry<AgentWitness>| {
-            (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count))
-        };
+        let join = |m: &Entry<Vec<usize>>, a: &Entry<usize>| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count));
         mission = product(&mission, &own, slack, &meter, join)?
             .into_iter()
             .map(|x| {
                 let (i, j) = x.witness;
-                let witness = push(own[j].witness.clone(), &mission[i].witness);
+                let mut witness = Vec::with_capacity(k + 1);
+                witness.extend_from_slice(&mission[i].witness);
+                witness.push(own[j].witness);
                 Entry { p: x.p, e: x.e, count: x.count, witness }
             })
             .collect();
@@ -306,7 +341,7 @@ pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Res
     let mut solutions = Vec::with_capacity(mission.len());
     for x in &mission {
         let mut attempts = vec![0; model.genes.len()];
-        for &(gene, n) in items(&x.witness).flat_map(items) {
+        for (gene, n) in x.witness.iter().zip(&agents_choices).flat_map(|(&first, c)| c.walk(first)) {
             attempts[gene] = n;
         }
         solutions.push(Solution { attempts, probability_of_success: x.p, expected_cost: x.e });

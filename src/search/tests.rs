@@ -563,8 +563,8 @@ fn rebuilt_witnesses_are_the_brute_force_vectors() {
     }
 }
 
-/// An agent of 100,000 tasks: its witness is a list that deep, dropped without overflowing the stack,
-/// and rebuilt to the vector that the evaluator agrees with.
+/// An agent of 100,000 tasks: its witness is a chain of that many choices, rebuilt to the vector that
+/// the evaluator agrees with.
 #[test]
 fn a_long_agent_keeps_its_witness() {
     let tasks: Vec<S> = (0..100_000).map(|i| S::Task(0.999, 1.0, if i == 0 { 2 } else { 1 })).collect();
@@ -590,4 +590,20 @@ fn the_time_budget_stops_soon_after_its_time() {
     let e = super::exact::pareto_front(&model(&[tasks]), budget).unwrap_err();
     assert!(e.to_string().starts_with("time budget 0.2 s exceeded"), "{e}");
     assert!(e.seconds >= 0.2 && e.seconds < 0.7, "{e}");
+}
+
+/// A long agent whose front keeps thousands of points: its entries make far more choices than the
+/// 2^16 that trigger a compaction, most of them dropped with their entries, and every witness rebuilt
+/// after the renumbering still evaluates to its point.
+#[test]
+fn compacted_choices_still_rebuild_their_vectors() {
+    let tasks: Vec<S> =
+        (0..60).map(|i| S::Task(0.5 + 0.49 * ((i * 7919) % 1000) as f64 / 1000.0, 1.0 + (i % 7) as f64, 3)).collect();
+    let long = model(&[tasks]);
+    let front = pareto_front(&long);
+    assert!(front.solutions.len() > 10_000, "{} points", front.solutions.len());
+    let mut checker = NativeChecker;
+    let mut evaluator = Evaluator::new(&long, &mut checker, Composition::PerAgent);
+    let vectors: Vec<Attempts> = front.solutions.iter().map(|s| s.attempts.clone()).collect();
+    assert_eq!(evaluator.evaluate(&vectors).unwrap(), front.solutions, "bit-identical values");
 }
