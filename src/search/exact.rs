@@ -12,8 +12,11 @@
 //! when it is too far from its dominator, in P or in E, for the rounding still to come to close the gap.
 //!
 //! The work is bounded: each task's bounds stop where its success rounds to 1 (larger bounds tie, see
-//! `useful_bounds`, and are counted, not enumerated), memory stays proportional to the largest front
-//! kept, and a [`FrontBudget`] in points and seconds gives up with [`Exceeded`] instead of running away.
+//! `useful_bounds`, and are counted, not enumerated), and a [`FrontBudget`] in points and seconds gives
+//! up with [`Exceeded`] instead of running away, checked between at most a few thousand candidates or
+//! one pruning. An agent's front entry's witness is its last choice in [`Choices`], linked to the
+//! choices of the entry it extends, so memory follows the fronts kept and the choices they still share,
+//! not fronts times tasks; attempt vectors are built only for the final front.
 
 use super::{Evaluator, Solution, front};
 use crate::checker::native::{task_measure, useful_bounds};
@@ -92,7 +95,67 @@ pub struct ExactFront {
     pub merged: Vec<u64>,
 }
 
-/// A (P, E) value, a witness (an attempt vector, or indices that build one) and how many vectors reach it.
+/// One task's bound n, and where the choices of the later steps go on.
+#[derive(Clone, Copy)]
+struct Choice {
+    gene: u32,
+    n: u32,
+    rest: usize,
+}
+
+/// No more choices.
+const END: usize = usize::MAX;
+
+/// The choices of an agent's front entries, each after the ones it is linked to. Those no entry reaches
+/// any more are dropped now and then, so that their number follows the entries', and all go at once.
+#[derive(Default)]
+struct Choices {
+    choices: Vec<Choice>,
+    /// How many were left by the last compaction.
+    live: usize,
+}
+
+impl Choices {
+    fn push(&mut self, gene: usize, n: u32, rest: usize) -> usize {
+        self.choices.push(Choice { gene: gene as u32, n, rest });
+        self.choices.len() - 1
+    }
+
+    /// (gene, n) from `first` on.
+    fn walk(&self, first: usize) -> impl Iterator<Item = (usize, u32)> + '_ {
+        std::iter::successors(Some(first).filter(|&i| i != END), |&i| Some(self.choices[i].rest).filter(|&r| r != END))
+            .map(|i| (self.choices[i].gene as usize, self.choices[i].n))
+    }
+
+    /// Once there are more than twice (and 2^16 more than) the last compaction left: keeps only the
+    /// choices that `entries` reach, renumbered in order (a choice's rest stays before it).
+    fn compact(&mut self, entries: &mut [Entry<usize>]) {
+        if self.choices.len() <= 2 * self.live + (1 << 16) {
+            return;
+        }
+        let mut reached = vec![false; self.choices.len()];
+        for x in entries.iter() {
+            let mut i = x.witness;
+            while i != END && !reached[i] {
+                reached[i] = true;
+                i = self.choices[i].rest;
+            }
+        }
+        let mut index = vec![END; self.choices.len()];
+        let mut kept = Vec::with_capacity(reached.iter().filter(|&&r| r).count());
+        for (i, c) in self.choices.iter().enumerate().filter(|&(i, _)| reached[i]) {
+            index[i] = kept.len();
+            kept.push(Choice { rest: if c.rest == END { END } else { index[c.rest] }, ..*c });
+        }
+        for x in entries.iter_mut().filter(|x| x.witness != END) {
+            x.witness = index[x.witness];
+        }
+        self.live = kept.len();
+        self.choices = kept;
+    }
+}
+
+/// A (P, E) value, a witness (choices, or indices that build them) and how many vectors reach it.
 struct Entry<T> {
     p: f64,
     e: f64,
@@ -115,6 +178,9 @@ fn slack(multiplications: usize, operations: usize, scale: f64, e_max: f64) -> (
 
 /// Above this many candidates, a product prunes before collecting more.
 const PRUNE_AT: usize = 1 << 20;
+
+/// Candidates a product collects between two looks at the clock.
+const CHECK_EVERY: usize = 1 << 12;
 
 /// The entries no other dominates by more than `slack`, exact ties merged into the first (counts added).
 fn prune<T>(entries: Vec<Entry<T>>, slack: (f64, f64)) -> Vec<Entry<T>> {
@@ -142,17 +208,19 @@ fn product<A, B>(
     let mut out = Vec::new();
     let mut prune_at = PRUNE_AT;
     for (i, l) in left.iter().enumerate() {
-        out.extend(right.iter().enumerate().map(|(j, r)| {
-            let (p, e, count) = join(l, r);
-            Entry { p, e, count, witness: (i, j) }
-        }));
+        for (chunk, rights) in right.chunks(CHECK_EVERY).enumerate() {
+            out.extend(rights.iter().enumerate().map(|(j, r)| {
+                let (p, e, count) = join(l, r);
+                Entry { p, e, count, witness: (i, chunk * CHECK_EVERY + j) }
+            }));
+            meter.check(0)?;
+        }
         if out.len() > prune_at {
             out = prune(out, slack);
             meter.check(out.len())?;
             // At least as many new candidates as survivors before the next pruning: linearithmic overall.
             prune_at = prune_at.max(2 * out.len());
         }
-        meter.check(0)?;
     }
     let out = prune(out, slack);
     meter.check(out.len())?;
@@ -179,16 +247,15 @@ struct Bound {
     count: u64,
 }
 
-/// The front of one agent's chain, witnesses indexed like `agent.genes`. `later` counts the mission
-/// products still to come once the agent is done (its own and the later agents').
+/// The front of one agent's chain. `later` counts the mission products still to come once the agent
+/// is done (its own and the later agents').
 fn agent_front(
     agent: &AgentModel,
     bounds: &[Vec<Bound>],
     later: usize,
     e_max: f64,
     meter: &Meter,
-) -> std::result::Result<Vec<Entry<Attempts>>, Exceeded> {
-    let first = agent.genes.start;
+) -> std::result::Result<(Vec<Entry<usize>>, Choices), Exceeded> {
     // Before step s: how many tasks, and the least product of their q.
     let (mut tasks_before, mut scale_before) = (vec![0], vec![1.0]);
     for (step, bounds) in agent.steps.iter().zip(bounds) {
@@ -197,32 +264,36 @@ fn agent_front(
         tasks_before.push(tasks_before.last().unwrap() + tasks);
         scale_before.push(scale_before.last().unwrap() * scale);
     }
-    let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: vec![0; agent.genes.len()] }];
+    let mut choices = Choices::default();
+    let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: END }];
     for (s, step) in agent.steps.iter().enumerate().rev() {
         let slack = slack(tasks_before[s] + later, s + later, scale_before[s], e_max);
         suffix = match &step.kind {
             StepKind::Move { distance, .. } => {
-                prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack)
+                let moved = prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack);
+                meter.check(moved.len())?;
+                moved
             }
             StepKind::Task { gene, .. } => {
                 let bounds = &bounds[s];
-                let join = |x: &Entry<Attempts>, b: &Bound| {
+                let join = |x: &Entry<usize>, b: &Bound| {
                     let (q, c) = b.measure;
                     (x.p * q, c + q * x.e, x.count.saturating_mul(b.count))
                 };
-                product(&suffix, bounds, slack, meter, join)?
+                let mut next: Vec<Entry<usize>> = product(&suffix, bounds, slack, meter, join)?
                     .into_iter()
                     .map(|x| {
                         let (i, j) = x.witness;
-                        let mut witness = suffix[i].witness.clone();
-                        witness[gene - first] = bounds[j].n;
+                        let witness = choices.push(*gene, bounds[j].n, suffix[i].witness);
                         Entry { p: x.p, e: x.e, count: x.count, witness }
                     })
-                    .collect()
+                    .collect();
+                choices.compact(&mut next);
+                next
             }
         };
     }
-    Ok(suffix)
+    Ok((suffix, choices))
 }
 
 /// The exact Pareto front of the model's attempt vectors under the per-agent composition, unless it
@@ -246,30 +317,37 @@ pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Res
             StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
         })
         .sum();
-    let mut mission = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: vec![0; model.genes.len()] }];
+    // Per mission entry, each agent's first choice in its own `Choices`.
+    let mut mission: Vec<Entry<Vec<usize>>> = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: Vec::new() }];
+    let mut agents_choices = Vec::with_capacity(model.agents.len());
     for (k, (agent, bounds)) in model.agents.iter().zip(&bounds).enumerate() {
         let later = model.agents.len() - k;
-        let own = agent_front(agent, bounds, later, e_max, &meter)?;
+        let (own, choices) = agent_front(agent, bounds, later, e_max, &meter)?;
+        agents_choices.push(choices);
         let slack = slack(later - 1, later - 1, 1.0, e_max);
-        let join = |m: &Entry<Attempts>, a: &Entry<Attempts>| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count));
+        let join = |m: &Entry<Vec<usize>>, a: &Entry<usize>| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count));
         mission = product(&mission, &own, slack, &meter, join)?
             .into_iter()
             .map(|x| {
                 let (i, j) = x.witness;
-                let mut witness = mission[i].witness.clone();
-                witness[agent.genes.clone()].copy_from_slice(&own[j].witness);
+                let mut witness = Vec::with_capacity(k + 1);
+                witness.extend_from_slice(&mission[i].witness);
+                witness.push(own[j].witness);
                 Entry { p: x.p, e: x.e, count: x.count, witness }
             })
             .collect();
     }
     // The last pruning had no slack, so every entry left is a front point.
-    Ok(ExactFront {
-        merged: mission.iter().map(|x| x.count).collect(),
-        solutions: mission
-            .into_iter()
-            .map(|x| Solution { attempts: x.witness, probability_of_success: x.p, expected_cost: x.e })
-            .collect(),
-    })
+    let mut solutions = Vec::with_capacity(mission.len());
+    for x in &mission {
+        let mut attempts = vec![0; model.genes.len()];
+        for (gene, n) in x.witness.iter().zip(&agents_choices).flat_map(|(&first, c)| c.walk(first)) {
+            attempts[gene] = n;
+        }
+        solutions.push(Solution { attempts, probability_of_success: x.p, expected_cost: x.e });
+        meter.check(0)?;
+    }
+    Ok(ExactFront { merged: mission.iter().map(|x| x.count).collect(), solutions })
 }
 
 impl ExactFront {
