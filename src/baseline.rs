@@ -142,9 +142,7 @@ fn check_program(
 /// Whether a failed Storm call ran out of its address space: the allocation failed inside Storm
 /// (std::bad_alloc, which stormpy raises as MemoryError) or the worker died of it.
 fn out_of_memory(why: &str) -> bool {
-    ["MemoryError", "bad_alloc", "Cannot allocate memory", "out of memory", "the Storm worker exited"]
-        .iter()
-        .any(|s| why.contains(s))
+    crate::process::tells_of_memory(why) || why.contains("the Storm worker exited")
 }
 
 fn solved(answer: &Value) -> Result<BaselineResult> {

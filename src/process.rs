@@ -272,10 +272,15 @@ const OUT_OF_MEMORY: [&str; 6] = [
     "Memory allocation still failed",
 ];
 
+/// Whether a program's words say it could not get memory.
+pub fn tells_of_memory(said: &str) -> bool {
+    OUT_OF_MEMORY.iter().any(|m| said.contains(m))
+}
+
 /// The error for `who`, which failed saying `said`, when that tells of memory it could not get and an
 /// address-space limit (`ulimit -v`) is in force: the limit is at fault, not the environment.
 pub fn address_space_limited(who: &str, said: &str) -> Option<crate::error::Error> {
-    if !OUT_OF_MEMORY.iter().any(|m| said.contains(m)) {
+    if !tells_of_memory(said) {
         return None;
     }
     let mut limit = libc::rlimit { rlim_cur: 0, rlim_max: 0 };

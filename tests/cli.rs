@@ -6,9 +6,6 @@ use common::*;
 use orchestrate::error::exit;
 use std::path::Path;
 
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
 
 /// `orchestrate run --spec SPEC --out OUT EXTRA...` with extra environment variables.
 fn run(spec: &str, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {

@@ -9,16 +9,10 @@ use orchestrate::error::exit;
 use serde_json::{Value, json};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_orchestrate"))
-}
 
 /// m2 with an edit, written as `dir/name`.
 fn spec_file(dir: &Path, name: &str, edit: impl FnOnce(&mut Value)) -> PathBuf {

@@ -62,9 +62,6 @@ fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
 
 /// The tolerance the README states: P within 1e-12, E within 1e-9 relative (absolute below 1).
 fn covers(a: (f64, f64), b: (f64, f64)) -> bool {

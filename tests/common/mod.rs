@@ -38,17 +38,29 @@ pub fn python() -> PathBuf {
     orchestrate::python::interpreter()
 }
 
+/// The binary under test, as a command to add to.
+pub fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
+}
+
 pub fn orchestrate(args: &[&str]) -> Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate")).args(args).output().unwrap()
+    bin().args(args).output().unwrap()
 }
 
 pub fn orchestrate_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"));
-    c.args(args);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().unwrap()
+    bin().args(args).envs(env.iter().copied()).output().unwrap()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The names in a folder, sorted.
+pub fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    names
 }
 
 /// P[success] and E[cost] of a plan for bounds given by agent and task, computed straight from the
