@@ -83,8 +83,10 @@ fn replayed(run: &Path, file: &str) -> Result<Plan> {
     let path = run.join(file);
     let plan = Plan::load(&path)?;
     let spec = path.with_file_name("spec.json");
-    let mission = crate::spec::Mission::parse(&file.to_string(), &crate::files::read_record(&spec)?)?;
-    plan.replay(&mission).map_err(|e| Error::invalid(path.display().to_string(), format!("does not replay against {}: {e}", spec.display())))?;
+    let mission = crate::spec::Mission::parse(file, &crate::files::read_record(&spec)?)?;
+    plan.replay(&mission).map_err(|e| {
+        Error::invalid(path.display().to_string(), format!("does not replay against {}: {e}", spec.display()))
+    })?;
     Ok(plan)
 }
 

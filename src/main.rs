@@ -468,11 +468,16 @@ fn reproduce_command(ReproduceArgs { quick, only, out }: ReproduceArgs) -> Resul
     } else {
         Part::ALL
             .into_iter()
-            .filter(|p| only.iter().any(|o| matches!((o, p), (PartArg::Rq1, Part::Rq1) | (PartArg::Rq2, Part::Rq2) | (PartArg::Rq3, Part::Rq3))))
+            .filter(|p| {
+                only.iter().any(|o| {
+                    matches!((o, p), (PartArg::Rq1, Part::Rq1) | (PartArg::Rq2, Part::Rq2) | (PartArg::Rq3, Part::Rq3))
+                })
+            })
             .collect()
     };
     let out = out.unwrap_or_else(|| PathBuf::from(if quick { "results-quick" } else { "results" }));
-    let command = std::iter::once("orchestrate".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    let command =
+        std::iter::once("orchestrate".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     let written = reproduce(&ReproduceConfig { quick, parts, out, command }, &stderr_progress())?;
     for path in written {
         sayln!("{}", path.display());

@@ -308,31 +308,42 @@ pub struct FolderLock {
 }
 
 impl FolderLock {
-    /// Takes the lock, or says which process holds it.
+    /// Takes the lock, or says which process holds it. The lock folder appears whole, its pid inside
+    /// (made aside, then renamed into place), so a folder seen without one is never a lock being
+    /// taken; a dead owner's folder is renamed away before it is removed, so that of two sessions
+    /// clearing it only one can, and a lock taken meanwhile is put back, not removed.
     pub fn take(dir: &Path, name: &str, what: &str) -> Result<FolderLock> {
         let path = dir.join(name);
-        for _ in 0..2 {
-            match std::fs::create_dir(&path) {
-                Ok(()) => {
-                    crate::process::remove_at_exit(&path);
-                    write(&path.join("pid"), std::process::id().to_string())?;
-                    return Ok(FolderLock { path });
-                }
-                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    match recorded_process(&path.join("pid")) {
-                        Some((pid, true)) => {
-                            return Err(Error::invalid(
-                                dir.display().to_string(),
-                                format!("{what} (process {pid}) is using it; wait for it to end"),
-                            ));
+        let mine = dir.join(format!("{name}.{}", std::process::id()));
+        let in_use = |pid: i32| {
+            Error::invalid(dir.display().to_string(), format!("{what} (process {pid}) is using it; wait for it to end"))
+        };
+        for _ in 0..3 {
+            std::fs::create_dir(&mine).map_err(|e| Error::io(&mine, e))?;
+            crate::process::remove_at_exit(&mine);
+            write(&mine.join("pid"), std::process::id().to_string())?;
+            // A folder cannot be renamed onto a folder that holds a file: only one session gets it.
+            if std::fs::rename(&mine, &path).is_ok() {
+                crate::process::stop_removing(&mine);
+                crate::process::remove_at_exit(&path);
+                return Ok(FolderLock { path });
+            }
+            let _ = std::fs::remove_dir_all(&mine);
+            crate::process::stop_removing(&mine);
+            match recorded_process(&path.join("pid")) {
+                Some((pid, true)) => return Err(in_use(pid)),
+                // Its owner is gone (or the folder is not a lock at all): set it aside, then look again.
+                _ => {
+                    let aside = dir.join(format!("{name}.stale.{}", std::process::id()));
+                    if std::fs::rename(&path, &aside).is_ok() {
+                        if let Some((pid, true)) = recorded_process(&aside.join("pid")) {
+                            // Taken by a live session between the two looks: its lock goes back.
+                            let _ = std::fs::rename(&aside, &path);
+                            return Err(in_use(pid));
                         }
-                        // Its owner is gone (or had not written its pid yet, a moment ago at most).
-                        _ => {
-                            let _ = std::fs::remove_dir_all(&path);
-                        }
+                        let _ = std::fs::remove_dir_all(&aside);
                     }
                 }
-                Err(e) => return Err(Error::io(&path, e)),
             }
         }
         Err(Error::invalid(dir.display().to_string(), format!("{what} is starting on it; wait for it")))
@@ -517,6 +528,29 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lock_is_refused_while_its_owner_runs_and_taken_over_when_it_is_gone() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(".lock");
+        let lock = FolderLock::take(dir.path(), ".lock", "a session").unwrap();
+        assert_eq!(std::fs::read_to_string(path.join("pid")).unwrap(), std::process::id().to_string());
+        drop(lock);
+        assert!(!path.exists());
+        // A live owner (pid 1 always runs) keeps its lock, which is left as it was.
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("pid"), "1").unwrap();
+        let e = FolderLock::take(dir.path(), ".lock", "a session").err().unwrap().to_string();
+        assert!(e.ends_with("a session (process 1) is using it; wait for it to end"), "{e}");
+        assert_eq!(std::fs::read_to_string(path.join("pid")).unwrap(), "1");
+        // A dead owner's lock (a pid past the kernel's largest) is taken over; nothing is left aside.
+        std::fs::write(path.join("pid"), "2147483646").unwrap();
+        let lock = FolderLock::take(dir.path(), ".lock", "a session").unwrap();
+        assert_eq!(std::fs::read_to_string(path.join("pid")).unwrap(), std::process::id().to_string());
+        drop(lock);
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(left.is_empty(), "{left:?}");
+    }
 
     #[test]
     fn file_names_cannot_leave_the_folder() {

@@ -249,7 +249,7 @@ pub fn ensure_open_files() -> crate::error::Result<()> {
             limit = wanted;
         }
     }
-    if (limit.rlim_cur as u64) < MIN_OPEN_FILES {
+    if limit.rlim_cur < MIN_OPEN_FILES {
         return Err(crate::error::Error::invalid(
             "ulimit -n",
             format!(

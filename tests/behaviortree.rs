@@ -193,7 +193,10 @@ fn export_writes_the_deployed_plan_a_chosen_solution_and_after_an_adaptation_the
     let o = orchestrate(&["export", "--run", run.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(exit::INVALID));
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("a3-t10/plan.json: does not replay against") && stderr.contains("a3-t10/spec.json"), "{stderr}");
+    assert!(
+        stderr.contains("a3-t10/plan.json: does not replay against") && stderr.contains("a3-t10/spec.json"),
+        "{stderr}"
+    );
     std::fs::write(run.join("a3-t10/plan.json"), &text).unwrap();
     let tasks = plan.tasks().count();
     assert_eq!(adapted.matches("<DoTask ").count(), tasks);

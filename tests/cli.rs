@@ -6,7 +6,6 @@ use common::*;
 use orchestrate::error::exit;
 use std::path::Path;
 
-
 /// `orchestrate run --spec SPEC --out OUT EXTRA...` with extra environment variables.
 fn run(spec: &str, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
     let mut args = vec!["run", "--spec", spec, "--out", out.to_str().unwrap()];

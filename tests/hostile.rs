@@ -11,9 +11,6 @@ use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
 
-
-
-
 #[test]
 fn files_written_into_a_run_folder_replace_planted_links_and_never_write_through_them() {
     let dir = tempfile::tempdir().unwrap();

@@ -12,8 +12,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-
-
 /// m2 with an edit, written as `dir/name`.
 fn spec_file(dir: &Path, name: &str, edit: impl FnOnce(&mut Value)) -> PathBuf {
     let mut v: Value = serde_json::from_str(&std::fs::read_to_string(spec("m2")).unwrap()).unwrap();

@@ -62,7 +62,6 @@ fn read_json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-
 /// The tolerance the README states: P within 1e-12, E within 1e-9 relative (absolute below 1).
 fn covers(a: (f64, f64), b: (f64, f64)) -> bool {
     a.0 >= b.0 - 1e-12 && a.1 <= b.1 + 1e-9 * a.1.abs().max(b.1.abs()).max(1.0)

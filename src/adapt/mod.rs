@@ -631,14 +631,15 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
     // Each set with the index of its first event.
     let mut sets: Vec<(usize, Result<Vec<Event>>)> = Vec::new();
     let (mut index, mut pending): (usize, Vec<serde_json::Value>) = (0, Vec::new());
-    let flush = |pending: &mut Vec<serde_json::Value>, index: &mut usize, sets: &mut Vec<(usize, Result<Vec<Event>>)>| {
-        if !pending.is_empty() {
-            let set = std::mem::take(pending);
-            let count = set.len();
-            sets.push((*index, set_from(set, *index)));
-            *index += count;
-        }
-    };
+    let flush =
+        |pending: &mut Vec<serde_json::Value>, index: &mut usize, sets: &mut Vec<(usize, Result<Vec<Event>>)>| {
+            if !pending.is_empty() {
+                let set = std::mem::take(pending);
+                let count = set.len();
+                sets.push((*index, set_from(set, *index)));
+                *index += count;
+            }
+        };
     for entry in entries {
         match entry {
             Entry::One(value) => {

@@ -396,7 +396,12 @@ impl Procedure<'_> {
 
     /// From routes with distinct ends back to the relaxation's other optima within `within`, the
     /// relaxation's own first routes forbidden too.
-    fn relax_ends(problem: &mut RoutingProblem, first_arcs: &mut Vec<(usize, usize, usize)>, within: u64, proven: bool) {
+    fn relax_ends(
+        problem: &mut RoutingProblem,
+        first_arcs: &mut Vec<(usize, usize, usize)>,
+        within: u64,
+        proven: bool,
+    ) {
         problem.request.distinct_ends = false;
         problem.request.forbid.push(std::mem::take(first_arcs));
         problem.request.max_travel = Some(within);

@@ -14,7 +14,10 @@ pub struct Rq1Fact {
     pub mdp_seconds: Option<f64>,
     /// The exact front's hypervolume over the full MDP's (its mixtures), where the full MDP solved.
     pub hv_ratio: Option<f64>,
-    /// The exact front of our plan has a plan meeting p_succ.
+    /// Whether the full MDP's front (its mixtures) weakly dominates our exact front, where it solved.
+    pub dominated: Option<bool>,
+    /// The points of our plan's exact front, and whether one meets p_succ.
+    pub plans: usize,
     pub feasible: bool,
     /// The DTMC that Storm builds for the paper's plan (or the fitted one) has the paper's size.
     pub sizes_match: Option<bool>,
@@ -97,27 +100,30 @@ fn increasing(xs: &[f64]) -> bool {
 
 fn rq1_claims(f: &Facts) -> Vec<Claim> {
     let mut out = Vec::new();
-    let judged: Vec<&Rq1Fact> = f.rq1.iter().filter(|r| r.hv_ratio.is_some()).collect();
-    let close = judged.iter().filter(|r| r.hv_ratio.is_some_and(|h| h >= 0.9)).count();
-    let feasible = f.rq1.iter().filter(|r| r.feasible).count();
+    let generated = f.rq1.iter().filter(|r| r.plans > 0).count();
+    let judged: Vec<&Rq1Fact> = f.rq1.iter().filter(|r| r.dominated.is_some()).collect();
+    let dominated = judged.iter().filter(|r| r.dominated == Some(true)).count();
+    let feasible: Vec<&str> = f.rq1.iter().filter(|r| r.feasible).map(|r| r.model).collect();
     let ratios: Vec<String> =
         judged.iter().map(|r| format!("{} {:.3}", r.model, r.hv_ratio.unwrap_or(f64::NAN))).collect();
     out.push(Claim {
-        claim: "RQ1: the hybrid approach is effective: its plans meet p_succ, with fronts close to the full MDP's",
-        verdict: match (feasible == f.rq1.len(), close == judged.len()) {
+        claim: "RQ1: the hybrid approach generates verified plans for every model, and where the full MDP solves, its optimal front dominates them",
+        verdict: match (generated == f.rq1.len(), dominated == judged.len()) {
             (true, true) => Verdict::Reproduced,
-            (true, false) | (false, true) => Verdict::Partly,
-            _ => Verdict::NotReproduced,
+            (false, false) => Verdict::NotReproduced,
+            _ => Verdict::Partly,
         },
         evidence: format!(
-            "RQ1.md, \"Baseline vertices against our fronts\": a plan meeting p_succ on {feasible} of {} models; the exact front's hypervolume over the full MDP's: {}",
+            "RQ1.md, \"Our method\" and \"Baseline vertices against our fronts\": plans on {generated} of {} models (meeting p_succ on {}); the full MDP's front weakly dominates ours on {dominated} of the {} it solves; our exact front's hypervolume over the full MDP's: {}",
             f.rq1.len(),
+            if feasible.is_empty() { "none".into() } else { feasible.join(", ") },
+            judged.len(),
             ratios.join(", ")
         ),
-        reason: if close == judged.len() {
+        reason: if generated == f.rq1.len() && dominated == judged.len() {
             String::new()
         } else {
-            "the full MDP chooses among allocations the cost-only planner never offers, so its front can lie above ours".into()
+            "where ours is not dominated, our plan reaches a point the full MDP's front misses (a numerical tolerance or the bounded cost)".into()
         },
     });
     let solved: Vec<&Rq1Fact> = f.rq1.iter().filter(|r| r.mdp_seconds.is_some()).collect();
@@ -160,7 +166,11 @@ fn rq1_claims(f: &Facts) -> Vec<Claim> {
                 claim: "RQ1: the full MDP fails on M4 (out of memory on the paper's 8 GB machine)",
                 verdict: if failed { Verdict::Reproduced } else { Verdict::NotReproduced },
                 evidence: format!("RQ1.md, row M4 \"ours, same way\": our full MDP of the vineyard: {what}"),
-                reason: if failed { String::new() } else { "our encoding's full MDP fits in the paper's memory".into() },
+                reason: if failed {
+                    String::new()
+                } else {
+                    "our encoding's full MDP fits in the paper's memory".into()
+                },
             }
         }
         None => Claim {
@@ -252,7 +262,15 @@ fn rq3_claims(f: &Facts) -> Vec<Claim> {
         .rq3
         .iter()
         .filter(|r| r.tasks > 13 || r.agents != 4)
-        .map(|r| format!("{} x {}: planner {} s, exact front {} s", r.tasks, r.agents, seconds(r.default_planner), seconds(r.exact_front)))
+        .map(|r| {
+            format!(
+                "{} x {}: planner {} s, exact front {} s",
+                r.tasks,
+                r.agents,
+                seconds(r.default_planner),
+                seconds(r.exact_front)
+            )
+        })
         .collect();
     let grows = increasing(&states) && increasing(&enhsp) && increasing(&agents);
     vec![

@@ -4,17 +4,17 @@
 use crate::checker::native::{AgentSize, agent_size, product_size_with};
 use crate::checker::storm::StormChecker;
 use crate::checker::{Checker, Query, Scope};
+use crate::error::Result;
 use crate::model::RetryModel;
 use crate::model::prism::Stopped;
 use crate::plan::Plan;
-use crate::planner::{PlannerConfig, plan_mission};
 use crate::planner::{Encoding, Engine, PlannerMode, PlannerWorker, Solution};
-use crate::stages::Stages;
+use crate::planner::{PlannerConfig, plan_mission};
+use crate::progress::Progress;
 use crate::search::nsga2::{self, Nsga2Config};
 use crate::search::{Evaluator, ParetoSet, Solution as Point};
 use crate::spec::{Mission, Spec};
-use crate::error::Result;
-use crate::progress::Progress;
+use crate::stages::Stages;
 use std::time::{Duration, Instant};
 
 /// The paper's missions and the scenario's inputs, compiled in (the files a user reads beside them).
@@ -126,6 +126,21 @@ pub fn plan_default(planner: &mut PlannerWorker, mission: &Mission, timeout: Dur
     let start = Instant::now();
     let kept = plan_mission(mission, &config, planner, &mut Stages::new(Progress::default())).0?;
     Ok((kept.plan, kept.engine, start.elapsed().as_secs_f64()))
+}
+
+/// `plan_default` `runs` times (at least once): the first plan, its engine, and each run's seconds.
+pub fn plan_default_runs(
+    planner: &mut PlannerWorker,
+    mission: &Mission,
+    runs: usize,
+    timeout: Duration,
+) -> Result<(Plan, Engine, Vec<f64>)> {
+    let (plan, engine, first) = plan_default(planner, mission, timeout)?;
+    let mut seconds = vec![first];
+    for _ in 1..runs {
+        seconds.push(plan_default(planner, mission, timeout)?.2);
+    }
+    Ok((plan, engine, seconds))
 }
 
 /// A planner whose worker has started and loaded `engine` (one untimed solve of M1), so that no timed

@@ -259,6 +259,9 @@ pub const RQ2_DECISIONS: [&str; 5] = [
 ];
 /// The paper's times of the C4 and C3 events (Results, RQ2: "At time 11", "At time 13").
 pub const RQ2_C4_C3_TIMES: (u32, u32) = (11, 13);
+/// Its summary of the scenario (Results, RQ2): "the execution of the hybrid planning was only required
+/// at time 12", which contradicts its case A3 at time 13.
+pub const RQ2_A3_SUMMARY_TIME: u32 = 12;
 /// The scenario's values (Results, RQ2): C4 sets PSuccess(w2, t3l9) to 0.89, C3 sets gamma' = 0.9.
 pub const RQ2_C4_PROBABILITY: f64 = 0.89;
 pub const RQ2_C3_GAMMA: f64 = 0.9;

@@ -127,8 +127,7 @@ impl Provenance {
 
     /// Whether the results come from exactly the commit they name.
     pub fn exact(&self) -> bool {
-        self.build_tree == "clean"
-            && self.run_tree.as_ref().is_none_or(|t| *t == format!("{}, clean", self.commit))
+        self.build_tree == "clean" && self.run_tree.as_ref().is_none_or(|t| *t == format!("{}, clean", self.commit))
     }
 
     /// The stamp in one line.
@@ -136,7 +135,9 @@ impl Provenance {
         let short = self.commit.get(..12).unwrap_or(&self.commit);
         let tree = match (&self.run_tree, self.exact()) {
             (_, true) => "a clean tree".to_string(),
-            (Some(run), false) => format!("a binary built from a {} tree; the checkout at run time: {run}", self.build_tree),
+            (Some(run), false) => {
+                format!("a binary built from a {} tree; the checkout at run time: {run}", self.build_tree)
+            }
             (None, false) => format!("a {} tree", self.build_tree),
         };
         let versions: Vec<String> = self.versions.iter().map(|(k, v)| format!("{k} {v}")).collect();

@@ -1,15 +1,15 @@
 //! RQ1: the paper's table "Hybrid approach compared to a full-MDP model", row by row beside ours
 //! measured the same way, then our own method (results/RQ1.md and RQ1.svg).
 
+use super::PartResult;
 use super::claims::{Facts, Rq1Fact};
 use super::common::*;
 use super::paper::{self, RQ1, RQ1_TABLE};
-use super::PartResult;
-use crate::error::Result;
 use crate::baseline::{BaselineConfig, run_baseline};
 use crate::checker::native::NativeChecker;
 use crate::checker::storm::StormChecker;
 use crate::checker::{Checker, Composition};
+use crate::error::Result;
 use crate::model::RetryModel;
 use crate::model::prism::Stopped;
 use crate::plan::Plan;
@@ -197,7 +197,12 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
         // Where our state cap stops the full MDP, it runs again as the paper's did: no cap, the
         // paper's machine's memory.
         if let (BaselineStatus::TooLarge, Some((memory, timeout))) = (paper_mdp.status, c.m4_budget) {
-            say.line(format!("RQ1 {}: full MDP without a state cap, within {} GiB and {} s", p.id, memory >> 30, timeout.as_secs()));
+            say.line(format!(
+                "RQ1 {}: full MDP without a state cap, within {} GiB and {} s",
+                p.id,
+                memory >> 30,
+                timeout.as_secs()
+            ));
             let config = BaselineConfig {
                 max_states: u64::MAX / 2,
                 timeout,
@@ -385,7 +390,11 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
                 if mono_runs.is_empty() {
                     "not run in --quick".into()
                 } else {
-                    format!("{}; {:.1} Storm checks a run", mean_sd_text(&times(&mono_runs), 2), mean_sd(&checks(&mono_runs)).0)
+                    format!(
+                        "{}; {:.1} Storm checks a run",
+                        mean_sd_text(&times(&mono_runs), 2),
+                        mean_sd(&checks(&mono_runs)).0
+                    )
                 },
                 if per_runs.is_empty() { "not run in --quick".into() } else { mean_sd_text(&times(&per_runs), 2) },
                 ps(&mono_runs),
@@ -405,14 +414,8 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
 
         // Our method: the default planner, Storm per agent, the native checker, the exact front.
         say.line(format!("RQ1 {}: our method", p.id));
-        let mut auto_s = Vec::new();
-        let mut planned = None;
-        for _ in 0..c.planner_runs {
-            let (plan, engine, seconds) = plan_default(&mut planner, &mission, Duration::from_secs(600))?;
-            auto_s.push(seconds);
-            planned.get_or_insert((plan, engine));
-        }
-        let (plan, engine) = planned.expect("at least one planner run");
+        let (plan, engine, auto_s) =
+            plan_default_runs(&mut planner, &mission, c.planner_runs, Duration::from_secs(600))?;
         let model = RetryModel::new(&mission, &plan)?;
         let sz = size(&model);
         let (ps, pt) = storm_per_agent(&model)?;
@@ -481,7 +484,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
             .unwrap_or_default();
         let flip = |xs: &[(f64, f64)]| xs.iter().map(|&(p, e)| (e, p)).collect::<Vec<_>>();
         let mut series = Vec::new();
-        let mut hv_ratio = None;
+        let (mut hv_ratio, mut dominated) = (None, None);
         if our_mdp.status == BaselineStatus::Solved {
             let curve = &our_mdp.points;
             let all: Vec<(f64, f64)> = curve.iter().chain(&exact_points).copied().collect();
@@ -501,6 +504,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
             series.push(Series { name: "full MDP (Storm's vertices)".into(), points: flip(curve), line: true });
             let hv = hypervolume(&mixture_boundary(curve), p_succ, e_ref);
             hv_ratio = (hv > 0.0).then(|| hypervolume(&exact_points, p_succ, e_ref) / hv);
+            dominated = Some(mixtures_weakly_dominate(curve, &exact_points));
         } else {
             writeln!(fronts, "| {} | {} | - | - | - | - | - |", p.id, status_text(&our_mdp)).unwrap();
             // An empty series keeps the colours of the others as in every panel.
@@ -517,6 +521,8 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
             hybrid_seconds: hybrid,
             mdp_seconds,
             hv_ratio,
+            dominated,
+            plans: exact.solutions.len(),
             feasible: exact.has_feasible(),
             sizes_match,
             ps: ps_same,
@@ -536,7 +542,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     writeln!(out, "# RQ1: effectiveness against the full-MDP baseline\n").unwrap();
     writeln!(out, "![Pareto fronts](RQ1.svg)\n\n[RQ1.svg](RQ1.svg): per model, the full MDP's vertices (ours), the exact front of our plan and the last NSGA-II run, as the paper's figure of fronts.\n").unwrap();
     writeln!(out, "## The paper's table, like for like\n").unwrap();
-    writeln!(out, "Each model has the paper's printed row, then ours measured the same way: the paper's full-MDP property (multi(Pmax=?[F \"success\"], R{{\"cost\"}}min=?[C<={}])) on our full MDP with Storm's multi-objective engine (runs: {}); the planner as the paper's, ENHSP's optimal search (`enhsp-opt`) on the paper's numeric domain, cost-only, its solve timed in-process (runs: {}); the DTMC at maximum bounds as Storm builds it; verification and search as EvoChecker's: NSGA-II with population {} and {} evaluations, each distinct attempt vector one Storm check of the whole product (the evaluator keeps each answer, so a vector met again is not checked again; the column gives the checks a run made) (runs: {}, seeds 1, 2, ...; {} and {} on the vineyard's two plans, whose products reach millions of states), with the same runs checked per agent beside it, the Storm workers started before the clock; |PS| as the paper's: the distinct attempt vectors on the first front of the final population (EvoChecker's Set). Times are seconds, mean (SD).\n",
+    writeln!(out, "Each model has the paper's printed row, then ours measured the same way: the paper's full-MDP property (multi(Pmax=?[F \"success\"], R{{\"cost\"}}min=?[C<={}])) on our full MDP with Storm's multi-objective engine (runs: {}); the planner as the paper's, ENHSP's optimal search (`enhsp-opt`) on the paper's numeric domain, cost-only, its solve timed in-process (runs: {}); the DTMC at maximum bounds as Storm builds it; verification and search as EvoChecker's: NSGA-II with population {} and {} evaluations, each distinct attempt vector one Storm check of the whole product (the evaluator keeps each answer, so a vector met again is not checked again; the column gives the checks a run made) (runs: {}, seeds 1, 2, ...; {} and {} on the vineyard's two plans, whose products have millions of states: fewer on the second, whose runs take over a minute each), with the same runs checked per agent beside it, the Storm workers started before the clock; |PS| as the paper's: the distinct attempt vectors on the first front of the final population (EvoChecker's Set). Times are seconds, mean (SD).\n",
         paper::RQ1_COST_BOUND, c.baseline_runs, c.planner_runs, paper::POPULATION, paper::EVALUATIONS, c.ga_runs, c.m4_monolithic_runs.0, c.m4_monolithic_runs.1).unwrap();
     writeln!(out, "| model | row | problem / plan | full MDP states | full MDP transitions | full MDP time s | full MDP \\|PS\\| | DTMC states* | DTMC transitions* | planner s | verif. & search s (monolithic) | same runs per agent s | \\|PS\\| |").unwrap();
     writeln!(out, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();

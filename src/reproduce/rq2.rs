@@ -4,12 +4,12 @@ use super::PartResult;
 use super::claims::{Facts, Rq2Fact};
 use super::common::*;
 use super::paper;
-use crate::error::Result;
 use crate::adapt::{AdaptConfig, Adaptation, Change, parse_events};
-use crate::record::adaptation::DecisionKind;
+use crate::error::Result;
 use crate::pipeline;
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
+use crate::record::adaptation::DecisionKind;
 use crate::report::svg::gantt_svg;
 use crate::search::SearchConfig;
 use crate::session::Session;
@@ -93,6 +93,8 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     let (c4, c3) = (decisions[3].time, decisions[4].time);
     writeln!(out, "\nThe paper places C4 and C3 at times {} and {}; on our schedule (one time unit per attempt, agents in parallel, occupancy respected, t1l4 failing twice) worker2 starts t3l9 at time {t3l9}, after which neither change could touch it, so the events come at {c4} and {c3}.",
         paper::RQ2_C4_C3_TIMES.0, paper::RQ2_C4_C3_TIMES.1).unwrap();
+    writeln!(out, "\nThe paper contradicts itself on A3's time: its case A3 is at time {}, its summary says the hybrid planning \"was only required at time {}\". Ours re-plans once, at time {c3}.",
+        paper::RQ2_C4_C3_TIMES.1, paper::RQ2_A3_SUMMARY_TIME).unwrap();
     let solution = &report.solutions[plan_a];
     let bounds: Vec<u32> = plan
         .actions
@@ -102,7 +104,8 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
             Step::Do { task, .. } => solution.max_attempts[&a.agent][task],
         })
         .collect();
-    let changed = |i: usize| events.get(i).map_or_else(|| "-".into(), |e| serde_json::to_string(&e.change).unwrap_or_default());
+    let changed =
+        |i: usize| events.get(i).map_or_else(|| "-".into(), |e| serde_json::to_string(&e.change).unwrap_or_default());
     writeln!(out, "\nThe paper's C4 sets PSuccess(w2, t3l9) to {} and its C3 sets gamma' = {}; the events file gives C4 as {} and C3 as {}.",
         paper::RQ2_C4_PROBABILITY, paper::RQ2_C3_GAMMA, changed(3), changed(4)).unwrap();
     let svg = gantt_svg(&plan, &schedule, Some(&bounds))?;
@@ -111,7 +114,12 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
         k => k.to_string(),
     };
     let latency = |kinds: &[DecisionKind]| -> Vec<f64> {
-        decisions.iter().zip(&latencies).filter(|(d, _)| kinds.contains(&d.decision)).map(|(_, l)| mean_sd(l).0).collect()
+        decisions
+            .iter()
+            .zip(&latencies)
+            .filter(|(d, _)| kinds.contains(&d.decision))
+            .map(|(_, l)| mean_sd(l).0)
+            .collect()
     };
     let facts = Facts {
         rq2: Some(Rq2Fact {

@@ -5,10 +5,10 @@ use super::PartResult;
 use super::claims::{Facts, Rq3Fact};
 use super::common::*;
 use super::paper::{self, RQ3_AGENTS, RQ3_TABLE, RQ3_TASKS, Rq3Row};
-use crate::error::{Error, Result};
 use crate::checker::Composition;
 use crate::checker::native::NativeChecker;
 use crate::checker::storm::StormChecker;
+use crate::error::{Error, Result};
 use crate::generate::{Generation, generate};
 use crate::model::RetryModel;
 use crate::model::prism::Stopped;
@@ -100,7 +100,8 @@ impl EnhspColumn {
     }
 
     fn join(self) -> Result<(EnhspConfig, Vec<Vec<EnhspRun>>)> {
-        let rows = self.thread.join().map_err(|_| Error::Internal("the ENHSP-opt column's thread panicked".into()))??;
+        let rows =
+            self.thread.join().map_err(|_| Error::Internal("the ENHSP-opt column's thread panicked".into()))??;
         Ok((self.config, rows))
     }
 }
@@ -170,7 +171,14 @@ fn exact_front(model: &RetryModel, p_succ: f64) -> Result<Option<(f64, usize)>> 
     }
 }
 
-fn task_row(c: &Config, planner: &mut PlannerWorker, tasks: usize, agents: usize, missions: usize, say: &Say) -> Result<Row> {
+fn task_row(
+    c: &Config,
+    planner: &mut PlannerWorker,
+    tasks: usize,
+    agents: usize,
+    missions: usize,
+    say: &Say,
+) -> Result<Row> {
     let mut row = Row::default();
     let mut storm = StormChecker::new(2, Duration::from_secs(600))?;
     for seed in 1..=missions as u64 {
@@ -288,7 +296,11 @@ fn ours_row(out: &mut String, tasks: usize, agents: usize, missions: usize, r: &
         median_text(&r.planner, seconds),
         median_text(&r.storm_ga, seconds),
         if r.storm_refused > 0 {
-            format!("{}; {} refused: an agent's chain above 10^7 states", r.storm_ga.len() + r.storm_refused, r.storm_refused)
+            format!(
+                "{}; {} refused: an agent's chain above 10^7 states",
+                r.storm_ga.len() + r.storm_refused,
+                r.storm_refused
+            )
         } else {
             r.storm_ga.len().to_string()
         },
@@ -428,14 +440,7 @@ pub fn run(quick: bool, say: &Say, enhsp_column: EnhspColumn) -> Result<PartResu
             writeln!(same_agents, "| 10 | {} | ours, same way | 1 | not run in --quick | - | - | - |", p.agents)
                 .unwrap();
         }
-        let mut auto_s = Vec::new();
-        let mut planned = None;
-        for _ in 0..c.agent_runs {
-            let (plan, engine, seconds) = plan_default(&mut planner, &mission, c.planner_timeout)?;
-            auto_s.push(seconds);
-            planned.get_or_insert((plan, engine));
-        }
-        let (plan, engine) = planned.expect("at least one planner run");
+        let (plan, engine, auto_s) = plan_default_runs(&mut planner, &mission, c.agent_runs, c.planner_timeout)?;
         let model = RetryModel::new(&mission, &plan)?;
         let sz = size(&model);
         let mut storm = StormChecker::new(2, Duration::from_secs(600))?;
@@ -517,9 +522,12 @@ pub fn run(quick: bool, say: &Say, enhsp_column: EnhspColumn) -> Result<PartResu
             &["paper", "ours, same way (paper's form)", "ours (our form)"],
             &|c| c.transitions.to_vec(),
         ),
-        panel("c) numerical planner", "seconds", &["paper", "ours, same way (enhsp-opt, time-outs at the limit)", "ours (auto: cpsat)"], &|c| {
-            c.planner.to_vec()
-        }),
+        panel(
+            "c) numerical planner",
+            "seconds",
+            &["paper", "ours, same way (enhsp-opt, time-outs at the limit)", "ours (auto: cpsat)"],
+            &|c| c.planner.to_vec(),
+        ),
         panel(
             "d) verification and search",
             "seconds",

@@ -56,6 +56,8 @@ fn rq1(model: &'static str, hybrid: f64, mdp: Option<f64>, ps: f64, paper_ps: f6
         hybrid_seconds: hybrid,
         mdp_seconds: mdp,
         hv_ratio: mdp.map(|_| 1.0),
+        dominated: mdp.map(|_| true),
+        plans: 3,
         feasible: true,
         sizes_match: Some(true),
         ps: Some(ps),
@@ -81,12 +83,15 @@ fn verdicts_follow_the_measured_values() {
         ..Facts::default()
     };
     let claims = render(&facts, false);
+    assert_eq!(verdict(&claims, "generates verified plans for every model"), "reproduced");
     // Slower than the full MDP where it solves, faster where it cannot: partly.
     assert_eq!(verdict(&claims, "takes less time than the full MDP"), "partly reproduced");
     assert_eq!(verdict(&claims, "fails on M4"), "reproduced");
     assert_eq!(verdict(&claims, "|PS|"), "partly reproduced");
     assert_eq!(verdict(&claims, "scenario's decisions"), "reproduced");
     assert_eq!(verdict(&claims, "saves time"), "reproduced");
+    facts.rq1[1].plans = 0;
+    assert_eq!(verdict(&render(&facts, false), "generates verified plans for every model"), "partly reproduced");
     facts.m4_full_mdp = Some("solved after 30 s".into());
     facts.rq2.as_mut().unwrap().decisions[1].0 = "A2".into();
     let claims = render(&facts, false);
