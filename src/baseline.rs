@@ -11,6 +11,11 @@ use std::time::{Duration, Instant};
 /// The precision of Storm's Pareto approximation (its default, 1e-4, can miss vertices of the front).
 const PRECISION: f64 = 1e-6;
 
+/// The most states a build may be asked to stop at: Storm's exploration limit is an unsigned 32-bit
+/// number and the worker asks for one state more (to tell "exactly at the limit" from "beyond");
+/// 4.3 * 10^9 explicit states would not fit in a laptop's memory anyway.
+pub const MAX_STATES: u64 = u32::MAX as u64 - 1;
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaselineConfig {
     /// Storm stops building the MDP beyond this many states ("too large").
@@ -121,8 +126,11 @@ fn check_program(
     config: &BaselineConfig,
     progress: &crate::progress::Progress,
 ) -> Result<BaselineResult> {
-    if config.max_states == 0 {
-        return Err(Error::invalid("max_states", "0 is not a positive number of states"));
+    if !(1..=MAX_STATES).contains(&config.max_states) {
+        return Err(Error::invalid(
+            "max_states",
+            format!("{} is not a number of states from 1 to {MAX_STATES}", config.max_states),
+        ));
     }
     let property = property(config.bounded_cost);
     let request =

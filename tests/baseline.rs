@@ -239,3 +239,12 @@ fn storm_past_its_memory_budget_is_out_of_memory_not_an_error() {
     assert_eq!((result.states, result.points.len()), (None, 0));
     assert_eq!(serde_json::to_value(&result).unwrap()["status"], "out of memory");
 }
+
+#[test]
+fn a_state_cap_past_storms_range_is_refused_before_storm_is_asked() {
+    let past = orchestrate::baseline::MAX_STATES + 1;
+    let e = run_baseline(&mission("m2"), &config(past), &Default::default()).unwrap_err();
+    assert_eq!(e.to_string(), format!("max_states: {past} is not a number of states from 1 to 4294967294"));
+    // The largest is taken: M2 solves under it.
+    assert_eq!(solve("m2", &config(orchestrate::baseline::MAX_STATES)).status, BaselineStatus::Solved);
+}

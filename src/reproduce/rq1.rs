@@ -204,7 +204,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
                 timeout.as_secs()
             ));
             let config = BaselineConfig {
-                max_states: u64::MAX / 2,
+                max_states: crate::baseline::MAX_STATES,
                 timeout,
                 bounded_cost: Some(paper::RQ1_COST_BOUND),
                 memory_limit: Some(memory),
