@@ -123,8 +123,8 @@ impl Config {
                 agent_build_limit: 200_000,
                 agent_runs: 1,
                 agent_enhsp: false,
-                beyond: &[],
-                beyond_missions: 0,
+                beyond: &[(16, 6)],
+                beyond_missions: 1,
             }
         } else {
             Config {
@@ -176,7 +176,7 @@ fn task_row(
     planner: &mut PlannerWorker,
     tasks: usize,
     agents: usize,
-    missions: usize,
+    (missions, storm_missions): (usize, usize),
     say: &Say,
 ) -> Result<Row> {
     let mut row = Row::default();
@@ -213,7 +213,7 @@ fn task_row(
             1,
         )?;
         row.native_ga.push(native.seconds);
-        if (seed as usize) <= c.storm_missions {
+        if (seed as usize) <= storm_missions {
             warm_up(&model, &mut storm, Composition::PerAgent)?;
             match nsga2_run(
                 &mut Evaluator::new(&model, &mut storm, Composition::PerAgent),
@@ -327,7 +327,7 @@ pub fn run(quick: bool, say: &Say, enhsp_column: EnhspColumn) -> Result<PartResu
     let mut curves: Vec<Curve> = Vec::new();
     let mut rows = Vec::new();
     for p in &RQ3_TASKS {
-        let r = task_row(&c, &mut planner, p.tasks, 4, c.missions, say)?;
+        let r = task_row(&c, &mut planner, p.tasks, 4, (c.missions, c.storm_missions), say)?;
         total += r.solved;
         built_total += r.built;
         ours_row(&mut ours, p.tasks, 4, c.missions, &r);
@@ -386,7 +386,9 @@ pub fn run(quick: bool, say: &Say, enhsp_column: EnhspColumn) -> Result<PartResu
     // Beyond the paper's grid: our method only.
     let mut beyond = String::new();
     for &(tasks, agents) in c.beyond {
-        let r = task_row(&c, &mut planner, tasks, agents, c.beyond_missions, say)?;
+        // No Storm column here: a search over one agent's chain of 16-30 tasks takes minutes with
+        // Storm; the native checker's values are exact (tests/checkers.rs) and it runs on every mission.
+        let r = task_row(&c, &mut planner, tasks, agents, (c.beyond_missions, 0), say)?;
         ours_row(&mut beyond, tasks, agents, c.beyond_missions, &r);
         facts.rq3.push(Rq3Fact {
             tasks,
@@ -492,7 +494,7 @@ pub fn run(quick: bool, say: &Say, enhsp_column: EnhspColumn) -> Result<PartResu
     out.push_str(&ours_agents);
     if !beyond.is_empty() {
         writeln!(out, "\n## Our method beyond the paper's grid\n").unwrap();
-        writeln!(out, "The same measures on {} missions a row from `orchestrate generate --tasks N --agents A --seed 1..{}` (the vineyard's grid, agents at l1), past the paper's largest mission (13 tasks x 4 agents). The paper's planner is not run here: it solved few of the 13-task missions within {} s.\n", c.beyond_missions, c.beyond_missions, enhsp.timeout.as_secs()).unwrap();
+        writeln!(out, "The same measures, but NSGA-II with the native checker only (with Storm, a search over one agent's chain of 16-30 tasks takes minutes; the native checker's values are exact), on {} missions a row from `orchestrate generate --tasks N --agents A --seed 1..{}` (the vineyard's grid, agents at l1), past the paper's largest mission (13 tasks x 4 agents). The paper's planner is not run here: it solved few of the 13-task missions within {} s.\n", c.beyond_missions, c.beyond_missions, enhsp.timeout.as_secs()).unwrap();
         writeln!(out, "| tasks | agents | solved | planner s | NSGA-II Storm per agent s | NSGA-II native s | exact front s | \\|PF\\| exact | states | transitions |").unwrap();
         writeln!(out, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
         out.push_str(&beyond);
