@@ -85,13 +85,7 @@ impl OutputDir {
             return OutputDir::begin(temp, target, force, true);
         }
         let parent = parent_of(target);
-        std::fs::create_dir_all(&parent).map_err(|e| match parent.ancestors().find(|a| a.is_file()) {
-            Some(file) => Error::invalid(
-                target.display().to_string(),
-                format!("cannot be made: {} is a file, not a folder", file.display()),
-            ),
-            None => Error::io(&parent, e),
-        })?;
+        make_folders(&parent, target)?;
         let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
         let prefix = format!(".{name}.partial-");
         remove_stale_partials(&parent, &prefix);
@@ -355,6 +349,18 @@ impl Drop for FolderLock {
         let _ = std::fs::remove_dir_all(&self.path);
         crate::process::stop_removing(&self.path);
     }
+}
+
+/// Makes `folder` and those above it for `target`; a file in the way is named (invalid input, not an
+/// I/O failure).
+pub fn make_folders(folder: &Path, target: &Path) -> Result<()> {
+    std::fs::create_dir_all(folder).map_err(|e| match folder.ancestors().find(|a| a.is_file()) {
+        Some(file) => Error::invalid(
+            target.display().to_string(),
+            format!("cannot be made: {} is a file, not a folder", file.display()),
+        ),
+        None => Error::io(folder, e),
+    })
 }
 
 /// Whether the folder is orchestrate's own output: it holds the marker, a plain file (a link to one is

@@ -429,3 +429,19 @@ fn an_address_space_limit_is_named_not_blamed_on_the_environment() {
     );
     assert!(!stderr(&o).contains("setup.sh") && !stderr(&o).contains("not ready"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_results_folder_below_a_file_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("afile");
+    std::fs::write(&file, "mine").unwrap();
+    let out = file.join("results");
+    let o = bin().args(["reproduce", "--quick", "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert!(
+        stderr(&o).contains(&format!("cannot be made: {} is a file, not a folder", file.display())),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+}

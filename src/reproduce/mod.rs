@@ -68,7 +68,7 @@ pub fn reproduce(config: &ReproduceConfig, progress: &Progress) -> Result<Vec<Pa
     if out.is_symlink() {
         return Err(Error::invalid(out.display().to_string(), "is a link; give the results folder itself"));
     }
-    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    crate::output::make_folders(out, out)?;
     let stamp = Provenance::now(&config.command, config.quick, out)?;
     let say = common::Say(progress.clone());
     say.line(format!("reproduce: {}", stamp.line()));
