@@ -100,3 +100,35 @@ fn verdicts_follow_the_measured_values() {
     facts.m4_full_mdp = None;
     assert_eq!(verdict(&render(&facts, true), "fails on M4"), "not testable here");
 }
+
+#[test]
+fn growth_with_tasks_is_judged_on_the_paper_grid_and_censored_medians() {
+    use super::claims::Rq3Fact;
+    let row = |tasks, states, enhsp: Option<f64>| Rq3Fact {
+        tasks,
+        agents: 4,
+        states,
+        enhsp_solved: (10, 10),
+        enhsp_censored_median: enhsp,
+        default_planner: 0.01,
+        exact_front: 0.1,
+    };
+    let mut facts = Facts {
+        rq3: vec![row(10, 1e7, Some(12.2)), row(11, 3e7, Some(40.7)), row(12, 9e7, Some(72.6))],
+        rq3_agents: vec![(2, 0.9), (4, 3.9), (6, 13.9)],
+        ..Facts::default()
+    };
+    assert_eq!(verdict(&render(&facts, false), "grow with tasks"), "reproduced");
+    // A row whose median falls, or a row where the paper's planner never ran, is only partly so.
+    facts.rq3[1].states = 5e6;
+    assert_eq!(verdict(&render(&facts, false), "grow with tasks"), "partly reproduced");
+    facts.rq3[1].states = 3e7;
+    facts.rq3[2].enhsp_censored_median = None;
+    assert_eq!(verdict(&render(&facts, false), "grow with tasks"), "partly reproduced");
+    // Rows beyond the grid do not enter the paper's claim but are the evidence of ours.
+    facts.rq3[2].enhsp_censored_median = Some(72.6);
+    facts.rq3.push(Rq3Fact { agents: 6, ..row(30, 1e13, None) });
+    let claims = render(&facts, false);
+    assert_eq!(verdict(&claims, "grow with tasks"), "reproduced");
+    assert!(claims.contains("30 x 6: planner 0.010 s, exact front 0.100 s"), "{claims}");
+}
