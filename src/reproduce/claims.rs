@@ -74,6 +74,8 @@ enum Verdict {
     Partly,
     NotReproduced,
     NotTestable,
+    /// A measurement of ours that the paper makes no claim about: nothing to reproduce.
+    Shown,
 }
 
 impl Verdict {
@@ -83,6 +85,7 @@ impl Verdict {
             Verdict::Partly => "partly reproduced",
             Verdict::NotReproduced => "not reproduced",
             Verdict::NotTestable => "not testable here",
+            Verdict::Shown => "shown (ours, not a claim of the paper)",
         }
     }
 }
@@ -298,7 +301,7 @@ fn rq3_claims(f: &Facts) -> Vec<Claim> {
         },
         Claim {
             claim: "Beyond the paper: our method past the paper's scale (to 30 tasks x 6 agents)",
-            verdict: if beyond.is_empty() { Verdict::NotTestable } else { Verdict::Reproduced },
+            verdict: if beyond.is_empty() { Verdict::NotTestable } else { Verdict::Shown },
             evidence: if beyond.is_empty() {
                 "not run in the quick reproduction".into()
             } else {

@@ -131,4 +131,8 @@ fn growth_with_tasks_is_judged_on_the_paper_grid_and_censored_medians() {
     let claims = render(&facts, false);
     assert_eq!(verdict(&claims, "grow with tasks"), "reproduced");
     assert!(claims.contains("30 x 6: planner 0.010 s, exact front 0.100 s"), "{claims}");
+    // The paper claims nothing there: ours is shown, not "reproduced".
+    assert_eq!(verdict(&claims, "Beyond the paper"), "shown (ours, not a claim of the paper)");
+    facts.rq3.pop();
+    assert_eq!(verdict(&render(&facts, true), "Beyond the paper"), "not testable here");
 }
