@@ -54,13 +54,14 @@ impl Config {
                 m4_budget: None,
             }
         } else {
-            // 30 runs wherever the paper has 30 and a run takes under a minute (our enhsp-opt plan's
-            // monolithic run on M4 takes about two).
+            // 30 runs wherever the paper has 30 and a run takes under a minute. A monolithic run on
+            // M4 takes more: the Example 3 plan's 66 s on one 2-core host, and 30 of them over 80
+            // minutes on another; our enhsp-opt plan's longer still.
             Config {
                 planner_runs: paper::RUNS,
                 baseline_runs: paper::RUNS,
                 ga_runs: paper::RUNS,
-                m4_monolithic_runs: (paper::RUNS, 3),
+                m4_monolithic_runs: (10, 3),
                 build_limit: super::BUILD_LIMIT,
                 baseline_max_states: 1_000_000,
                 m4_budget: Some((8 << 30, Duration::from_secs(1200))),
@@ -542,7 +543,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     writeln!(out, "# RQ1: effectiveness against the full-MDP baseline\n").unwrap();
     writeln!(out, "![Pareto fronts](RQ1.svg)\n\n[RQ1.svg](RQ1.svg): per model, the full MDP's vertices (ours), the exact front of our plan and the last NSGA-II run, as the paper's figure of fronts.\n").unwrap();
     writeln!(out, "## The paper's table, like for like\n").unwrap();
-    writeln!(out, "Each model has the paper's printed row, then ours measured the same way: the paper's full-MDP property (multi(Pmax=?[F \"success\"], R{{\"cost\"}}min=?[C<={}])) on our full MDP with Storm's multi-objective engine (runs: {}); the planner as the paper's, ENHSP's optimal search (`enhsp-opt`) on the paper's numeric domain, cost-only, its solve timed in-process (runs: {}); the DTMC at maximum bounds as Storm builds it; verification and search as EvoChecker's: NSGA-II with population {} and {} evaluations, each distinct attempt vector one Storm check of the whole product (the evaluator keeps each answer, so a vector met again is not checked again; the column gives the checks a run made) (runs: {}, seeds 1, 2, ...; {} and {} on the vineyard's two plans, whose products have millions of states: fewer on the second, whose runs take over a minute each), with the same runs checked per agent beside it, the Storm workers started before the clock; |PS| as the paper's: the distinct attempt vectors on the first front of the final population (EvoChecker's Set). Times are seconds, mean (SD).\n",
+    writeln!(out, "Each model has the paper's printed row, then ours measured the same way: the paper's full-MDP property (multi(Pmax=?[F \"success\"], R{{\"cost\"}}min=?[C<={}])) on our full MDP with Storm's multi-objective engine (runs: {}); the planner as the paper's, ENHSP's optimal search (`enhsp-opt`) on the paper's numeric domain, cost-only, its solve timed in-process (runs: {}); the DTMC at maximum bounds as Storm builds it; verification and search as EvoChecker's: NSGA-II with population {} and {} evaluations, each distinct attempt vector one Storm check of the whole product (the evaluator keeps each answer, so a vector met again is not checked again; the column gives the checks a run made) (runs: {}, seeds 1, 2, ...; {} and {} on the vineyard's two plans, whose products have millions of states and whose runs take minutes each), with the same runs checked per agent beside it, the Storm workers started before the clock; |PS| as the paper's: the distinct attempt vectors on the first front of the final population (EvoChecker's Set). Times are seconds, mean (SD).\n",
         paper::RQ1_COST_BOUND, c.baseline_runs, c.planner_runs, paper::POPULATION, paper::EVALUATIONS, c.ga_runs, c.m4_monolithic_runs.0, c.m4_monolithic_runs.1).unwrap();
     writeln!(out, "| model | row | problem / plan | full MDP states | full MDP transitions | full MDP time s | full MDP \\|PS\\| | DTMC states* | DTMC transitions* | planner s | verif. & search s (monolithic) | same runs per agent s | \\|PS\\| |").unwrap();
     writeln!(out, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
@@ -559,7 +560,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     writeln!(out, "**|PS|.** The first front of a population of {} holds at most {} distinct vectors, so the paper's 47.80 (M3) and 39.93 (M4) cannot be EvoChecker's Set of one run at the stated population; ours are.\n", paper::POPULATION, paper::POPULATION).unwrap();
 
     writeln!(out, "## Our method\n").unwrap();
-    writeln!(out, "The default planner (`auto`: SymK's optimal search on the classical encoding when distances are whole numbers), cost-only as the paper; S4 per agent (exact: P is the product and E the sum of the agents' values), NSGA-II at the paper's budget ({} runs), with Storm and with the native checker; the exact front by dynamic programming (native). Sizes: each agent's chain at maximum bounds as Storm builds it (summed), and the product's (closed form). Our full MDP with our property, R{{\"cost\"}}min=?[F \"done\"].\n", c.ga_runs).unwrap();
+    writeln!(out, "The default planner (`auto`: cpsat where distances scale to integers, as on these models; the plan column names the engine), cost-only as the paper; S4 per agent (exact: P is the product and E the sum of the agents' values), NSGA-II at the paper's budget ({} runs), with Storm and with the native checker; the exact front by dynamic programming (native). Sizes: each agent's chain at maximum bounds as Storm builds it (summed), and the product's (closed form). Our full MDP with our property, R{{\"cost\"}}min=?[F \"done\"].\n", c.ga_runs).unwrap();
     writeln!(out, "| model | plan | planner s | DTMC per agent states / transitions | monolithic states | NSGA-II Storm per agent s | \\|PS\\| | front points | NSGA-II native s (mean) | exact front s | \\|PF\\| exact (vectors) | our full MDP |").unwrap();
     writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|").unwrap();
     out.push_str(&ours);
