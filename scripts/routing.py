@@ -9,13 +9,15 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
                  "tasks": [[task, risk_units], ...]}],  agents alike (one start, one capability set) and
                                                         the tasks they may do (C4, reachable)
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
-     "forbid": [[[group, from, to], ...], ...],  routes found before: at least one arc must differ
-     "max_travel": int | null,     the travel a solution may have at most; the search stops at the
-                                   first one within it (orchestrate knows whether that is optimal)
-     "distinct_ends": bool}         no two routes end on one node, nor on a start some agent never leaves
+     "forbid": [[[group, from, to], ...], ...],  routings found before, by their arcs: a solution
+                                   differs from each in its moves (an arc left out, or a node visited
+                                   by a group that did not visit it)
+     "leave": [int] | null}        per node, the least cost of a path from it: what stepping aside
+                                   costs (null on a large problem: the objective is the travel alone)
 
-With distinct_ends the model is no longer a relaxation: it asks for routes whose ends occupancy allows
-(two agents cannot both stay on one location), to be realised at the relaxation's travel where they can.
+The objective adds to the routes' travel the moves that occupancy forces on every plan of them and that
+no route counts (an agent that stays on its start where another agent works, routes ending on one node):
+still a lower bound on the travel of every plan, and one that steers the routes away from such conflicts.
 
 Each group is one AddMultipleCircuit over its start (the depot) and the nodes of its tasks: a node is
 visited by one of the group's routes or skipped (a self-loop), a route is open (its return to the depot
@@ -39,8 +41,9 @@ def solve(request):
     travel = []
     assign = {}  # (task, group) -> (literal, risk units)
     arcs_of = []  # per group: (from node, to node, literal) of the arcs between distinct nodes
+    visits = {}  # (group, node) -> literal "the group visits the node" (its start aside)
     ends = {}  # node -> literals of the routes that end there
-    stays = {}  # node -> literals "some agent of a group starting here never leaves"
+    stays = {}  # start node -> literals "some agent of a group starting here never leaves"
     for g, group in enumerate(problem["groups"]):
         start = group["start"]
         nodes = [start] + sorted({task_node[t] for t, _ in group["tasks"]} - {start})
@@ -74,6 +77,7 @@ def solve(request):
         else:
             stay = model.NewConstant(1)
         stays.setdefault(start, []).append(stay)
+        visits.update({(g, u): seen for u, seen in visited.items()})
         for u, v, arc in arcs:
             if v == start:
                 ends.setdefault(u, []).append(arc)
@@ -91,19 +95,35 @@ def solve(request):
         model.AddExactlyOne([done for (task, _), (done, _) in assign.items() if task == t])
     if problem.get("risk_budget") is not None:
         model.Add(sum(units * done for done, units in assign.values()) <= problem["risk_budget"])
-    if problem.get("distinct_ends"):
-        for node in set(ends) | set(stays):
-            model.Add(sum(ends.get(node, [])) <= 1)
-            for stay in stays.get(node, []):
-                model.Add(sum(ends.get(node, [])) + stay <= 1)
-    objective = sum(travel)
-    if problem.get("max_travel") is not None:
-        model.Add(objective <= problem["max_travel"])
+    # What occupancy costs that the routes alone show, so that the objective stays a lower bound on the
+    # travel of any plan of the routes: an agent that never leaves its start steps aside once another
+    # group does a task there, and of the routes ending on one node all but one move on after their last
+    # task. Each such move is an agent's own, outside every route's travel.
+    aside = []
+    leave = problem["leave"]
+    for node, staying in stays.items() if leave is not None else []:
+        visitors = [seen for (h, u), seen in visits.items() if u == node]
+        if visitors and leave[node] > 0:
+            steps = model.NewBoolVar(f"aside{node}")
+            for stay in staying:
+                for seen in visitors:
+                    model.AddBoolOr([stay.Not(), seen.Not(), steps])
+            aside.append(leave[node] * steps)
+    for node, enders in ends.items() if leave is not None else []:
+        if len(enders) > 1 and leave[node] > 0:
+            extra = model.NewIntVar(0, len(enders) - 1, f"ends{node}")
+            model.Add(extra >= sum(enders) - 1)
+            aside.append(leave[node] * extra)
+    objective = sum(travel) + sum(aside)
     by_arc = {(g, u, v): arc for g, arcs in enumerate(arcs_of) for u, v, arc in arcs}
     for routes in problem.get("forbid") or []:
-        used = [by_arc[tuple(a)] for a in routes if tuple(a) in by_arc]
-        if used:
-            model.AddBoolOr([arc.Not() for arc in used])
+        # The same arcs and no other visit are the same moves: a node keeps the successor it had. Only
+        # that routing is excluded (leaving out an arc alone would exclude its supersets too).
+        arcs = {tuple(a) for a in routes}
+        seen = {(g, v) for g, _, v in arcs}
+        differs = [by_arc[a].Not() for a in arcs if a in by_arc]
+        differs += [literal for key, literal in visits.items() if key not in seen]
+        model.AddBoolOr(differs)
     model.Minimize(objective)
 
     solver = cp_model.CpSolver()
@@ -116,10 +136,6 @@ def solve(request):
     # The circuits' full linear relaxation in the LP: its bound proves these optima about ten times
     # sooner (24 tasks x 6 agents apart: 0.23 s against 2.4 s; 100 x 20: 0.28 s against 1.9 s).
     solver.parameters.linearization_level = 2
-    if problem.get("max_travel") is not None:
-        # Any solution within the travel asked for is what is wanted (orchestrate asks for one within a
-        # proven optimum of a problem with fewer constraints), so the search need not prove it.
-        solver.parameters.stop_after_first_solution = True
     t0 = time.perf_counter()
     status = solver.Solve(model)
     seconds = time.perf_counter() - t0

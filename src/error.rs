@@ -11,7 +11,7 @@ pub mod exit {
     pub const INVALID: i32 = 2;
     /// The planner proved the problem unsolvable.
     pub const UNSOLVABLE: i32 = 3;
-    /// A subprocess timed out.
+    /// A subprocess timed out, or a search gave up at its budget with no answer.
     pub const TIMEOUT: i32 = 4;
     /// No solution (or, planning p_succ-aware, no allocation) reaches p_succ.
     pub const NO_FEASIBLE: i32 = 5;
@@ -87,6 +87,10 @@ pub enum Error {
 
     #[error("{what} timed out after {seconds} s")]
     Timeout { what: String, seconds: f64 },
+
+    /// A search stopped at its bound of time or work with no answer: nothing is proven either way.
+    #[error("{what} gave up: {reason}")]
+    GaveUp { what: String, reason: String },
 
     #[error("{0}")]
     NoFeasible(String),
@@ -175,7 +179,7 @@ impl Error {
             | Error::Environment { .. }
             | Error::TooLarge(_) => exit::INVALID,
             Error::Unsolvable { .. } => exit::UNSOLVABLE,
-            Error::Timeout { .. } => exit::TIMEOUT,
+            Error::Timeout { .. } | Error::GaveUp { .. } => exit::TIMEOUT,
             Error::NoFeasible(_) => exit::NO_FEASIBLE,
             Error::Checker(_) | Error::CheckerRefused(_) | Error::Planner(_) | Error::Pipe { .. } => exit::TOOL_FAILED,
         }

@@ -431,6 +431,7 @@ fn stderr_progress() -> Progress {
                 }
             }
             Event::Working { what, seconds } => line(format!("  ... {what} still running ({seconds} s)")),
+            Event::Solve(text) => line(format!("  {text}")),
             Event::Step(text) => match bar.as_ref() {
                 Some(b) => b.suspend(|| line(text.clone())),
                 None => line(text.clone()),

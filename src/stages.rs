@@ -72,13 +72,20 @@ impl Stages {
     }
 
     /// Runs a stage and adds its seconds to the stage's (a stage run again, as S1-S2 in psucc mode,
-    /// counts every run).
+    /// counts every run). Its start is announced the first time only.
     pub fn time<T>(&mut self, stage: Stage, f: impl FnOnce() -> Result<T>) -> Result<T> {
-        self.progress.send(Event::Stage { stage: stage.name(), doing: stage.doing() });
+        if !self.seconds.contains_key(&stage) {
+            self.progress.send(Event::Stage { stage: stage.name(), doing: stage.doing() });
+            self.seconds.insert(stage, 0.0);
+        }
         let start = Instant::now();
         let out = f()?;
         *self.seconds.entry(stage).or_default() += start.elapsed().as_secs_f64();
         Ok(out)
+    }
+
+    pub fn progress(&self) -> &Progress {
+        &self.progress
     }
 
     /// The stages that ran, with their seconds.

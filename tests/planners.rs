@@ -143,7 +143,7 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
         assert_near!(ours.travel, symk.travel, 1e-9, "{name}: cpsat travels {}, symk-opt {}", ours.travel, symk.travel);
         assert_near!(ours.travel, ours.plan.travel(mission), 1e-9, "{name}");
         // The relaxation's optimum below the true one: occupancy cost travel, and S2 found it.
-        let relaxed = ours.solves[0].travel;
+        let relaxed = ours.solves[0].travel.unwrap();
         if relaxed < ours.travel - 1e-9 {
             occupancy_bound += 1;
         }

@@ -165,7 +165,7 @@ impl Adaptation {
 
     /// The engine an A3 would plan with, if A3 may run.
     pub fn replan_engine(&self) -> Option<Engine> {
-        self.config.replan.then(|| self.config.planner.engine.resolve(&self.mission))
+        self.config.replan.then(|| self.config.planner.engine.resolve())
     }
 
     pub fn mission(&self) -> &Mission {

@@ -70,14 +70,14 @@ pub fn integer_costs(mission: &Mission) -> Result<(u64, Vec<u64>)> {
             crate::error::Setting::Planner,
             None,
             format!(
-                "the path {}-{} has distance {}, {why}; an engine with integer costs (symk-opt, cpsat) cannot \
-                 plan this mission exactly",
+                "the path {}-{} has distance {}, {why}; symk-opt, whose costs are whole numbers, cannot plan \
+                 this mission exactly",
                 quoted(&p.from),
                 quoted(&p.to),
                 number(p.distance)
             ),
         )
-        .instead("enhsp-opt")
+        .instead("cpsat")
     };
     if let Some(p) = worst.filter(|_| k > MAX_DECIMALS) {
         return Err(unfit(p, &format!("more than {MAX_DECIMALS} decimals")));

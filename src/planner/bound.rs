@@ -1,35 +1,35 @@
 //! A lower bound on the travel of every plan of a mission, cheap enough to compute always: the gap an
 //! anytime plan states when no optimal solve finished.
 
+use super::graph::Graph;
 use crate::spec::Mission;
-use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
 
-/// The larger of two bounds that hold for every plan (C1-C5):
+/// The larger of two bounds that hold for every plan (C1-C5), in the mission's distance (the graph's
+/// units round distances down, so a bound in units is a bound in distance):
 /// - every task location no agent starts on is entered by some move, moves entering different
-///   locations are different moves, and each costs at least the shortest path ending there;
-/// - some agent does each task, so some agent travels at least the shortest distance from its start to
+///   locations are different moves, and each costs at least the least path ending there;
+/// - some agent does each task, so some agent travels at least the least distance from its start to
 ///   the task's location, over the agents that may do the task.
-pub fn travel_lower_bound(mission: &Mission) -> f64 {
-    let starts: Vec<&str> = mission.agents.iter().map(|a| a.location.as_str()).collect();
-    let mut task_locations: Vec<&str> = mission.tasks.iter().map(|t| t.location.as_str()).collect();
+pub fn travel_lower_bound(mission: &Mission, graph: &Graph) -> f64 {
+    graph.scaling.distance(lower_bound_units(mission, graph))
+}
+
+/// The same bound in the graph's units.
+pub fn lower_bound_units(mission: &Mission, graph: &Graph) -> u64 {
+    let location = |id: &str| graph.index(id).expect("a mission's location");
+    let mut starts = vec![false; graph.len()];
+    for a in &mission.agents {
+        starts[location(&a.location)] = true;
+    }
+    let mut task_locations: Vec<usize> = mission.tasks.iter().map(|t| location(&t.location)).collect();
     task_locations.sort_unstable();
     task_locations.dedup();
-    let entering: f64 = task_locations
+    let entering: u64 = task_locations
         .iter()
-        .filter(|l| !starts.contains(l))
-        .map(|l| {
-            mission
-                .paths
-                .iter()
-                .filter(|p| p.from == *l || p.to == *l)
-                .map(|p| p.distance)
-                .fold(f64::INFINITY, f64::min)
-        })
-        .filter(|d| d.is_finite())
-        .sum();
-    let from_start: HashMap<&str, HashMap<&str, f64>> =
-        mission.agents.iter().map(|a| (a.id.as_str(), shortest_from(mission, &a.location))).collect();
+        .filter(|&&l| !starts[l])
+        .filter_map(|&l| graph.edges(l).iter().map(|&(_, c)| c).min())
+        .fold(0, u64::saturating_add);
+    let mut from_start: std::collections::HashMap<usize, Vec<Option<u64>>> = Default::default();
     let farthest = mission
         .tasks
         .iter()
@@ -38,37 +38,15 @@ pub fn travel_lower_bound(mission: &Mission) -> f64 {
                 .agents
                 .iter()
                 .filter(|a| mission.can_allocate(&a.id, &t.id))
-                .filter_map(|a| from_start[a.id.as_str()].get(t.location.as_str()).copied())
-                .reduce(f64::min)
+                .filter_map(|a| {
+                    let start = location(&a.location);
+                    from_start.entry(start).or_insert_with(|| graph.costs_from(start))[location(&t.location)]
+                })
+                .min()
         })
-        .fold(0.0, f64::max);
+        .max()
+        .unwrap_or(0);
     entering.max(farthest)
-}
-
-/// Dijkstra's shortest distances from `start` along the mission's (bidirectional) paths.
-fn shortest_from<'a>(mission: &'a Mission, start: &'a str) -> HashMap<&'a str, f64> {
-    let mut best: HashMap<&str, f64> = HashMap::from([(start, 0.0)]);
-    // Distances are positive doubles, whose bits order as the numbers do.
-    let mut queue = BinaryHeap::from([Reverse((0f64.to_bits(), start))]);
-    while let Some(Reverse((bits, here))) = queue.pop() {
-        let d = f64::from_bits(bits);
-        if best.get(here).is_some_and(|&b| b < d) {
-            continue;
-        }
-        for p in &mission.paths {
-            let next = match (p.from == here, p.to == here) {
-                (true, _) => p.to.as_str(),
-                (_, true) => p.from.as_str(),
-                _ => continue,
-            };
-            let through = d + p.distance;
-            if best.get(next).is_none_or(|&b| through < b) {
-                best.insert(next, through);
-                queue.push(Reverse((through.to_bits(), next)));
-            }
-        }
-    }
-    best
 }
 
 #[cfg(test)]
@@ -86,14 +64,6 @@ mod tests {
         let mut locations: Vec<&str> = m.tasks.iter().map(|t| t.location.as_str()).collect();
         locations.sort_unstable();
         locations.dedup();
-        assert_eq!(travel_lower_bound(&m), locations.len() as f64);
-    }
-
-    #[test]
-    fn shortest_paths_follow_the_grid() {
-        let m = mission("vineyard");
-        let d = shortest_from(&m, "l1");
-        assert_eq!(d["l1"], 0.0);
-        assert_eq!(d["l9"], 4.0);
+        assert_eq!(travel_lower_bound(&m, &Graph::new(&m)), locations.len() as f64);
     }
 }

@@ -1,65 +1,246 @@
-//! The mission's locations and paths as a graph with integer travel (each distance scaled exactly, as
-//! the classical encoding does), and its least costs: the distances of the routing problem and the
-//! shortest-path steps that realise a route.
+//! The mission's roadmap as a graph with integer travel, and its shortest paths: the distances of the
+//! routing problem, the admissible bounds, and the moves that realise a route.
+//!
+//! Distances become whole units by [`Scaling`]: exactly (times a power of ten) where every distance
+//! allows it, else rounded down at a resolution relative to the largest distance, so that a least
+//! travel in units stays a lower bound on the true one. Shortest paths order by (cost, hops): with
+//! paths of distance 0 a step along a shortest path still brings an agent one hop nearer, which is
+//! what makes a walk along them end.
 
-use crate::error::Result;
 use crate::spec::Mission;
+use crate::template::number;
+use serde::{Deserialize, Serialize};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
+
+/// Units per distance when distances are rounded: the largest path is this many units, so a rounding
+/// costs at most 10^-9 of the largest distance per move.
+pub const RESOLUTION: f64 = 1e9;
+
+/// The most decimals an exact scaling takes, and the largest distance in units it allows: beyond
+/// either, distances are rounded at [`RESOLUTION`].
+const EXACT_DECIMALS: usize = 9;
+const EXACT_MAX_UNITS: f64 = 1e12;
+
+/// How the mission's distances become whole units of travel.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Scaling {
+    /// Units per unit of distance.
+    pub units: f64,
+    /// Every distance times `units` is whole: travel in units is the travel, exactly. Otherwise each
+    /// distance is rounded down, and a plan's travel exceeds its units by less than one unit per move.
+    pub exact: bool,
+}
+
+impl Scaling {
+    /// The exact scaling (10^k, k the fewest decimals that make every distance whole) where it fits,
+    /// else rounding down at [`RESOLUTION`] units for the largest distance.
+    pub fn of(mission: &Mission) -> Scaling {
+        let decimals = |d: f64| number(d).split_once('.').map_or(0, |(_, f)| f.len());
+        let k = mission.paths.iter().map(|p| decimals(p.distance)).max().unwrap_or(0);
+        let largest = mission.paths.iter().map(|p| p.distance).fold(0.0, f64::max);
+        if largest == 0.0 {
+            return Scaling { units: 1.0, exact: true };
+        }
+        if k <= EXACT_DECIMALS {
+            let units = 10f64.powi(k as i32);
+            if largest * units <= EXACT_MAX_UNITS {
+                return Scaling { units, exact: true };
+            }
+        }
+        Scaling { units: RESOLUTION / largest, exact: false }
+    }
+
+    /// A distance in whole units: exact, or rounded down.
+    pub fn cost(&self, distance: f64) -> u64 {
+        let scaled = distance * self.units;
+        if self.exact { scaled.round() as u64 } else { scaled.floor() as u64 }
+    }
+
+    /// Units back in the mission's distance.
+    pub fn distance(&self, units: u64) -> f64 {
+        units as f64 / self.units
+    }
+
+    /// How far a travel of `moves` moves may be above its units, in the mission's distance: 0 when exact.
+    pub fn tolerance(&self, moves: usize) -> f64 {
+        if self.exact { 0.0 } else { moves as f64 / self.units }
+    }
+}
+
+/// A shortest way's length: its cost in units, then its hops.
+pub type Length = (u64, u32);
+
+/// The length of no way: unreachable.
+pub const UNREACHABLE: Length = (u64::MAX, u32::MAX);
+
+/// Adds a step of `cost` to a length (unreachable stays unreachable).
+pub fn extend(length: Length, cost: u64) -> Length {
+    if length == UNREACHABLE { UNREACHABLE } else { (length.0.saturating_add(cost), length.1.saturating_add(1)) }
+}
 
 #[derive(Debug, Clone)]
 pub struct Graph {
     pub locations: Vec<String>,
     index: HashMap<String, usize>,
-    /// (neighbour, integer cost) of each location.
+    /// (neighbour, integer cost) of each location; paths go both ways.
     adjacent: Vec<Vec<(usize, u64)>>,
-    /// Distances times this are the integer costs.
-    pub scale: u64,
+    pub scaling: Scaling,
 }
 
 impl Graph {
-    /// The mission's graph, or the reason its distances have no exact integer form.
-    pub fn new(mission: &Mission) -> Result<Graph> {
-        let (scale, costs) = crate::pddl::classical::integer_costs(mission)?;
+    pub fn new(mission: &Mission) -> Graph {
+        let scaling = Scaling::of(mission);
         let index: HashMap<String, usize> = mission.locations.iter().enumerate().map(|(i, l)| (l.clone(), i)).collect();
         let mut adjacent = vec![Vec::new(); mission.locations.len()];
-        for (p, &c) in mission.paths.iter().zip(&costs) {
-            let (a, b) = (index[&p.from], index[&p.to]);
+        for p in &mission.paths {
+            let (a, b, c) = (index[&p.from], index[&p.to], scaling.cost(p.distance));
             adjacent[a].push((b, c));
             adjacent[b].push((a, c));
         }
-        Ok(Graph { locations: mission.locations.clone(), index, adjacent, scale })
+        Graph { locations: mission.locations.clone(), index, adjacent, scaling }
+    }
+
+    pub fn len(&self) -> usize {
+        self.locations.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.locations.is_empty()
     }
 
     pub fn index(&self, location: &str) -> Option<usize> {
         self.index.get(location).copied()
     }
 
+    /// (neighbour, cost) of a location.
+    pub fn edges(&self, location: usize) -> &[(usize, u64)] {
+        &self.adjacent[location]
+    }
+
     pub fn neighbours(&self, location: usize) -> impl Iterator<Item = usize> + '_ {
         self.adjacent[location].iter().map(|&(n, _)| n)
     }
 
-    pub fn cost(&self, from: usize, to: usize) -> Option<u64> {
-        self.adjacent[from].iter().find(|&&(n, _)| n == to).map(|&(_, c)| c)
-    }
-
-    /// Dijkstra's least cost from `source` to each location (None: unreachable).
-    pub fn costs_from(&self, source: usize) -> Vec<Option<u64>> {
-        let mut best: Vec<Option<u64>> = vec![None; self.locations.len()];
-        best[source] = Some(0);
-        let mut queue = BinaryHeap::from([Reverse((0u64, source))]);
-        while let Some(Reverse((cost, here))) = queue.pop() {
-            if best[here].is_some_and(|b| b < cost) {
+    /// The shortest lengths from `source` to every location (paths go both ways, so also to `source`
+    /// from every location), Dijkstra's on (cost, hops).
+    pub fn lengths_from(&self, source: usize) -> Vec<Length> {
+        let mut best = vec![UNREACHABLE; self.len()];
+        best[source] = (0, 0);
+        let mut queue = BinaryHeap::from([Reverse(((0u64, 0u32), source))]);
+        while let Some(Reverse((length, here))) = queue.pop() {
+            if best[here] < length {
                 continue;
             }
-            for &(next, step) in &self.adjacent[here] {
-                let through = cost + step;
-                if best[next].is_none_or(|b| through < b) {
-                    best[next] = Some(through);
+            for &(next, cost) in &self.adjacent[here] {
+                let through = extend(length, cost);
+                if through < best[next] {
+                    best[next] = through;
                     queue.push(Reverse((through, next)));
                 }
             }
         }
         best
+    }
+
+    /// The least costs in units from `source` (None: unreachable).
+    pub fn costs_from(&self, source: usize) -> Vec<Option<u64>> {
+        self.lengths_from(source).into_iter().map(|l| (l != UNREACHABLE).then_some(l.0)).collect()
+    }
+
+    /// The locations reachable from `source`, without entering `avoid` where given.
+    pub fn reachable(&self, source: usize, avoid: Option<usize>) -> Vec<bool> {
+        let mut seen = vec![false; self.len()];
+        if let Some(a) = avoid {
+            seen[a] = true;
+        }
+        seen[source] = true;
+        let mut stack = vec![source];
+        while let Some(here) = stack.pop() {
+            for n in self.neighbours(here) {
+                if !seen[n] {
+                    seen[n] = true;
+                    stack.push(n);
+                }
+            }
+        }
+        if let Some(a) = avoid.filter(|&a| a != source) {
+            seen[a] = false;
+        }
+        seen
+    }
+}
+
+/// Shortest lengths to each target asked for, computed once a target.
+#[derive(Debug)]
+pub struct Distances<'a> {
+    graph: &'a Graph,
+    to: HashMap<usize, Vec<Length>>,
+}
+
+impl<'a> Distances<'a> {
+    pub fn new(graph: &'a Graph) -> Distances<'a> {
+        Distances { graph, to: HashMap::new() }
+    }
+
+    pub fn graph(&self) -> &'a Graph {
+        self.graph
+    }
+
+    /// The shortest length from every location to `target`.
+    pub fn to(&mut self, target: usize) -> &[Length] {
+        let graph = self.graph;
+        self.to.entry(target).or_insert_with(|| graph.lengths_from(target))
+    }
+
+    /// The shortest length between two locations.
+    pub fn between(&mut self, from: usize, to: usize) -> Length {
+        self.to(to)[from]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(distances: &[f64]) -> Mission {
+        let n = distances.len() + 1;
+        let spec = serde_json::json!({
+            "locations": (0..n).map(|i| serde_json::json!({"id": format!("l{i}")})).collect::<Vec<_>>(),
+            "paths": distances.iter().enumerate().map(|(i, d)| serde_json::json!(
+                {"start_location": format!("l{i}"), "end_location": format!("l{}", i + 1), "distance": d})).collect::<Vec<_>>(),
+            "tasks": [{"id": "k", "instances": [{"id": "t", "location": "l1"}]}],
+            "agents": [{"id": "a", "type": "robot", "initial_location": "l0",
+                "tasks": [{"type": "k", "probability_of_success": 0.9, "cost": 1, "number_of_retries": 1}]}],
+            "constraints": {"mission_probability_of_success": 0.5, "min_assignment_probability": 0.5}
+        });
+        Mission::parse("line", &spec.to_string()).unwrap()
+    }
+
+    #[test]
+    fn distances_scale_exactly_where_they_can_and_round_down_at_the_resolution_where_not() {
+        let exact = Scaling::of(&line(&[1.25, 2.0, 0.5]));
+        assert_eq!((exact.units, exact.exact), (100.0, true));
+        assert_eq!(exact.cost(1.25), 125);
+        // Seven decimals and a whole distance above 10^6 both scale exactly now.
+        assert_eq!(Scaling::of(&line(&[12.3456789, 1.0])), Scaling { units: 1e7, exact: true });
+        assert_eq!(Scaling::of(&line(&[2_000_000.0, 1.0])), Scaling { units: 1.0, exact: true });
+        // A third and a huge distance round down: the largest is RESOLUTION units.
+        let third = Scaling::of(&line(&[1.0 / 3.0, 1.0]));
+        assert!(!third.exact);
+        assert_eq!(third.cost(1.0), 1_000_000_000);
+        assert_eq!(third.cost(1.0 / 3.0), 333_333_333);
+        let huge = Scaling::of(&line(&[1e200, 1.0]));
+        assert_eq!((huge.cost(1e200), huge.cost(1.0), huge.exact), (1_000_000_000, 0, false));
+        assert_eq!(huge.tolerance(3), 3.0 / huge.units);
+    }
+
+    #[test]
+    fn shortest_lengths_count_hops_after_cost_so_zero_distances_still_lead_somewhere() {
+        let m = line(&[0.0, 0.0, 1.0]);
+        let g = Graph::new(&m);
+        let to_l3 = g.lengths_from(3);
+        assert_eq!(to_l3, vec![(1, 3), (1, 2), (1, 1), (0, 0)]);
+        assert_eq!(g.costs_from(0), vec![Some(0), Some(0), Some(0), Some(1)]);
     }
 }

@@ -51,7 +51,7 @@ pub enum Encoding {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum Engine {
-    /// cpsat, or enhsp-opt for a mission whose distances are not whole numbers after scaling.
+    /// cpsat.
     #[default]
     Auto,
     /// OR-Tools CP-SAT on the routing relaxation, realised under occupancy; symk-opt where occupancy
@@ -88,13 +88,40 @@ impl Engine {
         matches!(self, Engine::SymkOpt | Engine::EnhspOpt | Engine::Cpsat)
     }
 
-    /// The engine `auto` stands for on this mission: CP-SAT is the fastest optimal engine here (see
-    /// the README's planner table) but takes integer costs only.
-    pub fn resolve(self, mission: &Mission) -> Engine {
+    /// The engine `auto` stands for: CP-SAT, the fastest optimal engine here (see the README's planner
+    /// table), which takes any distance (rounded at a stated resolution where not whole).
+    pub fn resolve(self) -> Engine {
         match self {
-            Engine::Auto if crate::pddl::classical::integer_costs(mission).is_ok() => Engine::Cpsat,
-            Engine::Auto => Engine::EnhspOpt,
+            Engine::Auto => Engine::Cpsat,
             e => e,
+        }
+    }
+
+    /// Whether the engine can take the mission's numbers; a refusal names the engine that can.
+    pub fn admits(self, mission: &Mission) -> Result<()> {
+        match self {
+            Engine::SymkOpt => crate::pddl::classical::integer_costs(mission).map(|_| ()),
+            Engine::Enhsp | Engine::EnhspOpt => {
+                // ENHSP adds distances in 32-bit floats: a plan's travel must stay inside their range.
+                let largest = mission.paths.iter().max_by(|a, b| a.distance.total_cmp(&b.distance));
+                let moves = (mission.locations.len() * mission.agents.len()).max(1) as f64;
+                match largest.filter(|p| p.distance * moves > f64::from(f32::MAX)) {
+                    Some(p) => Err(Error::setting(
+                        crate::error::Setting::Planner,
+                        Some(&self.to_string()),
+                        format!(
+                            "the path {}-{} has distance {}: ENHSP adds travel in 32-bit floats (at most about \
+                             3.4e38), which a plan of this mission could exceed",
+                            crate::spec::symbols::quoted(&p.from),
+                            crate::spec::symbols::quoted(&p.to),
+                            p.distance
+                        ),
+                    )
+                    .instead("cpsat")),
+                    None => Ok(()),
+                }
+            }
+            Engine::Auto | Engine::Cpsat => Ok(()),
         }
     }
 }

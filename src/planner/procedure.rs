@@ -1,16 +1,19 @@
 //! S1-S2 as a procedure: which encodings to solve, in what order, and what the plan kept proves: the
 //! paper's one cost-only solve; p_succ-aware (cost-only first, then the risk budget: numeric, tightened
 //! after a plan at the rounding edge; classical, in units rounded down then up); cpsat's routing
-//! relaxation, realised under occupancy, with its proof past the relaxation or its fallback; anytime.
-//! The README's "Planning that knows p_succ" and "The planner portfolio" say why each step is sound,
-//! once; `procedure/tests.rs` pins each step with a scripted solver.
+//! relaxation realised under occupancy with the proof past it (cpsat.rs); anytime. The README's
+//! "Planning that knows p_succ" and "The planner portfolio" say why each step is sound, once;
+//! `procedure/tests.rs` pins each step with a scripted solver.
 //!
 //! A plan is proven optimal when its travel equals a proven lower bound: an optimal engine's least
-//! travel on the cost-only problem or on a relaxation, the proof of `routing`, or the admissible bound
-//! of bound.rs.
+//! travel on the cost-only problem or on a relaxation, the proof of cpsat.rs, or the admissible bound
+//! of bound.rs. Every solve is recorded, those that found nothing too: a proof is checkable from its
+//! record.
 
-use super::graph::Graph;
-use super::realise::{Blocked, realise};
+mod cpsat;
+
+use super::graph::{Graph, Scaling};
+use super::realise::{Method, Settled};
 use super::routing::{Routes, RoutingProblem};
 use super::{Encoding, Engine, PlannerMode, Solver, bound};
 use crate::error::{Error, Result};
@@ -18,6 +21,7 @@ use crate::output::to_json;
 use crate::pddl::Pddl;
 use crate::pddl::classical::{Rounding, Units, render_classical};
 use crate::plan::Plan;
+use crate::progress::{Event, Progress};
 use crate::spec::Mission;
 use crate::spec::psucc::{self, RiskBudget};
 use crate::stages::{Stage, Stages};
@@ -46,15 +50,11 @@ impl Default for PlannerConfig {
     }
 }
 
+/// The longest one CP-SAT solve may take without an anytime budget.
+const ROUTING_SOLVE: Duration = Duration::from_secs(20);
+
 /// Re-solves of the numeric encoding with a tightened budget after a plan at the rounding edge, at most.
 const TIGHTENINGS: u32 = 3;
-
-/// Other optima of the routing relaxation asked for when one is not realised under occupancy.
-const OTHER_OPTIMA: usize = 16;
-
-/// The most tasks of a mission on which cpsat falls back to symk-opt when occupancy costs travel:
-/// past it SymK's search does not finish in minutes (README, Planners), so the gap is stated instead.
-const SYMK_FALLBACK_TASKS: usize = 12;
 
 /// What one solve asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -66,10 +66,45 @@ pub enum Constraint {
     RiskBudget { bound: f64 },
     /// The classical budget of whole units of risk, or cpsat's fine one.
     RiskUnits(Units),
-    /// The routing relaxation asked for an optimum other than those found before (as good, at most).
-    OtherOptimum(Units),
-    /// The routing problem with distinct ends (no two agents staying on one location): not a relaxation.
-    DistinctEnds(Units),
+    /// The routing relaxation with the `tried` routings found before forbidden: the proof's
+    /// enumeration (its proven bound is the least travel of every routing not yet tried; an infeasible
+    /// answer, that none is left).
+    OtherRouting { budget: Option<Units>, tried: usize },
+}
+
+impl Constraint {
+    /// What the solve is for, in words (its progress line).
+    fn purpose(&self) -> String {
+        let budget = |b: &Option<Units>| match b {
+            None => String::new(),
+            Some(u) => format!(", p_succ's budget rounded {}", rounding(u.rounding)),
+        };
+        match self {
+            Constraint::CostOnly => "least travel, cost only".into(),
+            Constraint::RiskBudget { bound } => format!("least travel within the risk budget {bound}"),
+            Constraint::RiskUnits(u) => format!("least travel within p_succ's budget rounded {}", rounding(u.rounding)),
+            Constraint::OtherRouting { budget: b, tried } => {
+                format!("the best routing other than the {tried} tried, for the proof{}", budget(b))
+            }
+        }
+    }
+}
+
+fn rounding(r: Rounding) -> &'static str {
+    match r {
+        Rounding::Down => "down (a relaxation)",
+        Rounding::Up => "up (every plan within it reaches p_succ)",
+    }
+}
+
+/// How a solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveOutcome {
+    Solved,
+    /// The engine proved that the problem has no solution.
+    Infeasible,
+    TimedOut,
 }
 
 /// One solve, for run.json.
@@ -78,12 +113,37 @@ pub struct SolveRecord {
     pub engine: Engine,
     pub encoding: Encoding,
     pub constraint: Constraint,
+    pub outcome: SolveOutcome,
+    /// Why this engine was asked, where it was not the one configured (a fallback).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
     pub solve_seconds: f64,
     pub overhead_seconds: f64,
-    pub travel: f64,
-    pub best_probability_of_success: f64,
+    /// The solution's travel (a routing's in the mission's distance), where one was found.
+    pub travel: Option<f64>,
+    pub best_probability_of_success: Option<f64>,
     pub proven_optimal: bool,
     pub engine_peak_kb: u64,
+}
+
+/// One realisation of a routing under occupancy (cpsat), for run.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RealisationRecord {
+    /// The solve (its place in `solves`) whose routes these are; none for the greedy routes.
+    pub solve: Option<usize>,
+    /// The routes' own travel, without occupancy.
+    pub routes_travel: f64,
+    /// The plan found, and by which search.
+    pub travel: Option<f64>,
+    pub method: Option<Method>,
+    /// No plan of these routes travels less (None: no plan does them at all).
+    pub least: Option<f64>,
+    pub settled: Settled,
+    /// Joint states the exhaustive search kept.
+    pub states: usize,
+    pub seconds: f64,
+    /// The plan's allocation reaches p_succ at its largest bounds (a plan that does not is not kept).
+    pub reaches_p_succ: bool,
 }
 
 /// The plan S2 keeps and what is known of it.
@@ -94,7 +154,13 @@ pub struct KeptPlan {
     pub travel: f64,
     /// The largest proven lower bound on the travel of any plan that meets the mode's requirement.
     pub lower_bound: f64,
+    /// How far the travel may be above an optimum it is proven equal to, where distances were rounded.
+    pub tolerance: f64,
     pub solves: Vec<SolveRecord>,
+    pub realisations: Vec<RealisationRecord>,
+    /// Every routing of the relaxation up to this travel was tried (cpsat's proof).
+    pub enumerated_to: Option<f64>,
+    pub scaling: Option<Scaling>,
     /// What the plan solved.
     problem: Problem,
 }
@@ -113,7 +179,7 @@ impl KeptPlan {
     }
 
     pub fn proven_optimal(&self) -> bool {
-        self.travel <= self.lower_bound * (1.0 + 1e-12) + 1e-12
+        proven(self.travel, self.lower_bound, self.tolerance)
     }
 
     fn solve_seconds(&self) -> f64 {
@@ -126,17 +192,29 @@ impl KeptPlan {
 
     /// run.json's record of S2.
     pub fn record(&self) -> PlannerRecord {
+        let gap = (self.travel - self.lower_bound).max(0.0);
         PlannerRecord {
             engine: self.engine,
             proven_optimal: self.proven_optimal(),
             travel: self.travel,
-            lower_bound: self.lower_bound,
-            gap: self.travel - self.lower_bound,
+            // 0.0, never -0.0, where every distance is 0.
+            lower_bound: self.lower_bound + 0.0,
+            gap: gap + 0.0,
+            relative_gap: (self.lower_bound > 0.0).then(|| gap / self.lower_bound),
+            tolerance: self.tolerance,
+            scaling: self.scaling,
+            enumerated_to: self.enumerated_to,
             solve_seconds: self.solve_seconds(),
             overhead_seconds: self.overhead_seconds(),
             solves: self.solves.clone(),
+            realisations: self.realisations.clone(),
         }
     }
+}
+
+/// A travel equal to a lower bound, up to the rounding of floating point and of distances.
+fn proven(travel: f64, lower_bound: f64, tolerance: f64) -> bool {
+    travel <= lower_bound * (1.0 + 1e-12) + 1e-12 + tolerance
 }
 
 /// S2 in run.json: the engine that made the plan kept, what is proven of it, and every solve.
@@ -147,11 +225,20 @@ pub struct PlannerRecord {
     pub travel: f64,
     pub lower_bound: f64,
     pub gap: f64,
+    /// gap / lower_bound, where the bound is positive.
+    pub relative_gap: Option<f64>,
+    /// How far the travel may be above the optimum when proven, for distances rounded to whole units.
+    pub tolerance: f64,
+    /// How cpsat made distances whole.
+    pub scaling: Option<Scaling>,
+    /// cpsat's proof: every routing of the relaxation up to this travel was tried.
+    pub enumerated_to: Option<f64>,
     /// The engines' own solve time, over every solve.
     pub solve_seconds: f64,
     /// The worker's start, parsing and pipes, over every solve.
     pub overhead_seconds: f64,
     pub solves: Vec<SolveRecord>,
+    pub realisations: Vec<RealisationRecord>,
 }
 
 /// One planning of a mission: its solves share the deadline and the solver.
@@ -159,12 +246,22 @@ struct Procedure<'a> {
     mission: &'a Mission,
     solver: &'a mut dyn Solver,
     stages: &'a mut Stages,
+    progress: Progress,
     solves: Vec<SolveRecord>,
+    realisations: Vec<RealisationRecord>,
+    enumerated_to: Option<f64>,
+    scaling: Option<Scaling>,
+    tolerance: f64,
     /// Proven lower bounds found on the way.
     lower_bound: f64,
     deadline: Instant,
     /// The time all solves share, named in a time-out.
     allowed: Duration,
+    /// An anytime budget: cpsat goes on improving its plan until then.
+    anytime: bool,
+    /// Why the next solve is asked of another engine than the one configured.
+    reason: Option<String>,
+    mode: PlannerMode,
 }
 
 /// A solved plan, the problem it solves, and whether it meets p_succ by the closed form.
@@ -184,11 +281,40 @@ enum Problem {
 }
 
 impl Procedure<'_> {
-    fn solve(&mut self, engine: Engine, constraint: Constraint) -> Result<Candidate> {
+    fn time_left(&self, engine: Engine) -> Result<Duration> {
         let left = self.deadline.saturating_duration_since(Instant::now());
-        if left.is_zero() {
-            return Err(self.timed_out(engine));
-        }
+        if left.is_zero() { Err(self.timed_out(engine)) } else { Ok(left) }
+    }
+
+    /// The solve's line on stderr, and its record once it is answered.
+    fn announce(&self, engine: Engine, constraint: &Constraint) {
+        let why = self.reason.as_ref().map_or(String::new(), |r| format!(" ({r})"));
+        self.progress.send(Event::Solve(format!("{engine}: {}{why}", constraint.purpose())));
+    }
+
+    fn failed_solve(&mut self, engine: Engine, constraint: Constraint, error: &Error, seconds: f64) {
+        let outcome = match error {
+            Error::Unsolvable { .. } => SolveOutcome::Infeasible,
+            Error::Timeout { .. } => SolveOutcome::TimedOut,
+            _ => return,
+        };
+        self.solves.push(SolveRecord {
+            engine,
+            encoding: engine.encoding(),
+            constraint,
+            outcome,
+            reason: self.reason.clone(),
+            solve_seconds: seconds,
+            overhead_seconds: 0.0,
+            travel: None,
+            best_probability_of_success: None,
+            proven_optimal: false,
+            engine_peak_kb: 0,
+        });
+    }
+
+    fn solve(&mut self, engine: Engine, constraint: Constraint) -> Result<Candidate> {
+        let left = self.time_left(engine)?;
         let mission = self.mission;
         let pddl = self.stages.time(Stage::S1, || match (engine.encoding(), constraint) {
             (Encoding::Numeric, Constraint::RiskBudget { bound }) => {
@@ -197,11 +323,19 @@ impl Procedure<'_> {
             (Encoding::Classical, Constraint::RiskUnits(units)) => render_classical(mission, Some(units)),
             _ => engine.cost_only_pddl(mission),
         })?;
+        self.announce(engine, &constraint);
         let solver = &mut *self.solver;
-        let solution = self.stages.time(Stage::S2, || solver.solve_pddl(&pddl, engine, left)).map_err(|e| match e {
-            Error::Timeout { .. } => self.timed_out(engine),
-            e => e,
-        })?;
+        let started = Instant::now();
+        let solution = match self.stages.time(Stage::S2, || solver.solve_pddl(&pddl, engine, left)) {
+            Ok(s) => s,
+            Err(e) => {
+                self.failed_solve(engine, constraint, &e, started.elapsed().as_secs_f64());
+                return Err(match e {
+                    Error::Timeout { .. } => self.timed_out(engine),
+                    e => e,
+                });
+            }
+        };
         replayed(mission, &solution.plan)?;
         let travel = solution.plan.travel(mission);
         let best = psucc::probability_of(mission, solution.plan.tasks());
@@ -210,7 +344,7 @@ impl Procedure<'_> {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
             Constraint::RiskBudget { bound } => bound >= RiskBudget::new(mission).bound,
-            Constraint::OtherOptimum(_) | Constraint::DistinctEnds(_) => false,
+            Constraint::OtherRouting { .. } => false,
         };
         if solution.proven_optimal && relaxation {
             self.lower_bound = self.lower_bound.max(travel);
@@ -219,10 +353,12 @@ impl Procedure<'_> {
             engine,
             encoding: engine.encoding(),
             constraint,
+            outcome: SolveOutcome::Solved,
+            reason: self.reason.clone(),
             solve_seconds: solution.solve_seconds,
             overhead_seconds: solution.overhead_seconds,
-            travel,
-            best_probability_of_success: best,
+            travel: Some(travel),
+            best_probability_of_success: Some(best),
             proven_optimal: solution.proven_optimal,
             engine_peak_kb: solution.engine_peak_kb,
         });
@@ -230,28 +366,31 @@ impl Procedure<'_> {
         Ok(Candidate { plan: solution.plan, engine, problem: Problem::Pddl(pddl), travel, reaches })
     }
 
-    /// One solve of the routing relaxation; a relaxation's bound (cost-only or rounded down) bounds the
-    /// least travel below.
-    fn route(&mut self, problem: &RoutingProblem, constraint: Constraint) -> Result<Routes> {
-        let left = self.deadline.saturating_duration_since(Instant::now());
-        if left.is_zero() {
-            return Err(self.timed_out(Engine::Cpsat));
-        }
+    /// One solve of a routing problem; a relaxation's proven bound (cost-only or rounded down, nothing
+    /// forbidden) bounds the least travel below. The routes and the solve's place in `solves`.
+    fn route(&mut self, problem: &RoutingProblem, constraint: Constraint) -> Result<(Routes, usize)> {
+        // A solve gets its share of the time unless an anytime budget asked for all of it: the plan
+        // of the routes found so far stands meanwhile.
+        let left = self.time_left(Engine::Cpsat)?;
+        let left = if self.anytime { left } else { left.min(ROUTING_SOLVE) };
+        self.announce(Engine::Cpsat, &constraint);
         let (mission, solver) = (self.mission, &mut *self.solver);
-        let routed =
-            self.stages.time(Stage::S2, || solver.solve_routing(problem, mission, left)).map_err(|e| match e {
-                Error::Timeout { .. } => self.timed_out(Engine::Cpsat),
-                e => e,
-            })?;
-        let mut routes = routed.routes;
-        let units = (routes.travel * problem.scale as f64).round() as u64;
-        if problem.max_travel_proven && problem.request.max_travel.is_some_and(|m| units <= m) {
-            routes.optimal = true;
-        }
+        let started = Instant::now();
+        let routed = match self.stages.time(Stage::S2, || solver.solve_routing(problem, mission, left)) {
+            Ok(r) => r,
+            Err(e) => {
+                self.failed_solve(Engine::Cpsat, constraint, &e, started.elapsed().as_secs_f64());
+                return Err(match e {
+                    Error::Timeout { .. } => self.timed_out(Engine::Cpsat),
+                    e => e,
+                });
+            }
+        };
+        let routes = routed.routes;
         let relaxation = match constraint {
             Constraint::CostOnly => true,
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
-            Constraint::RiskBudget { .. } | Constraint::OtherOptimum(_) | Constraint::DistinctEnds(_) => false,
+            Constraint::RiskBudget { .. } | Constraint::OtherRouting { .. } => false,
         };
         if relaxation {
             self.lower_bound = self.lower_bound.max(routes.bound);
@@ -260,159 +399,16 @@ impl Procedure<'_> {
             engine: Engine::Cpsat,
             encoding: Encoding::Routing,
             constraint,
+            outcome: SolveOutcome::Solved,
+            reason: None,
             solve_seconds: routed.solve_seconds,
             overhead_seconds: routed.overhead_seconds,
-            travel: routes.travel,
-            best_probability_of_success: psucc::probability_of(mission, routes.tasks()),
+            travel: Some(routes.travel),
+            best_probability_of_success: Some(psucc::probability_of(mission, routes.tasks())),
             proven_optimal: routes.optimal,
             engine_peak_kb: routed.engine_peak_kb,
         });
-        Ok(routes)
-    }
-
-    /// The routing procedure of cpsat (see the module's comment).
-    fn routing(&mut self, mode: PlannerMode) -> Result<Candidate> {
-        let mission = self.mission;
-        let p_succ = mission.requirements.mission_probability_of_success;
-        let graph = Graph::new(mission)?;
-        let reaches = |routes: &Routes| psucc::probability_of(mission, routes.tasks()) >= p_succ;
-        let mut units = RoutingProblem::units(Rounding::Down);
-        let budget = |units| if mode == PlannerMode::Paper { None } else { Some(units) };
-        let constraint = |units| budget(units).map_or(Constraint::CostOnly, Constraint::RiskUnits);
-        let mut problem = RoutingProblem::new(mission, &graph, budget(units))?;
-        let mut routes = self.route(&problem, constraint(units))?;
-        let relaxed = routes.travel;
-        if mode == PlannerMode::Psucc && !reaches(&routes) {
-            units = RoutingProblem::units(Rounding::Up);
-            problem = RoutingProblem::new(mission, &graph, Some(units))?;
-            routes = self.route(&problem, Constraint::RiskUnits(units))?;
-        }
-        // The travel of the first routes: a plan that realises it is kept at once (proven, or with the
-        // rounding's gap); one that travels more is an incumbent.
-        let target = routes.travel * (1.0 + 1e-12);
-        // The same travel in the problem's integer units: the other routes asked for travel no more.
-        let within = (routes.travel * problem.scale as f64).round() as u64;
-        let within_proven = routes.optimal;
-        let mut incumbent: Option<(Plan, RoutingProblem)> = None;
-        let mut first_arcs = Vec::new();
-        let mut blocked: Option<Blocked> = None;
-        // Whether every routes tried so far is a relaxation's solution that no plan does at its travel,
-        // and the least travel (in the problem's integer units) among them.
-        let mut exhausted = units.rounding == Rounding::Down;
-        let mut least_tried = u64::MAX;
-        let mut enumerated = false;
-        for other in 0..=OTHER_OPTIMA {
-            let realised = realise(mission, &graph, &routes);
-            exhausted &= realised.exhausted;
-            least_tried = least_tried.min((routes.travel * problem.scale as f64).round() as u64);
-            match realised.plan {
-                // Routes of the budget rounded down may miss p_succ: such a plan is not kept, and the
-                // routes' arcs with another allocation might have been.
-                Ok(_) if mode == PlannerMode::Psucc && !reaches(&routes) => exhausted = false,
-                Ok(plan) => {
-                    replayed(mission, &plan)?;
-                    let travel = plan.travel(mission);
-                    if travel <= target {
-                        return Ok(self.routed(plan, problem));
-                    }
-                    if incumbent.as_ref().is_none_or(|(p, _)| travel < p.travel(mission)) {
-                        incumbent = Some((plan, problem.clone()));
-                    }
-                }
-                Err(b) => blocked = Some(b),
-            }
-            // Routes whose ends occupancy allows, then other optima of those, may realise the travel;
-            // where those with distinct ends travel more, other optima of the relaxation.
-            let constraint = if other == 0 {
-                first_arcs = routes.arcs.clone();
-                problem.request.distinct_ends = true;
-                Constraint::DistinctEnds(units)
-            } else if other == OTHER_OPTIMA {
-                break;
-            } else if routes.optimal && routes.travel <= target {
-                problem.request.forbid.push(routes.arcs.clone());
-                problem.request.max_travel = Some(within);
-                problem.max_travel_proven = within_proven;
-                Constraint::OtherOptimum(units)
-            } else if problem.request.distinct_ends {
-                Self::relax_ends(&mut problem, &mut first_arcs, within, within_proven);
-                Constraint::OtherOptimum(units)
-            } else {
-                break;
-            };
-            let mut answer = self.route(&problem, constraint);
-            if matches!(answer, Err(Error::Unsolvable { .. })) && problem.request.distinct_ends {
-                // No more routes with distinct ends at this travel: other optima of the relaxation.
-                Self::relax_ends(&mut problem, &mut first_arcs, within, within_proven);
-                answer = self.route(&problem, Constraint::OtherOptimum(units));
-            }
-            match answer {
-                Ok(r) => routes = r,
-                Err(Error::Unsolvable { .. }) => {
-                    // The relaxation (distinct ends were relaxed above) has no solution within
-                    // `within` but those tried.
-                    enumerated = true;
-                    break;
-                }
-                Err(Error::Timeout { .. }) => break,
-                Err(e) => return Err(e),
-            }
-        }
-        if exhausted && enumerated {
-            // Every plan's routes are a solution of the relaxation: one tried, which no plan does at its
-            // travel, so a plan of them travels one integer unit more at least; or another, which
-            // travels more than `within` (no less than the least tried, which is within at most).
-            let proven = (least_tried + 1) as f64 / problem.scale as f64;
-            self.lower_bound = self.lower_bound.max(proven);
-        }
-        let mut detoured = incumbent.map(|(plan, problem)| self.routed(plan, problem));
-        if let Some(proven) = detoured.take_if(|d| d.travel <= self.lower_bound * (1.0 + 1e-12)) {
-            return Ok(proven);
-        }
-        if mission.tasks.len() > SYMK_FALLBACK_TASKS {
-            return detoured.ok_or_else(|| {
-                Error::Planner(format!(
-                    "the least travel without the one-agent-per-location rule is {relaxed}, but no order of the \
-                     routes keeps it: {}; the mission has more than {SYMK_FALLBACK_TASKS} tasks, past symk-opt's \
-                     reach",
-                    blocked.map_or_else(|| "no route realised".to_string(), |b| b.to_string())
-                ))
-            });
-        }
-        match (self.run_engine(Engine::SymkOpt, mode), detoured) {
-            (Ok(exact), Some(d)) => Ok(if d.travel < exact.travel { d } else { exact }),
-            (Ok(exact), None) => Ok(exact),
-            (Err(Error::Timeout { .. }), Some(d)) => Ok(d),
-            (Err(Error::Unsolvable { reason }), None) => Err(Error::Unsolvable {
-                reason: format!(
-                    "without the one-agent-per-location rule the least travel would be {relaxed}; with it there is \
-                     no plan{} ({reason})",
-                    blocked.map_or_else(String::new, |b| format!(": {b}"))
-                ),
-            }),
-            (Err(e), _) => Err(e),
-        }
-    }
-
-    /// From routes with distinct ends back to the relaxation's other optima within `within`, the
-    /// relaxation's own first routes forbidden too.
-    fn relax_ends(
-        problem: &mut RoutingProblem,
-        first_arcs: &mut Vec<(usize, usize, usize)>,
-        within: u64,
-        proven: bool,
-    ) {
-        problem.request.distinct_ends = false;
-        problem.request.forbid.push(std::mem::take(first_arcs));
-        problem.request.max_travel = Some(within);
-        problem.max_travel_proven = proven;
-    }
-
-    fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {
-        let travel = plan.travel(self.mission);
-        let reaches = psucc::probability_of(self.mission, plan.tasks())
-            >= self.mission.requirements.mission_probability_of_success;
-        Candidate { plan, engine: Engine::Cpsat, problem: Problem::Routing(Box::new(problem)), travel, reaches }
+        Ok((routes, self.solves.len() - 1))
     }
 
     fn timed_out(&self, engine: Engine) -> Error {
@@ -446,7 +442,10 @@ impl Procedure<'_> {
             }
             // The exact budget closes the gap if ENHSP-opt can in the time left; else the conservative
             // plan stands, with its gap.
-            return match (self.risk_budget(Engine::EnhspOpt), conservative) {
+            self.reason = Some("the exact risk budget, to close the rounded budgets' gap".into());
+            let exact = self.risk_budget(Engine::EnhspOpt);
+            self.reason = None;
+            return match (exact, conservative) {
                 (Ok(exact), Some(c)) => Ok(if c.travel <= exact.travel { c } else { exact }),
                 (Ok(exact), None) => Ok(exact),
                 (Err(Error::Timeout { .. }), Some(c)) => Ok(c),
@@ -467,14 +466,14 @@ impl Procedure<'_> {
             }
         }
         let p_succ = self.mission.requirements.mission_probability_of_success;
-        let best = self.solves.last().map_or(0.0, |s| s.best_probability_of_success);
+        let best = self.solves.last().and_then(|s| s.best_probability_of_success).unwrap_or(0.0);
         Err(Error::Planner(format!(
             "the plan within risk {} has best P = {best:.17} < {p_succ}",
             budget.tightened(self.mission, TIGHTENINGS).bound
         )))
     }
 
-    /// A quick satisficing plan, then the engine's procedure in the time left.
+    /// A quick satisficing plan, then the engine's procedure in the time left. cpsat is anytime itself.
     fn anytime(&mut self, engine: Engine, mode: PlannerMode, budget: Duration) -> Result<Candidate> {
         if engine == Engine::Cpsat {
             return self.run_engine(engine, mode);
@@ -482,7 +481,9 @@ impl Procedure<'_> {
         let end = self.deadline;
         self.deadline = Instant::now() + budget / 2;
         // The quick plan is a head start: whatever stops it, the engine's own procedure decides.
+        self.reason = Some("a quick plan first (anytime)".into());
         let quick = self.run_engine(Engine::Enhsp, mode).ok();
+        self.reason = None;
         self.deadline = end;
         if engine == Engine::Enhsp {
             return quick.ok_or_else(|| self.timed_out(engine));
@@ -516,27 +517,43 @@ pub fn plan_mission(
     stages: &mut Stages,
 ) -> (Result<KeptPlan>, String) {
     let allowed = config.anytime.unwrap_or(config.timeout);
+    let engine = config.engine.resolve();
+    if let Err(e) = engine.admits(mission) {
+        return (Err(e), String::new());
+    }
     let mut planning = Procedure {
         mission,
         solver,
+        progress: stages.progress().clone(),
         stages,
         solves: Vec::new(),
-        lower_bound: bound::travel_lower_bound(mission),
+        realisations: Vec::new(),
+        enumerated_to: None,
+        scaling: None,
+        tolerance: 0.0,
+        lower_bound: bound::travel_lower_bound(mission, &Graph::new(mission)),
         deadline: Instant::now() + allowed,
         allowed,
+        anytime: config.anytime.is_some(),
+        reason: None,
+        mode: config.mode,
     };
-    let engine = config.engine.resolve(mission);
     let kept = match config.anytime {
         Some(budget) => planning.anytime(engine, config.mode, budget),
         None => planning.run_engine(engine, config.mode),
     };
     let log = planning.solver.take_log();
     let planned = kept.map(|kept| KeptPlan {
+        // A plan by another engine keeps its own proof; the tolerance is cpsat's rounding.
+        tolerance: if kept.engine == Engine::Cpsat { planning.tolerance } else { 0.0 },
         plan: kept.plan,
         engine: kept.engine,
         travel: kept.travel,
         lower_bound: planning.lower_bound,
         solves: planning.solves,
+        realisations: planning.realisations,
+        enumerated_to: planning.enumerated_to,
+        scaling: planning.scaling,
         problem: kept.problem,
     });
     (planned, log)

@@ -7,16 +7,24 @@
 //! Every plan of the mission is a solution of this problem with at least its travel, so the problem's
 //! optimum bounds the least travel from below; realise.rs turns its routes into a plan.
 
-use super::graph::Graph;
+use super::graph::{Graph, Scaling};
 use crate::error::{Error, Result};
 use crate::pddl::classical::{Rounding, Units};
 use crate::spec::psucc::RiskBudget;
 use crate::spec::{Mission, Reach};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 /// The most nodes (starts and task locations) whose distance matrix is sent to the solver.
 const MAX_NODES: usize = 2000;
+
+/// The most arcs (over every group's circuit) of a problem whose objective counts step-asides: past
+/// it they slow CP-SAT's first solutions tenfold (100 tasks x 20 agents apart: none in 20 s, where the
+/// travel alone gives one within 1% of the optimum).
+const ASIDE_ARCS: usize = 20_000;
+
+/// The cost of a pair of nodes that no agent can travel between (C1 keeps such visits out).
+const UNREACHABLE_UNITS: u64 = 1 << 50;
 
 /// The units of risk of the cpsat engine's budget: a relative rounding of 10^-9 of the budget per task.
 pub const FINE_UNITS: u32 = 1_000_000_000;
@@ -30,11 +38,9 @@ pub struct Request {
     pub risk_budget: Option<u64>,
     /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
     pub forbid: Vec<Vec<(usize, usize, usize)>>,
-    /// The travel a solution may have at most: the solver stops at the first one within it.
-    pub max_travel: Option<u64>,
-    /// No two routes end on one location, nor on a start some agent never leaves: not a relaxation,
-    /// the routes whose ends occupancy allows.
-    pub distinct_ends: bool,
+    /// Per node, the least cost of a path from it: what an agent standing there pays to step aside.
+    /// Absent on a large problem, whose objective is then the routes' travel alone.
+    pub leave: Option<Vec<u64>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -50,14 +56,11 @@ pub struct GroupRequest {
 pub struct RoutingProblem {
     pub request: Request,
     /// The location of each node.
-    nodes: Vec<String>,
+    pub(crate) nodes: Vec<String>,
     /// The agents of each group, in the mission's order.
-    groups: Vec<Vec<String>>,
-    /// The integer cost of a unit of travel: distances times this.
-    pub scale: u64,
-    /// `max_travel` is a proven optimum of a problem with fewer constraints (not sent): a solution
-    /// within it is then optimal though the solver stopped before proving it.
-    pub max_travel_proven: bool,
+    pub(crate) groups: Vec<Vec<String>>,
+    /// How distances became the problem's whole units.
+    pub scaling: Scaling,
 }
 
 /// One route of the engine's reply: the nodes a group's agent visits after its start.
@@ -72,9 +75,12 @@ pub struct RouteReply {
 pub struct Routes {
     /// Per agent that moves or does a task, in the mission's agent order.
     pub routes: Vec<Route>,
-    /// The travel of the routes, in the mission's units.
+    /// The travel of the routes, in the problem's units.
+    pub units: u64,
+    /// The engine's proven lower bound on the problem's travel, in its units.
+    pub bound_units: u64,
+    /// The travel and the bound in the mission's distance.
     pub travel: f64,
-    /// The engine's proven lower bound on the problem's travel, in the mission's units.
     pub bound: f64,
     /// The engine proved `travel` least (bound = travel).
     pub optimal: bool,
@@ -129,12 +135,12 @@ impl RoutingProblem {
         groups.sort_by_key(order);
 
         let mut nodes: Vec<String> = Vec::new();
-        let mut node = |location: &str| match nodes.iter().position(|n| n == location) {
-            Some(i) => i,
-            None => {
+        let mut numbered: HashMap<String, usize> = HashMap::new();
+        let mut node = |location: &str| {
+            *numbered.entry(location.to_string()).or_insert_with(|| {
                 nodes.push(location.to_string());
                 nodes.len() - 1
-            }
+            })
         };
         let tasks: Vec<usize> = mission.tasks.iter().map(|t| node(&t.location)).collect();
         let mut group_requests = Vec::with_capacity(groups.len());
@@ -161,11 +167,23 @@ impl RoutingProblem {
             )));
         }
         let ids: Vec<usize> = nodes.iter().map(|n| graph.index(n).expect("a mission's location")).collect();
+        let arcs: usize = group_requests
+            .iter()
+            .map(|g| {
+                let mut visited: Vec<usize> = g.tasks.iter().map(|&(t, _)| tasks[t]).collect();
+                visited.sort_unstable();
+                visited.dedup();
+                (visited.len() + 1).pow(2)
+            })
+            .sum();
+        let leave = (arcs <= ASIDE_ARCS)
+            .then(|| ids.iter().map(|&n| graph.edges(n).iter().map(|&(_, c)| c).min().unwrap_or(0)).collect());
+        // Unreachable pairs are never asked (C1 leaves them out): a large cost that sums without overflow.
         let distance = ids
             .iter()
             .map(|&from| {
                 let cost = graph.costs_from(from);
-                ids.iter().map(|&to| cost[to].unwrap_or(u64::MAX / 4)).collect()
+                ids.iter().map(|&to| cost[to].unwrap_or(UNREACHABLE_UNITS)).collect()
             })
             .collect();
         Ok(RoutingProblem {
@@ -175,14 +193,60 @@ impl RoutingProblem {
                 groups: group_requests,
                 risk_budget: units.map(|u| u64::from(u.units)),
                 forbid: Vec::new(),
-                max_travel: None,
-                distinct_ends: false,
+                leave,
             },
             nodes,
             groups,
-            scale: graph.scale,
-            max_travel_proven: false,
+            scaling: graph.scaling,
         })
+    }
+
+    /// Routes without a solver, at once: each task to a group whose risk units for it are least (so
+    /// the routes meet any budget that some allocation meets), nearer starts first; each group's tasks
+    /// on its first agent's route, nearest location next. A solution of the problem, not a good one:
+    /// the plan to fall back on while the solver has none.
+    pub fn greedy(&self, mission: &Mission) -> Result<Routes> {
+        let r = &self.request;
+        let mut task_groups = vec![usize::MAX; r.tasks.len()];
+        let mut best = vec![(u64::MAX, u64::MAX); r.tasks.len()];
+        for (g, group) in r.groups.iter().enumerate() {
+            for &(t, units) in &group.tasks {
+                let key = (units, r.distance[group.start][r.tasks[t]]);
+                if key < best[t] {
+                    (best[t], task_groups[t]) = (key, g);
+                }
+            }
+        }
+        if let Some(t) = task_groups.iter().position(|&g| g == usize::MAX) {
+            return Err(Error::Internal(format!("task {} has no group in the routing problem", mission.tasks[t].id)));
+        }
+        let mut replies = Vec::new();
+        for (g, group) in r.groups.iter().enumerate() {
+            let mut left: Vec<usize> = (0..r.tasks.len())
+                .filter(|&t| task_groups[t] == g)
+                .map(|t| r.tasks[t])
+                .filter(|&n| n != group.start)
+                .collect();
+            left.sort_unstable();
+            left.dedup();
+            let (mut here, mut stops) = (group.start, Vec::new());
+            while let Some(i) = (0..left.len()).min_by_key(|&i| (r.distance[here][left[i]], left[i])) {
+                here = left.swap_remove(i);
+                stops.push(here);
+            }
+            if !stops.is_empty() {
+                replies.push(RouteReply { group: g, stops });
+            }
+        }
+        let travel = replies
+            .iter()
+            .map(|reply| {
+                let mut from = r.groups[reply.group].start;
+                let legs = reply.stops.iter().map(|&n| r.distance[std::mem::replace(&mut from, n)][n]);
+                legs.sum::<u64>()
+            })
+            .sum();
+        self.routes(mission, &replies, &task_groups, travel, 0, false)
     }
 
     /// The units of the fine budget, rounded as asked.
@@ -244,7 +308,14 @@ impl RoutingProblem {
             }
         }
         routes.sort_by_key(|r| mission.agents.iter().position(|a| a.id == r.agent));
-        let unit = self.scale as f64;
-        Ok(Routes { routes, travel: travel as f64 / unit, bound: bound as f64 / unit, optimal, arcs })
+        Ok(Routes {
+            routes,
+            units: travel,
+            bound_units: bound,
+            travel: self.scaling.distance(travel),
+            bound: self.scaling.distance(bound),
+            optimal,
+            arcs,
+        })
     }
 }

@@ -115,7 +115,7 @@ pub fn seconds(x: f64) -> String {
 
 /// One cost-only solve (the paper's planning) with `engine`, resolved for the mission if auto.
 pub fn solve(planner: &mut PlannerWorker, mission: &Mission, engine: Engine, timeout: Duration) -> Result<Solution> {
-    let engine = engine.resolve(mission);
+    let engine = engine.resolve();
     planner.solve(&engine.cost_only_pddl(mission)?, engine, timeout)
 }
 

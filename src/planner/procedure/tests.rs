@@ -24,10 +24,10 @@ impl Solver for Scripted {
 
     fn solve_routing(&mut self, problem: &RoutingProblem, _: &Mission, _: Duration) -> Result<super::super::Routed> {
         let r = &problem.request;
-        let asked = format!("routing {:?} forbid {} distinct ends {}", r.risk_budget, r.forbid.len(), r.distinct_ends);
+        let asked = format!("routing {:?} forbid {}", r.risk_budget, r.forbid.len());
         self.asked.push((Engine::Cpsat, asked));
         self.routing.pop_front().expect("a scripted routing answer").map(|routes| super::super::Routed {
-            routes,
+            routes: Routes { arcs: arcs(problem, &routes.routes), ..routes },
             solve_seconds: 0.01,
             overhead_seconds: 0.0,
             engine_peak_kb: 0,
@@ -37,6 +37,23 @@ impl Solver for Scripted {
     fn take_log(&mut self) -> String {
         "scripted log\n".into()
     }
+}
+
+/// The arcs of routes in the problem's numbers, as the engine's reply has them.
+fn arcs(problem: &RoutingProblem, routes: &[Route]) -> Vec<(usize, usize, usize)> {
+    let node = |l: &str| problem.nodes.iter().position(|n| n == l).unwrap();
+    let mut arcs = Vec::new();
+    for r in routes.iter().filter(|r| !r.stops.is_empty()) {
+        let g = problem.groups.iter().position(|members| members.contains(&r.agent)).unwrap();
+        let start = problem.request.groups[g].start;
+        let mut from = start;
+        for (l, _) in &r.stops {
+            arcs.push((g, from, node(l)));
+            from = node(l);
+        }
+        arcs.push((g, from, start));
+    }
+    arcs
 }
 
 /// A line l0 - l1 - l2: agent a on l0 (PSuccess 0.9), b on l2 (0.99), one attempt each, the task t on
@@ -94,8 +111,10 @@ fn route(agent: &str, at_start: &[&str], stops: &[(&str, &[&str])]) -> Route {
     }
 }
 
-fn routes(routes: Vec<Route>, travel: f64, optimal: bool) -> Result<Routes> {
-    Ok(Routes { routes, travel, bound: travel, optimal, arcs: vec![(0, 0, 1)] })
+/// Routes of a mission with unit distances (a unit of travel is one unit of the problem).
+fn routes(routes: Vec<Route>, travel: u64, optimal: bool) -> Result<Routes> {
+    let t = travel as f64;
+    Ok(Routes { routes, units: travel, bound_units: travel, travel: t, bound: t, optimal, arcs: vec![(0, 0, 1)] })
 }
 
 struct Outcome {
@@ -194,11 +213,10 @@ fn anytime_keeps_the_quick_plan_with_its_gap_when_the_optimal_search_times_out()
 }
 
 #[test]
-fn unsolvable_and_timeout_keep_their_exit_codes_and_the_log() {
+fn unsolvable_and_engine_errors_keep_their_exit_codes_and_the_log_and_a_time_out_keeps_the_greedy_plan() {
     let mission = line();
     for (answer, code) in [
         (Error::Unsolvable { reason: "proved".into() }, exit::UNSOLVABLE),
-        (Error::Timeout { what: "the planner cpsat".into(), seconds: 1.0 }, exit::TIMEOUT),
         (Error::Planner("crashed".into()), exit::TOOL_FAILED),
     ] {
         let mut solver = Scripted::default();
@@ -207,117 +225,190 @@ fn unsolvable_and_timeout_keep_their_exit_codes_and_the_log() {
         assert_eq!(out.planned.err().unwrap().exit_code(), code);
         assert_eq!(out.log.as_deref(), Some("scripted log\n"));
     }
+    // CP-SAT found nothing in its time: the greedy routes' plan stands, here proven by bound.rs (t's
+    // location must be entered, at 1).
+    let mut solver = Scripted::default();
+    solver.routing.push_back(late());
+    let out = plan(&mission, config(Engine::Cpsat), solver);
+    let planned = out.planned.unwrap();
+    assert_eq!((planned.travel, planned.proven_optimal()), (1.0, true));
+    assert_eq!(planned.solves[0].outcome, SolveOutcome::TimedOut);
 }
 
 #[test]
 fn cpsat_routes_realised_at_the_relaxed_optimum_are_proven() {
     let mission = line();
     let mut solver = Scripted::default();
-    solver.routing.push_back(routes(vec![route("b", &[], &[("l1", &["t"])])], 1.0, true));
+    solver.routing.push_back(routes(vec![route("b", &[], &[("l1", &["t"])])], 1, true));
     let out = plan(&mission, config(Engine::Auto), solver);
     let planned = out.planned.unwrap();
     assert!(planned.proven_optimal());
     assert_eq!((planned.engine, planned.travel), (Engine::Cpsat, 1.0));
     // p_succ mode: the fine budget, rounded down, is the first and only ask.
     let units = super::super::routing::FINE_UNITS;
-    assert_eq!(out.asked, [(Engine::Cpsat, format!("routing Some({units}) forbid 0 distinct ends false"))]);
+    assert_eq!(out.asked, [(Engine::Cpsat, format!("routing Some({units}) forbid 0"))]);
+    assert_eq!(planned.realisations.len(), 1);
+    assert_eq!(planned.realisations[0].settled, Settled::NotNeeded);
     planned.plan.replay(&mission).unwrap();
 }
 
 #[test]
-fn cpsat_routes_below_p_succ_are_asked_again_rounded_up() {
-    let mission = line();
+fn cpsat_routes_below_p_succ_are_asked_again_rounded_up_and_no_allocation_of_their_visits_counts() {
+    // The line with b one location further (l3): a's plan travels 1 but misses p_succ, b's travels 2.
+    let mut spec: serde_json::Value = serde_json::from_str(&serde_json::to_string(&line().to_spec()).unwrap()).unwrap();
+    spec["locations"].as_array_mut().unwrap().push(serde_json::json!({"id": "l3"}));
+    spec["paths"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!({"start_location": "l2", "end_location": "l3", "distance": 1}));
+    spec["agents"][1]["initial_location"] = serde_json::json!("l3");
+    let mission = Mission::parse("line3", &spec.to_string()).unwrap();
     let mut solver = Scripted::default();
-    solver.routing.push_back(routes(vec![route("a", &[], &[("l1", &["t"])])], 1.0, true));
-    solver.routing.push_back(routes(vec![route("b", &[], &[("l1", &["t"])])], 1.0, true));
+    // The relaxation (its budget rounded down) gives a's routes; the conservative budget b's; then no
+    // routing is left.
+    solver.routing.push_back(routes(vec![route("a", &[], &[("l1", &["t"])])], 1, true));
+    solver.routing.push_back(routes(vec![route("b", &[], &[("l1", &["t"])])], 2, true));
+    solver.routing.push_back(none());
     let planned = plan(&mission, config(Engine::Cpsat), solver).planned.unwrap();
     assert_eq!(planned.plan.actions[0].agent, "b");
     assert!(matches!(planned.solves[1].constraint, Constraint::RiskUnits(Units { rounding: Rounding::Up, .. })));
-    assert!(planned.proven_optimal());
+    // a's routes bring only a to t, which no allocation can make reach p_succ: they are no plan's
+    // routes and do not lower the bound, so b's plan (2) is proven.
+    assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (2.0, 2.0, true));
+    // Only the greedy routes (b's) were realised.
+    assert_eq!(planned.realisations.len(), 1);
+    assert_eq!(planned.realisations[0].solve, None);
 }
 
 /// The corridor with a pocket: the harvester's route to c3 and the sprayer staying on c2 (travel 2).
 fn corridor_routes() -> Result<Routes> {
-    routes(vec![route("harvester", &[], &[("c3", &["harvest_c3"])]), route("sprayer", &["spray_c2"], &[])], 2.0, true)
+    routes(vec![route("harvester", &[], &[("c3", &["harvest_c3"])]), route("sprayer", &["spray_c2"], &[])], 2, true)
+}
+
+fn none() -> Result<Routes> {
+    Err(Error::Unsolvable { reason: "no routing left".into() })
+}
+
+fn late() -> Result<Routes> {
+    Err(Error::Timeout { what: "the planner cpsat".into(), seconds: 1.0 })
+}
+
+/// What each solve asked: its forbidden routings.
+fn asked(out: &Outcome) -> Vec<&str> {
+    out.asked.iter().map(|(_, a)| a.split_once(") ").map_or(a.as_str(), |(_, rest)| rest)).collect()
 }
 
 #[test]
-fn occupancy_that_costs_travel_is_proven_when_every_relaxed_optimum_was_tried() {
+fn occupancy_that_costs_travel_is_proven_when_every_routing_was_tried() {
     let mission = fixture("corridor-pocket");
-    // The relaxed routes again with distinct ends (the sprayer stays on c2, the harvester ends on c3),
-    // then no other optimum of those nor of the relaxation: every plan of travel 2 would do these
-    // routes, which no order of moves does, so the plan with the sprayer stepping aside (3) is proven
-    // least travel, and SymK is not asked.
+    // The relaxed routes, then no routing left: every plan's routes are the routing tried, which the
+    // search proved takes 3, so the plan with the sprayer stepping aside (3) is proven least travel,
+    // and SymK is not asked.
     let mut solver = Scripted::default();
-    let none = || Err(Error::Unsolvable { reason: "no other optimum".into() });
-    solver.routing.extend([corridor_routes(), corridor_routes(), none(), none()]);
+    solver.routing.extend([corridor_routes(), none()]);
     let out = plan(&mission, config(Engine::Cpsat), solver);
+    assert_eq!(asked(&out), ["forbid 0", "forbid 1"]);
     let planned = out.planned.unwrap();
     planned.plan.replay(&mission).unwrap();
     assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 3.0, true));
-    // Asked: the relaxation, distinct ends, another optimum of those (their arcs forbidden), another of
-    // the relaxation (its first routes forbidden too).
-    let asked: Vec<&str> = out.asked.iter().map(|(_, a)| a.as_str()).collect();
-    assert_eq!(asked.len(), 4, "{asked:?}");
-    assert!(asked[0].ends_with("forbid 0 distinct ends false"), "{asked:?}");
-    assert!(asked[1].ends_with("forbid 0 distinct ends true"), "{asked:?}");
-    assert!(asked[2].ends_with("forbid 1 distinct ends true"), "{asked:?}");
-    assert!(asked[3].ends_with("forbid 2 distinct ends false"), "{asked:?}");
-    assert!(matches!(planned.solves[1].constraint, Constraint::DistinctEnds(_)));
+    assert!(matches!(planned.solves[1].constraint, Constraint::OtherRouting { tried: 1, .. }));
+    // The proof's evidence is recorded: the infeasible answer, and each routing's least travel.
+    assert_eq!(planned.solves[1].outcome, SolveOutcome::Infeasible);
+    assert_eq!(planned.enumerated_to, None, "every routing was tried");
+    assert!(planned.realisations.iter().all(|r| r.least == Some(3.0) && r.settled == Settled::Exhausted));
 }
 
 #[test]
-fn another_optimum_found_within_a_proven_optimum_is_proven_and_within_an_unproven_one_is_not() {
+fn a_step_aside_of_distance_zero_is_no_proof_of_more_travel() {
+    // The corridor's pocket at distance 0: the sprayer steps aside for free, so the relaxed optimum (2)
+    // is realised and proven; a proof that assumed each extra move costs a unit would claim 3.
+    let mut spec: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/corridor-pocket.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    spec["paths"][2]["distance"] = serde_json::json!(0);
+    let mission = Mission::parse("pocket0", &spec.to_string()).unwrap();
+    let mut solver = Scripted::default();
+    solver.routing.extend([corridor_routes()]);
+    let planned = plan(&mission, config(Engine::Cpsat), solver).planned.unwrap();
+    assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (2.0, 2.0, true));
+}
+
+#[test]
+fn a_routing_answer_not_proven_optimal_proves_only_its_bound() {
     let mission = fixture("corridor-pocket");
-    let none = || Err(Error::Unsolvable { reason: "no other optimum".into() });
-    // CP-SAT stops at the first solution within the travel asked for, so it answers FEASIBLE.
-    let stopped_early = || corridor_routes().map(|r| Routes { optimal: false, ..r });
+    // CP-SAT stopped with travel 2 and a bound of 1: every routing travels 1 at least, nothing more;
+    // the search for another routing times out, and so does SymK: the plan keeps its gap.
+    let unproven = || corridor_routes().map(|r| Routes { optimal: false, bound_units: 1, bound: 1.0, ..r });
     let mut solver = Scripted::default();
-    solver.routing.extend([corridor_routes(), corridor_routes(), stopped_early(), none(), none()]);
-    let planned = plan(&mission, config(Engine::Cpsat), solver).planned.unwrap();
-    assert!(matches!(planned.solves[2].constraint, Constraint::OtherOptimum(_)));
-    assert!(planned.solves[2].proven_optimal, "within the relaxation's proven optimum");
-    // The relaxation itself timed out with its routes unproven: what is found within them is not proven.
-    let mut solver = Scripted::default();
-    solver.routing.extend([stopped_early(), corridor_routes(), stopped_early(), none()]);
-    let planned = plan(&mission, config(Engine::Cpsat), solver).planned.unwrap();
-    assert!(matches!(planned.solves[2].constraint, Constraint::OtherOptimum(_)));
-    assert!(!planned.solves[2].proven_optimal, "within an unproven travel");
+    solver.routing.extend([unproven(), late()]);
+    solver.pddl.push_back(Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 }));
+    let out = plan(&mission, config(Engine::Cpsat), solver);
+    let planned = out.planned.unwrap();
+    // bound.rs: the harvester must travel 2 to c3.
+    assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 2.0, false));
+    let outcomes: Vec<SolveOutcome> = planned.solves.iter().map(|s| s.outcome).collect();
+    use SolveOutcome::*;
+    assert_eq!(outcomes, [Solved, TimedOut, TimedOut]);
+    assert_eq!(planned.solves[2].engine, Engine::SymkOpt);
+    assert!(planned.solves[2].reason.as_deref().unwrap().starts_with("to close the gap"), "{:?}", planned.solves[2]);
 }
 
 #[test]
 fn occupancy_that_costs_travel_falls_back_to_symk_with_the_relaxed_optimum_as_bound() {
     let mission = fixture("corridor-pocket");
-    // The search for other optima times out, so not every relaxed optimum was tried: SymK is asked, and
+    // The search for other routings times out, so not every routing was tried: SymK is asked, and
     // times out too; the plan with the sprayer stepping aside stands, with the relaxed optimum as its
     // bound (gap 1).
     let mut solver = Scripted::default();
-    let late = || Err(Error::Timeout { what: "the planner cpsat".into(), seconds: 1.0 });
-    solver.routing.extend([corridor_routes(), corridor_routes(), late()]);
+    solver.routing.extend([corridor_routes(), late()]);
     solver.pddl.push_back(Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 }));
     let out = plan(&mission, config(Engine::Cpsat), solver);
     let planned = out.planned.unwrap();
     planned.plan.replay(&mission).unwrap();
     assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 2.0, false));
-    assert_eq!(out.asked[3].0, Engine::SymkOpt);
+    assert_eq!(out.asked[2].0, Engine::SymkOpt);
 }
 
 #[test]
-fn a_blocked_corridor_is_unsolvable_with_the_reason() {
+fn a_blocked_corridor_is_proven_unsolvable_by_its_routings_alone() {
     let mission = fixture("corridor-closed");
     let mut solver = Scripted::default();
-    solver.routing.extend([
-        corridor_routes(),
-        Err(Error::Unsolvable { reason: "no routes with distinct ends".into() }),
-        Err(Error::Unsolvable { reason: "no other optimum".into() }),
-    ]);
-    solver.pddl.push_back(Err(Error::Unsolvable { reason: "symk-opt proved the problem unsolvable in 0.5 s".into() }));
+    solver.routing.extend([corridor_routes(), none()]);
     let e = plan(&mission, config(Engine::Cpsat), solver).planned.err().unwrap();
     assert_eq!(e.exit_code(), exit::UNSOLVABLE);
     assert_eq!(
         e.to_string(),
         "the planner found no plan: without the one-agent-per-location rule the least travel would be 2; with it \
-         there is no plan: \"c2\" is held by \"sprayer\" on \"harvester\"'s only way to \"c3\" (symk-opt proved the \
-         problem unsolvable in 0.5 s)"
+         there is no plan, as no plan does the relaxation's only routing: \"c2\" is held by \"sprayer\" on \
+         \"harvester\"'s only way to \"c3\", and no order of moves, detours and step-asides does these routes"
     );
+}
+
+#[test]
+fn routings_that_cannot_be_realised_on_a_large_mission_give_up_with_exit_4_not_6() {
+    // The closed corridor's routings with more than 12 tasks: none realised, the enumeration stopped by
+    // time, so nothing is proven either way.
+    let mut spec: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/corridor-closed.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let instances = spec["tasks"][1]["instances"].as_array_mut().unwrap();
+    for i in 0..12 {
+        instances.push(serde_json::json!({"id": format!("spray_more{i}"), "location": "c2"}));
+    }
+    let mission = Mission::parse("closed13", &spec.to_string()).unwrap();
+    let mut more = route("sprayer", &["spray_c2"], &[]);
+    more.at_start.extend((0..12).map(|i| format!("spray_more{i}")));
+    let mut solver = Scripted::default();
+    solver.routing.extend([routes(vec![route("harvester", &[], &[("c3", &["harvest_c3"])]), more], 2, true), late()]);
+    let e = plan(&mission, config(Engine::Cpsat), solver).planned.err().unwrap();
+    assert_eq!(e.exit_code(), exit::TIMEOUT, "{e}");
+    assert!(e.to_string().contains("none of the 1 routings tried could be realised"), "{e}");
 }
