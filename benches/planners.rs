@@ -93,12 +93,7 @@ fn a3_latency(dir: &Path) {
             events.iter().scan(adaptation.clone(), |a, e| Some(a.apply(e, &mut session).unwrap())).collect();
         for (label, decisions) in [("first A3 (worker starts)", cold), ("A3, warm worker", warm)] {
             for d in decisions.iter().filter(|d| d.stages.contains(&orchestrate::stages::Stage::S1)) {
-                println!(
-                    "| {label}, t = {} | {} | {:.0} |",
-                    d.time,
-                    engine.resolve(adaptation.mission()),
-                    d.latency_ms
-                );
+                println!("| {label}, t = {} | {} | {:.0} |", d.time, engine.resolve(), d.latency_ms);
             }
         }
     }

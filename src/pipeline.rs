@@ -142,7 +142,11 @@ fn finish(
 
     let (set, stats, reference) = stages.time(Stage::S4, || session.synthesise(&model, config, p_succ))?;
     let quality = Quality {
-        front: front::quality(&set.solutions, reference.front.as_ref().ok().map(|f| &f.solutions[..]), p_succ),
+        front: front::quality(
+            &set.solutions,
+            reference.front.as_ref().ok().map(|f| (f.solutions(), f.epsilon())),
+            p_succ,
+        ),
         exact_front: reference.describe(),
     };
     let report = ParetoReport::new(
@@ -191,10 +195,21 @@ fn finish(
     crate::report::html::write_report_of(dir.path(), &report, plan, &run, Some(schedule), None)?;
     let out = dir.commit()?;
     if report.deployed.is_none() {
+        let best = set.solutions.iter().map(|s| s.probability_of_success).fold(0.0, f64::max);
+        let largest = crate::search::seeds::largest_probability(&model);
+        let why = if largest < p_succ {
+            format!(
+                "the plan's largest bounds give P = {largest:.9} by the closed form, so no bounds reach it (a plan \
+                 that can is what --planner-mode psucc plans)"
+            )
+        } else {
+            format!(
+                "the largest bounds give P = {largest:.9} by the closed form, but the checker's best is P = {best:.9}"
+            )
+        };
         return Err(Error::NoFeasible(format!(
-            "no solution reaches P >= {p_succ}; the files are in {} (best P = {:.9})",
-            out.display(),
-            set.solutions.iter().map(|s| s.probability_of_success).fold(0.0, f64::max)
+            "no solution reaches P >= {p_succ}: {why}; the files are in {}",
+            out.display()
         )));
     }
     Ok(Outcome { out, report, run })

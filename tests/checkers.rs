@@ -273,7 +273,7 @@ fn the_exact_front_weakly_dominates_nsga2_on_the_vineyard_plan() {
         let mut native = NativeChecker;
         let mut evaluator = Evaluator::new(&model, &mut native, Composition::PerAgent);
         let population =
-            run(&mut evaluator, 0.95, &Nsga2Config { seed, ..Nsga2Config::default() }, &mut |_, _| {}).unwrap();
+            run(&mut evaluator, 0.95, &Nsga2Config { seed, ..Nsga2Config::default() }, &[], &mut |_, _| {}).unwrap();
         let ga: Vec<(f64, f64)> = population.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
         assert!(weakly_dominates(&exact, &ga), "seed {seed}");
     }

@@ -240,7 +240,7 @@ pub fn nsga2_run(evaluator: &mut Evaluator, p_succ: f64, population: usize, seed
     let config = Nsga2Config { population, evaluations: super::paper::EVALUATIONS, seed };
     let before = evaluator.stats.checks;
     let start = Instant::now();
-    let last = nsga2::run(evaluator, p_succ, &config, &mut |_, _| {})?;
+    let last = nsga2::run(evaluator, p_succ, &config, &[], &mut |_, _| {})?;
     let seconds = start.elapsed().as_secs_f64();
     let first: Vec<Point> = nsga2::first_front(&last, p_succ).into_iter().cloned().collect();
     let plans = first.iter().map(|s| &s.attempts).collect::<std::collections::HashSet<_>>().len();

@@ -19,7 +19,7 @@
 //! not fronts times tasks; attempt vectors are built only for the final front.
 
 use super::{Evaluator, Solution, front};
-use crate::checker::native::{task_measure, useful_bounds};
+use crate::checker::native::{agent_measure, task_measure, useful_bounds};
 use crate::error::{Error, Result};
 use crate::model::{AgentModel, Attempts, RetryModel, StepKind};
 use std::time::{Duration, Instant};
@@ -248,13 +248,15 @@ struct Bound {
 }
 
 /// The front of one agent's chain. `later` counts the mission products still to come once the agent
-/// is done (its own and the later agents').
+/// is done (its own and the later agents'). With a thinning, `others` is the largest P the rest of
+/// the mission can multiply this agent's by.
 fn agent_front(
     agent: &AgentModel,
     bounds: &[Vec<Bound>],
     later: usize,
     e_max: f64,
     meter: &Meter,
+    thinning: Option<(&Thinning, f64)>,
 ) -> std::result::Result<(Vec<Entry<usize>>, Choices), Exceeded> {
     // Before step s: how many tasks, and the least product of their q.
     let (mut tasks_before, mut scale_before) = (vec![0], vec![1.0]);
@@ -264,10 +266,19 @@ fn agent_front(
         tasks_before.push(tasks_before.last().unwrap() + tasks);
         scale_before.push(scale_before.last().unwrap() * scale);
     }
+    // Before step s: the largest product of their q.
+    let mut most_before = vec![1.0];
+    for bounds in bounds {
+        let most = bounds.iter().map(|b| b.measure.0).fold(if bounds.is_empty() { 1.0 } else { 0.0 }, f64::max);
+        most_before.push(most_before.last().unwrap() * most);
+    }
     let mut choices = Choices::default();
     let mut suffix = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: END }];
     for (s, step) in agent.steps.iter().enumerate().rev() {
-        let slack = slack(tasks_before[s] + later, s + later, scale_before[s], e_max);
+        let slack = match thinning {
+            Some(_) => (0.0, 0.0),
+            None => slack(tasks_before[s] + later, s + later, scale_before[s], e_max),
+        };
         suffix = match &step.kind {
             StepKind::Move { distance, .. } => {
                 let moved = prune(suffix.into_iter().map(|x| Entry { e: x.e + distance, ..x }).collect(), slack);
@@ -288,6 +299,11 @@ fn agent_front(
                         Entry { p: x.p, e: x.e, count: x.count, witness }
                     })
                     .collect();
+                if let Some((thinning, others)) = thinning
+                    && next.len() > THIN_AT
+                {
+                    next = thin(next, thinning.per_task, others * most_before[s], thinning.floor);
+                }
                 choices.compact(&mut next);
                 next
             }
@@ -296,9 +312,89 @@ fn agent_front(
     Ok((suffix, choices))
 }
 
+/// A task's front is thinned only past this many points: small ones cost nothing to keep exact.
+const THIN_AT: usize = 1024;
+
+/// How an epsilon front thins: the factor each thinning may lose, at a task's step and at an agent's
+/// merge, and the least P that can still grow into p_succ's reach.
+#[derive(Debug, Clone, Copy)]
+struct Thinning {
+    per_task: f64,
+    per_agent: f64,
+    floor: f64,
+}
+
+/// A few entries of a front (by decreasing P) that stand for all: every entry dropped has a kept one
+/// with at least (1 - delta) times its P and at most (1 + delta) times its E. Each kept entry is the
+/// cheapest of those within (1 - delta) of the first P it covers, and covers the next ones whose E it
+/// is within (1 + delta) of. Entries whose P, times the most the rest can multiply it by (`rest`),
+/// falls below `floor` go too: they cannot come near p_succ.
+fn thin<T>(entries: Vec<Entry<T>>, delta: f64, rest: f64, floor: f64) -> Vec<Entry<T>> {
+    let mut slots: Vec<Option<Entry<T>>> = entries.into_iter().filter(|x| x.p * rest >= floor).map(Some).collect();
+    let value = |x: &Option<Entry<T>>| x.as_ref().map_or((0.0, 0.0), |x| (x.p, x.e));
+    let mut kept = Vec::new();
+    let mut i = 0;
+    while i < slots.len() {
+        let limit = value(&slots[i]).0 * (1.0 - delta);
+        let (mut cheapest, mut k) = (i, i);
+        while k + 1 < slots.len() && value(&slots[k + 1]).0 >= limit {
+            k += 1;
+            if value(&slots[k]).1 < value(&slots[cheapest]).1 {
+                cheapest = k;
+            }
+        }
+        let e = value(&slots[cheapest]).1;
+        kept.push(slots[cheapest].take().expect("an entry"));
+        i = k + 1;
+        while i < slots.len() && e <= value(&slots[i]).1 * (1.0 + delta) {
+            i += 1;
+        }
+    }
+    kept
+}
+
 /// The exact Pareto front of the model's attempt vectors under the per-agent composition, unless it
 /// exceeds `budget`.
 pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Result<ExactFront, Exceeded> {
+    let (entries, solutions) = fronts(model, budget, None)?;
+    Ok(ExactFront { merged: entries.iter().map(|x| x.count).collect(), solutions })
+}
+
+/// A front within `epsilon` of the exact one where P reaches p_succ: every point of the exact front
+/// with P >= p_succ has a point here with P at least (1 - epsilon) times its P (so at most epsilon
+/// lower) and E at most (1 + epsilon) times its E. Each point is an attempt vector with its exact
+/// values. The factors lost at each thinning multiply to no more than that over the whole mission.
+pub fn epsilon_front(
+    model: &RetryModel,
+    budget: FrontBudget,
+    epsilon: f64,
+    p_succ: f64,
+) -> std::result::Result<EpsilonFront, Exceeded> {
+    // Thinnings at each task's step and at each agent's merge share ln(1 + epsilon) half and half:
+    // P loses at most the product of their factors, E gains at most their product along one agent.
+    let share = (1.0 + epsilon).ln() / 2.0;
+    let thinning = Thinning {
+        per_task: share / model.genes.len().max(1) as f64,
+        per_agent: share / model.agents.len().max(1) as f64,
+        floor: p_succ * (1.0 - 2.0 * share),
+    };
+    let (_, solutions) = fronts(model, budget, Some(&thinning))?;
+    Ok(EpsilonFront { solutions, epsilon })
+}
+
+/// A front certified within epsilon of the exact one (see [`epsilon_front`]), by decreasing P.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpsilonFront {
+    pub solutions: Vec<Solution>,
+    pub epsilon: f64,
+}
+
+/// The mission's front entries and their attempt vectors, exact or thinned.
+fn fronts(
+    model: &RetryModel,
+    budget: FrontBudget,
+    thinning: Option<&Thinning>,
+) -> std::result::Result<(Vec<Entry<Vec<usize>>>, Vec<Solution>), Exceeded> {
     let meter = Meter { budget, start: Instant::now() };
     // Per agent, per step: the useful bounds of a task (none for a move).
     let bounds: Vec<Vec<Vec<Bound>>> = model
@@ -317,16 +413,25 @@ pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Res
             StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
         })
         .sum();
+    // Each agent's largest P, for the thinning's floor.
+    let largest: Vec<f64> =
+        model.agents.iter().map(|a| agent_measure(a, &model.max_attempts()[a.genes.clone()]).0).collect();
     // Per mission entry, each agent's first choice in its own `Choices`.
     let mut mission: Vec<Entry<Vec<usize>>> = vec![Entry { p: 1.0, e: 0.0, count: 1, witness: Vec::new() }];
     let mut agents_choices = Vec::with_capacity(model.agents.len());
     for (k, (agent, bounds)) in model.agents.iter().zip(&bounds).enumerate() {
         let later = model.agents.len() - k;
-        let (own, choices) = agent_front(agent, bounds, later, e_max, &meter)?;
+        let others: f64 = largest.iter().enumerate().filter(|&(j, _)| j != k).map(|(_, p)| p).product();
+        let (own, choices) = agent_front(agent, bounds, later, e_max, &meter, thinning.map(|t| (t, others)))?;
         agents_choices.push(choices);
-        let slack = slack(later - 1, later - 1, 1.0, e_max);
+        let slack = if thinning.is_some() { (0.0, 0.0) } else { slack(later - 1, later - 1, 1.0, e_max) };
         let join = |m: &Entry<Vec<usize>>, a: &Entry<usize>| (m.p * a.p, m.e + a.e, m.count.saturating_mul(a.count));
-        mission = product(&mission, &own, slack, &meter, join)?
+        let merged = product(&mission, &own, slack, &meter, join)?;
+        let merged = match thinning {
+            Some(t) => thin(merged, t.per_agent, largest[k + 1..].iter().product(), t.floor),
+            None => merged,
+        };
+        mission = merged
             .into_iter()
             .map(|x| {
                 let (i, j) = x.witness;
@@ -347,7 +452,7 @@ pub fn pareto_front(model: &RetryModel, budget: FrontBudget) -> std::result::Res
         solutions.push(Solution { attempts, probability_of_success: x.p, expected_cost: x.e });
         meter.check(0)?;
     }
-    Ok(ExactFront { merged: mission.iter().map(|x| x.count).collect(), solutions })
+    Ok((mission, solutions))
 }
 
 impl ExactFront {

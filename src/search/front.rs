@@ -135,32 +135,50 @@ pub fn reference_cost(front: &[(f64, f64)], p_succ: f64) -> f64 {
     front.iter().filter(|x| x.0 >= p_succ).map(|x| x.1).fold(0.0, f64::max) + 1.0
 }
 
-/// How close a searched front comes to the exact one (run.json).
+/// How close a searched front comes to the exact one (run.json), or to an epsilon front where the
+/// exact one was too large.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FrontQuality {
     /// Hypervolume from the reference point (p_succ, reference cost).
     pub hypervolume: f64,
-    /// The exact front's hypervolume from the same reference point.
+    /// The reference front's hypervolume from the same reference point.
     pub reference_hypervolume: Option<f64>,
-    /// hypervolume / reference_hypervolume, where the latter is positive.
+    /// hypervolume / reference_hypervolume, where the latter is positive: the ratio to the exact
+    /// front's, or an upper bound on it against an epsilon front (whose points the exact front dominates).
     pub hypervolume_ratio: Option<f64>,
-    /// IGD of the front from the exact front.
+    /// A lower bound on the ratio to the exact front's hypervolume: against the epsilon front's points
+    /// moved by its epsilon (which then dominate every exact point); the ratio itself for an exact one.
+    pub hypervolume_ratio_at_least: Option<f64>,
+    /// The reference's epsilon (0: the exact front).
+    pub epsilon: Option<f64>,
+    /// IGD of the front from the reference front.
     pub igd: Option<f64>,
 }
 
-/// The quality of `front`, against `exact` when given. Both hypervolumes share one reference cost,
-/// that of the two fronts together, so their ratio compares like with like.
-pub fn quality(front: &[Solution], exact: Option<&[Solution]>, p_succ: f64) -> FrontQuality {
+/// The quality of `front`, against a reference front and its epsilon when given. Both hypervolumes
+/// share one reference cost, that of the two fronts together, so their ratio compares like with like.
+pub fn quality(front: &[Solution], reference: Option<(&[Solution], f64)>, p_succ: f64) -> FrontQuality {
     let points = |s: &[Solution]| s.iter().map(|x| (x.probability_of_success, x.expected_cost)).collect::<Vec<_>>();
     let searched = points(front);
-    let reference = exact.map(points);
+    let epsilon = reference.map(|(_, e)| e);
+    let reference = reference.map(|(r, _)| points(r));
     let e_ref = reference.iter().fold(reference_cost(&searched, p_succ), |e, r| e.max(reference_cost(r, p_succ)));
     let hv = hypervolume(&searched, p_succ, e_ref);
     let reference_hv = reference.as_deref().map(|r| hypervolume(r, p_succ, e_ref));
+    // An exact point (P, E) with P >= p_succ has a reference point with P' >= P (1 - ln(1 + epsilon))
+    // and E' <= E (1 + epsilon) (exact::epsilon_front): moved back by those factors, the reference
+    // points dominate the whole exact front.
+    let inflated_hv = reference.as_deref().zip(epsilon).map(|(r, epsilon)| {
+        let moved: Vec<(f64, f64)> =
+            r.iter().map(|&(p, e)| ((p / (1.0 - (1.0 + epsilon).ln())).min(1.0), e / (1.0 + epsilon))).collect();
+        hypervolume(&moved, p_succ, e_ref)
+    });
     FrontQuality {
         hypervolume: hv,
         reference_hypervolume: reference_hv,
         hypervolume_ratio: reference_hv.filter(|&h| h > 0.0).map(|h| hv / h),
+        hypervolume_ratio_at_least: inflated_hv.filter(|&h| h > 0.0).map(|h| hv / h),
+        epsilon,
         igd: reference.as_deref().map(|r| igd(&searched, r)),
     }
 }

@@ -5,6 +5,7 @@ pub mod dominance;
 pub mod exact;
 pub mod front;
 pub mod nsga2;
+pub mod seeds;
 pub mod synthesis;
 
 pub use synthesis::{Reference, SearchConfig};
@@ -57,6 +58,9 @@ pub enum SearchKind {
     Nsga2,
     /// The exact Pareto front of the plan (dynamic programming over each agent's actions).
     Exact,
+    /// A front within 0.1% of the exact one where P reaches p_succ, for plans whose exact front is
+    /// too large: the same programme, thinned at each step within a certified factor.
+    Epsilon,
     /// Every attempt vector (at most 10^6).
     Exhaustive,
 }

@@ -42,11 +42,13 @@ pub(super) struct Member {
 
 /// Runs NSGA-II and returns its final population. Each generation's children go to the evaluator in
 /// one batch (so a checker can run them in parallel); `progress(done, total)` follows every batch.
-/// A plan without tasks has one attempt vector, the empty one, which is evaluated once.
+/// A plan without tasks has one attempt vector, the empty one, which is evaluated once. Where no member
+/// of the random initial population reaches p_succ, `seeds` join it (the paper's search has none).
 pub fn run(
     evaluator: &mut Evaluator,
     p_succ: f64,
     config: &Nsga2Config,
+    seeds: &[Attempts],
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Vec<Solution>> {
     if config.population == 0 {
@@ -59,8 +61,12 @@ pub fn run(
         .map(|_| maxes.iter().map(|&max| rng.random_range(1..=max)).collect())
         .collect();
     let mut done = initial.len();
-    let evaluated = evaluator.evaluate(&initial)?;
-    progress(done as u64, budget as u64);
+    let mut evaluated = evaluator.evaluate(&initial)?;
+    if !initial.is_empty() && !evaluated.iter().any(|s| s.feasible(p_succ)) {
+        evaluated.extend(evaluator.evaluate(seeds)?);
+        done += seeds.len();
+    }
+    progress(done.min(budget) as u64, budget as u64);
     let mut population = survivors(evaluated, config.population, p_succ);
     while done < budget {
         let children = offspring(&mut rng, &population, &maxes, config.population.min(budget - done));

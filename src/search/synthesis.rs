@@ -1,7 +1,7 @@
 //! S4 as one step: the configured search over the plan's attempt bounds, its progress as events, and
 //! the exact front that run.json's quality is measured against.
 
-use super::exact::{self, ExactFront, Exceeded};
+use super::exact::{self, EpsilonFront, ExactFront, Exceeded};
 use super::nsga2::{self, Nsga2Config};
 use super::{EvaluationStats, Evaluator, ParetoSet, Preference, SearchKind, Solution, compare_solutions};
 use crate::checker::{Checker, CheckerKind, Composition};
@@ -9,6 +9,9 @@ use crate::error::{Error, Result, Setting};
 use crate::model::RetryModel;
 use crate::progress::{Event, Progress};
 use std::time::{Duration, Instant};
+
+/// Greedy vectors beside the largest bounds that seed and complete NSGA-II's search (search/seeds.rs).
+const SEEDS: usize = 4;
 
 /// How S3-S4 run.
 #[derive(Debug, Clone)]
@@ -36,31 +39,88 @@ impl Default for SearchConfig {
     }
 }
 
-/// The exact front of the plan (made distinct), the yardstick of run.json's quality, or why it was
-/// given up, and the time it took.
+/// The yardstick of run.json's quality: the plan's exact front (made distinct) where it fits its
+/// budget, else an epsilon front (exact within epsilon where P reaches p_succ), or why neither was
+/// made, and the time it took.
 pub struct Reference {
-    pub front: std::result::Result<ExactFront, Exceeded>,
+    pub front: std::result::Result<ReferenceFront, Exceeded>,
     pub seconds: f64,
+    /// Why the exact front was given up for the epsilon one, where it was.
+    pub exact_exceeded: Option<Exceeded>,
 }
 
-impl Reference {
-    pub fn compute(model: &RetryModel, budget: exact::FrontBudget) -> Reference {
-        let start = Instant::now();
-        let front = exact::pareto_front(model, budget).map(ExactFront::distinct);
-        Reference { front, seconds: start.elapsed().as_secs_f64() }
+pub enum ReferenceFront {
+    Exact(ExactFront),
+    Epsilon(EpsilonFront),
+}
+
+impl ReferenceFront {
+    pub fn solutions(&self) -> &[Solution] {
+        match self {
+            ReferenceFront::Exact(f) => &f.solutions,
+            ReferenceFront::Epsilon(f) => &f.solutions,
+        }
     }
 
-    /// For run.json: how many points in how long, or why skipped.
-    pub fn describe(&self) -> String {
-        match &self.front {
-            Ok(f) => format!("computed: {} points in {:.3} s", f.solutions.len(), self.seconds),
-            Err(e) => format!("skipped: {e}"),
+    /// 0 for the exact front.
+    pub fn epsilon(&self) -> f64 {
+        match self {
+            ReferenceFront::Exact(_) => 0.0,
+            ReferenceFront::Epsilon(f) => f.epsilon,
         }
     }
 }
 
-/// Runs the configured search; also returns the reference front (within `exact::REFERENCE_BUDGET`,
-/// or the search's own front for `--search exact`, which fails beyond `exact::SEARCH_BUDGET`).
+/// The reference's budget: the exact front in the first part of it, the epsilon front in the rest.
+pub const REFERENCE_TIME: Duration = Duration::from_secs(5);
+
+impl Reference {
+    pub fn compute(model: &RetryModel, p_succ: f64) -> Reference {
+        let start = Instant::now();
+        let exact_budget = exact::FrontBudget { time: REFERENCE_TIME / 2, ..exact::REFERENCE_BUDGET };
+        let (front, exact_exceeded) = match exact::pareto_front(model, exact_budget) {
+            Ok(front) => (Ok(ReferenceFront::Exact(front.distinct())), None),
+            Err(exceeded) => {
+                let left = exact::FrontBudget {
+                    time: REFERENCE_TIME.saturating_sub(start.elapsed()),
+                    ..exact::REFERENCE_BUDGET
+                };
+                (exact::epsilon_front(model, left, EPSILON, p_succ).map(ReferenceFront::Epsilon), Some(exceeded))
+            }
+        };
+        Reference { front, seconds: start.elapsed().as_secs_f64(), exact_exceeded }
+    }
+
+    /// The exact front within `budget`, for `--search exact` (no epsilon front instead).
+    fn exact(model: &RetryModel, budget: exact::FrontBudget) -> Reference {
+        let start = Instant::now();
+        let front = exact::pareto_front(model, budget).map(|f| ReferenceFront::Exact(f.distinct()));
+        Reference { front, seconds: start.elapsed().as_secs_f64(), exact_exceeded: None }
+    }
+
+    /// For run.json: which front, how many points in how long, or why skipped.
+    pub fn describe(&self) -> String {
+        let given_up = self.exact_exceeded.as_ref().map_or(String::new(), |e| format!(" (the exact front: {e})"));
+        match &self.front {
+            Ok(ReferenceFront::Exact(f)) => format!("computed: {} points in {:.3} s", f.solutions.len(), self.seconds),
+            Ok(ReferenceFront::Epsilon(f)) => format!(
+                "epsilon front (epsilon {}, where P >= p_succ): {} points in {:.3} s{given_up}",
+                f.epsilon,
+                f.solutions.len(),
+                self.seconds
+            ),
+            Err(e) => format!("skipped: {e}{given_up}"),
+        }
+    }
+}
+
+/// The epsilon of the reference and of `--search epsilon`: P within 0.1% (so within 0.001), E within
+/// 0.1%, where P reaches p_succ.
+pub const EPSILON: f64 = 1e-3;
+
+/// Runs the configured search; also returns the reference front (see [`Reference::compute`], or the
+/// search's own front for `--search exact` and `--search epsilon`, which fail beyond
+/// `exact::SEARCH_BUDGET`).
 pub fn run(
     model: &RetryModel,
     checker: &mut dyn Checker,
@@ -71,23 +131,36 @@ pub fn run(
     let mut evaluator = Evaluator::new(model, checker, config.composition);
     let (set, reference) = match config.search {
         SearchKind::Nsga2 => {
-            let population = nsga2::run(&mut evaluator, p_succ, &config.nsga2, &mut |done, total| {
+            let seeds = super::seeds::seeds(model, p_succ, SEEDS);
+            let mut population = nsga2::run(&mut evaluator, p_succ, &config.nsga2, &seeds, &mut |done, total| {
                 progress.send(Event::Evaluations { done, total });
             })?;
-            (ParetoSet::from_solutions(&population, p_succ), Reference::compute(model, exact::REFERENCE_BUDGET))
+            // The seeds join the final population too: the largest bounds, feasible wherever any bounds
+            // are, are then on the front or dominated by a point of it.
+            population.extend(evaluator.evaluate(&seeds)?);
+            (ParetoSet::from_solutions(&population, p_succ), Reference::compute(model, p_succ))
         }
-        SearchKind::Exact => {
-            let reference = Reference::compute(model, exact::SEARCH_BUDGET);
+        SearchKind::Exact | SearchKind::Epsilon => {
+            let reference = match config.search {
+                SearchKind::Exact => Reference::exact(model, exact::SEARCH_BUDGET),
+                _ => {
+                    let start = Instant::now();
+                    let front = exact::epsilon_front(model, exact::SEARCH_BUDGET, EPSILON, p_succ);
+                    let seconds = start.elapsed().as_secs_f64();
+                    Reference { front: front.map(ReferenceFront::Epsilon), seconds, exact_exceeded: None }
+                }
+            };
             let front = reference.front.as_ref().map_err(|e| {
-                Error::setting(Setting::Search, Some("exact"), format!("the exact front was given up: {e}"))
-                    .instead("nsga2")
+                let value = config.search.to_string();
+                let instead = if config.search == SearchKind::Exact { "epsilon or nsga2" } else { "nsga2" };
+                Error::setting(Setting::Search, Some(&value), format!("the front was given up: {e}")).instead(instead)
             })?;
             // The dynamic programme decides the front; the checker verifies every point, and a
             // disagreement beyond 1e-9 is an error (re-filtering verified values would let rounding
             // noise drop exact ties).
-            let vectors: Vec<Vec<u32>> = front.solutions.iter().map(|s| s.attempts.clone()).collect();
+            let vectors: Vec<Vec<u32>> = front.solutions().iter().map(|s| s.attempts.clone()).collect();
             let verified = evaluator.evaluate(&vectors)?;
-            for (v, e) in verified.iter().zip(&front.solutions) {
+            for (v, e) in verified.iter().zip(front.solutions()) {
                 if (v.probability_of_success - e.probability_of_success).abs() > 1e-9
                     || (v.expected_cost - e.expected_cost).abs() > 1e-9
                 {
@@ -98,14 +171,20 @@ pub fn run(
                     )));
                 }
             }
-            let mut points: Vec<(Solution, u64)> = verified.into_iter().zip(front.merged.iter().copied()).collect();
+            let merged = match front {
+                ReferenceFront::Exact(f) => f.merged.clone(),
+                ReferenceFront::Epsilon(_) => Vec::new(),
+            };
+            let mut points: Vec<(Solution, Option<u64>)> =
+                verified.into_iter().enumerate().map(|(i, s)| (s, merged.get(i).copied())).collect();
             points.sort_by(|(a, _), (b, _)| compare_solutions(a, b, p_succ));
-            let (solutions, merged) = points.into_iter().unzip();
+            let (solutions, merged): (Vec<Solution>, Vec<Option<u64>>) = points.into_iter().unzip();
+            let merged = merged.into_iter().flatten().collect();
             (ParetoSet { mission_probability_of_success: p_succ, solutions, merged }, reference)
         }
         SearchKind::Exhaustive => {
             let all = exact::exhaustive(&mut evaluator, 1_000_000)?;
-            (ParetoSet::from_solutions(&all, p_succ), Reference::compute(model, exact::REFERENCE_BUDGET))
+            (ParetoSet::from_solutions(&all, p_succ), Reference::compute(model, p_succ))
         }
     };
     Ok((set, evaluator.stats, reference))

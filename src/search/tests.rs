@@ -78,7 +78,7 @@ fn nsga2(model: &RetryModel, p_succ: f64, config: &Nsga2Config) -> (Vec<Solution
     let mut checker = NativeChecker;
     let mut evaluator = Evaluator::new(model, &mut checker, Composition::PerAgent);
     let mut calls = Vec::new();
-    let population = run(&mut evaluator, p_succ, config, &mut |done, total| calls.push((done, total))).unwrap();
+    let population = run(&mut evaluator, p_succ, config, &[], &mut |done, total| calls.push((done, total))).unwrap();
     (population, evaluator.stats, calls)
 }
 
@@ -282,16 +282,16 @@ fn reference_cost_and_quality() {
     assert_eq!(reference_cost(&front, 0.8), 8.0);
     assert_eq!(reference_cost(&front, 0.99), 1.0);
     let exact = [solution(&[1], 0.95, 7.0), solution(&[2], 0.9, 5.0), solution(&[3], 0.5, 1.0)];
-    let same = quality(&exact, Some(&exact), 0.8);
+    let same = quality(&exact, Some((&exact[..], 0.0)), 0.8);
     assert_eq!((same.hypervolume_ratio, same.igd), (Some(1.0), Some(0.0)));
-    let worse = quality(&exact[..1], Some(&exact), 0.8);
+    let worse = quality(&exact[..1], Some((&exact[..], 0.0)), 0.8);
     // Reference cost 8: 0.15 x 1 against 0.05 x 1 + 0.1 x 3.
     assert_near!(worse.hypervolume, 0.15, 1e-12);
     assert_near!(worse.reference_hypervolume.unwrap(), 0.35, 1e-12);
     assert_near!(worse.hypervolume_ratio.unwrap(), 0.15 / 0.35, 1e-12);
     let alone = quality(&exact, None, 0.8);
     assert_eq!((alone.reference_hypervolume, alone.hypervolume_ratio, alone.igd), (None, None, None));
-    assert_eq!(quality(&exact, Some(&exact), 0.99).hypervolume_ratio, None, "nothing feasible");
+    assert_eq!(quality(&exact, Some((&exact[..], 0.0)), 0.99).hypervolume_ratio, None, "nothing feasible");
 }
 
 #[test]
@@ -325,7 +325,7 @@ fn nsga2_edge_cases() {
     let mut checker = NativeChecker;
     let mut evaluator = Evaluator::new(&model, &mut checker, Composition::PerAgent);
     let zero = Nsga2Config { population: 0, ..Nsga2Config::default() };
-    assert!(matches!(run(&mut evaluator, 0.3, &zero, &mut |_, _| ()), Err(Error::Setting { .. })));
+    assert!(matches!(run(&mut evaluator, 0.3, &zero, &[], &mut |_, _| ()), Err(Error::Setting { .. })));
     // No tasks: the one (empty) vector, evaluated once.
     let taskless = model_without_tasks();
     let (population, stats, calls) = nsga2(&taskless, 0.3, &Nsga2Config::default());
@@ -606,4 +606,49 @@ fn compacted_choices_still_rebuild_their_vectors() {
     let mut evaluator = Evaluator::new(&long, &mut checker, Composition::PerAgent);
     let vectors: Vec<Attempts> = front.solutions.iter().map(|s| s.attempts.clone()).collect();
     assert_eq!(evaluator.evaluate(&vectors).unwrap(), front.solutions, "bit-identical values");
+}
+
+#[test]
+fn an_epsilon_front_covers_every_feasible_point_of_the_exact_front_within_its_epsilon() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut thinned = 0;
+    for case in 0..60 {
+        use rand::Rng;
+        let agents: Vec<Vec<S>> = (0..rng.random_range(1..=4))
+            .map(|_| {
+                (0..rng.random_range(1..=5))
+                    .map(|_| {
+                        if rng.random_bool(0.2) {
+                            S::Move(rng.random_range(0.0..3.0))
+                        } else {
+                            S::Task(rng.random_range(0.3..0.99), rng.random_range(0.5..5.0), rng.random_range(1..=6))
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        let m = model(&agents);
+        let exact = pareto_front(&m).solutions;
+        let top = exact.iter().map(|s| s.probability_of_success).fold(0.0, f64::max);
+        let p_succ = top * rng.random_range(0.3..1.0);
+        let epsilon = [0.05, 0.01, 1e-3][case % 3];
+        let front = super::exact::epsilon_front(&m, super::exact::REFERENCE_BUDGET, epsilon, p_succ).unwrap();
+        assert!(front.solutions.len() <= exact.len(), "case {case}");
+        thinned += usize::from(front.solutions.len() < exact.iter().filter(|s| s.feasible(p_succ)).count());
+        // Every reported point is an attempt vector with its exact values.
+        let mut checker = NativeChecker;
+        let mut evaluator = Evaluator::new(&m, &mut checker, Composition::PerAgent);
+        let values =
+            evaluator.evaluate(&front.solutions.iter().map(|s| s.attempts.clone()).collect::<Vec<_>>()).unwrap();
+        assert_eq!(values, front.solutions, "case {case}");
+        let p_factor = 1.0 - (1.0 + epsilon).ln();
+        for x in exact.iter().filter(|s| s.feasible(p_succ)) {
+            let covered = front.solutions.iter().any(|y| {
+                y.probability_of_success >= x.probability_of_success * p_factor
+                    && y.expected_cost <= x.expected_cost * (1.0 + epsilon) + 1e-12
+            });
+            assert!(covered, "case {case}: {x:?} is not covered by {:?}", front.solutions);
+        }
+    }
+    assert!(thinned > 10, "the thinning dropped points in {thinned} cases only");
 }
