@@ -389,12 +389,15 @@ pub struct EpsilonFront {
     pub epsilon: f64,
 }
 
-/// The mission's front entries and their attempt vectors, exact or thinned.
+/// The mission's front entries (each agent's first choice the witness) and their attempt vectors.
+type MissionFront = (Vec<Entry<Vec<usize>>>, Vec<Solution>);
+
+/// The mission's front, exact or thinned.
 fn fronts(
     model: &RetryModel,
     budget: FrontBudget,
     thinning: Option<&Thinning>,
-) -> std::result::Result<(Vec<Entry<Vec<usize>>>, Vec<Solution>), Exceeded> {
+) -> std::result::Result<MissionFront, Exceeded> {
     let meter = Meter { budget, start: Instant::now() };
     // Per agent, per step: the useful bounds of a task (none for a move).
     let bounds: Vec<Vec<Vec<Bound>>> = model
