@@ -103,15 +103,15 @@ impl<'a> Snapshot<'a> {
     pub fn derived_mission(&self) -> Mission {
         let at = self.positions(true);
         let m = self.mission;
-        Mission {
-            name: m.name.clone(),
-            locations: m.locations.clone(),
-            paths: m.paths.clone(),
-            tasks: m.tasks.iter().filter(|t| !self.is_done(&t.id)).cloned().collect(),
-            agents: m.agents.iter().map(|a| Agent { location: at[a.id.as_str()].to_string(), ..a.clone() }).collect(),
-            requirements: m.requirements,
-            overrides: m.overrides.iter().filter(|o| !self.is_done(&o.task)).cloned().collect(),
-        }
+        Mission::new(
+            m.name.clone(),
+            m.locations.clone(),
+            m.paths.clone(),
+            m.tasks.iter().filter(|t| !self.is_done(&t.id)).cloned().collect(),
+            m.agents.iter().map(|a| Agent { location: at[a.id.as_str()].to_string(), ..a.clone() }).collect(),
+            m.requirements,
+            m.overrides.iter().filter(|o| !self.is_done(&o.task)).cloned().collect(),
+        )
     }
 
     /// Whether a solution's bounds agree with what has happened: every task done so far needed its

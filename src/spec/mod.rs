@@ -111,6 +111,46 @@ pub struct Mission {
     /// time); empty for a mission read from a spec.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub overrides: Vec<ProbabilityOverride>,
+    /// Lookups by id, built with the mission: every question S0 and later stages ask of it is answered
+    /// in constant time, so nothing grows with the square of the mission.
+    #[serde(skip)]
+    index: Index,
+}
+
+/// The mission's ids by place, and its roadmap as adjacency lists.
+#[derive(Debug, Clone, Default)]
+struct Index {
+    locations: HashMap<String, usize>,
+    tasks: HashMap<String, usize>,
+    agents: HashMap<String, usize>,
+    /// (neighbour, path) of each location.
+    adjacent: Vec<Vec<(usize, usize)>>,
+}
+
+/// The index is a function of the mission's other fields.
+impl PartialEq for Index {
+    fn eq(&self, _: &Index) -> bool {
+        true
+    }
+}
+
+impl Index {
+    fn new(locations: &[String], paths: &[Edge], tasks: &[Task], agents: &[Agent]) -> Index {
+        let by_id = |ids: Vec<&String>| ids.into_iter().enumerate().map(|(i, id)| (id.clone(), i)).collect();
+        let locations: HashMap<String, usize> = by_id(locations.iter().collect());
+        let mut adjacent = vec![Vec::new(); locations.len()];
+        for (i, p) in paths.iter().enumerate() {
+            let (a, b) = (locations[&p.from], locations[&p.to]);
+            adjacent[a].push((b, i));
+            adjacent[b].push((a, i));
+        }
+        Index {
+            tasks: by_id(tasks.iter().map(|t| &t.id).collect()),
+            agents: by_id(agents.iter().map(|a| &a.id).collect()),
+            locations,
+            adjacent,
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -162,6 +202,20 @@ pub struct Requirements {
 }
 
 impl Mission {
+    /// A mission of validated parts (ids resolved, every location of a path, task or agent listed).
+    pub fn new(
+        name: String,
+        locations: Vec<String>,
+        paths: Vec<Edge>,
+        tasks: Vec<Task>,
+        agents: Vec<Agent>,
+        requirements: Requirements,
+        overrides: Vec<ProbabilityOverride>,
+    ) -> Mission {
+        let index = Index::new(&locations, &paths, &tasks, &agents);
+        Mission { name, locations, paths, tasks, agents, requirements, overrides, index }
+    }
+
     /// Reads and validates a spec file; the mission is named after the file stem.
     pub fn load(path: &Path) -> Result<Mission> {
         Mission::parse(&mission_name(path), &read_spec(path)?)
@@ -177,11 +231,16 @@ impl Mission {
     }
 
     pub fn agent(&self, id: &str) -> Option<&Agent> {
-        self.agents.iter().find(|a| a.id == id)
+        self.index.agents.get(id).map(|&i| &self.agents[i])
     }
 
     pub fn task(&self, id: &str) -> Option<&Task> {
-        self.tasks.iter().find(|t| t.id == id)
+        self.index.tasks.get(id).map(|&i| &self.tasks[i])
+    }
+
+    /// The place of a location in `locations`.
+    pub fn location(&self, id: &str) -> Option<usize> {
+        self.index.locations.get(id).copied()
     }
 
     /// The agent's capability for a task instance (from its task type, with any override), if any.
@@ -196,7 +255,29 @@ impl Mission {
 
     /// The distance of the path between two locations, in either direction.
     pub fn distance(&self, from: &str, to: &str) -> Option<f64> {
-        self.paths.iter().find(|p| (p.from == from && p.to == to) || (p.from == to && p.to == from)).map(|p| p.distance)
+        let (a, b) = (self.location(from)?, self.location(to)?);
+        self.index.adjacent[a].iter().find(|&&(n, _)| n == b).map(|&(_, p)| self.paths[p].distance)
+    }
+
+    /// The neighbours of a location (by place in `locations`), each with its path's place in `paths`.
+    pub fn neighbours(&self, location: usize) -> &[(usize, usize)] {
+        &self.index.adjacent[location]
+    }
+
+    /// Every location reachable from `start` along the paths (by place in `locations`).
+    pub fn reachable(&self, start: usize) -> Vec<bool> {
+        let mut seen = vec![false; self.locations.len()];
+        seen[start] = true;
+        let mut queue = VecDeque::from([start]);
+        while let Some(here) = queue.pop_front() {
+            for &(next, _) in &self.index.adjacent[here] {
+                if !seen[next] {
+                    seen[next] = true;
+                    queue.push_back(next);
+                }
+            }
+        }
+        seen
     }
 
     /// Whether the agent may be allocated the task under the mission's gamma (C4).
@@ -445,6 +526,8 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
     };
 
     let (mut paths, mut path_places) = (Vec::new(), Vec::new());
+    // Each pair of locations once, whichever way round: the path kept for it.
+    let mut between: HashMap<(&str, &str), usize> = HashMap::new();
     for (i, p) in spec.paths.iter().enumerate() {
         known_location(format!("paths[{i}].start_location"), &p.start_location)?;
         known_location(format!("paths[{i}].end_location"), &p.end_location)?;
@@ -454,13 +537,10 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         }
         // Paths are bidirectional: a second one between the same two locations is a copy (dropped) or
         // a contradiction (refused), never a choice left to the planner.
-        let same = |q: &Edge| {
-            (q.from == p.start_location && q.to == p.end_location)
-                || (q.from == p.end_location && q.to == p.start_location)
-        };
-        match paths.iter().position(same) {
-            Some(k) if paths[k].distance == p.distance => {}
-            Some(k) => {
+        let (a, b) = (p.start_location.as_str(), p.end_location.as_str());
+        match between.get(&(a.min(b), a.max(b))) {
+            Some(&k) if paths.get(k).is_some_and(|q: &Edge| q.distance == p.distance) => {}
+            Some(&k) => {
                 return Err(Error::invalid(
                     format!("paths[{i}]"),
                     format!(
@@ -474,6 +554,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
                 ));
             }
             None => {
+                between.insert((a.min(b), a.max(b)), paths.len());
                 paths.push(Edge { from: p.start_location.clone(), to: p.end_location.clone(), distance: p.distance });
                 path_places.push(i);
             }
@@ -541,18 +622,18 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         });
     }
 
-    let mission = Mission {
-        name: name.to_string(),
-        locations: spec.locations.iter().map(|l| l.id.clone()).collect(),
+    let mission = Mission::new(
+        name.to_string(),
+        spec.locations.iter().map(|l| l.id.clone()).collect(),
         paths,
         tasks,
         agents,
-        requirements: Requirements {
+        Requirements {
             mission_probability_of_success: constraints.mission_probability_of_success,
             min_assignment_probability: constraints.min_assignment_probability,
         },
-        overrides: Vec::new(),
-    };
+        Vec::new(),
+    );
     check_allocatable(spec, &mission)?;
     check_cost_scale(spec)?;
     Ok(mission)
@@ -636,21 +717,34 @@ fn check_allocatable(spec: &Spec, mission: &Mission) -> Result<()> {
     Ok(())
 }
 
-/// Where each agent can go from its start (C1), computed once per mission.
+/// Where each agent can go from its start (C1), computed once per mission and start.
 pub struct Reach<'a> {
     mission: &'a Mission,
-    from_start: HashMap<&'a str, BTreeSet<String>>,
+    /// Per agent (by place), the locations reachable from its start.
+    from_start: Vec<std::rc::Rc<Vec<bool>>>,
 }
 
 impl<'a> Reach<'a> {
     pub fn new(mission: &'a Mission) -> Reach<'a> {
-        let from_start = mission.agents.iter().map(|a| (a.id.as_str(), reachable_from(mission, &a.location))).collect();
+        let mut by_start: HashMap<usize, std::rc::Rc<Vec<bool>>> = HashMap::new();
+        let from_start = mission
+            .agents
+            .iter()
+            .map(|a| {
+                let start = mission.location(&a.location).expect("an agent's start is a location");
+                by_start.entry(start).or_insert_with(|| std::rc::Rc::new(mission.reachable(start))).clone()
+            })
+            .collect();
         Reach { mission, from_start }
     }
 
     /// The agent can get to the location.
     pub fn reaches(&self, agent: &str, location: &str) -> bool {
-        self.from_start.get(agent).is_some_and(|seen| seen.contains(location))
+        let agent = self.mission.index.agents.get(agent);
+        match (agent, self.mission.location(location)) {
+            (Some(&a), Some(l)) => self.from_start[a][l],
+            _ => false,
+        }
     }
 
     /// The agent may be given the task: PSuccess >= gamma (C4), and the task's location reachable (C1).
@@ -658,27 +752,6 @@ impl<'a> Reach<'a> {
         self.mission.can_allocate(agent, task)
             && self.mission.task(task).is_some_and(|t| self.reaches(agent, &t.location))
     }
-}
-
-/// The locations reachable from `start` along the (symmetric) paths.
-pub fn reachable_from(mission: &Mission, start: &str) -> BTreeSet<String> {
-    let mut seen = BTreeSet::from([start.to_string()]);
-    let mut queue = VecDeque::from([start.to_string()]);
-    while let Some(here) = queue.pop_front() {
-        for p in &mission.paths {
-            let next = if p.from == here {
-                &p.to
-            } else if p.to == here {
-                &p.from
-            } else {
-                continue;
-            };
-            if seen.insert(next.clone()) {
-                queue.push_back(next.clone());
-            }
-        }
-    }
-    seen
 }
 
 #[cfg(test)]

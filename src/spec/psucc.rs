@@ -117,7 +117,6 @@ impl RiskBudget {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::spec::reachable_from;
     use serde_json::json;
 
     /// A line of locations l0..l3, agents at l0 (l3 cut off when `island`), tasks t1@l1, t2@l2, t3@l3.
@@ -159,7 +158,8 @@ mod tests {
                 .collect();
             let allowed = allocation.iter().all(|(a, t)| {
                 let start = &m.agent(a).unwrap().location;
-                m.can_allocate(a, t) && reachable_from(m, start).contains(&m.task(t).unwrap().location)
+                let reachable = m.reachable(m.location(start).unwrap());
+                m.can_allocate(a, t) && reachable[m.location(&m.task(t).unwrap().location).unwrap()]
             });
             if allowed {
                 best = best.max(probability_of(m, allocation));
