@@ -192,7 +192,7 @@ fn finish(
     dir.write("run.json", to_json(&run)?)?;
     let schedule = Schedule::nominal(plan);
     dir.write("schedule.json", to_json(&schedule)?)?;
-    crate::report::html::write_report_of(dir.path(), &report, plan, &run, Some(schedule), None)?;
+    crate::report::html::write_report_of(dir.path(), mission, &report, plan, &run, Some(schedule), None)?;
     let out = dir.commit()?;
     if report.deployed.is_none() {
         let best = set.solutions.iter().map(|s| s.probability_of_success).fold(0.0, f64::max);

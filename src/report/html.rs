@@ -62,25 +62,28 @@ pub fn write_report(dir: &Path) -> Result<()> {
     let plan = Plan::load(&dir.join("plan.json"))?;
     // A tampered spec or plan is refused, not rendered: the plan must replay against the spec.
     let spec = crate::files::read_record(&dir.join("spec.json"))?;
-    plan.replay(&crate::spec::Mission::parse(&full.spec, &spec)?)?;
+    let mission = crate::spec::Mission::parse(&full.spec, &spec)?;
+    plan.replay(&mission)?;
     let run = RunRecord::load(&dir.join("run.json"))?;
     let schedule_path = dir.join("schedule.json");
     let schedule = if schedule_path.exists() { Some(crate::output::from_json(&schedule_path)?) } else { None };
     let adaptation_path = dir.join("adaptation.json");
     let adaptation = if adaptation_path.exists() { Some(crate::output::from_json(&adaptation_path)?) } else { None };
-    write_report_of(dir, &full, &plan, &run, schedule, adaptation.as_ref())
+    write_report_of(dir, &mission, &full, &plan, &run, schedule, adaptation.as_ref())
 }
 
 /// The same from data in memory (a run writes its report without reading back what it just wrote).
 pub fn write_report_of(
     dir: &Path,
+    mission: &crate::spec::Mission,
     full: &ParetoReport,
     plan: &Plan,
     run: &RunRecord,
     schedule: Option<Schedule>,
     adaptation: Option<&AdaptationLog>,
 ) -> Result<()> {
-    let report = displayed(full);
+    // The page numbers every plan as pareto.json does (what `export --solution N` takes), thinned or not.
+    let (report, numbers) = displayed(full);
     let (schedule, schedule_source) = match schedule {
         Some(s) => (s, "schedule.json"),
         None => (Schedule::nominal(plan), "the nominal schedule (every task succeeds at its first attempt)"),
@@ -93,8 +96,10 @@ pub fn write_report_of(
         })
         .transpose()?;
     let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
-    let pareto_svg = svg::pareto_svg(&report)?;
-    let timeline_svg = svg::gantt_svg(plan, &schedule, bounds.as_deref())?;
+    let pareto_svg = svg::pareto_svg(&report, &numbers)?;
+    let in_plan = plan.agents();
+    let idle: Vec<&str> = mission.agents.iter().map(|a| a.id.as_str()).filter(|a| !in_plan.contains(a)).collect();
+    let timeline_svg = svg::gantt_svg(plan, &idle, &schedule, bounds.as_deref())?;
     crate::files::write_new(&dir.join("pareto.svg"), &pareto_svg)?;
 
     let agents = bound_columns(&report);
@@ -113,7 +118,7 @@ pub fn write_report_of(
         schedule_source,
         pareto_svg,
         timeline_svg,
-        bounds: bound_rows(&report, &agents),
+        bounds: bound_rows(&report, &numbers, &agents),
         agents,
         stages: stage_table(run),
         details: run_details(run),
@@ -129,10 +134,10 @@ const SHOWN: usize = 500;
 
 /// The report with at most SHOWN solutions, evenly spaced along the front, the deployed one always kept
 /// (its index remapped).
-fn displayed(full: &ParetoReport) -> ParetoReport {
+fn displayed(full: &ParetoReport) -> (ParetoReport, Vec<usize>) {
     let n = full.solutions.len();
     if n <= SHOWN {
-        return full.clone();
+        return (full.clone(), (0..n).collect());
     }
     let mut keep: Vec<usize> = (0..SHOWN).map(|k| k * (n - 1) / (SHOWN - 1)).collect();
     if let Some(d) = full.deployed {
@@ -143,7 +148,7 @@ fn displayed(full: &ParetoReport) -> ParetoReport {
     let mut report = full.clone();
     report.deployed = full.deployed.and_then(|d| keep.iter().position(|&i| i == d));
     report.solutions = keep.iter().map(|&i| full.solutions[i].clone()).collect();
-    report
+    (report, keep)
 }
 
 /// The solution's bound for each plan action, in plan order (a move is tried once).
@@ -179,14 +184,14 @@ fn bound_columns(report: &ParetoReport) -> Vec<(String, Vec<String>)> {
         .collect()
 }
 
-fn bound_rows(report: &ParetoReport, agents: &[(String, Vec<String>)]) -> Vec<Row> {
+fn bound_rows(report: &ParetoReport, numbers: &[usize], agents: &[(String, Vec<String>)]) -> Vec<Row> {
     report
         .solutions
         .iter()
         .enumerate()
         .map(|(i, s)| {
             let mut cells = vec![
-                i.to_string(),
+                numbers[i].to_string(),
                 format!("{:.9}", s.probability_of_success),
                 format!("{:.6}", s.expected_cost),
                 if s.feasible { "yes" } else { "no" }.to_string(),
@@ -294,5 +299,34 @@ mod tests {
         assert_eq!(text(&serde_json::json!(["S3", "S4"])), "S3, S4");
         assert_eq!(text(&serde_json::json!({"a": 1})), "{\"a\":1}");
         assert_eq!(text(&Value::Null), "");
+    }
+
+    #[test]
+    fn a_thinned_front_keeps_the_numbers_of_pareto_json() {
+        let solution = |i: usize| ReportedSolution {
+            probability_of_success: 1.0 - i as f64 * 1e-6,
+            expected_cost: 100.0 - i as f64 * 1e-3,
+            feasible: true,
+            merged: None,
+            max_attempts: Default::default(),
+        };
+        let full = ParetoReport {
+            schema_version: Default::default(),
+            spec: "m".into(),
+            mission_probability_of_success: 0.5,
+            checker: CheckerKind::Native,
+            composition: Composition::PerAgent,
+            search: SearchKind::Exact,
+            deployed: Some(1703),
+            solutions: (0..1704).map(solution).collect(),
+        };
+        let (shown, numbers) = displayed(&full);
+        assert!(shown.solutions.len() <= SHOWN + 1 && shown.solutions.len() == numbers.len());
+        for (s, &n) in shown.solutions.iter().zip(&numbers) {
+            assert_eq!(s, &full.solutions[n]);
+        }
+        assert_eq!(numbers[shown.deployed.unwrap()], 1703);
+        let rows = bound_rows(&shown, &numbers, &[]);
+        assert!(rows.iter().zip(&numbers).all(|(r, n)| r.cells[0] == n.to_string()));
     }
 }

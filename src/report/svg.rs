@@ -69,7 +69,8 @@ fn padded(lo: f64, hi: f64, pad: f64, limits: (f64, f64)) -> (f64, f64) {
 
 /// The Pareto front: expected cost against P[success], feasible and infeasible points, the p_succ line
 /// over the shaded feasible region, and the deployed plan ringed.
-pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
+/// The front's plot; point i is labelled `numbers[i]`, its place in pareto.json.
+pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
     let p_succ = report.mission_probability_of_success;
     let points = &report.solutions;
     if let Some(i) = points.iter().position(|s| !s.probability_of_success.is_finite() || !s.expected_cost.is_finite()) {
@@ -167,11 +168,11 @@ pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
         "<polyline class=\"front-line\" points=\"{}\" fill=\"none\" stroke=\"#adb5bd\" stroke-width=\"1\"/>\n",
         line.join(" ")
     );
-    for (i, s) in points.iter().enumerate() {
+    for (s, n) in points.iter().zip(numbers) {
         let (class, colour) = if s.feasible { ("feasible", FEASIBLE) } else { ("infeasible", INFEASIBLE) };
         out += &format!(
-            "<circle class=\"point {class}\" data-index=\"{i}\" cx=\"{}\" cy=\"{}\" r=\"5\" fill=\"{colour}\" stroke=\"#fff\" stroke-width=\"1\">\
-             <title>#{i}: P = {:.9}, E[cost] = {:.6} ({class})</title></circle>\n",
+            "<circle class=\"point {class}\" data-index=\"{n}\" cx=\"{}\" cy=\"{}\" r=\"5\" fill=\"{colour}\" stroke=\"#fff\" stroke-width=\"1\">\
+             <title>#{n}: P = {:.9}, E[cost] = {:.6} ({class})</title></circle>\n",
             f(x.at(s.expected_cost)),
             f(y.at(s.probability_of_success)),
             s.probability_of_success,
@@ -183,6 +184,7 @@ pub fn pareto_svg(report: &ParetoReport) -> Result<String> {
         let (cx, cy) = (x.at(points[d].expected_cost), y.at(points[d].probability_of_success));
         // The label goes to the point's left when the right edge is near.
         let (lx, anchor) = if cx > w - right - 110.0 { (cx - 14.0, "end") } else { (cx + 14.0, "start") };
+        let d = numbers[d];
         out += &format!(
             "<g id=\"deployed\" data-index=\"{d}\"><circle cx=\"{}\" cy=\"{}\" r=\"10\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>\
              <text x=\"{}\" y=\"{}\" text-anchor=\"{anchor}\" fill=\"{DEPLOYED}\" font-weight=\"bold\">deployed #{d}</text></g>\n",
@@ -415,7 +417,14 @@ const SLOTS_DRAWN: u32 = 50;
 /// colours. With `attempts_by_action` (the deployed bounds, one per plan action, 1 for a move) each action
 /// also shows its remaining retry slots, lighter, after the attempts `schedule` gives it, and the
 /// timeline is laid out anew so the slots fit: the worst case the bounds allow.
-pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[u32]>) -> Result<String> {
+/// The plan's timeline, one row per agent, and one for each of the mission's `idle` agents (that
+/// the plan gives nothing to do), saying so.
+pub fn gantt_svg(
+    plan: &Plan,
+    idle: &[&str],
+    schedule: &Schedule,
+    attempts_by_action: Option<&[u32]>,
+) -> Result<String> {
     if schedule.actions.len() != plan.actions.len() {
         return Err(Error::invalid(
             "schedule.json",
@@ -443,7 +452,7 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
         }
     };
 
-    let agents = plan.agents();
+    let agents: Vec<&str> = plan.agents().into_iter().chain(idle.iter().copied()).collect();
     let longest = plan.actions.iter().map(|a| action_label(&a.step).chars().count()).max().unwrap_or(1);
     // One unit fits the longest label where it can; very long ids are squeezed into the box instead.
     let unit = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
@@ -518,6 +527,13 @@ pub fn gantt_svg(plan: &Plan, schedule: &Schedule, attempts_by_action: Option<&[
             f(y0 + row / 2.0 + 4.0),
             escape(agent)
         );
+        if idle.contains(agent) {
+            out += &format!(
+                "<text class=\"idle\" x=\"{}\" y=\"{}\" fill=\"{MOVE}\">idle: the plan gives this agent nothing to do</text>\n",
+                f(left + 6.0),
+                f(y0 + row / 2.0 + 4.0)
+            );
+        }
         for (i, action) in plan.actions.iter().enumerate().filter(|(_, a)| a.agent == *agent) {
             let (kind, colour) = match action.step {
                 Step::Move { .. } => ("move", MOVE),
@@ -603,11 +619,25 @@ mod tests {
     }
 
     #[test]
+    fn points_carry_the_numbers_of_pareto_json_and_idle_agents_get_a_row() {
+        let svg = pareto_svg(&report(&[(1.0, 2.0), (0.9, 1.0)], Some(1)), &[7, 1203]).unwrap();
+        assert!(
+            svg.contains("deployed #1203") && svg.contains("<title>#7: ") && svg.contains("<title>#1203: "),
+            "{svg}"
+        );
+        let plan = crate::plan::tests::example3();
+        let schedule = Schedule::nominal(&plan);
+        let svg = gantt_svg(&plan, &["r2"], &schedule, None).unwrap();
+        assert_eq!(svg.matches("class=\"agent-row\"").count(), plan.agents().len() + 1);
+        assert!(svg.contains("data-agent=\"r2\"") && svg.contains("idle: the plan gives this agent nothing to do"));
+    }
+
+    #[test]
     fn degenerate_fronts_still_draw_on_finite_coordinates() {
         let unbounded = regex::Regex::new(r"\bNaN\b|\binf\b").unwrap();
         for (points, deployed) in [(vec![], None), (vec![(1.0, 5.0)], Some(0)), (vec![(1.0, 0.0), (1.0, 0.0)], Some(1))]
         {
-            let svg = pareto_svg(&report(&points, deployed)).unwrap();
+            let svg = pareto_svg(&report(&points, deployed), &(0..points.len()).collect::<Vec<_>>()).unwrap();
             assert!(!unbounded.is_match(&svg), "{svg}");
             assert_eq!(svg.matches("class=\"point ").count(), points.len());
         }
@@ -643,13 +673,13 @@ mod tests {
 
     #[test]
     fn bad_input_is_named() {
-        let e = pareto_svg(&report(&[(0.5, f64::NAN)], None)).unwrap_err().to_string();
+        let e = pareto_svg(&report(&[(0.5, f64::NAN)], None), &[0]).unwrap_err().to_string();
         assert_eq!(e, "pareto.json solutions[0]: non-finite objective value");
-        let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3))).unwrap_err().to_string();
+        let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3)), &[0]).unwrap_err().to_string();
         assert_eq!(e, "pareto.json deployed: index 3 of 1 solutions");
         let plan = crate::plan::tests::example3();
         let schedule = Schedule::nominal(&plan);
-        let e = gantt_svg(&plan, &schedule, Some(&[1, 2])).unwrap_err().to_string();
+        let e = gantt_svg(&plan, &[], &schedule, Some(&[1, 2])).unwrap_err().to_string();
         assert_eq!(e, "attempt bounds: 2 bounds for a plan of 18 actions");
     }
 }

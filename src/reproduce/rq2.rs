@@ -108,7 +108,7 @@ pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
         |i: usize| events.get(i).map_or_else(|| "-".into(), |e| serde_json::to_string(&e.change).unwrap_or_default());
     writeln!(out, "\nThe paper's C4 sets PSuccess(w2, t3l9) to {} and its C3 sets gamma' = {}; the events file gives C4 as {} and C3 as {}.",
         paper::RQ2_C4_PROBABILITY, paper::RQ2_C3_GAMMA, changed(3), changed(4)).unwrap();
-    let svg = gantt_svg(&plan, &schedule, Some(&bounds))?;
+    let svg = gantt_svg(&plan, &[], &schedule, Some(&bounds))?;
     let name = |d: &crate::adapt::Decision| match d.decision {
         DecisionKind::None => "N/A".to_string(),
         k => k.to_string(),
