@@ -132,6 +132,10 @@ pub enum Error {
 
     #[error("{0}")]
     Internal(String),
+
+    /// An error whose output folder was kept for what it holds (the spec and the engines' log).
+    #[error("{source} (the engines' log: {})", log.display())]
+    Logged { source: Box<Error>, log: PathBuf },
 }
 
 impl Error {
@@ -182,6 +186,7 @@ impl Error {
             Error::Timeout { .. } | Error::GaveUp { .. } => exit::TIMEOUT,
             Error::NoFeasible(_) => exit::NO_FEASIBLE,
             Error::Checker(_) | Error::CheckerRefused(_) | Error::Planner(_) | Error::Pipe { .. } => exit::TOOL_FAILED,
+            Error::Logged { source, .. } => source.exit_code(),
         }
     }
 }

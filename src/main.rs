@@ -355,7 +355,9 @@ struct SearchArgs {
     evaluations: usize,
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    #[arg(long, value_enum, default_value_t = CheckerKind::Storm)]
+    /// auto: Storm where every model fits its state limit, else the native checker (said on stderr and
+    /// in run.json).
+    #[arg(long, value_enum, default_value_t = CheckerKind::Auto)]
     checker: CheckerKind,
     #[arg(long, value_enum, default_value_t = Composition::PerAgent)]
     composition: Composition,
@@ -431,7 +433,7 @@ fn stderr_progress() -> Progress {
                 }
             }
             Event::Working { what, seconds } => line(format!("  ... {what} still running ({seconds} s)")),
-            Event::Solve(text) => line(format!("  {text}")),
+            Event::Detail(text) => line(format!("  {text}")),
             Event::Step(text) => match bar.as_ref() {
                 Some(b) => b.suspend(|| line(text.clone())),
                 None => line(text.clone()),

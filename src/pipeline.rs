@@ -53,13 +53,12 @@ pub fn run(
     dir.write("spec.json", &spec_text)?;
     let planned = match planned {
         Ok(planned) => planned,
-        // A proof that no plan exists is an answer: its folder keeps the spec and the engines' log.
-        Err(Error::Unsolvable { reason }) => {
-            let log = dir.path().join("planner.log").exists();
+        // An answer (a proof that no plan exists) or the planner's end (a time-out, a search given up,
+        // an engine's failure): the folder keeps the spec and the engines' log, which the message names.
+        Err(e @ (Error::Unsolvable { .. } | Error::Timeout { .. } | Error::GaveUp { .. } | Error::Planner(_))) => {
+            let logged = dir.path().join("planner.log").exists();
             let out = dir.commit()?;
-            let log =
-                if log { format!(" (the engines' log: {})", out.join("planner.log").display()) } else { String::new() };
-            return Err(Error::Unsolvable { reason: format!("{reason}{log}") });
+            return Err(if logged { Error::Logged { source: Box::new(e), log: out.join("planner.log") } } else { e });
         }
         Err(e) => return Err(e),
     };
@@ -137,6 +136,11 @@ fn finish(
     let Ran { mut stages, origin, mut planner } = ran;
     let p_succ = mission.requirements.mission_probability_of_success;
     let model = stages.time(Stage::S3, || RetryModel::new(mission, plan))?;
+    let (checker, checker_choice) = config.checker.resolve(&model, config.composition);
+    if let Some(why) = &checker_choice {
+        session.progress().send(crate::progress::Event::Detail(format!("checker auto: {why}")));
+    }
+    let config = &SearchConfig { checker, ..config.clone() };
     dir.write("model.pm", prism::evochecker_model(&model)?)?;
     dir.write("model.props", prism::evochecker_properties(p_succ)?)?;
 
@@ -178,6 +182,7 @@ fn finish(
         config: RunConfig {
             origin,
             checker: config.checker,
+            checker_choice,
             composition: config.composition,
             search: config.search,
             population: config.nsga2.population,

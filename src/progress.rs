@@ -9,8 +9,9 @@ use std::sync::{Arc, Mutex};
 pub enum Event {
     /// A stage starts (S0-S4, by its name): what it does.
     Stage { stage: &'static str, doing: &'static str },
-    /// A solve of S2 starts (or a realisation of its routes): the engine and what it is for.
-    Solve(String),
+    /// A line within a stage: a solve of S2 or a realisation of its routes (the engine and what it is
+    /// for), a choice made for the user (the checker `auto` picks).
+    Detail(String),
     /// S4's search has made `done` of its `total` evaluations.
     Evaluations { done: u64, total: u64 },
     /// Something a user should know that does not stop the work (a check retried on a fresh worker).

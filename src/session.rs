@@ -82,6 +82,7 @@ impl Session {
         p_succ: f64,
     ) -> Result<(ParetoSet, EvaluationStats, Reference)> {
         let progress = self.progress.clone();
+        let config = &SearchConfig { checker: config.checker.resolve(model, config.composition).0, ..config.clone() };
         let checker = self.checker(config)?;
         crate::search::synthesis::run(model, checker, config, p_succ, &progress)
     }

@@ -59,13 +59,13 @@ fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
     let out = dir.path().join("out");
     let o = run(&spec, &out, &["--checker", "native"], &[]);
     assert_eq!(o.status.code(), Some(exit::UNSOLVABLE), "{}", stderr(&o));
-    // The relaxation (2) is realised by no order of moves, and SymK proves there is no plan.
+    // Every routing of the relaxation (2) was tried and the search proved that no plan does it.
     assert!(
         stderr(&o).contains("the planner found no plan: without the one-agent-per-location rule"),
         "{}",
         stderr(&o)
     );
-    assert!(stderr(&o).contains("symk-opt proved the problem unsolvable in "), "{}", stderr(&o));
+    assert!(stderr(&o).contains("with it there is no plan, as no plan does"), "{}", stderr(&o));
     // A proof is an answer: the folder holds the spec and the engines' log, and no plan.
     assert!(out.join("spec.json").exists() && out.join("planner.log").exists() && !out.join("plan.json").exists());
 }
@@ -77,7 +77,11 @@ fn a_planner_timeout_exits_4() {
     let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner", "symk-opt", "--planner-timeout", "0.5"], &[]);
     assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", stderr(&o));
     assert!(stderr(&o).contains("the planner symk-opt timed out after 0.5 s"), "{}", stderr(&o));
-    assert!(!out.exists());
+    // The folder keeps the spec and what the engines said, which the message names.
+    assert!(out.join("spec.json").exists() && !out.join("plan.json").exists());
+    if out.join("planner.log").exists() {
+        assert!(stderr(&o).contains(&format!("(the engines' log: {})", out.join("planner.log").display())));
+    }
 }
 
 #[test]

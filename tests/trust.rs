@@ -360,8 +360,19 @@ fn tiny_and_huge_numbers_reach_every_tool_exactly() {
             {"type": "t4", "probability_of_success": 9e-05, "cost": 1e-07, "number_of_retries": 2}));
     });
     let mission = orchestrate::spec::Mission::load(&spec).unwrap();
+    // cpsat (auto) rounds the distances at its resolution, and says so in run.json.
     let out = dir.path().join("out");
     let o = bin().args(["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    assert_close(&closed_form_of(&out, &mission));
+    let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let s2 = &run["stages"]["S2"]["planner"];
+    assert_eq!((s2["engine"].as_str(), s2["scaling"]["exact"].as_bool()), (Some("cpsat"), Some(false)), "{s2}");
+    assert!(s2["tolerance"].as_f64().unwrap() > 0.0, "{s2}");
+    // ENHSP reads them exactly, written without exponents.
+    let out = dir.path().join("enhsp");
+    let args = ["run", "--spec", spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--planner", "enhsp-opt"];
+    let o = bin().args(args).output().unwrap();
     assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     assert_close(&closed_form_of(&out, &mission));
     let problem = std::fs::read_to_string(out.join("problem.pddl")).unwrap();

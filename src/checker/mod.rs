@@ -54,8 +54,49 @@ pub trait Checker {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum CheckerKind {
+    /// Storm where every model checked fits its state limit, else the native checker.
+    Auto,
     Storm,
     Native,
+}
+
+impl CheckerKind {
+    /// The checker `auto` stands for on this model, and why, in words; other kinds stand for
+    /// themselves. Storm's largest models are at the largest bounds (states grow with every bound).
+    pub fn resolve(self, model: &RetryModel, composition: Composition) -> (CheckerKind, Option<String>) {
+        if self != CheckerKind::Auto {
+            return (self, None);
+        }
+        let attempts = model.max_attempts();
+        let queries: Vec<Query> = match composition {
+            Composition::PerAgent => (0..model.agents.len())
+                .map(|i| Query { scope: Scope::Agent(i), attempts: attempts[model.agents[i].genes.clone()].to_vec() })
+                .collect(),
+            Composition::Monolithic => vec![Query { scope: Scope::Mission, attempts }],
+        };
+        let largest = queries.iter().map(|q| (native::query_size(model, q).0, q.scope)).max_by_key(|(s, _)| *s);
+        match largest {
+            Some((states, scope)) if states > u128::from(storm::MAX_STATES) => {
+                let what = match scope {
+                    Scope::Agent(i) => {
+                        format!("agent {}'s chain", crate::spec::symbols::quoted(&model.agents[i].agent))
+                    }
+                    Scope::Mission => "the mission's product".to_string(),
+                };
+                let states =
+                    if states >= u128::from(u64::MAX) { "more than 2^64".to_string() } else { states.to_string() };
+                let why = format!(
+                    "the native checker (closed form): {what} has {states} states at its largest bounds, above the \
+                     {} Storm is asked to build",
+                    storm::MAX_STATES
+                );
+                (CheckerKind::Native, Some(why))
+            }
+            _ => {
+                (CheckerKind::Storm, Some(format!("Storm: every model fits its limit of {} states", storm::MAX_STATES)))
+            }
+        }
+    }
 }
 
 /// How the mission's values are obtained from the model.
@@ -77,6 +118,9 @@ pub fn make(
     progress: &crate::progress::Progress,
 ) -> Result<Box<dyn Checker>> {
     Ok(match kind {
+        CheckerKind::Auto => {
+            return Err(crate::error::Error::Internal("the checker auto is resolved before it is made".into()));
+        }
         CheckerKind::Storm => Box::new(storm::StormChecker::new(workers, timeout)?.with_progress(progress.clone())),
         CheckerKind::Native => Box::new(native::NativeChecker),
     })

@@ -286,10 +286,10 @@ impl Procedure<'_> {
         if left.is_zero() { Err(self.timed_out(engine)) } else { Ok(left) }
     }
 
-    /// The solve's line on stderr, and its record once it is answered.
-    fn announce(&self, engine: Engine, constraint: &Constraint) {
+    /// The solve's line on stderr, sent once S2 has started.
+    fn announcement(&self, engine: Engine, constraint: &Constraint) -> Event {
         let why = self.reason.as_ref().map_or(String::new(), |r| format!(" ({r})"));
-        self.progress.send(Event::Solve(format!("{engine}: {}{why}", constraint.purpose())));
+        Event::Detail(format!("{engine}: {}{why}", constraint.purpose()))
     }
 
     fn failed_solve(&mut self, engine: Engine, constraint: Constraint, error: &Error, seconds: f64) {
@@ -323,10 +323,13 @@ impl Procedure<'_> {
             (Encoding::Classical, Constraint::RiskUnits(units)) => render_classical(mission, Some(units)),
             _ => engine.cost_only_pddl(mission),
         })?;
-        self.announce(engine, &constraint);
+        let (line, progress) = (self.announcement(engine, &constraint), self.progress.clone());
         let solver = &mut *self.solver;
         let started = Instant::now();
-        let solution = match self.stages.time(Stage::S2, || solver.solve_pddl(&pddl, engine, left)) {
+        let solution = match self.stages.time(Stage::S2, || {
+            progress.send(line);
+            solver.solve_pddl(&pddl, engine, left)
+        }) {
             Ok(s) => s,
             Err(e) => {
                 self.failed_solve(engine, constraint, &e, started.elapsed().as_secs_f64());
@@ -373,10 +376,13 @@ impl Procedure<'_> {
         // of the routes found so far stands meanwhile.
         let left = self.time_left(Engine::Cpsat)?;
         let left = if self.anytime { left } else { left.min(ROUTING_SOLVE) };
-        self.announce(Engine::Cpsat, &constraint);
+        let (line, progress) = (self.announcement(Engine::Cpsat, &constraint), self.progress.clone());
         let (mission, solver) = (self.mission, &mut *self.solver);
         let started = Instant::now();
-        let routed = match self.stages.time(Stage::S2, || solver.solve_routing(problem, mission, left)) {
+        let routed = match self.stages.time(Stage::S2, || {
+            progress.send(line);
+            solver.solve_routing(problem, mission, left)
+        }) {
             Ok(r) => r,
             Err(e) => {
                 self.failed_solve(Engine::Cpsat, constraint, &e, started.elapsed().as_secs_f64());

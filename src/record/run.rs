@@ -24,7 +24,11 @@ pub struct RunRecord {
 pub struct RunConfig {
     #[serde(flatten)]
     pub origin: Origin,
+    /// The checker that ran (what `auto` stood for, where it was asked).
     pub checker: CheckerKind,
+    /// Why `auto` chose it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checker_choice: Option<String>,
     pub composition: Composition,
     pub search: SearchKind,
     pub population: usize,

@@ -236,7 +236,13 @@ fn stage_table(run: &RunRecord) -> Table {
                 None => Default::default(),
             });
             cells.extend(match &r.counts {
-                Some(c) => [c.evaluations, c.cache_hits, c.checks, c.states, c.transitions].map(|n| n.to_string()),
+                Some(c) => [
+                    c.evaluations.to_string(),
+                    c.cache_hits.to_string(),
+                    c.checks.to_string(),
+                    c.states.to_string(),
+                    c.transitions.to_string(),
+                ],
                 None => Default::default(),
             });
             Row { class: "", cells }

@@ -75,8 +75,43 @@ pub struct EvaluationStats {
     /// Checker queries sent.
     pub checks: u64,
     /// Largest model checked (states, transitions).
-    pub states: u64,
-    pub transitions: u64,
+    pub states: Count,
+    pub transitions: Count,
+}
+
+/// A count that may not fit in 64 bits (a model's states): a number where it fits, else the text
+/// "more than 18446744073709551614", never a saturated number that looks measured.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Count(pub u64);
+
+const TOO_MANY: &str = "more than 18446744073709551614";
+
+impl std::fmt::Display for Count {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.0 == u64::MAX { f.write_str(TOO_MANY) } else { write!(f, "{}", self.0) }
+    }
+}
+
+impl Serialize for Count {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> std::result::Result<S::Ok, S::Error> {
+        if self.0 == u64::MAX { serializer.serialize_str(TOO_MANY) } else { serializer.serialize_u64(self.0) }
+    }
+}
+
+impl<'de> Deserialize<'de> for Count {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Count, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Number(u64),
+            Text(String),
+        }
+        match Either::deserialize(deserializer)? {
+            Either::Number(n) if n < u64::MAX => Ok(Count(n)),
+            Either::Text(t) if t == TOO_MANY => Ok(Count(u64::MAX)),
+            _ => Err(serde::de::Error::custom(format!("expected a count below 2^64 - 1 or \"{TOO_MANY}\""))),
+        }
+    }
 }
 
 /// Evaluates attempt vectors with a checker under a composition, caching each query's answer.
@@ -135,8 +170,8 @@ impl<'a> Evaluator<'a> {
             }
             self.stats.checks += missing.len() as u64;
             for (q, m) in missing.into_iter().zip(measures) {
-                self.stats.states = self.stats.states.max(m.states);
-                self.stats.transitions = self.stats.transitions.max(m.transitions);
+                self.stats.states = self.stats.states.max(Count(m.states));
+                self.stats.transitions = self.stats.transitions.max(Count(m.transitions));
                 self.cache.insert(q, m);
             }
         }

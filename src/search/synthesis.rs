@@ -193,6 +193,6 @@ pub fn run(
 fn evaluator_name(config: &SearchConfig) -> &'static str {
     match config.checker {
         CheckerKind::Storm => "Storm",
-        CheckerKind::Native => "the native checker",
+        CheckerKind::Native | CheckerKind::Auto => "the native checker",
     }
 }

@@ -652,3 +652,13 @@ fn an_epsilon_front_covers_every_feasible_point_of_the_exact_front_within_its_ep
     }
     assert!(thinned > 10, "the thinning dropped points in {thinned} cases only");
 }
+
+#[test]
+fn a_count_that_does_not_fit_says_so_and_reads_back() {
+    for (count, json) in [(Count(12), "12"), (Count(u64::MAX), "\"more than 18446744073709551614\"")] {
+        assert_eq!(serde_json::to_string(&count).unwrap(), json);
+        assert_eq!(serde_json::from_str::<Count>(json).unwrap(), count);
+    }
+    assert_eq!(Count(u64::MAX).to_string(), "more than 18446744073709551614");
+    assert!(serde_json::from_str::<Count>("18446744073709551615").is_err(), "a saturated number is refused");
+}

@@ -244,12 +244,16 @@ impl Procedure<'_> {
         // where there is none is the search tried, for a plan.
         limits.improve = moving <= SEARCH_AGENTS;
         let reaches = self.reaches(&routes);
-        self.progress.send(crate::progress::Event::Solve(format!(
+        let line = crate::progress::Event::Detail(format!(
             "realising {} (travel {}) under the one-agent-per-location rule",
             solve.map_or("the greedy routes".to_string(), |_| format!("routing {}", ledger.tried.len() + 1)),
             crate::template::number(routes.travel)
-        )));
-        let realised = realise(self.mission, graph, &routes, limits);
+        ));
+        let (mission, progress) = (self.mission, self.progress.clone());
+        let realised = self.stages.time(Stage::S2, || {
+            progress.send(line);
+            Ok(realise(mission, graph, &routes, limits))
+        })?;
         ledger.tried.push(routes.arcs.clone());
         // The routing's objective bounds its realisations below as the search's least does.
         ledger.least = ledger.least.min(realised.least.max(routes.units));
