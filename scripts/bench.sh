@@ -2,7 +2,8 @@
 # The benchmark tables, printed as markdown on stdout: per-evaluation times of each checker, S4 and
 # end-to-end times, the exact front on generated 10-13-task missions (benches/table.rs), then the
 # planners per engine and A3's latency (benches/planners.rs). `--quick` prints the first table's quick
-# part only; `--planners` the planners' table only; `--adapt` the time of long adaptation sessions only.
+# part only; `--planners` the planners' table only; `--adapt` the time of long adaptation sessions only;
+# `--fleet` the fleet missions end to end (S2's plan, its gap and proof, S4, the epsilon front).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >&2
@@ -24,6 +25,60 @@ if [ "${1:-}" = "--adapt" ]; then
     start=$(date +%s.%N)
     ./target/release/orchestrate adapt --run "$work/run" --events "$work/events.json" >/dev/null 2>&1
     echo "| $n | $(python3 -c "print(f'{$(date +%s.%N) - $start:.2f}')") |"
+  done
+  exit 0
+fi
+if [ "${1:-}" = "--fleet" ]; then
+  # Each mission generated with --seed 1 and run as a user runs it (the default planner and checker);
+  # wall seconds and the largest resident memory of orchestrate and of the engines' worker.
+  cargo build --release --quiet
+  work=$(mktemp -d)
+  trap 'rm -rf "$work"' EXIT
+  bin=./target/release/orchestrate
+  echo "| mission | S2 s | travel | lower bound | gap | proven | S4 s | feasible | run s | peak MB (ours / engines) |"
+  echo "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|"
+  while read -r tasks agents grid flags; do
+    name="$tasks x $agents ${grid} ${flags:-(agents at l1)}"
+    # shellcheck disable=SC2086
+    $bin generate --tasks "$tasks" --agents "$agents" --grid "$grid" --seed 1 $flags --out "$work/g.json" --force
+    /usr/bin/time -f "%e %M" -o "$work/time" "$bin" run --spec "$work/g.json" --out "$work/o" --force >/dev/null 2>"$work/err" || true
+    python3 - "$name" "$work" <<'PY'
+import json, sys
+name, work = sys.argv[1], sys.argv[2]
+wall, rss = open(f"{work}/time").read().split()[-2:]
+try:
+    run = json.load(open(f"{work}/o/run.json"))
+except OSError:
+    print(f"| {name} | failed: {open(f'{work}/err').read().strip().splitlines()[-1]} |")
+    sys.exit()
+s2 = run["stages"]["S2"]["planner"]
+feasible = sum(s["feasible"] for s in json.load(open(f"{work}/o/pareto.json"))["solutions"])
+engines = max(s["engine_peak_kb"] for s in s2["solves"]) / 1024
+gap = f"{100 * s2['relative_gap']:.1f}%" if s2["relative_gap"] is not None else "-"
+print(f"| {name} | {run['stages']['S2']['seconds']:.2f} | {s2['travel']:g} | {s2['lower_bound']:g} | {gap} | "
+      f"{'yes' if s2['proven_optimal'] else 'no'} | {run['stages']['S4']['seconds']:.2f} | {feasible} | {wall} | "
+      f"{int(rss) / 1024:.0f} / {engines:.0f} |")
+PY
+  done <<'MISSIONS'
+30 6 3x3 --apart --varied
+30 6 3x3 --apart
+50 10 5x5 --apart --varied
+50 10 5x5 --apart
+100 20 8x8 --apart --varied
+100 20 8x8 --apart
+200 40 12x12 --apart --varied
+200 40 12x12 --apart
+500 50 20x20
+MISSIONS
+  echo
+  echo "| epsilon front | points | seconds |"
+  echo "|---|---:|---:|"
+  for m in "30 6 3x3" "50 10 5x5" "100 20 8x8"; do
+    set -- $m
+    $bin generate --tasks "$1" --agents "$2" --grid "$3" --seed 1 --apart --varied --out "$work/g.json" --force
+    $bin run --spec "$work/g.json" --out "$work/o" --force --checker native >/dev/null 2>&1 || true
+    $bin synthesize --run "$work/o" --out "$work/e" --force --checker native --search epsilon >/dev/null 2>&1 || true
+    python3 -c "import json,sys; q=json.load(open('$work/e/run.json'))['quality']['exact_front']; print('| $1 x $2 $3 --apart --varied |', q.split(': ')[1].split(' points in ')[0], '|', q.split(' points in ')[1].split(' s')[0], '|')"
   done
   exit 0
 fi

@@ -12,6 +12,8 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
      "forbid": [[[group, from, to], ...], ...],  routings found before, by their arcs: a solution
                                    differs from each in its moves (an arc left out, or a node visited
                                    by a group that did not visit it)
+     "work": float | null,         CP-SAT's deterministic time the solve may take (the same answer on
+                                   any machine, however loaded); the request's timeout bounds it too
      "leave": [int] | null}        per node, the least cost of a path from it: what stepping aside
                                    costs (null on a large problem: the objective is the travel alone)
 
@@ -129,6 +131,8 @@ def solve(request):
     solver = cp_model.CpSolver()
     if timeout is not None:
         solver.parameters.max_time_in_seconds = max(float(timeout), 0.01)
+    if problem.get("work") is not None:
+        solver.parameters.max_deterministic_time = float(problem["work"])
     # One worker, one seed: the same mission gives the same plan on every machine (CP-SAT's parallel
     # portfolio returns whichever of several optima a worker finds first).
     solver.parameters.num_workers = 1

@@ -363,7 +363,8 @@ fn a_long_solve_says_on_stderr_that_it_goes_on() {
         .unwrap();
     assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", stderr(&o));
     assert!(stderr(&o).contains("  ... the planner enhsp-opt still running (10 s)\n"), "{}", stderr(&o));
-    assert!(!out.exists());
+    // The folder keeps the spec (and what the engines said), never a plan.
+    assert!(out.join("spec.json").exists() && !out.join("plan.json").exists());
 }
 
 #[test]

@@ -182,18 +182,21 @@ fn the_corridors_come_out_with_travel_3_and_as_unsolvable() {
     assert_eq!(o.status.code(), Some(exit::UNSOLVABLE));
     let stderr = String::from_utf8_lossy(&o.stderr);
     let last = stderr.lines().last().unwrap();
+    // Every routing of the relaxation was tried and the search proved that no plan does it: no
+    // other engine was needed.
     assert!(
         last.starts_with(
             "error: the planner found no plan: without the one-agent-per-location rule the least travel would be 2; \
-             with it there is no plan: \"c2\" is held by \"sprayer\" on \"harvester\"'s only way to \"c3\" (symk-opt \
-             proved the problem unsolvable in "
+             with it there is no plan, as no plan does the relaxation's only routing: \"c2\" is held by \"sprayer\" \
+             on \"harvester\"'s only way to \"c3\", and no order of moves, detours and step-asides does these routes"
         ),
         "{stderr}"
     );
     // One line, the engine's log in planner.log of the folder the message names.
     assert_eq!(stderr.lines().filter(|l| l.starts_with("error")).count(), 1, "{stderr}");
     assert!(last.contains(&format!("{}", closed.join("planner.log").display())), "{last}");
-    assert!(std::fs::read_to_string(closed.join("planner.log")).unwrap().contains("== symk-opt"));
+    let log = std::fs::read_to_string(closed.join("planner.log")).unwrap();
+    assert!(log.contains("== cpsat") && !log.contains("== symk-opt"), "{log}");
 }
 
 #[test]

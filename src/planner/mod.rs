@@ -4,6 +4,7 @@
 //! anytime.
 
 pub mod bound;
+mod draft;
 pub mod graph;
 mod procedure;
 pub mod realise;

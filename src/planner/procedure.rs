@@ -50,9 +50,6 @@ impl Default for PlannerConfig {
     }
 }
 
-/// The longest one CP-SAT solve may take without an anytime budget.
-const ROUTING_SOLVE: Duration = Duration::from_secs(20);
-
 /// Re-solves of the numeric encoding with a tightened budget after a plan at the rounding edge, at most.
 const TIGHTENINGS: u32 = 3;
 
@@ -129,7 +126,7 @@ pub struct SolveRecord {
 /// One realisation of a routing under occupancy (cpsat), for run.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RealisationRecord {
-    /// The solve (its place in `solves`) whose routes these are; none for the greedy routes.
+    /// The solve (its place in `solves`) whose routes these are; none for routes of the local search.
     pub solve: Option<usize>,
     /// The routes' own travel, without occupancy.
     pub routes_travel: f64,
@@ -372,10 +369,7 @@ impl Procedure<'_> {
     /// One solve of a routing problem; a relaxation's proven bound (cost-only or rounded down, nothing
     /// forbidden) bounds the least travel below. The routes and the solve's place in `solves`.
     fn route(&mut self, problem: &RoutingProblem, constraint: Constraint) -> Result<(Routes, usize)> {
-        // A solve gets its share of the time unless an anytime budget asked for all of it: the plan
-        // of the routes found so far stands meanwhile.
         let left = self.time_left(Engine::Cpsat)?;
-        let left = if self.anytime { left } else { left.min(ROUTING_SOLVE) };
         let (line, progress) = (self.announcement(Engine::Cpsat, &constraint), self.progress.clone());
         let (mission, solver) = (self.mission, &mut *self.solver);
         let started = Instant::now();

@@ -7,6 +7,7 @@
 //! Every plan of the mission is a solution of this problem with at least its travel, so the problem's
 //! optimum bounds the least travel from below; realise.rs turns its routes into a plan.
 
+use super::draft::Draft;
 use super::graph::{Graph, Scaling};
 use crate::error::{Error, Result};
 use crate::pddl::classical::{Rounding, Units};
@@ -38,6 +39,9 @@ pub struct Request {
     pub risk_budget: Option<u64>,
     /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
     pub forbid: Vec<Vec<(usize, usize, usize)>>,
+    /// The work a solve may do, in CP-SAT's deterministic seconds (about a second each): a solve
+    /// stopped by it gives the same routes on any machine, however loaded. None: until the time-out.
+    pub work: Option<f64>,
     /// Per node, the least cost of a path from it: what an agent standing there pays to step aside.
     /// Absent on a large problem, whose objective is then the routes' travel alone.
     pub leave: Option<Vec<u64>>,
@@ -193,6 +197,7 @@ impl RoutingProblem {
                 groups: group_requests,
                 risk_budget: units.map(|u| u64::from(u.units)),
                 forbid: Vec::new(),
+                work: None,
                 leave,
             },
             nodes,
@@ -201,52 +206,38 @@ impl RoutingProblem {
         })
     }
 
-    /// Routes without a solver, at once: each task to a group whose risk units for it are least (so
-    /// the routes meet any budget that some allocation meets), nearer starts first; each group's tasks
-    /// on its first agent's route, nearest location next. A solution of the problem, not a good one:
-    /// the plan to fall back on while the solver has none.
-    pub fn greedy(&self, mission: &Mission) -> Result<Routes> {
-        let r = &self.request;
-        let mut task_groups = vec![usize::MAX; r.tasks.len()];
-        let mut best = vec![(u64::MAX, u64::MAX); r.tasks.len()];
-        for (g, group) in r.groups.iter().enumerate() {
-            for &(t, units) in &group.tasks {
-                let key = (units, r.distance[group.start][r.tasks[t]]);
-                if key < best[t] {
-                    (best[t], task_groups[t]) = (key, g);
-                }
+    /// Routes without a solver (draft.rs): greedy, then improved by local search until `deadline`.
+    pub fn drafted(&self, mission: &Mission, deadline: std::time::Instant) -> Result<Routes> {
+        let mut draft = Draft::greedy(&self.request)
+            .ok_or_else(|| Error::Internal("a task has no group in the routing problem".into()))?;
+        draft.improve(&self.request, deadline);
+        self.of_draft(mission, &draft)
+    }
+
+    /// A solver's routes improved by local search until `deadline`, where that saves travel.
+    pub fn improved(&self, mission: &Mission, routes: &Routes, deadline: std::time::Instant) -> Result<Option<Routes>> {
+        let task = |id: &str| mission.tasks.iter().position(|t| t.id == id);
+        let group = |agent: &str| self.groups.iter().position(|members| members.iter().any(|a| a == agent));
+        let mut task_groups = vec![usize::MAX; mission.tasks.len()];
+        for (agent, t) in routes.tasks() {
+            if let (Some(t), Some(g)) = (task(t), group(agent)) {
+                task_groups[t] = g;
             }
         }
-        if let Some(t) = task_groups.iter().position(|&g| g == usize::MAX) {
-            return Err(Error::Internal(format!("task {} has no group in the routing problem", mission.tasks[t].id)));
+        if task_groups.contains(&usize::MAX) {
+            return Err(Error::Internal("routes that leave a task without its group".into()));
         }
-        let mut replies = Vec::new();
-        for (g, group) in r.groups.iter().enumerate() {
-            let mut left: Vec<usize> = (0..r.tasks.len())
-                .filter(|&t| task_groups[t] == g)
-                .map(|t| r.tasks[t])
-                .filter(|&n| n != group.start)
-                .collect();
-            left.sort_unstable();
-            left.dedup();
-            let (mut here, mut stops) = (group.start, Vec::new());
-            while let Some(i) = (0..left.len()).min_by_key(|&i| (r.distance[here][left[i]], left[i])) {
-                here = left.swap_remove(i);
-                stops.push(here);
-            }
-            if !stops.is_empty() {
-                replies.push(RouteReply { group: g, stops });
-            }
+        let mut draft = Draft::from_arcs(&self.request, &routes.arcs, task_groups);
+        let before = draft.travel(&self.request);
+        draft.improve(&self.request, deadline);
+        if draft.travel(&self.request) >= before {
+            return Ok(None);
         }
-        let travel = replies
-            .iter()
-            .map(|reply| {
-                let mut from = r.groups[reply.group].start;
-                let legs = reply.stops.iter().map(|&n| r.distance[std::mem::replace(&mut from, n)][n]);
-                legs.sum::<u64>()
-            })
-            .sum();
-        self.routes(mission, &replies, &task_groups, travel, 0, false)
+        self.of_draft(mission, &draft).map(Some)
+    }
+
+    fn of_draft(&self, mission: &Mission, draft: &Draft) -> Result<Routes> {
+        self.routes(mission, &draft.replies(), &draft.task_groups, draft.travel(&self.request), 0, false)
     }
 
     /// The units of the fine budget, rounded as asked.

@@ -39,6 +39,16 @@ const SEARCH_AGENTS: usize = 6;
 /// The longest one exhaustive search may take.
 const SEARCH_TIME: Duration = Duration::from_secs(20);
 
+/// CP-SAT's deterministic seconds one solve may take without an anytime budget.
+const ROUTING_WORK: f64 = 20.0;
+
+/// The enumeration for the proof stops after this long without an anytime budget: past it a proof is
+/// out of reach and the plan's gap is stated instead.
+const PROOF_TIME: Duration = Duration::from_secs(5);
+
+/// The longest the local search of draft.rs may take on one routing.
+const DRAFT_TIME: Duration = Duration::from_secs(2);
+
 /// The most tasks of a mission on which cpsat asks symk-opt where its own proof or plan is missing:
 /// past it SymK's search does not finish in minutes (README, Planners).
 const SYMK_FALLBACK_TASKS: usize = 12;
@@ -89,12 +99,16 @@ impl Procedure<'_> {
         let graph = Graph::new(mission);
         self.scaling = Some(graph.scaling);
         let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
-        let relaxation = self.stages.time(Stage::S1, || RoutingProblem::new(mission, &graph, down))?;
+        let mut relaxation = self.stages.time(Stage::S1, || RoutingProblem::new(mission, &graph, down))?;
+        // A solve gets its share of work unless an anytime budget asked for all the time: the plan of
+        // the routes found so far stands meanwhile.
+        let work = (!self.anytime).then_some(ROUTING_WORK);
+        relaxation.request.work = work;
         let floor = crate::planner::bound::lower_bound_units(mission, &graph);
         let mut ledger =
             Ledger { tried: Vec::new(), complete_below: 0, floor, least: u64::MAX, best: None, blocked: None };
         // A plan at once from routes without a solver, which every later step can only improve on.
-        let greedy = relaxation.greedy(mission)?;
+        let greedy = relaxation.drafted(mission, std::time::Instant::now() + DRAFT_TIME)?;
         let mut relaxed = greedy.travel;
         self.realise_routes(&mut ledger, &graph, &relaxation, greedy, None)?;
         match self.route(&relaxation, down.map_or(Constraint::CostOnly, Constraint::RiskUnits)) {
@@ -104,10 +118,19 @@ impl Procedure<'_> {
                 // The relaxation's budget is rounded down: its routes may miss p_succ, the conservative
                 // budget's never do.
                 let missed = mode == PlannerMode::Psucc && !self.reaches(&first);
+                // Routes the solver found without proving them may be improved by local search.
+                let better = match first.optimal {
+                    true => None,
+                    false => relaxation.improved(mission, &first, std::time::Instant::now() + DRAFT_TIME)?,
+                };
                 self.realise_routes(&mut ledger, &graph, &relaxation, first, Some(solve))?;
+                if let Some(better) = better {
+                    self.realise_routes(&mut ledger, &graph, &relaxation, better, None)?;
+                }
                 if missed && !ledger.proven() {
                     let up = RoutingProblem::units(Rounding::Up);
-                    let conservative = RoutingProblem::new(mission, &graph, Some(up))?;
+                    let mut conservative = RoutingProblem::new(mission, &graph, Some(up))?;
+                    conservative.request.work = work;
                     match self.route(&conservative, Constraint::RiskUnits(up)) {
                         Ok((routes, solve)) => {
                             self.realise_routes(&mut ledger, &graph, &conservative, routes, Some(solve))?
@@ -123,7 +146,12 @@ impl Procedure<'_> {
             Err(e) => return Err(e),
         }
         let most = if self.anytime { ANYTIME_ROUTINGS } else { ROUTINGS };
-        while !ledger.proven() && (ledger.worth_more() || self.anytime) && ledger.tried.len() < most {
+        let enumerating = std::time::Instant::now();
+        while !ledger.proven()
+            && (ledger.worth_more() || self.anytime)
+            && ledger.tried.len() < most
+            && (self.anytime || ledger.best.is_none() || enumerating.elapsed() < PROOF_TIME)
+        {
             let mut next = relaxation.clone();
             next.request.forbid = ledger.tried.clone();
             let constraint = Constraint::OtherRouting { budget: down, tried: ledger.tried.len() };
@@ -246,7 +274,10 @@ impl Procedure<'_> {
         let reaches = self.reaches(&routes);
         let line = crate::progress::Event::Detail(format!(
             "realising {} (travel {}) under the one-agent-per-location rule",
-            solve.map_or("the greedy routes".to_string(), |_| format!("routing {}", ledger.tried.len() + 1)),
+            solve.map_or("the routes of the local search".to_string(), |_| format!(
+                "routing {}",
+                ledger.tried.len() + 1
+            )),
             crate::template::number(routes.travel)
         ));
         let (mission, progress) = (self.mission, self.progress.clone());
