@@ -119,7 +119,8 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
         assert!(out.join(file).exists(), "{file}");
     }
     let run: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
-    assert_eq!(run["stages"]["S4"]["evaluations"], 150);
+    // The paper's 150, and the largest bounds and 4 greedy vectors that join the front.
+    assert_eq!(run["stages"]["S4"]["evaluations"], 155);
     assert_eq!(run["seed"], 1);
     assert!(run["versions"]["stormpy"] == "2.0.0");
 }

@@ -188,7 +188,7 @@ fn large_mission(dir: &Path) -> PathBuf {
 
 #[test]
 #[ignore = "heavy: waits out two 3 s planner timeouts, ENHSP and SymK (~9 s)"]
-fn a_planner_timeout_ends_the_engine_and_leaves_no_file() {
+fn a_planner_timeout_ends_the_engine_and_leaves_only_the_spec_and_the_engines_log() {
     let scratch = tempfile::tempdir().unwrap();
     for (engine, spec_path) in [("enhsp-opt", spec("vineyard")), ("symk-opt", large_mission(scratch.path()))] {
         let dir = tempfile::tempdir().unwrap();
@@ -198,7 +198,15 @@ fn a_planner_timeout_ends_the_engine_and_leaves_no_file() {
             .unwrap();
         assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{engine}: {}", stderr(&o));
         assert!(stderr(&o).contains(&format!("the planner {engine} timed out after 3 s")), "{}", stderr(&o));
-        assert_nothing_left(dir.path(), &mark, true);
+        assert_nothing_left(dir.path(), &mark, false);
+        assert_eq!(files(&dir.path().join("tmp")), Vec::<String>::new(), "temporary files left");
+        // The folder keeps the spec and what the engines said, no partial folder beside it.
+        assert_eq!(files(dir.path()), ["out", "tmp"]);
+        let kept: Vec<String> = files(&dir.path().join("out")).into_iter().filter(|f| !f.starts_with('.')).collect();
+        assert!(
+            kept.iter().all(|f| f == "spec.json" || f == "planner.log") && kept.contains(&"spec.json".into()),
+            "{kept:?}"
+        );
     }
 }
 

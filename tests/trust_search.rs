@@ -88,7 +88,7 @@ fn assert_distinct(what: &str, points: &[(f64, f64)]) {
 
 #[test]
 #[ignore = "heavy: ENHSP plans a 30-task, 6-agent mission, then NSGA-II (~10 s)"]
-fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
+fn a_30_task_mission_finishes_and_measures_its_front_against_an_epsilon_front() {
     let dir = tempfile::tempdir().unwrap();
     let spec = dir.path().join("g30.json");
     let o =
@@ -100,9 +100,15 @@ fn a_30_task_mission_finishes_and_says_it_skipped_the_exact_front() {
     assert!(o.status.success(), "{}", stderr(&o));
     let run = read_json(&out.join("run.json"));
     let status = run["quality"]["exact_front"].as_str().unwrap();
-    assert!(status.starts_with("skipped: ") && status.contains("budget"), "{status}");
-    assert!(run["quality"]["hypervolume"].as_f64().unwrap() > 0.0, "{run}");
-    assert!(run["quality"]["reference_hypervolume"].is_null());
+    assert!(status.starts_with("epsilon front (epsilon 0.001") && status.contains("(the exact front: "), "{status}");
+    let quality = &run["quality"];
+    assert!(quality["hypervolume"].as_f64().unwrap() > 0.0, "{run}");
+    // The epsilon front's points are real, so the exact front's hypervolume is at least theirs: the
+    // ratio against them bounds the true one from above, the moved points' from below.
+    let (at_most, at_least) =
+        (quality["hypervolume_ratio"].as_f64().unwrap(), quality["hypervolume_ratio_at_least"].as_f64().unwrap());
+    assert!(0.0 < at_least && at_least <= at_most, "{quality}");
+    assert_eq!(quality["epsilon"].as_f64(), Some(0.001));
     assert!(run["stages"]["S4"]["seconds"].as_f64().unwrap() < 30.0, "{run}");
 }
 
