@@ -79,9 +79,10 @@ impl Stages {
             self.seconds.insert(stage, 0.0);
         }
         let start = Instant::now();
-        let out = f()?;
+        let out = f();
+        // A stage that failed took its time too (a solve that timed out, say).
         *self.seconds.entry(stage).or_default() += start.elapsed().as_secs_f64();
-        Ok(out)
+        out
     }
 
     pub fn progress(&self) -> &Progress {

@@ -51,9 +51,11 @@ pub fn summary_table(report: &ParetoReport) -> String {
         if i >= ROWS && report.deployed != Some(i) {
             continue;
         }
+        // Agents that only move (to step aside) have no bounds to show.
         let bounds: Vec<String> = s
             .max_attempts
             .iter()
+            .filter(|(_, tasks)| !tasks.is_empty())
             .map(|(agent, tasks)| {
                 let t: Vec<String> = tasks.iter().map(|(task, n)| format!("{task}={n}")).collect();
                 format!("{agent}[{}]", t.join(" "))
