@@ -60,6 +60,10 @@ pub enum CheckerKind {
     Native,
 }
 
+/// The most states of a model `auto` gives Storm: it checks one in about a second (2.4 million states
+/// take it about 1.5 s a check, which made a 30-task S4 take 49 s where the native checker took 2.6).
+const AUTO_STATES: u64 = 1_000_000;
+
 impl CheckerKind {
     /// The checker `auto` stands for on this model, and why, in words; other kinds stand for
     /// themselves. Storm's largest models are at the largest bounds (states grow with every bound).
@@ -76,7 +80,7 @@ impl CheckerKind {
         };
         let largest = queries.iter().map(|q| (native::query_size(model, q).0, q.scope)).max_by_key(|(s, _)| *s);
         match largest {
-            Some((states, scope)) if states > u128::from(storm::MAX_STATES) => {
+            Some((states, scope)) if states > u128::from(AUTO_STATES) => {
                 let what = match scope {
                     Scope::Agent(i) => {
                         format!("agent {}'s chain", crate::spec::symbols::quoted(&model.agents[i].agent))
