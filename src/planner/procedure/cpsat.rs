@@ -39,8 +39,9 @@ const SEARCH_AGENTS: usize = 6;
 /// The longest one exhaustive search may take.
 const SEARCH_TIME: Duration = Duration::from_secs(20);
 
-/// CP-SAT's deterministic seconds one solve may take without an anytime budget.
-const ROUTING_WORK: f64 = 20.0;
+/// CP-SAT's deterministic seconds one solve may take without an anytime budget (on the 2-core host of
+/// the README's fleet table, about three seconds each on the largest missions).
+const ROUTING_WORK: f64 = 8.0;
 
 /// The enumeration for the proof stops after this long without an anytime budget: past it a proof is
 /// out of reach and the plan's gap is stated instead.
@@ -67,6 +68,8 @@ struct Ledger {
     best: Option<(Plan, u64, RoutingProblem)>,
     /// Why the first routing that could not be realised could not.
     blocked: Option<Blocked>,
+    /// CP-SAT proved the relaxation's optimum: only then can it enumerate the routings past it in time.
+    relaxation_solved: bool,
 }
 
 impl Ledger {
@@ -86,7 +89,7 @@ impl Ledger {
     /// More routings can raise the bound to the best plan, or find a first one.
     fn worth_more(&self) -> bool {
         match self.best_units() {
-            Some(best) => self.least >= best && self.complete_below < best && self.floor < best,
+            Some(best) => self.relaxation_solved && self.least >= best && self.complete_below < best && self.floor < best,
             None => self.complete_below < u64::MAX,
         }
     }
@@ -105,8 +108,15 @@ impl Procedure<'_> {
         let work = (!self.anytime).then_some(ROUTING_WORK);
         relaxation.request.work = work;
         let floor = crate::planner::bound::lower_bound_units(mission, &graph);
-        let mut ledger =
-            Ledger { tried: Vec::new(), complete_below: 0, floor, least: u64::MAX, best: None, blocked: None };
+        let mut ledger = Ledger {
+            tried: Vec::new(),
+            complete_below: 0,
+            floor,
+            least: u64::MAX,
+            best: None,
+            blocked: None,
+            relaxation_solved: false,
+        };
         // A plan at once from routes without a solver, which every later step can only improve on.
         let greedy = relaxation.drafted(mission, std::time::Instant::now() + DRAFT_TIME)?;
         let mut relaxed = greedy.travel;
@@ -115,6 +125,7 @@ impl Procedure<'_> {
             Ok((first, solve)) => {
                 relaxed = first.travel;
                 ledger.complete_below = first.bound_units;
+                ledger.relaxation_solved = first.optimal;
                 // The relaxation's budget is rounded down: its routes may miss p_succ, the conservative
                 // budget's never do.
                 let missed = mode == PlannerMode::Psucc && !self.reaches(&first);

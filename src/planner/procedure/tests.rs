@@ -340,11 +340,12 @@ fn a_step_aside_of_distance_zero_is_no_proof_of_more_travel() {
 #[test]
 fn a_routing_answer_not_proven_optimal_proves_only_its_bound() {
     let mission = fixture("corridor-pocket");
-    // CP-SAT stopped with travel 2 and a bound of 1: every routing travels 1 at least, nothing more;
-    // the search for another routing times out, and so does SymK: the plan keeps its gap.
+    // CP-SAT stopped with travel 2 and a bound of 1: every routing travels 1 at least, nothing more,
+    // and without the relaxation's optimum no enumeration can raise that in time; SymK times out: the
+    // plan keeps its gap.
     let unproven = || corridor_routes().map(|r| Routes { optimal: false, bound_units: 1, bound: 1.0, ..r });
     let mut solver = Scripted::default();
-    solver.routing.extend([unproven(), late()]);
+    solver.routing.extend([unproven()]);
     solver.pddl.push_back(Err(Error::Timeout { what: "the planner symk-opt".into(), seconds: 1.0 }));
     let out = plan(&mission, config(Engine::Cpsat), solver);
     let planned = out.planned.unwrap();
@@ -352,9 +353,9 @@ fn a_routing_answer_not_proven_optimal_proves_only_its_bound() {
     assert_eq!((planned.travel, planned.lower_bound, planned.proven_optimal()), (3.0, 2.0, false));
     let outcomes: Vec<SolveOutcome> = planned.solves.iter().map(|s| s.outcome).collect();
     use SolveOutcome::*;
-    assert_eq!(outcomes, [Solved, TimedOut, TimedOut]);
-    assert_eq!(planned.solves[2].engine, Engine::SymkOpt);
-    assert!(planned.solves[2].reason.as_deref().unwrap().starts_with("to close the gap"), "{:?}", planned.solves[2]);
+    assert_eq!(outcomes, [Solved, TimedOut]);
+    assert_eq!(planned.solves[1].engine, Engine::SymkOpt);
+    assert!(planned.solves[1].reason.as_deref().unwrap().starts_with("to close the gap"), "{:?}", planned.solves[1]);
 }
 
 #[test]
