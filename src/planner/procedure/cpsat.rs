@@ -40,8 +40,10 @@ const SEARCH_AGENTS: usize = 6;
 const SEARCH_TIME: Duration = Duration::from_secs(20);
 
 /// CP-SAT's deterministic seconds one solve may take without an anytime budget (on the 2-core host of
-/// the README's fleet table, about three seconds each on the largest missions).
-const ROUTING_WORK: f64 = 8.0;
+/// the README's fleet table, up to three seconds each on the largest missions: 8 of them left 500 tasks
+/// x 50 agents without a solution, where 20 gave routes that the local search took to 457, 3.6% above
+/// the bound).
+const ROUTING_WORK: f64 = 20.0;
 
 /// The enumeration for the proof stops after this long without an anytime budget: past it a proof is
 /// out of reach and the plan's gap is stated instead.
