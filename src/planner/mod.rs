@@ -55,8 +55,8 @@ pub enum Engine {
     /// cpsat.
     #[default]
     Auto,
-    /// OR-Tools CP-SAT on the routing relaxation, realised under occupancy; symk-opt where occupancy
-    /// costs travel on a small mission.
+    /// OR-Tools CP-SAT on the routing relaxation, realised under occupancy by multi-agent path
+    /// finding; symk-opt where that leaves a gap or no plan on a small mission.
     Cpsat,
     /// SymK's optimal symbolic bidirectional search on the classical encoding.
     SymkOpt,

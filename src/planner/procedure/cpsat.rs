@@ -91,7 +91,9 @@ impl Ledger {
     /// More routings can raise the bound to the best plan, or find a first one.
     fn worth_more(&self) -> bool {
         match self.best_units() {
-            Some(best) => self.relaxation_solved && self.least >= best && self.complete_below < best && self.floor < best,
+            Some(best) => {
+                self.relaxation_solved && self.least >= best && self.complete_below < best && self.floor < best
+            }
             None => self.complete_below < u64::MAX,
         }
     }
