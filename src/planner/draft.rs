@@ -16,6 +16,18 @@ pub(super) struct Draft {
     pub routes: Vec<(usize, Vec<usize>)>,
 }
 
+/// A visit's move: what it saves, the route and place it leaves, the group and route (or a new one)
+/// and place it joins, and the budget's units used after it.
+struct Relocation {
+    saving: u64,
+    from: usize,
+    at: usize,
+    group: usize,
+    route: Option<usize>,
+    insert: usize,
+    units: u64,
+}
+
 /// What the search needs of the problem, looked up once.
 struct Problem<'r> {
     r: &'r Request,
@@ -130,8 +142,7 @@ impl Draft {
     fn move_a_visit(&mut self, p: &Problem, budget: u64, used: &mut u64) -> bool {
         let visited: HashSet<(usize, usize)> =
             self.routes.iter().flat_map(|(g, stops)| stops.iter().map(move |&n| (*g, n))).collect();
-        // (saving, from route, at, to group, to route or a new one, insert at, units after)
-        let mut best: Option<(u64, usize, usize, usize, Option<usize>, usize, u64)> = None;
+        let mut best: Option<Relocation> = None;
         for (i, (g1, stops)) in self.routes.iter().enumerate() {
             for (k, &u) in stops.iter().enumerate() {
                 let prev = if k == 0 { p.start(*g1) } else { stops[k - 1] };
@@ -175,13 +186,23 @@ impl Draft {
                             None => continue,
                         }
                     };
-                    if cost < removed && best.is_none_or(|b| removed - cost > b.0) {
-                        best = Some((removed - cost, i, k, g2, route, at, after));
+                    if cost < removed && best.as_ref().is_none_or(|b| removed - cost > b.saving) {
+                        best = Some(Relocation {
+                            saving: removed - cost,
+                            from: i,
+                            at: k,
+                            group: g2,
+                            route,
+                            insert: at,
+                            units: after,
+                        });
                     }
                 }
             }
         }
-        let Some((_, i, k, g2, route, at, after)) = best else { return false };
+        let Some(Relocation { from: i, at: k, group: g2, route, insert: at, units: after, .. }) = best else {
+            return false;
+        };
         let (g1, u) = (self.routes[i].0, self.routes[i].1[k]);
         self.routes[i].1.remove(k);
         for t in 0..self.task_groups.len() {
