@@ -74,6 +74,12 @@ fn line() -> Mission {
     Mission::parse("line", &spec.to_string()).unwrap()
 }
 
+/// A fixture's JSON, to change before parsing.
+fn fixture_json(name: &str) -> serde_json::Value {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/{name}.json"));
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 fn fixture(name: &str) -> Mission {
     Mission::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("tests/fixtures/{name}.json")))
         .unwrap()
@@ -322,13 +328,7 @@ fn occupancy_that_costs_travel_is_proven_when_every_routing_was_tried() {
 fn a_step_aside_of_distance_zero_is_no_proof_of_more_travel() {
     // The corridor's pocket at distance 0: the sprayer steps aside for free, so the relaxed optimum (2)
     // is realised and proven; a proof that assumed each extra move costs a unit would claim 3.
-    let mut spec: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/corridor-pocket.json"),
-        )
-        .unwrap(),
-    )
-    .unwrap();
+    let mut spec = fixture_json("corridor-pocket");
     spec["paths"][2]["distance"] = serde_json::json!(0);
     let mission = Mission::parse("pocket0", &spec.to_string()).unwrap();
     let mut solver = Scripted::default();
@@ -393,13 +393,7 @@ fn a_blocked_corridor_is_proven_unsolvable_by_its_routings_alone() {
 fn routings_that_cannot_be_realised_on_a_large_mission_give_up_with_exit_4_not_6() {
     // The closed corridor's routings with more than 12 tasks: none realised, the enumeration stopped by
     // time, so nothing is proven either way.
-    let mut spec: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/corridor-closed.json"),
-        )
-        .unwrap(),
-    )
-    .unwrap();
+    let mut spec = fixture_json("corridor-closed");
     let instances = spec["tasks"][1]["instances"].as_array_mut().unwrap();
     for i in 0..12 {
         instances.push(serde_json::json!({"id": format!("spray_more{i}"), "location": "c2"}));
