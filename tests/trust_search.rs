@@ -167,7 +167,7 @@ fn a_billion_retries_finish_natively_in_bounded_memory_and_storm_refuses_them() 
     assert!(read_json(&out.join("run.json"))["quality"]["exact_front"].as_str().unwrap().starts_with("computed: "));
 
     // Storm would build a chain with a state per counter value: refused before it is asked.
-    let o = synthesize(&run, &dir.path().join("storm"), &[], 4 * GIB);
+    let o = synthesize(&run, &dir.path().join("storm"), &["--checker", "storm"], 4 * GIB);
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     let message = stderr(&o);
     assert!(

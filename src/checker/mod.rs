@@ -91,14 +91,11 @@ impl CheckerKind {
                     if states >= u128::from(u64::MAX) { "more than 2^64".to_string() } else { states.to_string() };
                 let why = format!(
                     "the native checker (closed form): {what} has {states} states at its largest bounds, above the \
-                     {} Storm is asked to build",
-                    storm::MAX_STATES
+                     {AUTO_STATES} up to which Storm checks a model in about a second"
                 );
                 (CheckerKind::Native, Some(why))
             }
-            _ => {
-                (CheckerKind::Storm, Some(format!("Storm: every model fits its limit of {} states", storm::MAX_STATES)))
-            }
+            _ => (CheckerKind::Storm, Some(format!("Storm: every model has at most {AUTO_STATES} states"))),
         }
     }
 }
@@ -136,3 +133,32 @@ pub fn default_workers() -> usize {
 }
 
 display_as_flag_value!(CheckerKind, Composition);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_is_storm_for_models_it_checks_quickly_and_native_past_them_saying_why() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut spec =
+            crate::spec::Spec::parse(&std::fs::read_to_string(root.join("specs/vineyard.json")).unwrap()).unwrap();
+        let plan = crate::plan::tests::example3();
+        let model = |spec: &crate::spec::Spec| {
+            RetryModel::new(&crate::spec::Mission::from_spec("v", spec).unwrap(), &plan).unwrap()
+        };
+        let (kind, why) = CheckerKind::Auto.resolve(&model(&spec), Composition::PerAgent);
+        assert_eq!((kind, why.as_deref()), (CheckerKind::Storm, Some("Storm: every model has at most 1000000 states")));
+        // The product of the same chains is past it (the paper's Example 3: 1.8 million states).
+        let (kind, why) = CheckerKind::Auto.resolve(&model(&spec), Composition::Monolithic);
+        assert_eq!(kind, CheckerKind::Native);
+        assert!(why.unwrap().contains("the mission's product has "));
+        for agent in &mut spec.agents {
+            agent.tasks.iter_mut().for_each(|c| c.number_of_retries = 100_000);
+        }
+        let (kind, why) = CheckerKind::Auto.resolve(&model(&spec), Composition::PerAgent);
+        assert_eq!(kind, CheckerKind::Native);
+        assert!(why.unwrap().contains("states at its largest bounds, above the 1000000"));
+        assert_eq!(CheckerKind::Storm.resolve(&model(&spec), Composition::PerAgent), (CheckerKind::Storm, None));
+    }
+}
