@@ -4,7 +4,6 @@
 //! anytime.
 
 pub mod bound;
-mod draft;
 pub mod graph;
 mod procedure;
 pub mod realise;

@@ -5,7 +5,7 @@
 //! a route reversed) while a move saves travel within p_succ's budget. The plan to fall back on while
 //! CP-SAT has none, and a better start than CP-SAT's routes where it stopped before its proof.
 
-use super::routing::{Request, RouteReply};
+use super::request::{Request, RouteReply};
 use std::collections::{HashMap, HashSet};
 use std::time::Instant;
 

@@ -7,13 +7,16 @@
 //! Every plan of the mission is a solution of this problem with at least its travel, so the problem's
 //! optimum bounds the least travel from below; realise.rs turns its routes into a plan.
 
-use super::draft::Draft;
+mod draft;
+mod request;
+
 use super::graph::{Graph, Scaling};
 use crate::error::{Error, Result};
 use crate::pddl::classical::{Rounding, Units};
 use crate::spec::psucc::RiskBudget;
 use crate::spec::{Mission, Reach};
-use serde::{Deserialize, Serialize};
+use draft::Draft;
+pub use request::{GroupRequest, Request, RouteReply};
 use std::collections::{BTreeMap, HashMap};
 
 /// The most nodes (starts and task locations) whose distance matrix is sent to the solver.
@@ -30,31 +33,6 @@ const UNREACHABLE_UNITS: u64 = 1 << 50;
 /// The units of risk of the cpsat engine's budget: a relative rounding of 10^-9 of the budget per task.
 pub const FINE_UNITS: u32 = 1_000_000_000;
 
-/// What the engine is asked for, as routing.py reads it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Request {
-    pub distance: Vec<Vec<u64>>,
-    pub tasks: Vec<usize>,
-    pub groups: Vec<GroupRequest>,
-    pub risk_budget: Option<u64>,
-    /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
-    pub forbid: Vec<Vec<(usize, usize, usize)>>,
-    /// The work a solve may do, in CP-SAT's deterministic seconds (about a second each): a solve
-    /// stopped by it gives the same routes on any machine, however loaded. None: until the time-out.
-    pub work: Option<f64>,
-    /// Per node, the least cost of a path from it: what an agent standing there pays to step aside.
-    /// Absent on a large problem, whose objective is then the routes' travel alone.
-    pub leave: Option<Vec<u64>>,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct GroupRequest {
-    pub start: usize,
-    pub agents: usize,
-    /// (task, its units of risk for this group's agents).
-    pub tasks: Vec<(usize, u64)>,
-}
-
 /// The routing problem of one mission, with what maps its numbers back to the mission's ids.
 #[derive(Debug, Clone)]
 pub struct RoutingProblem {
@@ -65,13 +43,6 @@ pub struct RoutingProblem {
     pub(crate) groups: Vec<Vec<String>>,
     /// How distances became the problem's whole units.
     pub scaling: Scaling,
-}
-
-/// One route of the engine's reply: the nodes a group's agent visits after its start.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct RouteReply {
-    pub group: usize,
-    pub stops: Vec<usize>,
 }
 
 /// The engine's solution in the mission's ids.

@@ -1,0 +1,36 @@
+//! The routing problem as scripts/routing.py reads it, and its routes as the engine answers them: the
+//! wire between orchestrate and CP-SAT, and what draft.rs searches over.
+
+use serde::{Deserialize, Serialize};
+
+/// What the engine is asked for, as routing.py reads it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Request {
+    pub distance: Vec<Vec<u64>>,
+    pub tasks: Vec<usize>,
+    pub groups: Vec<GroupRequest>,
+    pub risk_budget: Option<u64>,
+    /// Routes found before, as (group, from node, to node) arcs: a new solution differs in one.
+    pub forbid: Vec<Vec<(usize, usize, usize)>>,
+    /// The work a solve may do, in CP-SAT's deterministic seconds (about a second each): a solve
+    /// stopped by it gives the same routes on any machine, however loaded. None: until the time-out.
+    pub work: Option<f64>,
+    /// Per node, the least cost of a path from it: what an agent standing there pays to step aside.
+    /// Absent on a large problem, whose objective is then the routes' travel alone.
+    pub leave: Option<Vec<u64>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupRequest {
+    pub start: usize,
+    pub agents: usize,
+    /// (task, its units of risk for this group's agents).
+    pub tasks: Vec<(usize, u64)>,
+}
+
+/// One route of the engine's reply: the nodes a group's agent visits after its start.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct RouteReply {
+    pub group: usize,
+    pub stops: Vec<usize>,
+}
