@@ -5,16 +5,19 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use orchestrate::checker::Composition;
 use orchestrate::checker::native::NativeChecker;
 use orchestrate::model::RetryModel;
-use orchestrate::plan::Plan;
 use orchestrate::search::{Evaluator, exact};
-use orchestrate::spec::Mission;
 use std::hint::black_box;
 use std::path::Path;
 
 fn model() -> RetryModel {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mission = Mission::load(&root.join("specs/vineyard.json")).unwrap();
-    RetryModel::new(&mission, &Plan::load(&root.join("tests/fixtures/example3-plan.json")).unwrap()).unwrap()
+    let mission = orchestrate::files::read_mission(&root.join("specs/vineyard.json")).unwrap();
+    RetryModel::new(
+        &mission,
+        &orchestrate::files::read_json::<orchestrate::plan::Plan>(&root.join("tests/fixtures/example3-plan.json"))
+            .unwrap(),
+    )
+    .unwrap()
 }
 
 fn benches(c: &mut Criterion) {
@@ -27,7 +30,9 @@ fn benches(c: &mut Criterion) {
         })
     });
     c.bench_function("exact Pareto front (vineyard)", |b| {
-        b.iter(|| exact::pareto_front(black_box(&model), exact::SEARCH_BUDGET))
+        b.iter(|| {
+            exact::pareto_front(black_box(&model), exact::SEARCH_BUDGET, &orchestrate::workers::clock::monotonic())
+        })
     });
 }
 

@@ -4,15 +4,16 @@
 //! asserts a time. Each cell is solved cost-only (the paper's problem), in a fresh worker. First, S2 at
 //! fleet scale: the default engine on the missions of the fleet-scale targets (`--fleet`: that alone).
 
-use orchestrate::adapt::{AdaptConfig, Adaptation, parse_events};
+use orchestrate::adapt::{AdaptConfig, parse_events};
 use orchestrate::generate::{Generation, generate};
+use orchestrate::mission::Mission;
+use orchestrate::mission::{ConstraintsSpec, Spec};
 use orchestrate::pipeline;
-use orchestrate::planner::{Engine, PlannerConfig, PlannerWorker, plan_mission};
+use orchestrate::planner::{Engine, PlannerConfig, plan_mission};
 use orchestrate::search::SearchConfig;
 use orchestrate::session::Session;
-use orchestrate::spec::Mission;
-use orchestrate::spec::{ConstraintsSpec, Spec};
 use orchestrate::stages::Stages;
+use orchestrate::workers::planner::PlannerWorker;
 use std::collections::HashSet;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -83,7 +84,7 @@ fn a3_latency(dir: &Path) {
     for engine in [Engine::Auto, Engine::EnhspOpt] {
         let mut config = AdaptConfig::default();
         config.planner.engine = engine;
-        let adaptation = Adaptation::open(&run, config).unwrap();
+        let adaptation = orchestrate::monitor::knowledge(&run, config).unwrap();
         // The first pass starts the session's worker; the second re-runs the same events from the
         // same knowledge on the same session, its worker warm.
         let mut session = Session::default();
@@ -114,7 +115,7 @@ fn binding(tasks: usize, agents: usize, width: usize, height: usize) -> Mission 
         ..Generation::default()
     };
     let spec = generate(&g).unwrap();
-    let best = orchestrate::spec::psucc::best_reachable(&Mission::from_spec("b", &spec).unwrap()).probability;
+    let best = orchestrate::mission::psucc::best_reachable(&Mission::from_spec("b", &spec).unwrap()).probability;
     let spec = Spec {
         constraints: ConstraintsSpec { mission_probability_of_success: best * 0.995, ..spec.constraints },
         ..spec
@@ -134,7 +135,7 @@ fn fleet() {
         .unwrap()
     };
     let missions = [
-        Mission::load(&root().join("specs/vineyard.json")).unwrap(),
+        orchestrate::files::read_mission(&root().join("specs/vineyard.json")).unwrap(),
         binding(16, 5, 4, 4),
         binding(20, 6, 5, 4),
         binding(24, 6, 5, 5),
@@ -149,7 +150,12 @@ fn fleet() {
     for mission in &missions {
         let mut planner = PlannerWorker::new();
         let start = Instant::now();
-        let (planned, _) = plan_mission(mission, &PlannerConfig::default(), &mut planner, &mut Stages::default());
+        let (planned, _) = plan_mission(
+            mission,
+            &PlannerConfig::default(),
+            &mut planner,
+            &mut Stages::new(Default::default(), orchestrate::workers::clock::monotonic()),
+        );
         let wall = start.elapsed().as_secs_f64();
         match planned {
             Ok(p) => {

@@ -2,9 +2,9 @@
 //! markdown. Not a test: nothing here asserts a time.
 
 use orchestrate::checker::native::{NativeChecker, agent_size, product_size};
-use orchestrate::checker::storm::StormChecker;
 use orchestrate::checker::{Checker, CheckerKind, Composition, Query, Scope};
 use orchestrate::generate::{Generation, generate};
+use orchestrate::mission::Mission;
 use orchestrate::model::RetryModel;
 use orchestrate::pipeline;
 use orchestrate::plan::Plan;
@@ -14,7 +14,7 @@ use orchestrate::search::exact;
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Evaluator, SearchKind};
 use orchestrate::session::Session;
-use orchestrate::spec::Mission;
+use orchestrate::workers::storm::StormChecker;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -142,7 +142,7 @@ fn generated() {
             let pddl = orchestrate::pddl::render_pddl(&mission).unwrap();
             let start = Instant::now();
             let engine = orchestrate::planner::Engine::Enhsp;
-            let plan: Plan = match orchestrate::planner::solve(&pddl, engine, Duration::from_secs(120)) {
+            let plan: Plan = match orchestrate::workers::planner::solve(&pddl, engine, Duration::from_secs(120)) {
                 Ok(s) => s.plan,
                 Err(e) => {
                     println!("| {tasks} | 4 | {seed} | {e} | | | |");
@@ -152,12 +152,13 @@ fn generated() {
             let planner_s = start.elapsed().as_secs_f64();
             let model = RetryModel::new(&mission, &plan).unwrap();
             let front_s = mean(5, || {
-                let _ = exact::pareto_front(&model, exact::SEARCH_BUDGET);
+                let _ = exact::pareto_front(&model, exact::SEARCH_BUDGET, &orchestrate::workers::clock::monotonic());
             });
-            let points = match exact::pareto_front(&model, exact::SEARCH_BUDGET) {
-                Ok(front) => front.solutions.len().to_string(),
-                Err(e) => format!("skipped: {e}"),
-            };
+            let points =
+                match exact::pareto_front(&model, exact::SEARCH_BUDGET, &orchestrate::workers::clock::monotonic()) {
+                    Ok(front) => front.solutions.len().to_string(),
+                    Err(e) => format!("skipped: {e}"),
+                };
             let max = model.max_attempts();
             let sizes: Vec<_> = model.agents.iter().map(|a| agent_size(a, &max[a.genes.clone()])).collect();
             let (states, _) = product_size(&sizes);
@@ -176,7 +177,7 @@ fn large(dir: &Path) {
     for (tasks, agents) in [(30, 6)] {
         let g = Generation { tasks, agents, ..Generation::default() };
         let spec = dir.join(format!("g{tasks}x{agents}.json"));
-        std::fs::write(&spec, orchestrate::output::to_json(&generate(&g).unwrap()).unwrap()).unwrap();
+        std::fs::write(&spec, orchestrate::record::to_json(&generate(&g).unwrap()).unwrap()).unwrap();
         for checker in ["native", "storm"] {
             let out = dir.join(format!("large-{tasks}-{checker}"));
             let start = Instant::now();
@@ -219,8 +220,12 @@ fn large(dir: &Path) {
 fn main() {
     let dir = tempfile::tempdir().unwrap();
     let run = example3_run(dir.path());
-    let mission = Mission::load(&run.join("spec.json")).unwrap();
-    let model = RetryModel::new(&mission, &Plan::load(&run.join("plan.json")).unwrap()).unwrap();
+    let mission = orchestrate::files::read_mission(&run.join("spec.json")).unwrap();
+    let model = RetryModel::new(
+        &mission,
+        &orchestrate::files::read_json::<orchestrate::plan::Plan>(&run.join("plan.json")).unwrap(),
+    )
+    .unwrap();
     println!("## Per evaluation, vineyard (Example 3 plan)\n");
     per_evaluation(&model);
     println!("## S4 and end to end\n");

@@ -2,21 +2,22 @@
 
 use clap::{Args, Parser, Subcommand};
 use orchestrate::Result;
-use orchestrate::adapt::{AdaptConfig, Adaptation, Monitor, read_events};
+use orchestrate::adapt::{AdaptConfig, read_events};
 use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
+use orchestrate::files::SpecFile;
 use orchestrate::generate::{Generation, generate};
-use orchestrate::output::{Target, to_json};
+use orchestrate::monitor::Monitor;
+use orchestrate::output::Target;
 use orchestrate::pipeline;
 use orchestrate::planner::{Engine, PlannerConfig, PlannerMode};
 use orchestrate::progress::{Event, Progress};
-use orchestrate::record::ParetoReport;
+use orchestrate::record::{file_name, to_json};
 use orchestrate::report::{compare, summary_table};
 use orchestrate::search::nsga2::Nsga2Config;
 use orchestrate::search::{Preference, SearchConfig, SearchKind};
 use orchestrate::session::Session;
 use orchestrate::simulate::{SimulationConfig, simulate};
-use orchestrate::spec::Mission;
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -69,6 +70,8 @@ enum Command {
     Export(ExportArgs),
     /// The paper's evaluation (RQ1-RQ3) beside ours, with CLAIMS.md and the results' provenance.
     Reproduce(ReproduceArgs),
+    /// Print the mission spec's format as a JSON Schema (docs/spec.schema.json).
+    Schema,
 }
 
 #[derive(Args)]
@@ -91,10 +94,27 @@ enum PartArg {
     Rq3,
 }
 
+/// The mission spec a command reads.
 #[derive(Args)]
-struct RunArgs {
+struct SpecArgs {
+    /// The mission spec (JSON; `orchestrate schema` prints its format).
     #[arg(long)]
     spec: PathBuf,
+    /// Refuse a key the spec format does not know (exit 2), instead of warning and ignoring it.
+    #[arg(long)]
+    strict: bool,
+}
+
+impl SpecArgs {
+    fn file(&self) -> SpecFile {
+        SpecFile { path: self.spec.clone(), strict: self.strict }
+    }
+}
+
+#[derive(Args)]
+struct RunArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
     #[command(flatten)]
     out: OutArgs,
     #[command(flatten)]
@@ -120,8 +140,8 @@ struct SynthesizeArgs {
 
 #[derive(Args)]
 struct BaselineArgs {
-    #[arg(long)]
-    spec: PathBuf,
+    #[command(flatten)]
+    spec: SpecArgs,
     /// Output folder [default: out/<spec file stem>-baseline]
     #[arg(long)]
     out: Option<PathBuf>,
@@ -383,7 +403,7 @@ impl SearchArgs {
             nsga2: Nsga2Config { population: self.population, evaluations: self.evaluations, seed: self.seed },
             preference: self.prefer,
             checker_timeout: self.checker_timeout,
-            workers: orchestrate::checker::default_workers(),
+            workers: orchestrate::workers::storm::default_workers(),
         }
     }
 }
@@ -460,12 +480,16 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Generate(args) => generate_command(args),
         Command::Export(args) => export_command(args),
         Command::Reproduce(args) => reproduce_command(args),
+        Command::Schema => {
+            say!("{}", to_json(&orchestrate::mission::unknown::schema())?);
+            Ok(())
+        }
     }
 }
 
 /// `orchestrate reproduce`: the paper's evaluation into a results folder.
 fn reproduce_command(ReproduceArgs { quick, only, out }: ReproduceArgs) -> Result<()> {
-    use orchestrate::reproduce::{Part, ReproduceConfig, reproduce};
+    use orchestrate_reproduce::{Part, ReproduceConfig, reproduce};
     let parts = if only.is_empty() {
         Part::ALL.to_vec()
     } else {
@@ -490,8 +514,8 @@ fn reproduce_command(ReproduceArgs { quick, only, out }: ReproduceArgs) -> Resul
 
 /// `orchestrate run`: S0-S4.
 fn run_command(RunArgs { spec, out, planner, search }: RunArgs, session: &mut Session) -> Result<()> {
-    let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec)), force: out.force };
-    let outcome = pipeline::run(&spec, target, &planner.config(), &search.config(), session)?;
+    let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec.spec)), force: out.force };
+    let outcome = pipeline::run(spec.file(), target, &planner.config(), &search.config(), session)?;
     print_outcome(&outcome, search.json)
 }
 
@@ -501,7 +525,7 @@ fn synthesize_command(SynthesizeArgs { run, out, force, search }: SynthesizeArgs
         let folder = run.canonicalize().unwrap_or_else(|_| run.clone());
         let name = folder.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let name = format!("{name}-{}-{}", search.checker, search.search);
-        folder.with_file_name(orchestrate::output::file_name(&name))
+        folder.with_file_name(file_name(&name))
     });
     let outcome = pipeline::synthesize(&run, Target { out, force }, &search.config(), session)?;
     print_outcome(&outcome, search.json)
@@ -511,14 +535,19 @@ fn synthesize_command(SynthesizeArgs { run, out, force, search }: SynthesizeArgs
 fn baseline_command(
     BaselineArgs { spec, out, force, max_states, timeout, bounded_cost, memory_limit, json }: BaselineArgs,
 ) -> Result<()> {
-    let mission = Mission::load(&spec)?;
+    let progress = stderr_progress();
+    let (_, mission, unknown) = spec.file().read()?;
+    for field in unknown {
+        progress.warn(field.to_string());
+    }
+    let spec = spec.spec;
     let out = out.unwrap_or_else(|| {
         let mut p = pipeline::default_out(&spec).into_os_string();
         p.push("-baseline");
         PathBuf::from(p)
     });
     let config = BaselineConfig { max_states, timeout, bounded_cost, memory_limit: memory_limit.map(|g| g << 30) };
-    let (result, out) = write_baseline(&mission, &config, &Target { out, force }, &spec, &stderr_progress())?;
+    let (result, out) = write_baseline(&mission, &config, &Target { out, force }, &spec, &progress)?;
     if json {
         say!("{}", to_json(&result)?);
     } else {
@@ -534,7 +563,7 @@ fn adapt_command(
     session: &mut Session,
 ) -> Result<()> {
     let planner = planner.config();
-    let mut config = AdaptConfig { deploy, planner, work_dir: Some(run.clone()), ..AdaptConfig::default() };
+    let mut config = AdaptConfig { deploy, planner, ..AdaptConfig::default() };
     config.search.checker = checker;
     config.search.preference = prefer;
     let live = events == "-";
@@ -551,7 +580,14 @@ fn adapt_command(
     };
     let mut monitor = Monitor::open(&run, config)?;
     let status = match file {
-        None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session),
+        None => {
+            // Events come when they come: the planner worker loads while the first ones are awaited,
+            // so that an A3 costs its solve.
+            if let Some(engine) = monitor.replan_engine() {
+                session.start_planner(engine)?;
+            }
+            monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session)
+        }
         Some(events) => monitor.replay(events, session),
     };
     // The report and the table show the decisions kept, also when the session ends in an error.
@@ -569,7 +605,7 @@ fn simulate_command(
     SimulateArgs { run, runs, seed, confidence, adaptive, json }: SimulateArgs,
     session: &mut Session,
 ) -> Result<()> {
-    let adaptation = Adaptation::open(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
+    let adaptation = orchestrate::monitor::knowledge(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
     let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive }, session)?;
     if json {
         say!("{}", to_json(&report)?);
@@ -589,7 +625,7 @@ fn report_command(ReportArgs { dir }: ReportArgs) -> Result<()> {
 
 /// `orchestrate compare`: two fronts side by side.
 fn compare_command(CompareArgs { a, b, json }: CompareArgs) -> Result<()> {
-    let (ra, rb) = (ParetoReport::load(&a)?, ParetoReport::load(&b)?);
+    let (ra, rb) = (orchestrate::files::read_report(&a)?, orchestrate::files::read_report(&b)?);
     let c = compare::compare(&a.display().to_string(), &ra, &b.display().to_string(), &rb);
     if json {
         say!("{}", to_json(&c)?)
@@ -628,7 +664,7 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
     let spec = generate(&Generation { tasks, agents, seed, width, height, apart, max_distance, varied, p_succ })?;
     let text = orchestrate::generate::spec_text(&spec)?;
     match out {
-        Some(path) => orchestrate::generate::write_spec(&path, &text, force),
+        Some(path) => orchestrate::files::write_generated_spec(&path, &text, force),
         None => {
             say!("{text}");
             Ok(())
@@ -638,13 +674,13 @@ fn generate_command(args: GenerateArgs) -> Result<()> {
 
 fn main() {
     let cli = Cli::parse();
-    orchestrate::process::handle_signals();
-    if let Err(e) = orchestrate::process::ensure_open_files().and_then(|()| execute(cli)) {
+    orchestrate::workers::process::handle_signals();
+    if let Err(e) = orchestrate::workers::process::ensure_open_files().and_then(|()| execute(cli)) {
         // A closed pipe (`orchestrate run ... | head`) is the reader's choice, not a failure.
         if matches!(&e, orchestrate::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe) {
             std::process::exit(orchestrate::error::exit::SUCCESS);
         }
-        if orchestrate::process::stopping() {
+        if orchestrate::workers::process::stopping() {
             // The signal's clean-up is under way and exits with the signal's code.
             loop {
                 std::thread::park();

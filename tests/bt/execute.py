@@ -1,5 +1,5 @@
 """Executes an exported behaviour tree with BehaviorTree.CPP v4 (behaviortreepy) many times, for
-tests/behaviortree.rs. One JSON request on stdin:
+tests/runtime/behaviortree.rs. One JSON request on stdin:
 
     {"xml": PATH, "runs": N, "seed": S,
      "start": {agent: location}, "distance": [[from, to, d], ...],

@@ -3,8 +3,8 @@
 #![allow(dead_code)]
 
 use orchestrate::assert_near;
+use orchestrate::mission::Mission;
 use orchestrate::plan::{Plan, Step};
-use orchestrate::spec::Mission;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Output;
@@ -18,12 +18,12 @@ pub fn spec(name: &str) -> PathBuf {
 }
 
 pub fn mission(name: &str) -> Mission {
-    Mission::load(&spec(name)).unwrap()
+    orchestrate::files::read_mission(&spec(name)).unwrap()
 }
 
 /// The paper's Example 3 plan for the vineyard.
 pub fn example3() -> Plan {
-    Plan::load(&root().join("tests/fixtures/example3-plan.json")).unwrap()
+    orchestrate::files::read_json::<orchestrate::plan::Plan>(&root().join("tests/fixtures/example3-plan.json")).unwrap()
 }
 
 /// A file of the authors' published front (tests/fixtures/published-front, its source named there).
@@ -32,10 +32,10 @@ pub fn reference(name: &str) -> PathBuf {
 }
 
 /// The Python interpreter the library runs its drivers with, found as the library finds it
-/// (`orchestrate::python::interpreter`: `ORCHESTRATE_PYTHON` if set, else the repository's `.venv`),
+/// (`orchestrate::workers::python::interpreter`: `ORCHESTRATE_PYTHON` if set, else the repository's `.venv`),
 /// so that a test calling Python itself (stormpy) uses the same one as the binary.
 pub fn python() -> PathBuf {
-    orchestrate::python::interpreter()
+    orchestrate::workers::python::interpreter()
 }
 
 /// The binary under test, as a command to add to.
@@ -107,8 +107,8 @@ pub fn run_folder(dir: &Path, spec_name: &str, plan: &Plan) -> PathBuf {
 /// (reported (P, E), closed-form (P, E)) of each solution.
 pub type Checked = ((f64, f64), (f64, f64));
 
-pub fn closed_form_of(out: &Path, mission: &orchestrate::spec::Mission) -> Vec<Checked> {
-    let plan = orchestrate::plan::Plan::load(&out.join("plan.json")).unwrap();
+pub fn closed_form_of(out: &Path, mission: &orchestrate::mission::Mission) -> Vec<Checked> {
+    let plan = orchestrate::files::read_json::<orchestrate::plan::Plan>(&out.join("plan.json")).unwrap();
     plan.replay(mission).unwrap();
     let pareto: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();

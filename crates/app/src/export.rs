@@ -1,0 +1,149 @@
+//! The deployed plan as a behaviour tree of BehaviorTree.CPP v4 (`BTCPP_format="4"`, the trees Nav2
+//! executes and Groot2 edits), rendered from templates/behaviortree.xml.j2.
+//!
+//! Per agent a `Sequence` of its moves and tasks in the plan's order; a task is a `Fallback` of
+//! `RetryUntilSuccessful num_attempts="n"` (the deployed bound) around `DoTask` and a `GiveUp` that
+//! fails the agent's branch, so the agent stops, as in the verified model (whose give-up step costs
+//! CostT, as `GiveUp` should); a stopped agent clears the mission's locations, blocking no one, as the
+//! model's independent agents assume. The mission tree runs the agents in a `ParallelAll max_failures="1"`:
+//! every agent runs to its own end, as the model's agents do after another has stopped, and the
+//! mission succeeds when every agent does. (A `Parallel` would halt the other agents at the first
+//! failure, and their costs would no longer be the verified E.) Occupancy is a `WaitUntilLeft` before
+//! each move into a location that another agent left before it in the plan's order: the agent waits
+//! until that move out is done, or its agent has stopped.
+
+use crate::error::{Error, Result};
+use crate::plan::{Plan, Step};
+use crate::record::AdaptationLog;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A deployed plan: the plan, its total bounds of attempts, and where they come from.
+#[derive(Debug, Clone)]
+pub struct Deployment {
+    pub plan: Plan,
+    pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
+    /// "solution 26 of pareto.json", "the A3 decision at time 10 of adaptation.json", ...
+    pub source: String,
+    pub probability_of_success: Option<f64>,
+    pub expected_cost: Option<f64>,
+}
+
+/// The plan of a run folder to export: `solution` of pareto.json; else the plan deployed last, the one
+/// of adaptation.json's last decision where the run was adapted, else pareto.json's deployed one.
+pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
+    let report = crate::files::read_report(&run.join("pareto.json"))?;
+    let adaptation = run.join("adaptation.json");
+    let log = match solution {
+        None if adaptation.exists() => Some(crate::files::read_json::<AdaptationLog>(&adaptation)?),
+        _ => None,
+    };
+    if let Some(last) = log.as_ref().and_then(|l| l.decisions.last()) {
+        let file = last.deployed.plan.as_deref().ok_or_else(|| {
+            Error::invalid(
+                adaptation.display().to_string(),
+                format!("the plan deployed at time {} was not kept in a file", last.time),
+            )
+        })?;
+        let plan = replayed(run, file)?;
+        return Ok(Deployment {
+            plan,
+            max_attempts: last.deployed.max_attempts.clone(),
+            source: format!("the plan deployed after the decision at time {} of adaptation.json ({file})", last.time),
+            probability_of_success: last.probability_of_success,
+            expected_cost: last.expected_cost,
+        });
+    }
+    let index = match solution {
+        Some(i) if i < report.solutions.len() => i,
+        Some(i) => {
+            return Err(Error::invalid(
+                "solution",
+                format!("{i} is not the index of one of the {} solutions of pareto.json", report.solutions.len()),
+            ));
+        }
+        None => report.deployed.ok_or_else(|| {
+            Error::NoFeasible(format!("{}: the run deployed no plan (no solution is feasible)", run.display()))
+        })?,
+    };
+    let chosen = &report.solutions[index];
+    let plan = replayed(run, "plan.json")?;
+    Ok(Deployment {
+        plan,
+        max_attempts: chosen.max_attempts.clone(),
+        source: format!("solution {index} of pareto.json"),
+        probability_of_success: Some(chosen.probability_of_success),
+        expected_cost: Some(chosen.expected_cost),
+    })
+}
+
+/// The plan of `file` (in the run folder), replayed against the mission beside it (its folder's
+/// spec.json: the run's, or an A3's derived mission) before anything is exported of it.
+fn replayed(run: &Path, file: &str) -> Result<Plan> {
+    let path = run.join(file);
+    let plan: Plan = crate::files::read_json(&path)?;
+    let spec = path.with_file_name("spec.json");
+    let mission = crate::mission::Mission::parse(file, &crate::files::read_record(&spec)?)?;
+    plan.replay(&mission).map_err(|e| {
+        Error::invalid(path.display().to_string(), format!("does not replay against {}: {e}", spec.display()))
+    })?;
+    Ok(plan)
+}
+
+/// One node of an agent's sequence, as the template reads it.
+#[derive(serde::Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+enum Node<'a> {
+    Wait { location: &'a str, occupant: &'a str, action: usize },
+    Move { from: &'a str, to: &'a str, action: usize },
+    Task { task: &'a str, location: &'a str, attempts: u32, action: usize },
+}
+
+#[derive(serde::Serialize)]
+struct AgentTree<'a> {
+    id: &'a str,
+    /// The tree's ID: the agent's, behind a prefix no other tree has.
+    tree: String,
+    steps: Vec<Node<'a>>,
+}
+
+/// The BehaviorTree.CPP v4 XML of a deployment (see the module's comment).
+pub fn behaviour_tree(deployment: &Deployment) -> Result<String> {
+    let plan = &deployment.plan;
+    let mut agents: Vec<AgentTree> =
+        plan.agents().into_iter().map(|id| AgentTree { id, tree: format!("agent: {id}"), steps: Vec::new() }).collect();
+    for (j, action) in plan.actions.iter().enumerate() {
+        let k = agents.iter().position(|a| a.id == action.agent).expect("an agent of the plan");
+        match &action.step {
+            Step::Move { from, to } => {
+                // The last move out of `to` before this one, in the plan's order: if another agent's,
+                // this agent waits for it (those before it waited in turn).
+                let last_out = plan.actions[..j]
+                    .iter()
+                    .rposition(|a| matches!(&a.step, Step::Move { from: f, .. } if f == to))
+                    .filter(|&i| plan.actions[i].agent != action.agent);
+                if let Some(i) = last_out {
+                    let occupant = plan.actions[i].agent.as_str();
+                    agents[k].steps.push(Node::Wait { location: to, occupant, action: i });
+                }
+                agents[k].steps.push(Node::Move { from, to, action: j });
+            }
+            Step::Do { task, location } => {
+                let attempts = deployment.max_attempts.get(&action.agent).and_then(|m| m.get(task)).copied();
+                let attempts = attempts.ok_or_else(|| {
+                    Error::invalid(format!("max_attempts.{}.{task}", action.agent), "no bound for a task of the plan")
+                })?;
+                agents[k].steps.push(Node::Task { task, location, attempts, action: j });
+            }
+        }
+    }
+    let value = |x: Option<f64>| x.map_or("unknown".to_string(), crate::template::number);
+    let context = minijinja::context! {
+        version => env!("CARGO_PKG_VERSION"),
+        source => &deployment.source,
+        probability => value(deployment.probability_of_success),
+        cost => value(deployment.expected_cost),
+        agents => crate::template::value(&agents),
+    };
+    crate::template::render("behaviortree.xml.j2", include_str!("../../../templates/behaviortree.xml.j2"), context)
+}

@@ -1,0 +1,340 @@
+//! report.html: one self-contained page for a run's output folder (the front, the timeline, the bounds,
+//! the stage timings, the adaptation log). CSS and SVG are inline, so opening it fetches nothing.
+
+use super::svg;
+use crate::checker::{CheckerKind, Composition};
+use crate::error::{Error, Result};
+use crate::plan::schedule::Schedule;
+use crate::plan::{Plan, Step};
+use crate::record::{AdaptationLog, RunRecord};
+use crate::record::{ParetoReport, ReportedSolution};
+use crate::search::SearchKind;
+use serde::Serialize;
+use serde_json::Value;
+use std::path::Path;
+
+const TEMPLATE: &str = include_str!("../../../../templates/report.html.j2");
+
+/// What the template lays out; every number is already text so the page shows what the files hold.
+#[derive(Serialize)]
+struct Page {
+    spec: String,
+    p_succ: String,
+    checker: CheckerKind,
+    composition: Composition,
+    search: SearchKind,
+    solutions: usize,
+    /// Solutions plotted and listed (a thinned sample of a huge exact front).
+    shown: usize,
+    feasible: usize,
+    deployed: Option<usize>,
+    deployed_p: String,
+    deployed_cost: String,
+    /// Where the timeline's attempts come from.
+    schedule_source: &'static str,
+    pareto_svg: String,
+    timeline_svg: String,
+    /// Agents over their tasks: the two header rows of the bounds table.
+    agents: Vec<(String, Vec<String>)>,
+    bounds: Vec<Row>,
+    stages: Table,
+    /// run.json's other top-level entries (config, versions, quality, ...), as key-value lists.
+    details: Vec<(String, Vec<(String, String)>)>,
+    adaptation: Option<Table>,
+}
+
+#[derive(Serialize)]
+struct Table {
+    columns: Vec<String>,
+    rows: Vec<Row>,
+}
+
+#[derive(Serialize)]
+struct Row {
+    class: &'static str,
+    cells: Vec<String>,
+}
+
+/// Writes `dir/pareto.svg` and `dir/report.html` from the folder's pareto.json, plan.json and run.json,
+/// with schedule.json (else the nominal schedule) and adaptation.json where present.
+pub fn write_report(dir: &Path) -> Result<()> {
+    let full = crate::files::read_report(&dir.join("pareto.json"))?;
+    let plan: Plan = crate::files::read_json(&dir.join("plan.json"))?;
+    // A tampered spec or plan is refused, not rendered: the plan must replay against the spec.
+    let spec = crate::files::read_record(&dir.join("spec.json"))?;
+    let mission = crate::mission::Mission::parse(&full.spec, &spec)?;
+    plan.replay(&mission)?;
+    let run: RunRecord = crate::files::read_json(&dir.join("run.json"))?;
+    let schedule_path = dir.join("schedule.json");
+    let schedule = if schedule_path.exists() { Some(crate::files::read_json(&schedule_path)?) } else { None };
+    let adaptation_path = dir.join("adaptation.json");
+    let adaptation = if adaptation_path.exists() { Some(crate::files::read_json(&adaptation_path)?) } else { None };
+    for (name, text) in render(&mission, &full, &plan, &run, schedule, adaptation.as_ref())? {
+        crate::files::write_new(&dir.join(name), text)?;
+    }
+    Ok(())
+}
+
+/// The same from data in memory (a run renders its report without reading back what it wrote):
+/// pareto.svg and report.html, by name.
+pub fn render(
+    mission: &crate::mission::Mission,
+    full: &ParetoReport,
+    plan: &Plan,
+    run: &RunRecord,
+    schedule: Option<Schedule>,
+    adaptation: Option<&AdaptationLog>,
+) -> Result<[(String, String); 2]> {
+    // The page numbers every plan as pareto.json does (what `export --solution N` takes), thinned or not.
+    let (report, numbers) = displayed(full);
+    let (schedule, schedule_source) = match schedule {
+        Some(s) => (s, "schedule.json"),
+        None => (Schedule::nominal(plan), "the nominal schedule (every task succeeds at its first attempt)"),
+    };
+
+    let deployed = report
+        .deployed
+        .map(|d| {
+            report.solutions.get(d).ok_or_else(|| Error::invalid("pareto.json deployed", format!("no solution {d}")))
+        })
+        .transpose()?;
+    let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
+    let pareto_svg = svg::pareto_svg(&report, &numbers)?;
+    let in_plan = plan.agents();
+    let idle: Vec<&str> = mission.agents.iter().map(|a| a.id.as_str()).filter(|a| !in_plan.contains(a)).collect();
+    let timeline_svg = svg::gantt_svg(plan, &idle, &schedule, bounds.as_deref())?;
+
+    let agents = bound_columns(&report);
+    let page = Page {
+        spec: report.spec.clone(),
+        p_succ: crate::template::number(report.mission_probability_of_success),
+        checker: report.checker,
+        composition: report.composition,
+        search: report.search,
+        solutions: full.solutions.len(),
+        shown: report.solutions.len(),
+        feasible: full.solutions.iter().filter(|s| s.feasible).count(),
+        deployed: full.deployed,
+        deployed_p: deployed.map(|s| format!("{:.9}", s.probability_of_success)).unwrap_or_default(),
+        deployed_cost: deployed.map(|s| format!("{:.6}", s.expected_cost)).unwrap_or_default(),
+        schedule_source,
+        pareto_svg: pareto_svg.clone(),
+        timeline_svg,
+        bounds: bound_rows(&report, &numbers, &agents),
+        agents,
+        stages: stage_table(run),
+        details: run_details(run),
+        adaptation: adaptation.map(adaptation_table),
+    };
+    let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
+    Ok([("pareto.svg".to_string(), pareto_svg), ("report.html".to_string(), html)])
+}
+
+/// The most solutions a page plots and lists; an exact front can hold 10^5 points, which would make the
+/// page unreadable and tens of megabytes large. pareto.json always keeps them all.
+const SHOWN: usize = 500;
+
+/// The report with at most SHOWN solutions, evenly spaced along the front, the deployed one always kept
+/// (its index remapped).
+fn displayed(full: &ParetoReport) -> (ParetoReport, Vec<usize>) {
+    let n = full.solutions.len();
+    if n <= SHOWN {
+        return (full.clone(), (0..n).collect());
+    }
+    let mut keep: Vec<usize> = (0..SHOWN).map(|k| k * (n - 1) / (SHOWN - 1)).collect();
+    if let Some(d) = full.deployed {
+        keep.push(d);
+    }
+    keep.sort_unstable();
+    keep.dedup();
+    let mut report = full.clone();
+    report.deployed = full.deployed.and_then(|d| keep.iter().position(|&i| i == d));
+    report.solutions = keep.iter().map(|&i| full.solutions[i].clone()).collect();
+    (report, keep)
+}
+
+/// The solution's bound for each plan action, in plan order (a move is tried once).
+fn action_bounds(plan: &Plan, solution: &ReportedSolution) -> Result<Vec<u32>> {
+    plan.actions
+        .iter()
+        .map(|a| match &a.step {
+            Step::Move { .. } => Ok(1),
+            Step::Do { task, .. } => {
+                solution.max_attempts.get(&a.agent).and_then(|m| m.get(task)).copied().ok_or_else(|| {
+                    Error::invalid(
+                        format!("pareto.json max_attempts.{}.{task}", a.agent),
+                        "no bound for a task of the plan",
+                    )
+                })
+            }
+        })
+        .collect()
+}
+
+/// Every agent with its tasks, over all solutions (agents without tasks have no column).
+fn bound_columns(report: &ParetoReport) -> Vec<(String, Vec<String>)> {
+    let mut columns: std::collections::BTreeMap<&str, std::collections::BTreeSet<&str>> = Default::default();
+    for s in &report.solutions {
+        for (agent, tasks) in &s.max_attempts {
+            columns.entry(agent).or_default().extend(tasks.keys().map(String::as_str));
+        }
+    }
+    columns
+        .into_iter()
+        .filter(|(_, tasks)| !tasks.is_empty())
+        .map(|(agent, tasks)| (agent.to_string(), tasks.into_iter().map(str::to_string).collect()))
+        .collect()
+}
+
+fn bound_rows(report: &ParetoReport, numbers: &[usize], agents: &[(String, Vec<String>)]) -> Vec<Row> {
+    report
+        .solutions
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let mut cells = vec![
+                numbers[i].to_string(),
+                format!("{:.9}", s.probability_of_success),
+                format!("{:.6}", s.expected_cost),
+                if s.feasible { "yes" } else { "no" }.to_string(),
+            ];
+            for (agent, tasks) in agents {
+                for task in tasks {
+                    let n = s.max_attempts.get(agent).and_then(|m| m.get(task));
+                    cells.push(n.map_or_else(|| "–".to_string(), u32::to_string));
+                }
+            }
+            let class = match (report.deployed == Some(i), s.feasible) {
+                (true, _) => "deployed",
+                (false, true) => "feasible",
+                (false, false) => "infeasible",
+            };
+            Row { class, cells }
+        })
+        .collect()
+}
+
+/// One row per stage of run.json: its seconds, S2's engine and travel, S4's counts.
+fn stage_table(run: &RunRecord) -> Table {
+    let columns = [
+        "stage",
+        "seconds",
+        "engine",
+        "travel",
+        "proven optimal",
+        "evaluations",
+        "cache hits",
+        "checks",
+        "states",
+        "transitions",
+    ];
+    let rows = run
+        .stages
+        .iter()
+        .map(|(stage, r)| {
+            let mut cells = vec![stage.to_string(), short(r.seconds)];
+            cells.extend(match &r.planner {
+                Some(p) => [p.engine.to_string(), short(p.travel), p.proven_optimal.to_string()],
+                None => Default::default(),
+            });
+            cells.extend(match &r.counts {
+                Some(c) => [
+                    c.evaluations.to_string(),
+                    c.cache_hits.to_string(),
+                    c.checks.to_string(),
+                    c.states.to_string(),
+                    c.transitions.to_string(),
+                ],
+                None => Default::default(),
+            });
+            Row { class: "", cells }
+        })
+        .collect();
+    Table { columns: columns.map(String::from).to_vec(), rows }
+}
+
+/// run.json's entries other than the stages: the run's own, then config, versions and quality, each
+/// as a list of keys and values.
+fn run_details(run: &RunRecord) -> Vec<(String, Vec<(String, String)>)> {
+    let entries = |value: serde_json::Value| match value {
+        Value::Object(map) => map.iter().map(|(k, v)| (k.clone(), text(v))).collect(),
+        other => vec![(String::new(), text(&other))],
+    };
+    let section = |name: &str, value: serde_json::Result<Value>| (name.to_string(), entries(value.unwrap_or_default()));
+    vec![
+        ("run".into(), vec![("mission".into(), run.mission.clone()), ("seed".into(), run.seed.to_string())]),
+        section("config", serde_json::to_value(&run.config)),
+        section("versions", serde_json::to_value(&run.versions)),
+        section("quality", serde_json::to_value(&run.quality)),
+    ]
+}
+
+fn adaptation_table(adaptation: &AdaptationLog) -> Table {
+    let rows = adaptation.decisions.iter().map(|d| Row { class: "", cells: d.cells().to_vec() }).collect();
+    Table { columns: AdaptationLog::COLUMNS.map(String::from).to_vec(), rows }
+}
+
+/// A JSON value as table text: strings bare, lists comma-separated, numbers short, objects as JSON.
+fn text(value: &Value) -> String {
+    match value {
+        Value::Null => String::new(),
+        Value::String(s) => s.clone(),
+        Value::Array(items) => items.iter().map(text).collect::<Vec<_>>().join(", "),
+        Value::Number(n) if n.is_f64() => short(n.as_f64().unwrap_or(f64::NAN)),
+        other => other.to_string(),
+    }
+}
+
+/// A float in at most six decimals (scientific below a thousandth, where decimals would show 0).
+fn short(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-3 {
+        return format!("{x:.3e}");
+    }
+    let s = format!("{x:.6}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn json_values_read_as_short_text() {
+        assert_eq!(text(&serde_json::json!(0.25)), "0.25");
+        assert_eq!(text(&serde_json::json!(12)), "12");
+        assert_eq!(text(&serde_json::json!(2.0)), "2");
+        assert_eq!(text(&serde_json::json!(0.0000123)), "1.230e-5");
+        assert_eq!(text(&serde_json::json!(["S3", "S4"])), "S3, S4");
+        assert_eq!(text(&serde_json::json!({"a": 1})), "{\"a\":1}");
+        assert_eq!(text(&Value::Null), "");
+    }
+
+    #[test]
+    fn a_thinned_front_keeps_the_numbers_of_pareto_json() {
+        let solution = |i: usize| ReportedSolution {
+            probability_of_success: 1.0 - i as f64 * 1e-6,
+            expected_cost: 100.0 - i as f64 * 1e-3,
+            feasible: true,
+            merged: None,
+            max_attempts: Default::default(),
+        };
+        let full = ParetoReport {
+            schema_version: Default::default(),
+            spec: "m".into(),
+            mission_probability_of_success: 0.5,
+            checker: CheckerKind::Native,
+            composition: Composition::PerAgent,
+            search: SearchKind::Exact,
+            deployed: Some(1703),
+            solutions: (0..1704).map(solution).collect(),
+        };
+        let (shown, numbers) = displayed(&full);
+        assert!(shown.solutions.len() <= SHOWN + 1 && shown.solutions.len() == numbers.len());
+        for (s, &n) in shown.solutions.iter().zip(&numbers) {
+            assert_eq!(s, &full.solutions[n]);
+        }
+        assert_eq!(numbers[shown.deployed.unwrap()], 1703);
+        let rows = bound_rows(&shown, &numbers, &[]);
+        assert!(rows.iter().zip(&numbers).all(|(r, n)| r.cells[0] == n.to_string()));
+    }
+}

@@ -1,0 +1,685 @@
+//! The report's two charts as standalone SVG: the Pareto front and the plan's per-agent timeline.
+//!
+//! Written by hand rather than through a plotting crate so that every element carries a stable id or
+//! class (tests and readers can find the front, the p_succ line, the deployed plan) and the output uses
+//! presentation attributes and a generic font only: it looks the same as a file or inlined in a page, and
+//! needs nothing fetched.
+
+use crate::error::{Error, Result};
+use crate::plan::schedule::Schedule;
+use crate::plan::{Plan, Step};
+use crate::record::ParetoReport;
+
+const FEASIBLE: &str = "#2a9d8f";
+const INFEASIBLE: &str = "#e76f51";
+const DEPLOYED: &str = "#1d3557";
+const MOVE: &str = "#8d99ae";
+const TASK: &str = "#457b9d";
+const GRID: &str = "#e3e6ea";
+const INK: &str = "#222";
+
+/// Escapes text for XML content and attribute values.
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// A linear map from a data interval onto a pixel interval (which may run backwards, as y does).
+struct Scale {
+    lo: f64,
+    hi: f64,
+    from: f64,
+    to: f64,
+}
+
+impl Scale {
+    fn at(&self, v: f64) -> f64 {
+        self.from + (v - self.lo) / (self.hi - self.lo) * (self.to - self.from)
+    }
+}
+
+/// About `count` round tick values (steps of 1, 2 or 5 times a power of ten) within [lo, hi], and the
+/// decimals their labels need.
+fn ticks(lo: f64, hi: f64, count: usize) -> (Vec<f64>, usize) {
+    let raw = (hi - lo) / count as f64;
+    let power = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * power).find(|s| *s >= raw).unwrap_or(10.0 * power);
+    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    let first = (lo / step).ceil() as i64;
+    let last = (hi / step).floor() as i64;
+    ((first..=last).map(|k| k as f64 * step).collect(), decimals)
+}
+
+/// The data interval [lo, hi] widened by `pad` of its span on each side (by a little around a single
+/// value), then clamped to `limits`.
+fn padded(lo: f64, hi: f64, pad: f64, limits: (f64, f64)) -> (f64, f64) {
+    let margin = if hi > lo { pad * (hi - lo) } else { (lo.abs() * 0.05).max(0.005) };
+    ((lo - margin).max(limits.0), (hi + margin).min(limits.1))
+}
+
+/// The Pareto front: expected cost against P[success], feasible and infeasible points, the p_succ line
+/// over the shaded feasible region, and the deployed plan ringed.
+/// The front's plot; point i is labelled `numbers[i]`, its place in pareto.json.
+pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
+    let p_succ = report.mission_probability_of_success;
+    let points = &report.solutions;
+    if let Some(i) = points.iter().position(|s| !s.probability_of_success.is_finite() || !s.expected_cost.is_finite()) {
+        return Err(Error::invalid(format!("pareto.json solutions[{i}]"), "non-finite objective value"));
+    }
+    if !p_succ.is_finite() {
+        return Err(Error::invalid("pareto.json mission_probability_of_success", "not a finite number"));
+    }
+    if let Some(d) = report.deployed.filter(|d| *d >= points.len()) {
+        return Err(Error::invalid("pareto.json deployed", format!("index {d} of {} solutions", points.len())));
+    }
+    let (w, h) = (720.0, 440.0);
+    let (left, right, top, bottom) = (84.0, 24.0, 64.0, 56.0);
+    let min_max = |values: &mut dyn Iterator<Item = f64>| {
+        values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)))
+    };
+    // With no solutions there is no cost range: a unit one keeps the axes drawable.
+    let (x_lo, x_hi) = match min_max(&mut points.iter().map(|s| s.expected_cost)) {
+        (lo, hi) if lo <= hi => padded(lo, hi, 0.06, (f64::NEG_INFINITY, f64::INFINITY)),
+        _ => (0.0, 1.0),
+    };
+    let (p_lo, p_hi) = min_max(&mut points.iter().map(|s| s.probability_of_success).chain([p_succ]));
+    let (y_lo, y_hi) = padded(p_lo, p_hi, 0.08, (0.0, 1.0));
+    let x = Scale { lo: x_lo, hi: x_hi, from: left, to: w - right };
+    let y = Scale { lo: y_lo, hi: y_hi, from: h - bottom, to: top };
+
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"pareto-plot\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         font-family=\"sans-serif\" font-size=\"12\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"pareto-title\">\n"
+    );
+    out += &format!("<rect width=\"{w}\" height=\"{h}\" fill=\"#fff\"/>\n");
+    out += &format!(
+        "<text id=\"pareto-title\" x=\"{left}\" y=\"24\" font-size=\"16\" font-weight=\"bold\">Pareto front: {}</text>\n",
+        escape(&report.spec)
+    );
+    legend(
+        &mut out,
+        left,
+        46.0,
+        &[
+            ("legend-feasible", format!("<circle r=\"5\" fill=\"{FEASIBLE}\"/>"), "feasible"),
+            ("legend-infeasible", format!("<circle r=\"5\" fill=\"{INFEASIBLE}\"/>"), "infeasible"),
+            (
+                "legend-deployed",
+                format!("<circle r=\"9\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>"),
+                "deployed",
+            ),
+            (
+                "legend-region",
+                format!(
+                    "<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{FEASIBLE}\" fill-opacity=\"0.15\"/>"
+                ),
+                "P ≥ p_succ",
+            ),
+        ],
+    );
+
+    let py = y.at(p_succ);
+    out += &format!(
+        "<rect id=\"feasible-region\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{FEASIBLE}\" fill-opacity=\"0.12\"/>\n",
+        f(left),
+        f(top),
+        f(w - right - left),
+        f(py - top)
+    );
+    let (x, y) = (
+        Axis { scale: x, title: "expected cost E[cost]", log: false },
+        Axis { scale: y, title: "P[success]", log: false },
+    );
+    axes(&mut out, "", &x, &y, (left, w - right, top, h - bottom));
+
+    out += &format!(
+        "<line id=\"psucc-line\" data-p=\"{p_succ}\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{FEASIBLE}\" stroke-width=\"1.5\" stroke-dasharray=\"6 4\"/>\n",
+        f(left),
+        f(py),
+        f(w - right),
+        f(py)
+    );
+    out += &format!(
+        "<text id=\"psucc-label\" x=\"{}\" y=\"{}\" text-anchor=\"end\" fill=\"{FEASIBLE}\" font-weight=\"bold\">p_succ = {}</text>\n",
+        f(w - right - 4.0),
+        f(py - 6.0),
+        escape(&crate::template::number(p_succ))
+    );
+
+    // The front as a line in cost order, behind its points, to show its shape.
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| points[a].expected_cost.total_cmp(&points[b].expected_cost));
+    let line: Vec<String> = order
+        .iter()
+        .map(|&i| format!("{},{}", f(x.at(points[i].expected_cost)), f(y.at(points[i].probability_of_success))))
+        .collect();
+    out += "<g id=\"pareto-front\">\n";
+    out += &format!(
+        "<polyline class=\"front-line\" points=\"{}\" fill=\"none\" stroke=\"#adb5bd\" stroke-width=\"1\"/>\n",
+        line.join(" ")
+    );
+    for (s, n) in points.iter().zip(numbers) {
+        let (class, colour) = if s.feasible { ("feasible", FEASIBLE) } else { ("infeasible", INFEASIBLE) };
+        out += &format!(
+            "<circle class=\"point {class}\" data-index=\"{n}\" cx=\"{}\" cy=\"{}\" r=\"5\" fill=\"{colour}\" stroke=\"#fff\" stroke-width=\"1\">\
+             <title>#{n}: P = {:.9}, E[cost] = {:.6} ({class})</title></circle>\n",
+            f(x.at(s.expected_cost)),
+            f(y.at(s.probability_of_success)),
+            s.probability_of_success,
+            s.expected_cost
+        );
+    }
+    out += "</g>\n";
+    if let Some(d) = report.deployed {
+        let (cx, cy) = (x.at(points[d].expected_cost), y.at(points[d].probability_of_success));
+        // The label goes to the point's left when the right edge is near.
+        let (lx, anchor) = if cx > w - right - 110.0 { (cx - 14.0, "end") } else { (cx + 14.0, "start") };
+        let d = numbers[d];
+        out += &format!(
+            "<g id=\"deployed\" data-index=\"{d}\"><circle cx=\"{}\" cy=\"{}\" r=\"10\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>\
+             <text x=\"{}\" y=\"{}\" text-anchor=\"{anchor}\" fill=\"{DEPLOYED}\" font-weight=\"bold\">deployed #{d}</text></g>\n",
+            f(cx),
+            f(cy),
+            f(lx),
+            f(cy + 18.0)
+        );
+    }
+    out += "</svg>\n";
+    Ok(out)
+}
+
+/// A pixel coordinate with two decimals: enough for the eye, short in the file.
+fn f(v: f64) -> String {
+    format!("{v:.2}")
+}
+
+/// A row of legend entries (id, symbol drawn around the origin, label) from (x, y).
+fn legend(out: &mut String, x: f64, y: f64, entries: &[(&str, String, &str)]) {
+    let mut at = x;
+    for (id, symbol, label) in entries {
+        *out += &format!(
+            "<g id=\"{id}\" transform=\"translate({} {})\">{symbol}<text x=\"14\" y=\"4\">{}</text></g>\n",
+            f(at + 6.0),
+            f(y),
+            escape(label)
+        );
+        at += 34.0 + 7.0 * label.chars().count() as f64;
+    }
+}
+
+/// One axis of a chart: a linear scale over the values, or over their base-10 logarithms.
+struct Axis<'a> {
+    scale: Scale,
+    title: &'a str,
+    log: bool,
+}
+
+impl Axis<'_> {
+    fn at(&self, v: f64) -> f64 {
+        self.scale.at(if self.log { v.log10() } else { v })
+    }
+
+    /// Tick values and their labels: round values, or the powers of ten on a log axis.
+    fn ticks(&self) -> Vec<(f64, String)> {
+        if self.log {
+            let (lo, hi) = (self.scale.lo.ceil() as i32, self.scale.hi.floor() as i32);
+            let label =
+                |k: i32| if (0..=4).contains(&k) { format!("{}", 10u32.pow(k as u32)) } else { format!("1e{k}") };
+            return (lo..=hi).map(|k| (10f64.powi(k), label(k))).collect();
+        }
+        let (values, decimals) = ticks(self.scale.lo, self.scale.hi, 6);
+        values.into_iter().map(|v| (v, format!("{v:.decimals$}"))).collect()
+    }
+}
+
+/// The plot frame, grid, tick labels and axis titles; `id` prefixes the titles' ids.
+fn axes(out: &mut String, id: &str, x: &Axis, y: &Axis, (left, right, top, bottom): (f64, f64, f64, f64)) {
+    *out += "<g class=\"axes\">\n";
+    for (v, label) in x.ticks() {
+        let px = f(x.at(v));
+        *out += &format!(
+            "<line x1=\"{px}\" y1=\"{}\" x2=\"{px}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick x\" x=\"{px}\" y=\"{}\" text-anchor=\"middle\">{label}</text>\n",
+            f(top),
+            f(bottom),
+            f(bottom + 16.0)
+        );
+    }
+    for (v, label) in y.ticks() {
+        let py = f(y.at(v));
+        *out += &format!(
+            "<line x1=\"{}\" y1=\"{py}\" x2=\"{}\" y2=\"{py}\" stroke=\"{GRID}\"/><text class=\"tick y\" x=\"{}\" y=\"{py}\" dy=\"4\" text-anchor=\"end\">{label}</text>\n",
+            f(left),
+            f(right),
+            f(left - 6.0)
+        );
+    }
+    *out += &format!(
+        "<rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#666\"/>\n",
+        f(left),
+        f(top),
+        f(right - left),
+        f(bottom - top)
+    );
+    *out += &format!(
+        "<text id=\"{id}x-label\" x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n",
+        f((left + right) / 2.0),
+        f(bottom + 38.0),
+        escape(x.title)
+    );
+    *out += &format!(
+        "<text id=\"{id}y-label\" transform=\"translate({} {}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
+        f(left - 62.0),
+        f((top + bottom) / 2.0),
+        escape(y.title)
+    );
+    *out += "</g>\n";
+}
+
+/// Colours of a chart's series, in order.
+const PALETTE: [&str; 6] = ["#1d3557", "#e76f51", "#2a9d8f", "#e9c46a", "#8d99ae", "#6a4c93"];
+
+/// One series of a [`Panel`]: points in data coordinates, joined in x order when `line`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+    pub line: bool,
+}
+
+/// One plot of a [`chart_svg`]: its series over its own axes (either may be logarithmic).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    pub title: String,
+    pub x_title: String,
+    pub y_title: String,
+    pub x_log: bool,
+    pub y_log: bool,
+    pub series: Vec<Series>,
+}
+
+/// Panels in a grid of `columns`, each with its own axes and, below them, its legend: series take the
+/// palette's colours in their order within the panel. Points that a log axis cannot show (not above 0)
+/// and non-finite points are left out.
+pub fn chart_svg(id: &str, title: &str, panels: &[Panel], columns: usize) -> String {
+    let columns = columns.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(columns);
+    let most = panels.iter().map(|p| p.series.len()).max().unwrap_or(0) as f64;
+    let (pw, ph) = (480.0, 330.0 + 18.0 * most);
+    let (w, h) = (pw * columns as f64, 44.0 + ph * rows as f64);
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"{id}\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         font-family=\"sans-serif\" font-size=\"12\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"{id}-title\">\n"
+    );
+    out += &format!("<rect width=\"{w}\" height=\"{h}\" fill=\"#fff\"/>\n");
+    out += &format!(
+        "<text id=\"{id}-title\" x=\"20\" y=\"24\" font-size=\"16\" font-weight=\"bold\">{}</text>\n",
+        escape(title)
+    );
+    for (k, panel) in panels.iter().enumerate() {
+        let (ox, oy) = (pw * (k % columns) as f64, 44.0 + ph * (k / columns) as f64);
+        let (left, right, top, bottom) = (ox + 86.0, ox + pw - 20.0, oy + 28.0, oy + 330.0 - 56.0);
+        let shown = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
+        let points: Vec<(f64, f64)> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().copied())
+            .filter(|&(x, y)| shown(x, panel.x_log) && shown(y, panel.y_log))
+            .collect();
+        let range = |values: &mut dyn Iterator<Item = f64>, log: bool| {
+            let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            match (lo <= hi, log) {
+                (false, _) => (0.0, 1.0),
+                // Whole decades, at least one, so that the axis has two labelled ticks.
+                (true, true) => {
+                    let (lo, hi) = (lo.log10().floor(), hi.log10().ceil());
+                    (lo, hi.max(lo + 1.0))
+                }
+                (true, false) => padded(lo, hi, 0.06, (f64::NEG_INFINITY, f64::INFINITY)),
+            }
+        };
+        let (x_lo, x_hi) = range(&mut points.iter().map(|p| p.0), panel.x_log);
+        let (y_lo, y_hi) = range(&mut points.iter().map(|p| p.1), panel.y_log);
+        let x = Axis {
+            scale: Scale { lo: x_lo, hi: x_hi, from: left, to: right },
+            title: &panel.x_title,
+            log: panel.x_log,
+        };
+        let y = Axis {
+            scale: Scale { lo: y_lo, hi: y_hi, from: bottom, to: top },
+            title: &panel.y_title,
+            log: panel.y_log,
+        };
+        out += &format!("<g id=\"{id}-panel-{k}\">\n");
+        out += &format!(
+            "<text x=\"{}\" y=\"{}\" font-weight=\"bold\">{}</text>\n",
+            f(left),
+            f(top - 8.0),
+            escape(&panel.title)
+        );
+        axes(&mut out, &format!("{id}-panel-{k}-"), &x, &y, (left, right, top, bottom));
+        for (i, s) in panel.series.iter().enumerate() {
+            let c = PALETTE[i % PALETTE.len()];
+            legend(
+                &mut out,
+                left - 60.0,
+                bottom + 62.0 + 18.0 * i as f64,
+                &[(&format!("{id}-panel-{k}-legend-{i}"), format!("<circle r=\"5\" fill=\"{c}\"/>"), &s.name)],
+            );
+            let mut kept: Vec<(f64, f64)> =
+                s.points.iter().copied().filter(|&(a, b)| shown(a, panel.x_log) && shown(b, panel.y_log)).collect();
+            kept.sort_by(|a, b| a.0.total_cmp(&b.0));
+            out += &format!("<g class=\"series\" data-name=\"{}\">", escape(&s.name));
+            if s.line && kept.len() > 1 {
+                let line: Vec<String> = kept.iter().map(|&(a, b)| format!("{},{}", f(x.at(a)), f(y.at(b)))).collect();
+                out += &format!(
+                    "<polyline points=\"{}\" fill=\"none\" stroke=\"{c}\" stroke-width=\"1.5\"/>",
+                    line.join(" ")
+                );
+            }
+            for (a, b) in kept {
+                out += &format!(
+                    "<circle cx=\"{}\" cy=\"{}\" r=\"4\" fill=\"{c}\"><title>{}: ({a}, {b})</title></circle>",
+                    f(x.at(a)),
+                    f(y.at(b)),
+                    escape(&s.name)
+                );
+            }
+            out += "</g>\n";
+        }
+        out += "</g>\n";
+    }
+    out += "</svg>\n";
+    out
+}
+
+/// The label of an action's box: the task id, or "from→to" for a move.
+fn action_label(step: &Step) -> String {
+    match step {
+        Step::Move { from, to } => format!("{from}→{to}"),
+        Step::Do { task, .. } => task.clone(),
+    }
+}
+
+/// Retry slots drawn per action at most.
+const SLOTS_DRAWN: u32 = 50;
+
+/// The plan as a per-agent timeline, one box per attempt (one time unit each), moves and tasks in two
+/// colours. With `attempts_by_action` (the deployed bounds, one per plan action, 1 for a move) each action
+/// also shows its remaining retry slots, lighter, after the attempts `schedule` gives it, and the
+/// timeline is laid out anew so the slots fit: the worst case the bounds allow.
+/// The plan's timeline, one row per agent, and one for each of the mission's `idle` agents (that
+/// the plan gives nothing to do), saying so.
+pub fn gantt_svg(
+    plan: &Plan,
+    idle: &[&str],
+    schedule: &Schedule,
+    attempts_by_action: Option<&[u32]>,
+) -> Result<String> {
+    if schedule.actions.len() != plan.actions.len() {
+        return Err(Error::invalid(
+            "schedule.json",
+            format!("{} actions for a plan of {}", schedule.actions.len(), plan.actions.len()),
+        ));
+    }
+    if let Some(i) = schedule.actions.iter().position(|a| a.attempts.is_empty()) {
+        return Err(Error::invalid(format!("schedule.json actions[{i}]"), "no attempts"));
+    }
+    let made: Vec<usize> = schedule.actions.iter().map(|a| a.attempts.len()).collect();
+    let laid_out;
+    let shown = match attempts_by_action {
+        None => schedule,
+        Some(bounds) if bounds.len() != plan.actions.len() => {
+            return Err(Error::invalid(
+                "attempt bounds",
+                format!("{} bounds for a plan of {} actions", bounds.len(), plan.actions.len()),
+            ));
+        }
+        Some(bounds) => {
+            // A huge bound would lay out (and draw) one box per slot: draw at most SLOTS_DRAWN.
+            let slots: Vec<u32> = bounds.iter().zip(&made).map(|(&b, &m)| b.min(SLOTS_DRAWN).max(m as u32)).collect();
+            laid_out = Schedule::new(plan, &slots);
+            &laid_out
+        }
+    };
+
+    let agents: Vec<&str> = plan.agents().into_iter().chain(idle.iter().copied()).collect();
+    let longest = plan.actions.iter().map(|a| action_label(&a.step).chars().count()).max().unwrap_or(1);
+    // One unit fits the longest label where it can; very long ids are squeezed into the box instead.
+    let unit = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
+    let (left, top, row, bar) = (110.0, 64.0, 36.0, 24.0);
+    let span = shown.makespan.max(1);
+    let w = left + span as f64 * unit + 24.0;
+    let h = top + agents.len() as f64 * row + 44.0;
+    let t = |time: u32| left + time as f64 * unit;
+
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" \
+         font-family=\"sans-serif\" font-size=\"11\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"timeline-title\">\n",
+        f(w),
+        f(h),
+        f(w),
+        f(h)
+    );
+    out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(w), f(h));
+    let title = match attempts_by_action {
+        Some(bounds) if bounds.iter().any(|&b| b > SLOTS_DRAWN) => format!(
+            "Timeline: {} actions, makespan {} with every retry slot used (at most {SLOTS_DRAWN} drawn per action)",
+            plan.actions.len(),
+            shown.makespan
+        ),
+        Some(_) => {
+            format!("Timeline: {} actions, makespan {} with every retry slot used", plan.actions.len(), shown.makespan)
+        }
+        None => format!("Timeline: {} actions, makespan {}", plan.actions.len(), shown.makespan),
+    };
+    out += &format!(
+        "<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",
+        escape(&title)
+    );
+    let mut entries = vec![
+        ("legend-move", format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{MOVE}\"/>"), "move"),
+        (
+            "legend-task",
+            format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{TASK}\"/>"),
+            "task attempt",
+        ),
+    ];
+    if attempts_by_action.is_some() {
+        entries.push((
+            "legend-slot",
+            format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{TASK}\" fill-opacity=\"0.25\" stroke=\"{TASK}\" stroke-dasharray=\"3 2\"/>"),
+            "retry slot (bound)",
+        ));
+    }
+    legend(&mut out, 10.0, 44.0, &entries);
+
+    // Time axis: a grid line and label per unit.
+    out += "<g id=\"timeline-axis\">\n";
+    let axis_y = top + agents.len() as f64 * row;
+    for time in 0..=span {
+        out += &format!(
+            "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick\" x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{time}</text>\n",
+            f(top),
+            f(axis_y + 4.0),
+            f(axis_y + 18.0),
+            x = f(t(time))
+        );
+    }
+    out += &format!("<text x=\"{}\" y=\"{}\">time (units)</text>\n</g>\n", f(left), f(axis_y + 36.0));
+
+    for (r, agent) in agents.iter().enumerate() {
+        let y0 = top + r as f64 * row;
+        let stripe = if r % 2 == 0 { "#f6f7f9" } else { "#fff" };
+        out += &format!("<g class=\"agent-row\" data-agent=\"{}\">\n", escape(agent));
+        out += &format!("<rect x=\"0\" y=\"{}\" width=\"{}\" height=\"{row}\" fill=\"{stripe}\"/>\n", f(y0), f(w));
+        out += &format!(
+            "<text class=\"agent\" x=\"10\" y=\"{}\" font-weight=\"bold\">{}</text>\n",
+            f(y0 + row / 2.0 + 4.0),
+            escape(agent)
+        );
+        if idle.contains(agent) {
+            out += &format!(
+                "<text class=\"idle\" x=\"{}\" y=\"{}\" fill=\"{MOVE}\">idle: the plan gives this agent nothing to do</text>\n",
+                f(left + 6.0),
+                f(y0 + row / 2.0 + 4.0)
+            );
+        }
+        for (i, action) in plan.actions.iter().enumerate().filter(|(_, a)| a.agent == *agent) {
+            let (kind, colour) = match action.step {
+                Step::Move { .. } => ("move", MOVE),
+                Step::Do { .. } => ("task", TASK),
+            };
+            let label = action_label(&action.step);
+            let slots = &shown.actions[i].attempts;
+            out += &format!(
+                "<g class=\"action {kind}\" data-index=\"{i}\"><title>{}: {} (attempts {} of {})</title>",
+                escape(agent),
+                escape(&label),
+                made[i],
+                slots.len()
+            );
+            for (k, &start) in slots.iter().enumerate() {
+                let (x0, y) = (t(start) + 1.0, y0 + (row - bar) / 2.0);
+                let style = if k < made[i] {
+                    format!("class=\"attempt {kind}\" fill=\"{colour}\"")
+                } else {
+                    format!(
+                        "class=\"slot {kind}\" fill=\"{colour}\" fill-opacity=\"0.25\" stroke=\"{colour}\" stroke-dasharray=\"3 2\""
+                    )
+                };
+                out += &format!(
+                    "<rect {style} data-attempt=\"{}\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{bar}\" rx=\"3\"/>",
+                    k + 1,
+                    f(x0),
+                    f(y),
+                    f(unit - 2.0)
+                );
+                let (text, fill) = match k {
+                    0 => (label.clone(), "#fff"),
+                    _ if k < made[i] => (format!("#{}", k + 1), "#fff"),
+                    _ => (format!("#{}", k + 1), colour),
+                };
+                let room = unit - 8.0;
+                // Squeeze a label wider than its box (about 6.5 px a character at this size) to fit.
+                let fit = if text.chars().count() as f64 * 6.5 > room {
+                    format!(" textLength=\"{}\" lengthAdjust=\"spacingAndGlyphs\"", f(room))
+                } else {
+                    String::new()
+                };
+                out += &format!(
+                    "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"{fill}\"{fit}>{}</text>",
+                    f(x0 + (unit - 2.0) / 2.0),
+                    f(y + bar / 2.0 + 4.0),
+                    escape(&text)
+                );
+            }
+            out += "</g>\n";
+        }
+        out += "</g>\n";
+    }
+    out += "</svg>\n";
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::ReportedSolution;
+
+    fn report(points: &[(f64, f64)], deployed: Option<usize>) -> ParetoReport {
+        ParetoReport {
+            schema_version: Default::default(),
+            spec: "m".into(),
+            mission_probability_of_success: 1.0,
+            checker: crate::checker::CheckerKind::Native,
+            composition: crate::checker::Composition::PerAgent,
+            search: crate::search::SearchKind::Exact,
+            deployed,
+            solutions: points
+                .iter()
+                .map(|&(p, e)| ReportedSolution {
+                    probability_of_success: p,
+                    expected_cost: e,
+                    feasible: p >= 1.0,
+                    merged: None,
+                    max_attempts: Default::default(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn points_carry_the_numbers_of_pareto_json_and_idle_agents_get_a_row() {
+        let svg = pareto_svg(&report(&[(1.0, 2.0), (0.9, 1.0)], Some(1)), &[7, 1203]).unwrap();
+        assert!(
+            svg.contains("deployed #1203") && svg.contains("<title>#7: ") && svg.contains("<title>#1203: "),
+            "{svg}"
+        );
+        let plan = orchestrate_core::testing::example3();
+        let schedule = Schedule::nominal(&plan);
+        let svg = gantt_svg(&plan, &["r2"], &schedule, None).unwrap();
+        assert_eq!(svg.matches("class=\"agent-row\"").count(), plan.agents().len() + 1);
+        assert!(svg.contains("data-agent=\"r2\"") && svg.contains("idle: the plan gives this agent nothing to do"));
+    }
+
+    #[test]
+    fn degenerate_fronts_still_draw_on_finite_coordinates() {
+        let unbounded = regex::Regex::new(r"\bNaN\b|\binf\b").unwrap();
+        for (points, deployed) in [(vec![], None), (vec![(1.0, 5.0)], Some(0)), (vec![(1.0, 0.0), (1.0, 0.0)], Some(1))]
+        {
+            let svg = pareto_svg(&report(&points, deployed), &(0..points.len()).collect::<Vec<_>>()).unwrap();
+            assert!(!unbounded.is_match(&svg), "{svg}");
+            assert_eq!(svg.matches("class=\"point ").count(), points.len());
+        }
+    }
+
+    #[test]
+    fn a_log_axis_has_a_tick_per_decade_and_leaves_out_what_it_cannot_show() {
+        let series =
+            |name: &str, points: &[(f64, f64)]| Series { name: name.into(), points: points.to_vec(), line: true };
+        let panel = Panel {
+            title: "states".into(),
+            x_title: "tasks".into(),
+            y_title: "states".into(),
+            x_log: false,
+            y_log: true,
+            series: vec![
+                series("paper", &[(10.0, 1.89e7), (13.0, 6.844e9)]),
+                series("ours", &[(10.0, 0.0), (11.0, 3.2e6), (12.0, f64::NAN), (13.0, 2.0e9)]),
+            ],
+        };
+        let svg = chart_svg("rq3", "growth", &[panel.clone(), panel], 2);
+        let ticks: Vec<&str> = svg
+            .split("class=\"tick y\"")
+            .skip(1)
+            .map(|t| t.split('>').nth(1).unwrap().trim_end_matches("</text"))
+            .collect();
+        assert_eq!(ticks[..5], ["1e6", "1e7", "1e8", "1e9", "1e10"]);
+        assert_eq!(svg.matches("<circle cx=").count(), 2 * (2 + 2), "0 and NaN are left out");
+        assert_eq!(svg.matches("<polyline").count(), 4);
+        assert!(svg.contains("id=\"rq3-panel-1-legend-1\"") && !svg.contains("legend-2"));
+        assert!(!regex::Regex::new(r"\bNaN\b|\binf\b").unwrap().is_match(&svg));
+    }
+
+    #[test]
+    fn bad_input_is_named() {
+        let e = pareto_svg(&report(&[(0.5, f64::NAN)], None), &[0]).unwrap_err().to_string();
+        assert_eq!(e, "pareto.json solutions[0]: non-finite objective value");
+        let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3)), &[0]).unwrap_err().to_string();
+        assert_eq!(e, "pareto.json deployed: index 3 of 1 solutions");
+        let plan = orchestrate_core::testing::example3();
+        let schedule = Schedule::nominal(&plan);
+        let e = gantt_svg(&plan, &[], &schedule, Some(&[1, 2])).unwrap_err().to_string();
+        assert_eq!(e, "attempt bounds: 2 bounds for a plan of 18 actions");
+    }
+}

@@ -1,0 +1,194 @@
+//! Where the execution of the deployed plan stands at a time: its schedule advanced by the failures
+//! reported so far, the part of the plan still to run, and the retry model of that part.
+
+use crate::checker::Composition;
+use crate::checker::native::NativeChecker;
+use crate::error::Result;
+use crate::mission::{Agent, Mission, Reach};
+use crate::model::RetryModel;
+use crate::plan::schedule::Schedule;
+use crate::plan::{Action, Plan, Step};
+use crate::record::{ReportedSolution, attempts_of};
+use crate::search::{Evaluator, Solution};
+use std::collections::BTreeMap;
+
+/// The timeline when each task action has taken its failed attempts so far plus one more (assumed to
+/// succeed) and each move one unit.
+pub fn timeline(plan: &Plan, failures: &[u32]) -> Schedule {
+    let attempts: Vec<u32> = failures.iter().map(|f| f + 1).collect();
+    Schedule::new(plan, &attempts)
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Phase {
+    /// Ended before the time.
+    Done,
+    /// Running during the time unit.
+    Current,
+    /// Not started.
+    Pending,
+}
+
+/// The plan's progress at one time.
+pub(crate) struct Snapshot<'a> {
+    pub mission: &'a Mission,
+    pub plan: &'a Plan,
+    pub failures: &'a [u32],
+    pub schedule: Schedule,
+    pub phases: Vec<Phase>,
+}
+
+impl<'a> Snapshot<'a> {
+    /// `t` counts from the plan's start; a negative `t` is before the plan starts.
+    pub fn new(mission: &'a Mission, plan: &'a Plan, failures: &'a [u32], t: i64) -> Snapshot<'a> {
+        let schedule = timeline(plan, failures);
+        let phases = schedule
+            .actions
+            .iter()
+            .map(|a| {
+                if i64::from(a.end()) <= t {
+                    Phase::Done
+                } else if i64::from(a.start()) <= t {
+                    Phase::Current
+                } else {
+                    Phase::Pending
+                }
+            })
+            .collect();
+        Snapshot { mission, plan, failures, schedule, phases }
+    }
+
+    /// The plan action in which `agent` does `task`.
+    pub fn task_action(&self, agent: &str, task: &str) -> Option<usize> {
+        self.plan
+            .actions
+            .iter()
+            .position(|a| a.agent == agent && matches!(&a.step, Step::Do { task: t, .. } if t == task))
+    }
+
+    /// (action, agent, task) of every task action not done yet.
+    pub fn undone_tasks(&self) -> impl Iterator<Item = (usize, &'a str, &'a str)> + '_ {
+        self.plan.actions.iter().enumerate().filter(|(i, _)| self.phases[*i] != Phase::Done).filter_map(|(i, a)| {
+            match &a.step {
+                Step::Do { task, .. } => Some((i, a.agent.as_str(), task.as_str())),
+                Step::Move { .. } => None,
+            }
+        })
+    }
+
+    pub fn is_done(&self, task: &str) -> bool {
+        self.plan
+            .actions
+            .iter()
+            .zip(&self.phases)
+            .any(|(a, p)| *p == Phase::Done && matches!(&a.step, Step::Do { task: t, .. } if t == task))
+    }
+
+    /// Where each agent of the mission stands once the moves started so far have ended.
+    pub fn positions(&self, include_current: bool) -> BTreeMap<&'a str, &'a str> {
+        let mut at: BTreeMap<&str, &str> =
+            self.mission.agents.iter().map(|a| (a.id.as_str(), a.location.as_str())).collect();
+        for (a, p) in self.plan.actions.iter().zip(&self.phases) {
+            if let Step::Move { to, .. } = &a.step
+                && (*p == Phase::Done || (include_current && *p == Phase::Current))
+            {
+                at.insert(&a.agent, to);
+            }
+        }
+        at
+    }
+
+    /// The mission left to plan for A3: every agent where its current move ends, the tasks not done
+    /// (a task attempt in progress is abandoned), the requirements and probabilities in force.
+    pub fn derived_mission(&self) -> Mission {
+        let at = self.positions(true);
+        let m = self.mission;
+        Mission::new(
+            m.name.clone(),
+            m.locations.clone(),
+            m.paths.clone(),
+            m.tasks.iter().filter(|t| !self.is_done(&t.id)).cloned().collect(),
+            m.agents.iter().map(|a| Agent { location: at[a.id.as_str()].to_string(), ..a.clone() }).collect(),
+            m.requirements,
+            m.overrides.iter().filter(|o| !self.is_done(&o.task)).cloned().collect(),
+        )
+    }
+
+    /// Whether a solution's bounds agree with what has happened: every task done so far needed its
+    /// failed attempts plus the successful one. Bounds of done tasks may be absent (a set re-synthesised
+    /// by A2 covers only the tasks left); the tasks left are checked by [`Remaining::attempts`].
+    pub fn consistent(&self, solution: &ReportedSolution) -> bool {
+        self.plan.actions.iter().zip(&self.phases).zip(self.failures).all(|((a, p), f)| match (&a.step, p) {
+            (Step::Do { task, .. }, Phase::Done) => {
+                solution.max_attempts.get(&a.agent).and_then(|m| m.get(task)).is_none_or(|&n| n > *f)
+            }
+            _ => true,
+        })
+    }
+
+    /// The retry model of the actions not done (the one in progress included), each task's bound
+    /// reduced by the attempts it has failed.
+    pub fn remaining(&self) -> Result<Remaining> {
+        let kept: Vec<usize> = (0..self.plan.actions.len()).filter(|&i| self.phases[i] != Phase::Done).collect();
+        let rest = Plan {
+            planner: self.plan.planner.clone(),
+            actions: kept
+                .iter()
+                .enumerate()
+                .map(|(j, &i)| Action { index: j, ..self.plan.actions[i].clone() })
+                .collect(),
+        };
+        let mut model = RetryModel::new(self.mission, &rest)?;
+        let mut used = vec![0; model.genes.len()];
+        for agent in &model.agents {
+            for step in &agent.steps {
+                if let crate::model::StepKind::Task { gene, .. } = step.kind {
+                    used[gene] = self.failures[kept[step.action]];
+                }
+            }
+        }
+        for (g, &u) in model.genes.iter_mut().zip(&used) {
+            g.max_attempts = g.max_attempts.saturating_sub(u);
+        }
+        Ok(Remaining { model, used })
+    }
+}
+
+/// The first task (if any) that no agent allowed by gamma can reach.
+pub(crate) fn unallocatable(mission: &Mission) -> Option<String> {
+    let gamma = mission.requirements.min_assignment_probability;
+    let reach = Reach::new(mission);
+    mission.tasks.iter().find(|t| !mission.agents.iter().any(|a| reach.may_do(&a.id, &t.id))).map(|t| {
+        format!("no agent able to reach {} can do {} with probability_of_success >= {gamma}", t.location, t.id)
+    })
+}
+
+/// The retry model of the rest of the plan, and the attempts already failed per gene.
+pub(crate) struct Remaining {
+    pub model: RetryModel,
+    pub used: Vec<u32>,
+}
+
+impl Remaining {
+    /// A solution's bounds for the tasks left: its total bounds less the attempts failed, none if it
+    /// misses a task or leaves a task in progress no attempt.
+    pub fn attempts(&self, solution: &ReportedSolution) -> Option<Vec<u32>> {
+        let total = attempts_of(&self.model, solution).ok()?;
+        total.iter().zip(&self.used).map(|(n, u)| n.checked_sub(*u).filter(|&r| r >= 1)).collect()
+    }
+
+    /// Turns a solution over the remaining genes into total bounds (attempts failed added back).
+    pub fn to_totals(&self, solution: &mut ReportedSolution) {
+        for (g, u) in self.model.genes.iter().zip(&self.used) {
+            if let Some(n) = solution.max_attempts.get_mut(&g.agent).and_then(|m| m.get_mut(&g.task)) {
+                *n += u;
+            }
+        }
+    }
+
+    /// P and E of the rest of the mission for each vector, verified by the native checker.
+    pub fn evaluate(&self, vectors: &[Vec<u32>]) -> Result<Vec<Solution>> {
+        let mut checker = NativeChecker;
+        Evaluator::new(&self.model, &mut checker, Composition::PerAgent).evaluate(vectors)
+    }
+}

@@ -1,0 +1,116 @@
+//! The timeline of a plan: each attempt of an action takes one time unit and agents act in parallel.
+//!
+//! The sequential plan fixes each agent's order and, through occupancy (C3), some cross-agent order: an
+//! agent may enter a location only after the agent that left it before (in plan order) has finished
+//! moving out. Everything else runs as early as possible. The schedule is also schedule.json, a record
+//! with its `schema_version`.
+
+use super::{Plan, Step};
+use crate::record::SchemaVersion;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Schedule {
+    pub schema_version: SchemaVersion,
+    pub actions: Vec<ScheduledAction>,
+    /// The time the last action ends.
+    pub makespan: u32,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScheduledAction {
+    pub index: usize,
+    pub agent: String,
+    /// Start time of each attempt (a move has one); the action ends one unit after the last.
+    pub attempts: Vec<u32>,
+}
+
+impl ScheduledAction {
+    pub fn start(&self) -> u32 {
+        self.attempts[0]
+    }
+
+    pub fn end(&self) -> u32 {
+        self.attempts.last().expect("at least one attempt") + 1
+    }
+}
+
+impl Schedule {
+    /// The schedule when action i takes `attempts[i]` units (1 for a move; the attempts made for a task).
+    pub fn new(plan: &Plan, attempts: &[u32]) -> Schedule {
+        let mut ready: HashMap<&str, u32> = HashMap::new();
+        // For each location, when the last agent to leave it has finished leaving.
+        let mut vacated: HashMap<&str, u32> = HashMap::new();
+        let mut actions = Vec::with_capacity(plan.actions.len());
+        for (a, &n) in plan.actions.iter().zip(attempts) {
+            let mut start = ready.get(a.agent.as_str()).copied().unwrap_or(0);
+            if let Step::Move { to, .. } = &a.step {
+                start = start.max(vacated.get(to.as_str()).copied().unwrap_or(0));
+            }
+            let n = n.max(1);
+            let scheduled =
+                ScheduledAction { index: a.index, agent: a.agent.clone(), attempts: (start..start + n).collect() };
+            let end = scheduled.end();
+            if let Step::Move { from, .. } = &a.step {
+                vacated.insert(from, end);
+            }
+            ready.insert(&a.agent, end);
+            actions.push(scheduled);
+        }
+        let makespan = actions.iter().map(ScheduledAction::end).max().unwrap_or(0);
+        Schedule { schema_version: SchemaVersion::default(), actions, makespan }
+    }
+
+    /// The nominal schedule: every task succeeds at its first attempt.
+    pub fn nominal(plan: &Plan) -> Schedule {
+        Schedule::new(plan, &vec![1; plan.actions.len()])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plan::tests::example3;
+
+    #[test]
+    fn example3_runs_both_agents_in_parallel() {
+        let plan = example3();
+        let s = Schedule::nominal(&plan);
+        let start = |i: usize| s.actions[i].start();
+        // worker2: move 0, t1l4 1, t3l4 2, move l4-l7 3, ...
+        assert_eq!((start(0), start(1), start(2), start(3)), (0, 1, 2, 3));
+        // r1 may enter l4 only once worker2 has left it (at 4), though its own first action is ready at 0.
+        assert_eq!(start(6), 4);
+        // r1 then continues at its own pace.
+        assert_eq!((start(7), start(8)), (5, 6));
+        // worker2's last action, t1l6a, is its 12th: it starts at 11.
+        assert_eq!(start(17), 11);
+        assert_eq!(s.makespan, 12);
+    }
+
+    #[test]
+    fn retries_delay_the_agent_and_those_waiting_for_its_location() {
+        let plan = example3();
+        let mut attempts = vec![1; plan.actions.len()];
+        attempts[1] = 3; // t1l4 takes three attempts
+        let s = Schedule::new(&plan, &attempts);
+        assert_eq!(s.actions[1].attempts, vec![1, 2, 3]);
+        assert_eq!(s.actions[2].start(), 4);
+        assert_eq!(s.actions[6].start(), 6, "r1 waits for l4 to be vacated");
+        // No two agents on one location: every move into a location starts after the previous
+        // occupant's move out of it has ended.
+        for (i, a) in plan.actions.iter().enumerate() {
+            if let Step::Move { to, .. } = &a.step {
+                for (j, b) in plan.actions[..i].iter().enumerate() {
+                    if let Step::Move { from, .. } = &b.step
+                        && from == to
+                        && b.agent != a.agent
+                    {
+                        assert!(s.actions[i].start() >= s.actions[j].end());
+                    }
+                }
+            }
+        }
+    }
+}

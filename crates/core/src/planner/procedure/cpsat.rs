@@ -1,0 +1,389 @@
+//! cpsat's procedure: the routing relaxation (routing.rs), its routes realised under occupancy
+//! (realise/), and the proof past the relaxation.
+//!
+//! Every plan's routes (each agent's task locations, in the order it first does a task at each) are a
+//! solution of the relaxation that travels no more than the plan, and the plan realises them. So
+//! once every routing of the relaxation travelling less than W units has been tried, every plan
+//! travels at least the least of W and of what each routing tried can be realised at (its exhaustive
+//! search's least; without one, its own travel). The [`Ledger`] keeps both. A relaxation solved with
+//! the routings tried forbidden raises W to its proven bound, or to infinity when it has no solution;
+//! every such answer, and every realisation, is in run.json's record.
+//!
+//! The relaxation's objective counts, beside the routes' travel, the step-asides occupancy forces on
+//! every plan of them (routing.py), so a routing's objective bounds its realisations from below too.
+//! Routes are asked for in the order most likely to realise the relaxed optimum: the relaxation's own,
+//! in psucc mode those of the conservative budget, then each next best routing, while that can still
+//! raise the bound (or, with an anytime budget, improve the plan).
+
+use super::{Candidate, Constraint, Problem, Procedure, RealisationRecord, replayed};
+use crate::error::{Error, Result};
+use crate::mission::graph::Graph;
+use crate::mission::psucc;
+use crate::pddl::classical::Rounding;
+use crate::plan::Plan;
+use crate::planner::realise::{Blocked, Limits, realise};
+use crate::planner::routing::{Routes, RoutingProblem};
+use crate::planner::{Engine, PlannerMode};
+use crate::stages::Stage;
+use std::time::Duration;
+
+/// Routings one planning tries at most; with an anytime budget, more.
+const ROUTINGS: usize = 32;
+const ANYTIME_ROUTINGS: usize = 1024;
+
+/// Agents with a route above which a realisation that the prioritised execution finished is not
+/// searched exhaustively (its states grow as locations to the power of the agents): such missions get
+/// their gap, not a proof beyond the relaxation.
+const SEARCH_AGENTS: usize = 6;
+
+/// The longest one exhaustive search may take.
+const SEARCH_TIME: Duration = Duration::from_secs(20);
+
+/// CP-SAT's deterministic seconds one solve may take without an anytime budget (on the 2-core host of
+/// the fleet table of docs/benchmarks.md, up to three seconds each on the largest missions: 8 of them left 500 tasks
+/// x 50 agents without a solution, where 20 gave routes that the local search took to 457, 3.6% above
+/// the bound).
+const ROUTING_WORK: f64 = 20.0;
+
+/// The enumeration for the proof stops after this long without an anytime budget: past it a proof is
+/// out of reach and the plan's gap is stated instead.
+const PROOF_TIME: Duration = Duration::from_secs(5);
+
+/// The longest the local search of draft.rs may take on one routing.
+const DRAFT_TIME: Duration = Duration::from_secs(2);
+
+/// The most tasks of a mission on which cpsat asks symk-opt where its own proof or plan is missing:
+/// past it SymK's search does not finish in minutes (docs/benchmarks.md, Planners).
+const SYMK_FALLBACK_TASKS: usize = 12;
+
+/// What the routings tried so far prove.
+struct Ledger {
+    /// Arcs of every routing tried: a relaxation asked with these forbidden gives an untried one.
+    tried: Vec<Vec<(usize, usize, usize)>>,
+    /// Every routing of the relaxation that travels less than this many units has been tried.
+    complete_below: u64,
+    /// The admissible bound of bound.rs, in units: no plan travels less, whatever was tried.
+    floor: u64,
+    /// No tried routing is realised by a plan that travels less (u64::MAX: none is realised at all).
+    least: u64,
+    /// The plan of least travel in units that meets the mode's requirement, and its problem.
+    best: Option<(Plan, u64, RoutingProblem)>,
+    /// Why the first routing that could not be realised could not.
+    blocked: Option<Blocked>,
+    /// CP-SAT proved the relaxation's optimum: only then can it enumerate the routings past it in time.
+    relaxation_solved: bool,
+}
+
+impl Ledger {
+    /// No plan travels fewer units.
+    fn lower_bound(&self) -> u64 {
+        self.complete_below.min(self.least).max(self.floor)
+    }
+
+    fn best_units(&self) -> Option<u64> {
+        self.best.as_ref().map(|(_, units, _)| *units)
+    }
+
+    fn proven(&self) -> bool {
+        self.best_units().is_some_and(|b| b <= self.lower_bound())
+    }
+
+    /// More routings can raise the bound to the best plan, or find a first one.
+    fn worth_more(&self) -> bool {
+        match self.best_units() {
+            Some(best) => {
+                self.relaxation_solved && self.least >= best && self.complete_below < best && self.floor < best
+            }
+            None => self.complete_below < u64::MAX,
+        }
+    }
+}
+
+impl Procedure<'_> {
+    /// The routing procedure of cpsat (see the module's comment).
+    pub(super) fn routing(&mut self, mode: PlannerMode) -> Result<Candidate> {
+        let mission = self.mission;
+        let graph = Graph::new(mission);
+        self.scaling = Some(graph.scaling);
+        let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
+        let mut relaxation = self.stages.time(Stage::S1, || RoutingProblem::new(mission, &graph, down))?;
+        // A solve gets its share of work unless an anytime budget asked for all the time: the plan of
+        // the routes found so far stands meanwhile.
+        let work = (!self.anytime).then_some(ROUTING_WORK);
+        relaxation.request.work = work;
+        let floor = crate::planner::bound::lower_bound_units(mission, &graph);
+        let mut ledger = Ledger {
+            tried: Vec::new(),
+            complete_below: 0,
+            floor,
+            least: u64::MAX,
+            best: None,
+            blocked: None,
+            relaxation_solved: false,
+        };
+        // A plan at once from routes without a solver, which every later step can only improve on.
+        let greedy = relaxation.drafted(mission, &self.deadline.within(DRAFT_TIME))?;
+        let mut relaxed = greedy.travel;
+        self.realise_routes(&mut ledger, &graph, &relaxation, greedy, None)?;
+        match self.route(&relaxation, down.map_or(Constraint::CostOnly, Constraint::RiskUnits)) {
+            Ok((first, solve)) => {
+                relaxed = first.travel;
+                ledger.complete_below = first.bound_units;
+                ledger.relaxation_solved = first.optimal;
+                // The relaxation's budget is rounded down: its routes may miss p_succ, the conservative
+                // budget's never do.
+                let missed = mode == PlannerMode::Psucc && !self.reaches(&first);
+                // Routes the solver found without proving them may be improved by local search.
+                let better = match first.optimal {
+                    true => None,
+                    false => relaxation.improved(mission, &first, &self.deadline.within(DRAFT_TIME))?,
+                };
+                self.realise_routes(&mut ledger, &graph, &relaxation, first, Some(solve))?;
+                if let Some(better) = better {
+                    self.realise_routes(&mut ledger, &graph, &relaxation, better, None)?;
+                }
+                if missed && !ledger.proven() {
+                    let up = RoutingProblem::units(Rounding::Up);
+                    let mut conservative = RoutingProblem::new(mission, &graph, Some(up))?;
+                    conservative.request.work = work;
+                    match self.route(&conservative, Constraint::RiskUnits(up)) {
+                        Ok((routes, solve)) => {
+                            self.realise_routes(&mut ledger, &graph, &conservative, routes, Some(solve))?
+                        }
+                        Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => {}
+                        Err(e) => return Err(e),
+                    }
+                }
+            }
+            // The greedy routes are a solution of the relaxation, so it has one: only a time-out
+            // leaves it without, and the greedy plan stands.
+            Err(Error::Timeout { .. }) => {}
+            Err(e) => return Err(e),
+        }
+        let most = if self.anytime { ANYTIME_ROUTINGS } else { ROUTINGS };
+        let enumerating = crate::clock::Timer::start(self.deadline.clock());
+        while !ledger.proven()
+            && (ledger.worth_more() || self.anytime)
+            && ledger.tried.len() < most
+            && (self.anytime || ledger.best.is_none() || enumerating.elapsed() < PROOF_TIME)
+        {
+            let mut next = relaxation.clone();
+            next.request.forbid = ledger.tried.clone();
+            let constraint = Constraint::OtherRouting { budget: down, tried: ledger.tried.len() };
+            match self.route(&next, constraint) {
+                Ok((routes, solve)) => {
+                    ledger.complete_below = ledger.complete_below.max(routes.bound_units);
+                    self.realise_routes(&mut ledger, &graph, &relaxation, routes, Some(solve))?;
+                }
+                Err(Error::Unsolvable { .. }) => {
+                    ledger.complete_below = u64::MAX;
+                    break;
+                }
+                Err(Error::Timeout { .. }) => break,
+                Err(e) => return Err(e),
+            }
+        }
+        self.concluded(&ledger, &graph);
+        let tasks = mission.tasks.len();
+        match ledger.best {
+            Some((plan, _, problem)) if ledger.proven() || tasks > SYMK_FALLBACK_TASKS => {
+                Ok(self.routed(plan, problem))
+            }
+            Some((plan, units, problem)) => {
+                let why = format!(
+                    "to close the gap: cpsat's plan travels {}, the proven bound is {}",
+                    crate::template::number(graph.scaling.distance(units)),
+                    crate::template::number(self.lower_bound)
+                );
+                let ours = self.routed(plan, problem);
+                match self.fallback(mode, why) {
+                    Ok(exact) if exact.travel < ours.travel => Ok(exact),
+                    Ok(_) | Err(Error::Timeout { .. } | Error::Setting { .. }) => Ok(ours),
+                    Err(e) => Err(e),
+                }
+            }
+            None if ledger.lower_bound() == u64::MAX => {
+                Err(Error::Unsolvable { reason: self.none_realised(&ledger, relaxed) })
+            }
+            None if tasks <= SYMK_FALLBACK_TASKS => {
+                let why = "no routing tried could be realised under the one-agent-per-location rule".to_string();
+                match self.fallback(mode, why) {
+                    Err(Error::Unsolvable { reason }) => Err(Error::Unsolvable {
+                        reason: format!("{} ({reason})", self.none_realised(&ledger, relaxed)),
+                    }),
+                    other => other,
+                }
+            }
+            None => Err(Error::GaveUp {
+                what: "the planner cpsat".into(),
+                reason: format!(
+                    "{}; the mission has more than {SYMK_FALLBACK_TASKS} tasks, past symk-opt's reach",
+                    self.none_realised(&ledger, relaxed)
+                ),
+            }),
+        }
+    }
+
+    /// Whether some allocation of the tasks to the agents the routes bring to them (or that start
+    /// there) reaches p_succ at its largest bounds: every plan with these moves has such an allocation.
+    fn visits_reach(&self, routes: &Routes) -> bool {
+        let mission = self.mission;
+        let mut there: std::collections::HashMap<&str, Vec<&str>> = Default::default();
+        for a in &mission.agents {
+            there.entry(a.location.as_str()).or_default().push(a.id.as_str());
+        }
+        for r in &routes.routes {
+            for (location, _) in &r.stops {
+                there.entry(location.as_str()).or_default().push(r.agent.as_str());
+            }
+        }
+        let best: f64 = mission
+            .tasks
+            .iter()
+            .map(|t| {
+                let agents = there.get(t.location.as_str()).map_or(&[][..], Vec::as_slice);
+                agents
+                    .iter()
+                    .filter(|a| mission.can_allocate(a, &t.id))
+                    .map(|a| psucc::best_factor(mission, a, &t.id))
+                    .fold(0.0, f64::max)
+            })
+            .product();
+        best >= mission.requirements.mission_probability_of_success
+    }
+
+    fn reaches(&self, routes: &Routes) -> bool {
+        psucc::probability_of(self.mission, routes.tasks()) >= self.mission.requirements.mission_probability_of_success
+    }
+
+    /// Realises the routes of a solve of `problem`, and enters them into the ledger.
+    fn realise_routes(
+        &mut self,
+        ledger: &mut Ledger,
+        graph: &Graph,
+        problem: &RoutingProblem,
+        routes: Routes,
+        solve: Option<usize>,
+    ) -> Result<()> {
+        // Routes whose visits no allocation reaching p_succ can serve are no plan's routes; routes whose
+        // objective is no better than the plan kept cannot give a better one (the objective bounds
+        // every realisation below). Both are tried, neither realised.
+        if ledger.tried.contains(&routes.arcs) {
+            return Ok(());
+        }
+        if self.mode == PlannerMode::Psucc && !self.visits_reach(&routes) {
+            ledger.tried.push(routes.arcs);
+            return Ok(());
+        }
+        if ledger.best_units().is_some_and(|b| routes.units >= b) {
+            ledger.tried.push(routes.arcs);
+            ledger.least = ledger.least.min(routes.units);
+            return Ok(());
+        }
+        let moving = routes.routes.iter().filter(|r| !r.stops.is_empty()).count();
+        let mut limits = Limits::until(self.deadline.within(SEARCH_TIME));
+        // Past a few agents the search cannot look at every plan: a prioritised plan stands, and only
+        // where there is none is the search tried, for a plan.
+        limits.improve = moving <= SEARCH_AGENTS;
+        let reaches = self.reaches(&routes);
+        let line = crate::progress::Event::Detail(format!(
+            "realising {} (travel {}) under the one-agent-per-location rule",
+            solve.map_or("the routes of the local search".to_string(), |_| format!(
+                "routing {}",
+                ledger.tried.len() + 1
+            )),
+            crate::template::number(routes.travel)
+        ));
+        let (mission, progress) = (self.mission, self.progress.clone());
+        let realised = self.stages.time(Stage::S2, || {
+            progress.send(line);
+            Ok(realise(mission, graph, &routes, limits))
+        })?;
+        ledger.tried.push(routes.arcs.clone());
+        // The routing's objective bounds its realisations below as the search's least does.
+        ledger.least = ledger.least.min(realised.least.max(routes.units));
+        self.realisations.push(RealisationRecord {
+            solve,
+            routes_travel: graph.scaling.distance(realised.routes_travel),
+            travel: realised.travel.map(|t| graph.scaling.distance(t)),
+            method: realised.method,
+            least: (realised.least != u64::MAX).then(|| graph.scaling.distance(realised.least)),
+            settled: realised.settled,
+            states: realised.states,
+            seconds: realised.seconds,
+            reaches_p_succ: reaches,
+        });
+        match (realised.plan, realised.travel) {
+            (Ok(plan), Some(units)) if reaches && ledger.best_units().is_none_or(|b| units < b) => {
+                replayed(self.mission, &plan)?;
+                ledger.best = Some((plan, units, problem.clone()));
+            }
+            (Err(blocked), _) => {
+                ledger.blocked.get_or_insert(blocked);
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// The ledger's bound and the enumeration's reach, into what the procedure records.
+    fn concluded(&mut self, ledger: &Ledger, graph: &Graph) {
+        let scaling = graph.scaling;
+        let bound = ledger.lower_bound();
+        if bound != u64::MAX {
+            self.lower_bound = self.lower_bound.max(scaling.distance(bound));
+        }
+        if ledger.complete_below > 0 {
+            self.enumerated_to = Some(if ledger.complete_below == u64::MAX {
+                f64::INFINITY
+            } else {
+                scaling.distance(ledger.complete_below - 1)
+            })
+            .filter(|t| t.is_finite());
+        }
+        if let Some((plan, _, _)) = &ledger.best {
+            let moves = plan.actions.iter().filter(|a| matches!(a.step, crate::plan::Step::Move { .. })).count();
+            self.tolerance = scaling.tolerance(moves);
+        }
+    }
+
+    /// Another engine where cpsat's plan or proof is missing, with the reason on its lines.
+    fn fallback(&mut self, mode: PlannerMode, why: String) -> Result<Candidate> {
+        Engine::SymkOpt.admits(self.mission)?;
+        self.reason = Some(why);
+        let exact = self.run_engine(Engine::SymkOpt, mode);
+        self.reason = None;
+        exact
+    }
+
+    /// Why no routing gave a plan: proven where every routing of the relaxation was tried and none
+    /// can be realised.
+    fn none_realised(&self, ledger: &Ledger, relaxed: f64) -> String {
+        let tried = ledger.tried.len();
+        let why = ledger.blocked.as_ref().map_or_else(String::new, |b| format!(": {b}"));
+        let relaxed = crate::template::number(relaxed);
+        if ledger.lower_bound() == u64::MAX {
+            let routings = if tried == 1 {
+                "the relaxation's only routing".to_string()
+            } else {
+                format!("any of the relaxation's {tried} routings")
+            };
+            format!(
+                "without the one-agent-per-location rule the least travel would be {relaxed}; with it there is no \
+                 plan, as no plan does {routings}{why}"
+            )
+        } else {
+            format!(
+                "without the one-agent-per-location rule the least travel would be {relaxed}; none of the {tried} \
+                 routings tried could be realised{why}"
+            )
+        }
+    }
+
+    fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {
+        let travel = plan.travel(self.mission);
+        let reaches = psucc::probability_of(self.mission, plan.tasks())
+            >= self.mission.requirements.mission_probability_of_success;
+        Candidate { plan, engine: Engine::Cpsat, problem: Problem::Routing(Box::new(problem)), travel, reaches }
+    }
+}

@@ -1,0 +1,165 @@
+//! adaptation.json: the decisions of one adaptation session, their atomic saving and their text table.
+
+use crate::error::Error;
+use crate::stages::Stage;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DecisionKind {
+    #[serde(rename = "none")]
+    None,
+    A1,
+    A2,
+    A3,
+    #[serde(rename = "no plan")]
+    NoPlan,
+}
+
+impl std::fmt::Display for DecisionKind {
+    /// The name adaptation.json gives it.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = serde_json::to_value(self).ok().and_then(|v| v.as_str().map(str::to_string));
+        f.write_str(name.as_deref().unwrap_or("?"))
+    }
+}
+
+/// A monitored change at a time of the schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    pub time: u32,
+    #[serde(flatten)]
+    pub change: Change,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "change", rename_all = "snake_case")]
+pub enum Change {
+    /// C1: an attempt of `task` by `agent` failed.
+    TaskFailure { agent: String, task: String },
+    /// C2: a new p_succ.
+    MissionProbability { value: f64 },
+    /// C3: a new gamma.
+    AssignmentThreshold { value: f64 },
+    /// C4: a new PSuccess of one agent for one task instance.
+    AgentProbability { agent: String, task: String, value: f64 },
+}
+
+impl Change {
+    pub fn name(&self) -> &'static str {
+        match self {
+            Change::TaskFailure { .. } => "task_failure",
+            Change::MissionProbability { .. } => "mission_probability",
+            Change::AssignmentThreshold { .. } => "assignment_threshold",
+            Change::AgentProbability { .. } => "agent_probability",
+        }
+    }
+}
+
+/// What one change set (the events of one time) led to. P and E are the deployed plan's for the rest
+/// of the mission (null when no plan was found).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Decision {
+    pub time: u32,
+    /// The change set, in the order given.
+    pub changes: Vec<Change>,
+    pub decision: DecisionKind,
+    /// The stages re-run, in order (up to the failed one, if a stage failed).
+    pub stages: Vec<Stage>,
+    pub probability_of_success: Option<f64>,
+    pub expected_cost: Option<f64>,
+    pub latency_ms: f64,
+    /// Why no plan was found: an answer (the planner proved the derived mission unsolvable, nothing
+    /// feasible, a task no agent may do, re-planning disabled).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// The stage that failed instead of answering (planner timeout or error, checker failure): whether a
+    /// plan exists is unknown. A "no plan" decision has a reason or an error, never both.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<StageError>,
+    /// The plan deployed after the decision (the old one after "none" and "no plan").
+    pub deployed: Deployed,
+}
+
+/// A deployed plan: its file in the run folder (none when it was not kept in a file) and each task's
+/// total bound of attempts by agent.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Deployed {
+    pub plan: Option<String>,
+    pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
+}
+
+impl Decision {
+    /// The names of the set's changes, as the table shows them ("task_failure+agent_probability").
+    pub fn change_names(&self) -> String {
+        self.changes.iter().map(Change::name).collect::<Vec<_>>().join("+")
+    }
+}
+
+/// A failure as adaptation.json records it: the exit code its kind maps to, and its message.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StageError {
+    pub exit_code: i32,
+    pub message: String,
+}
+
+impl From<&Error> for StageError {
+    fn from(e: &Error) -> Self {
+        StageError { exit_code: e.exit_code(), message: e.to_string() }
+    }
+}
+
+/// adaptation.json.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct AdaptationLog {
+    pub schema_version: super::SchemaVersion,
+    pub decisions: Vec<Decision>,
+}
+
+impl AdaptationLog {
+    /// The columns of the log's table, text and HTML alike.
+    pub const COLUMNS: [&'static str; 7] =
+        ["time", "change", "decision", "stages", "P[success]", "E[cost]", "latency ms"];
+
+    /// The log as a text table, one row per decision, then the reason or error of each "no plan".
+    pub fn table(&self) -> String {
+        let [time, change, decision, stages, p, e, latency] = Self::COLUMNS;
+        let mut out = format!("{time:>5}  {change:<22} {decision:<8} {stages:<22} {p:>12} {e:>12} {latency:>10}\n");
+        for d in &self.decisions {
+            let [time, change, decision, stages, p, e, latency] = d.cells();
+            let _ = writeln!(out, "{time:>5}  {change:<22} {decision:<8} {stages:<22} {p:>12} {e:>12} {latency:>10}");
+        }
+        for d in &self.decisions {
+            if let Some(e) = &d.error {
+                let _ = writeln!(
+                    out,
+                    "at {}: {} failed (exit code {}): {}",
+                    d.time,
+                    d.change_names(),
+                    e.exit_code,
+                    e.message
+                );
+            } else if let Some(why) = &d.reason {
+                let _ = writeln!(out, "at {}: {}: no plan: {why}", d.time, d.change_names());
+            }
+        }
+        out
+    }
+}
+
+impl Decision {
+    /// The decision's row of the log's table (see [`AdaptationLog::COLUMNS`]).
+    pub fn cells(&self) -> [String; 7] {
+        let value = |x: Option<f64>, decimals: usize| x.map_or("-".to_string(), |v| format!("{v:.decimals$}"));
+        [
+            self.time.to_string(),
+            self.change_names(),
+            self.decision.to_string(),
+            self.stages.iter().map(Stage::to_string).collect::<Vec<_>>().join(","),
+            value(self.probability_of_success, 9),
+            value(self.expected_cost, 6),
+            format!("{:.1}", self.latency_ms),
+        ]
+    }
+}

@@ -1,0 +1,190 @@
+//! The binary's contract: exit codes, messages that name the place, and no half-written output.
+
+use crate::common::*;
+use orchestrate::error::exit;
+use std::path::Path;
+
+/// `orchestrate run --spec SPEC --out OUT EXTRA...` with extra environment variables.
+fn run(spec: &str, out: &Path, extra: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut args = vec!["run", "--spec", spec, "--out", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    orchestrate_env(&args, env)
+}
+
+fn write_spec(dir: &Path, name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m2")).unwrap()).unwrap();
+    edit(&mut v);
+    let path = dir.join(format!("{name}.json"));
+    std::fs::write(&path, v.to_string()).unwrap();
+    path.display().to_string()
+}
+
+#[test]
+fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "bad", |v| v["agents"][1]["tasks"][0]["probability_of_success"] = 1.3.into());
+    let out = dir.path().join("out");
+    let o = run(&spec, &out, &[], &[]);
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert_eq!(
+        stderr(&o).lines().last().unwrap(),
+        "error: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]"
+    );
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary folder left behind");
+
+    let o = orchestrate(&["run", "--spec", dir.path().join("missing.json").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert!(stderr(&o).contains("missing.json: no such file"), "{}", stderr(&o));
+
+    std::fs::write(dir.path().join("broken.json"), "{\n \"locations\": [\n").unwrap();
+    let o = orchestrate(&["run", "--spec", dir.path().join("broken.json").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert!(stderr(&o).contains("line 3 column 0: malformed JSON"), "{}", stderr(&o));
+}
+
+#[test]
+fn an_unsolvable_mission_exits_3_with_the_planners_reason() {
+    // Two locations: the robot at l2 blocks the only way in, and has nowhere to go.
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "blocked", |v| {
+        v["locations"] = serde_json::json!([{"id": "l1"}, {"id": "l2"}]);
+        v["paths"] = serde_json::json!([{"start_location": "l1", "end_location": "l2", "distance": 1}]);
+        v["tasks"][2]["instances"] = serde_json::json!([{"id": "t3l2", "location": "l2"}]);
+        v["agents"][1]["initial_location"] = "l2".into();
+        v["agents"][1]["tasks"][1]["probability_of_success"] = 0.1.into();
+    });
+    let out = dir.path().join("out");
+    let o = run(&spec, &out, &["--checker", "native"], &[]);
+    assert_eq!(o.status.code(), Some(exit::UNSOLVABLE), "{}", stderr(&o));
+    // Every routing of the relaxation (2) was tried and the search proved that no plan does it.
+    assert!(
+        stderr(&o).contains("the planner found no plan: without the one-agent-per-location rule"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("with it there is no plan, as no plan does"), "{}", stderr(&o));
+    // A proof is an answer: the folder holds the spec and the engines' log, and no plan.
+    assert!(out.join("spec.json").exists() && out.join("planner.log").exists() && !out.join("plan.json").exists());
+}
+
+#[test]
+fn a_planner_timeout_exits_4() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = run(spec("vineyard").to_str().unwrap(), &out, &["--planner", "symk-opt", "--planner-timeout", "0.5"], &[]);
+    assert_eq!(o.status.code(), Some(exit::TIMEOUT), "{}", stderr(&o));
+    assert!(stderr(&o).contains("the planner symk-opt timed out after 0.5 s"), "{}", stderr(&o));
+    // The folder keeps the spec and what the engines said, which the message names.
+    assert!(out.join("spec.json").exists() && !out.join("plan.json").exists());
+    if out.join("planner.log").exists() {
+        assert!(stderr(&o).contains(&format!("(the engines' log: {})", out.join("planner.log").display())));
+    }
+}
+
+#[test]
+fn a_missing_python_exits_2_with_the_setup_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = run(spec("m2").to_str().unwrap(), &out, &[], &[("ORCHESTRATE_PYTHON", "/nonexistent/python")]);
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert!(stderr(&o).contains("fix: bash scripts/setup.sh"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn no_feasible_solution_exits_5_and_keeps_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "strict", |v| v["constraints"]["mission_probability_of_success"] = 1.0.into());
+    let out = dir.path().join("out");
+    // The paper's cost-only planning, so that S4 is what finds no solution (the default mode knows
+    // before S1 that no allocation reaches P = 1: tests/planning/psucc.rs).
+    let o = run(&spec, &out, &["--checker", "native", "--json", "--planner-mode", "paper"], &[]);
+    assert_eq!(o.status.code(), Some(exit::NO_FEASIBLE), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no solution reaches P >= 1"), "{}", stderr(&o));
+    let report = orchestrate::files::read_report(&out.join("pareto.json")).unwrap();
+    assert!(report.deployed.is_none());
+    assert!(report.solutions.iter().all(|s| !s.feasible && s.probability_of_success < 1.0));
+}
+
+#[test]
+fn json_output_is_pareto_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("m2");
+    let o = run(spec("m2").to_str().unwrap(), &out, &["--checker", "native", "--search", "exact", "--json"], &[]);
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("pareto.json")).unwrap()).unwrap();
+    assert_eq!(printed, file);
+    assert_eq!(printed["search"], "exact");
+    // Progress goes to stderr, never stdout.
+    assert!(stderr(&o).contains("[S2] solving with the planner"));
+}
+
+#[test]
+fn a_missing_java_exits_2_naming_the_package() {
+    // The project's Python, but a PATH without java, which ENHSP needs.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let python = python();
+    let o = run(
+        spec("m2").to_str().unwrap(),
+        &out,
+        &["--planner", "enhsp-opt"],
+        &[("PATH", "/nonexistent"), ("ORCHESTRATE_PYTHON", python.to_str().unwrap())],
+    );
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains("openjdk-17-jre-headless"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+#[test]
+fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
+    use std::io::{BufRead, BufReader, Write};
+    let dir = tempfile::tempdir().unwrap();
+    let input = run_folder(dir.path(), "vineyard", &example3());
+    let run = dir.path().join("run");
+    let o = orchestrate(&[
+        "synthesize",
+        "--run",
+        input.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
+        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    // The first decision comes back before the next event is sent.
+    writeln!(stdin, r#"{{"time": 1, "change": "task_failure", "agent": "worker2", "task": "t1l4"}}"#).unwrap();
+    let mut line = String::new();
+    stdout.read_line(&mut line).unwrap();
+    let first: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!(first["time"], 1);
+    assert_eq!(first["changes"][0]["change"], "task_failure");
+    // A bad event is refused and changes nothing; the next good one is answered.
+    writeln!(stdin, r#"{{"time": 3, "change": "mission_probability", "value": 1.7}}"#).unwrap();
+    writeln!(stdin, r#"{{"time": 4, "change": "mission_probability", "value": 0.8}}"#).unwrap();
+    drop(stdin);
+    line.clear();
+    stdout.read_line(&mut line).unwrap();
+    let second: serde_json::Value = serde_json::from_str(&line).unwrap();
+    assert_eq!((second["time"].as_u64(), second["decision"].as_str()), (Some(4), Some("none")));
+    let o = child.wait_with_output().unwrap();
+    // The refused line makes the session end with the input-error code once the stream is done.
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert!(stderr(&o).contains("events[1].value: 1.7 is not in (0, 1]"), "{}", stderr(&o));
+    let log: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("adaptation.json")).unwrap()).unwrap();
+    assert_eq!(log["decisions"].as_array().unwrap().len(), 2);
+    assert!(run.join("report.html").exists());
+}
