@@ -13,8 +13,11 @@ if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 &
     (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 ||
         echo "test: chromium could not be installed; the browser test will fail (ORCHESTRATE_SKIP_BROWSER=1 skips it)" >&2
 fi
-# Every test, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test` leaves out).
-cargo test --release -- --include-ignored
+# The core has no effects: clippy refuses the standard library's by name (crates/core/clippy.toml).
+cargo clippy --release --quiet -p orchestrate-core --all-targets -- -D clippy::disallowed_methods -D clippy::disallowed_types
+# Every test of every crate, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test`
+# leaves out).
+cargo test --release --workspace -- --include-ignored
 if [ -f scripts/reproduce.sh ]; then
     bash scripts/reproduce.sh --quick
 fi

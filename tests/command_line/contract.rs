@@ -1,6 +1,7 @@
 //! The binary's contract: exit codes, messages that name the place, and no half-written output.
 
 use crate::common::*;
+use orchestrate::assert_near;
 use orchestrate::error::exit;
 use std::path::Path;
 
@@ -187,4 +188,83 @@ fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
         serde_json::from_str(&std::fs::read_to_string(run.join("adaptation.json")).unwrap()).unwrap();
     assert_eq!(log["decisions"].as_array().unwrap().len(), 2);
     assert!(run.join("report.html").exists());
+}
+
+/// The README's mission is specs/example.json, and it plans to what the closed form says: ana
+/// prunes (0.95), r1 sprays (0.8; it may not prune, 0.6 < gamma 0.7); the cheapest bounds meeting 0.9
+/// are one attempt of pruning and two of spraying: P = .95 (1 - .2^2) = .912, E = 3 (1 + .05) +
+/// (1 + .2 + .04) + the walks (2 and 3.5).
+#[test]
+fn the_readme_mission_is_the_example_spec_and_plans_to_its_closed_form() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let block = readme.split("```json\n").nth(1).and_then(|rest| rest.split("```").next()).unwrap();
+    assert_eq!(block, std::fs::read_to_string(spec("example")).unwrap(), "README's mission vs specs/example.json");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("example");
+    let o = run(spec("example").to_str().unwrap(), &out, &["--checker", "native", "--json"], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let deployed = &report["solutions"][report["deployed"].as_u64().unwrap() as usize];
+    assert_eq!(deployed["max_attempts"], serde_json::json!({"ana": {"prune-row1": 1}, "r1": {"spray-row2": 2}}));
+    assert_near!(deployed["probability_of_success"].as_f64().unwrap(), 0.95 * 0.96, 1e-12);
+    assert_near!(deployed["expected_cost"].as_f64().unwrap(), 3.0 * 1.05 + 1.24 + 5.5, 1e-9);
+    let plan: orchestrate::plan::Plan = orchestrate::files::read_json(&out.join("plan.json")).unwrap();
+    plan.replay(&mission("example")).unwrap();
+}
+
+/// A key the format does not know is a warning naming its place and the key meant, and the run goes
+/// on; with --strict it is exit 2 before anything is written. Comments (`_` keys) are neither.
+#[test]
+fn unknown_keys_are_warnings_naming_the_nearest_known_key_or_with_strict_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "typo", |v| {
+        let task = v["agents"][0]["tasks"][0].as_object_mut().unwrap();
+        let n = task.remove("number_of_retries").unwrap();
+        task.insert("number_of_retries".into(), n);
+        task.insert("retries".into(), 3.into());
+        v["agents"][1]["battery_wh"] = 300.into();
+        v["_comment"] = "a comment is no unknown key".into();
+    });
+    let out = dir.path().join("out");
+    let o = run(&spec, &out, &["--checker", "native"], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let said = stderr(&o);
+    let warnings: Vec<&str> = said.lines().filter(|l| l.contains("unknown field")).map(str::trim).collect();
+    assert_eq!(
+        warnings,
+        [
+            "warning: agents[0].tasks[0].retries: unknown field, ignored (did you mean number_of_retries?)",
+            "warning: agents[1].battery_wh: unknown field, ignored",
+        ]
+    );
+    let strict = dir.path().join("strict");
+    let o = run(&spec, &strict, &["--strict"], &[]);
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert_eq!(
+        stderr(&o).lines().last().unwrap(),
+        "error: agents[0].tasks[0].retries: unknown field (did you mean number_of_retries?); --strict refuses unknown \
+         fields"
+    );
+    assert!(!strict.exists());
+}
+
+/// docs/spec.schema.json is what `orchestrate schema` prints, and the shipped specs hold no key it
+/// does not know (their `_comment`s aside).
+#[test]
+fn the_schema_in_docs_is_current_and_the_shipped_specs_follow_it() {
+    let o = orchestrate(&["schema"]);
+    assert!(o.status.success());
+    let printed = String::from_utf8(o.stdout).unwrap();
+    let committed = std::fs::read_to_string(root().join("docs/spec.schema.json")).unwrap();
+    assert_eq!(printed, committed, "docs/spec.schema.json is stale: orchestrate schema > docs/spec.schema.json");
+    let schema: serde_json::Value = serde_json::from_str(&printed).unwrap();
+    assert_eq!(schema["required"], serde_json::json!(["locations", "paths", "tasks", "agents", "constraints"]));
+    for entry in std::fs::read_dir(root().join("specs")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        if path.extension().is_some_and(|e| e == "json") && text.contains("\"locations\"") {
+            let (_, unknown) = orchestrate::mission::Spec::read(&text).unwrap();
+            assert!(unknown.is_empty(), "{}: {unknown:?}", path.display());
+        }
+    }
 }
