@@ -3,6 +3,7 @@
 //! "reproduced", the reason in one line.
 
 use super::common::seconds;
+use super::table::{Align, Row, Table};
 use std::fmt::Write;
 
 /// RQ1, one model.
@@ -95,6 +96,20 @@ struct Claim {
     verdict: Verdict,
     evidence: String,
     reason: String,
+}
+
+impl Row for Claim {
+    /// The claim, its verdict in bold, the evidence and the reason ("-" where none). Cells are
+    /// written as given: a claim's "|PS|" stays unescaped, as CLAIMS.md has always printed it.
+    fn cells(&self) -> Vec<String> {
+        let reason = if self.reason.is_empty() { "-".to_string() } else { self.reason.clone() };
+        vec![self.claim.to_string(), format!("**{}**", self.verdict.text()), self.evidence.clone(), reason]
+    }
+}
+
+fn claims_table() -> Table {
+    use Align::Left;
+    Table::new(&[("claim", Left), ("verdict", Left), ("evidence", Left), ("reason (where not reproduced)", Left)])
 }
 
 fn increasing(xs: &[f64]) -> bool {
@@ -320,18 +335,36 @@ pub fn render(facts: &Facts, quick: bool) -> String {
         writeln!(out, "A quick reproduction: few missions and runs, so these verdicts only show the form; the committed results/CLAIMS.md comes from the full run.\n").unwrap();
     }
     writeln!(out, "Each verdict is computed from the measured values of RQ1.md, RQ2.md and RQ3.md by the rule its line states (`orchestrate reproduce`, src/reproduce/claims.rs), never typed in.\n").unwrap();
-    writeln!(out, "| claim | verdict | evidence | reason (where not reproduced) |").unwrap();
-    writeln!(out, "|---|---|---|---|").unwrap();
-    for c in &claims {
-        writeln!(
-            out,
-            "| {} | **{}** | {} | {} |",
-            c.claim,
-            c.verdict.text(),
-            c.evidence,
-            if c.reason.is_empty() { "-" } else { &c.reason }
-        )
-        .unwrap();
-    }
+    out.push_str(&claims_table().rows(&claims).render());
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_claim_row_is_the_line_of_the_current_table() {
+        let claims = [
+            Claim {
+                claim: "RQ1: |PS|, a claim",
+                verdict: Verdict::Reproduced,
+                evidence: "RQ1.md".into(),
+                reason: String::new(),
+            },
+            Claim {
+                claim: "RQ3: another",
+                verdict: Verdict::NotTestable,
+                evidence: "not run".into(),
+                reason: "the quick run".into(),
+            },
+        ];
+        assert_eq!(
+            claims_table().rows(&claims).render(),
+            "| claim | verdict | evidence | reason (where not reproduced) |\n\
+             |---|---|---|---|\n\
+             | RQ1: |PS|, a claim | **reproduced** | RQ1.md | - |\n\
+             | RQ3: another | **not testable here** | not run | the quick run |\n"
+        );
+    }
 }

@@ -13,6 +13,7 @@ mod provenance;
 mod rq1;
 mod rq2;
 mod rq3;
+mod table;
 
 use orchestrate::error::{Error, Result};
 use orchestrate::progress::Progress;
