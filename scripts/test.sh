@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite: the environment (idempotent), every Rust test against the real ENHSP and Storm,
-# and the quick reproduction of the paper's tables. CI runs exactly this (.ci/run).
+# the quick reproduction of the paper's tables and the Docker image's check. CI runs exactly this
+# (.ci/run); docs/testing.md says what runs where.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,12 +14,21 @@ if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 &
     (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 ||
         echo "test: chromium could not be installed; the browser test will fail (ORCHESTRATE_SKIP_BROWSER=1 skips it)" >&2
 fi
+# The image's check builds and runs the image while the tests run (it mostly waits on apt and
+# buildah); its output is kept and shown at the end, and its failure fails the suite.
+docker_log=$(mktemp)
+setsid bash scripts/docker-ci.sh >"$docker_log" 2>&1 &
+docker_pid=$!
+# A failing step above ends the check too, with all its processes (its own process group).
+trap 'kill -- -"$docker_pid" 2>/dev/null; rm -f "$docker_log"' EXIT
 # The core has no effects: clippy refuses the standard library's by name (crates/core/clippy.toml).
 cargo clippy --release --quiet -p orchestrate-core --all-targets -- -D clippy::disallowed_methods -D clippy::disallowed_types
 # Every test of every crate, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test`
 # leaves out).
 cargo test --release --workspace -- --include-ignored
-if [ -f scripts/reproduce.sh ]; then
-    bash scripts/reproduce.sh --quick
-fi
-bash scripts/docker-ci.sh  # the Docker image built and run inside it (a loud SKIPPED line where buildah cannot run)
+bash scripts/reproduce.sh --quick
+docker_rc=0
+wait "$docker_pid" || docker_rc=$?
+cat "$docker_log" >&2
+exit "$docker_rc"
+

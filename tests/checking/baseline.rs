@@ -202,6 +202,7 @@ fn the_vineyard_is_too_large_and_serialises_as_pareto_baseline_json() {
 }
 
 #[test]
+#[ignore = "heavy: waits out Storm's timeout (~3 s)"]
 fn a_timeout_kills_storm_and_says_so() {
     let timeout = Duration::from_secs(3);
     let result = solve("vineyard", &BaselineConfig { timeout, ..config(100_000_000) });
@@ -229,10 +230,10 @@ fn a_memory_budget_changes_nothing_of_a_model_within_it() {
 }
 
 #[test]
-#[ignore = "heavy: Storm explores the vineyard's full MDP until 1 GiB is spent (about 50 s)"]
+#[ignore = "heavy: Storm explores the vineyard's full MDP until 512 MiB are spent (about 20 s)"]
 fn storm_past_its_memory_budget_is_out_of_memory_not_an_error() {
     // No state cap below 10^8: only the budget stops the build.
-    let result = solve("vineyard", &BaselineConfig { memory_limit: Some(1 << 30), ..config(100_000_000) });
+    let result = solve("vineyard", &BaselineConfig { memory_limit: Some(1 << 29), ..config(100_000_000) });
     assert_eq!(result.status, BaselineStatus::OutOfMemory);
     assert_eq!((result.states, result.points.len()), (None, 0));
     assert_eq!(serde_json::to_value(&result).unwrap()["status"], "out of memory");

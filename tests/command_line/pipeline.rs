@@ -187,6 +187,7 @@ fn the_published_front_is_reproduced_by_storm_on_the_published_plan() {
 }
 
 #[test]
+#[ignore = "heavy: the exact front by Storm and natively (~3 s)"]
 fn synthesize_with_each_checker_agrees_on_the_exact_front() {
     let mut session = Session::default();
     // One plan, two checkers, the exact search: the same front to 1e-9.

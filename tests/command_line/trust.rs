@@ -356,6 +356,7 @@ fn a_mission_name_from_run_json_cannot_write_outside_out() {
 // --- 4. numbers ---------------------------------------------------------------------------------------
 
 #[test]
+#[ignore = "heavy: ten runs at the number limits (~4 s)"]
 fn tiny_and_huge_numbers_reach_every_tool_exactly() {
     let dir = tempfile::tempdir().unwrap();
     let spec = spec_file(dir.path(), "tiny.json", |v| {

@@ -150,3 +150,23 @@ pub fn native_vineyard_run(dir: &Path) -> PathBuf {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }
+
+/// Which sample of each mission family a heavy equivalence test takes: `ORCHESTRATE_TEST_ROTATION`, or
+/// the day, so that successive runs cover every member. Printed, so that a failure can be repeated.
+pub fn rotation(test: &str) -> u64 {
+    let r = std::env::var("ORCHESTRATE_TEST_ROTATION").ok().and_then(|v| v.parse().ok()).unwrap_or_else(|| {
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().as_secs() / 86_400
+    });
+    eprintln!("{test}: rotation {r} (ORCHESTRATE_TEST_ROTATION={r} repeats this sample)");
+    r
+}
+
+/// `work` over `items` in two threads (each with its own planner, say), the results in no fixed order.
+pub fn side_by_side<T: Sync, R: Send>(items: &[T], work: impl Fn(&[&T]) -> R + Sync) -> Vec<R> {
+    let halves: [Vec<&T>; 2] = [items.iter().step_by(2).collect(), items.iter().skip(1).step_by(2).collect()];
+    std::thread::scope(|scope| {
+        let work = &work;
+        let handles: Vec<_> = halves.iter().map(|half| scope.spawn(move || work(half))).collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
+    })
+}

@@ -92,8 +92,11 @@ fn binding(tasks: usize, agents: usize, seed: u64) -> Mission {
 }
 
 #[test]
-#[ignore = "heavy: CP-SAT and SymK on 24 missions (~3 min)"]
+#[ignore = "heavy: CP-SAT and SymK on 14 missions, two at a time (~1 min)"]
 fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where_occupancy_binds() {
+    // Each family (size, grid, agents together or apart) in every run, one of its two distance
+    // ranges by rotation.
+    let rotation = common::rotation("engines");
     let mut missions: Vec<Mission> = Vec::new();
     let mut n = 0;
     for (tasks, agents, grid, apart) in [
@@ -110,6 +113,9 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
     ] {
         for max_distance in [1, 3] {
             n += 1;
+            if (n + rotation) % 2 == 0 {
+                continue;
+            }
             let g = Generation {
                 tasks,
                 agents,
@@ -133,33 +139,36 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
             .unwrap(),
         );
     }
-    let mut planner = PlannerWorker::new();
-    let mut occupancy_bound = 0;
-    for mission in &missions {
-        let name = &mission.name;
-        let ours =
-            planned(mission, Engine::Cpsat, PlannerMode::Psucc, &mut planner).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let symk = planned(mission, Engine::SymkOpt, PlannerMode::Psucc, &mut planner).unwrap();
-        for p in [&ours, &symk] {
-            p.plan.replay(mission).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert!(p.proven_optimal(), "{name}: {:?}", p.record());
-            let best = orchestrate::mission::psucc::probability_of(mission, p.plan.tasks());
-            assert!(best >= mission.requirements.mission_probability_of_success, "{name}: P = {best}");
-        }
-        assert_near!(ours.travel, symk.travel, 1e-9, "{name}: cpsat travels {}, symk-opt {}", ours.travel, symk.travel);
-        assert_near!(ours.travel, ours.plan.travel(mission), 1e-9, "{name}");
-        // The relaxation's optimum below the true one: occupancy cost travel, and S2 found it.
-        let relaxed = ours.solves[0].travel.unwrap();
-        if relaxed < ours.travel - 1e-9 {
-            occupancy_bound += 1;
-        }
-    }
+    let bound_by_occupancy = common::side_by_side(&missions, |half| {
+        let mut planner = PlannerWorker::new();
+        half.iter().filter(|mission| cpsat_equals_symk_opt(mission, &mut planner)).count()
+    });
     // The two fixtures at least: the pocket (2 -> 3) and the worker and robot on p7 (3 -> 4).
+    let occupancy_bound: usize = bound_by_occupancy.iter().sum();
     assert!(occupancy_bound >= 2, "{occupancy_bound}");
     let binding = &missions[missions.len() - 3];
-    let cost_only = planned(binding, Engine::SymkOpt, PlannerMode::Paper, &mut planner).unwrap();
+    let cost_only = planned(binding, Engine::SymkOpt, PlannerMode::Paper, &mut PlannerWorker::new()).unwrap();
     let p = orchestrate::mission::psucc::probability_of(binding, cost_only.plan.tasks());
     assert!(p < binding.requirements.mission_probability_of_success, "p_succ does not bind: {p}");
+}
+
+/// Both engines prove the same least travel and both plans replay and reach p_succ; true where
+/// occupancy made the least travel larger than the relaxation's.
+fn cpsat_equals_symk_opt(mission: &Mission, planner: &mut PlannerWorker) -> bool {
+    let name = &mission.name;
+    let ours = planned(mission, Engine::Cpsat, PlannerMode::Psucc, planner).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let symk = planned(mission, Engine::SymkOpt, PlannerMode::Psucc, planner).unwrap();
+    for p in [&ours, &symk] {
+        p.plan.replay(mission).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(p.proven_optimal(), "{name}: {:?}", p.record());
+        let best = orchestrate::mission::psucc::probability_of(mission, p.plan.tasks());
+        assert!(best >= mission.requirements.mission_probability_of_success, "{name}: P = {best}");
+    }
+    assert_near!(ours.travel, symk.travel, 1e-9, "{name}: cpsat travels {}, symk-opt {}", ours.travel, symk.travel);
+    assert_near!(ours.travel, ours.plan.travel(mission), 1e-9, "{name}");
+    // The relaxation's optimum below the true one: occupancy cost travel, and S2 found it.
+    let relaxed = ours.solves[0].travel.unwrap();
+    relaxed < ours.travel - 1e-9
 }
 
 #[test]

@@ -128,8 +128,9 @@ fn fleet(
 }
 
 #[test]
-#[ignore = "heavy: cpsat and symk-opt on 32 generated missions with agents apart, two at a time (~4 min)"]
+#[ignore = "heavy: cpsat on 32 generated missions with agents apart, symk-opt on 18 of them, two at a time (~1.5 min)"]
 fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
+    let rotation = common::rotation("fleet");
     let mut missions = Vec::new();
     let mut seed = 0;
     for (tasks, agents, grid) in [
@@ -147,37 +148,50 @@ fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
             missions.push(fleet(tasks, agents, grid, seed, binding, shared));
         }
     }
-    assert!(missions.len() >= 30);
-    // Two workers side by side, each its own planner; symk-opt gets 120 s a mission.
-    let halves: Vec<Vec<Mission>> =
-        vec![missions.iter().step_by(2).cloned().collect(), missions.iter().skip(1).step_by(2).cloned().collect()];
-    let results: Vec<(usize, usize)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = halves
-            .into_iter()
-            .map(|half| {
-                scope.spawn(move || {
-                    let mut planner = PlannerWorker::new();
-                    let (mut compared, mut proven) = (0, 0);
-                    for mission in &half {
-                        let ours = planned(mission, Engine::Cpsat, &mut planner, Duration::from_secs(120))
-                            .unwrap_or_else(|e| panic!("{}: {e}", mission.name));
-                        ours.plan.replay(mission).unwrap();
-                        let Ok(symk) = planned(mission, Engine::SymkOpt, &mut planner, Duration::from_secs(120)) else {
-                            continue;
-                        };
-                        agree(mission, &ours, &symk);
-                        compared += 1;
-                        proven += usize::from(ours.proven_optimal());
-                    }
-                    (compared, proven)
-                })
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    // symk-opt proves in about a second where p_succ leaves the allocation free and the mission is
+    // small (up to 27 agent-tasks); where p_succ binds or it is larger, its search takes 20 s to past
+    // two minutes, so each run compares four of those, taken by rotation. cpsat plans all 32.
+    let (cheap, dear): (Vec<usize>, Vec<usize>) = (0..missions.len()).partition(|&i| {
+        let m = &missions[i];
+        !m.name.contains('b') && m.tasks.len() * m.agents.len() <= 27
+    });
+    let sampled: Vec<usize> = (0..4).map(|k| dear[(rotation as usize + k * dear.len() / 4) % dear.len()]).collect();
+    let plans: Vec<(&Mission, bool)> =
+        missions.iter().enumerate().map(|(i, m)| (m, cheap.contains(&i) || sampled.contains(&i))).collect();
+    let results = common::side_by_side(&plans, |half| {
+        let mut planner = PlannerWorker::new();
+        let (mut compared, mut proven) = (0, 0);
+        for (mission, with_symk) in half {
+            let ours = planned(mission, Engine::Cpsat, &mut planner, Duration::from_secs(120))
+                .unwrap_or_else(|e| panic!("{}: {e}", mission.name));
+            consistent(mission, &ours);
+            if !with_symk {
+                continue;
+            }
+            let Ok(symk) = planned(mission, Engine::SymkOpt, &mut planner, Duration::from_secs(90)) else {
+                eprintln!("{}: symk-opt did not finish in 90 s; cpsat's record alone was checked", mission.name);
+                continue;
+            };
+            agree(mission, &ours, &symk);
+            compared += 1;
+            proven += usize::from(ours.proven_optimal());
+        }
+        (compared, proven)
     });
     let (compared, proven) = results.iter().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
-    assert!(compared >= 28, "symk-opt finished on {compared} missions only");
+    assert!(compared >= cheap.len() + 1, "symk-opt finished on {compared} missions only");
     assert!(proven >= compared / 2, "cpsat proved {proven} of {compared}");
+}
+
+/// What cpsat's record says of itself holds: its plan replays, reaches p_succ and travels what it
+/// says, and its bound is at most that.
+fn consistent(mission: &Mission, ours: &KeptPlan) {
+    let name = &mission.name;
+    ours.plan.replay(mission).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let best = orchestrate::mission::psucc::probability_of(mission, ours.plan.tasks());
+    assert!(best >= mission.requirements.mission_probability_of_success, "{name}: P = {best}");
+    orchestrate::assert_near!(ours.travel, ours.plan.travel(mission), 1e-9, "{name}");
+    assert!(ours.lower_bound <= ours.travel + 1e-9, "{name}: bound {} above travel {}", ours.lower_bound, ours.travel);
 }
 
 /// A plan of the mission without Python: the routes of the local search, realised.

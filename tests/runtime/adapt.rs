@@ -128,6 +128,7 @@ fn c2_beyond_every_plan_of_the_set_replans_and_the_exact_search_meets_it() {
 }
 
 #[test]
+#[ignore = "heavy: an A3 through ENHSP that finds no plan (~5 s)"]
 fn c2_that_no_plan_can_meet_is_recorded_as_no_plan() {
     let mut session = Session::default();
     let exact = SearchConfig { search: SearchKind::Exact, ..AdaptConfig::default().search };
@@ -275,6 +276,7 @@ fn a_live_session_killed_after_a_decision_leaves_that_decision_in_adaptation_jso
 }
 
 #[test]
+#[ignore = "heavy: waits out a planner timeout (~5 s)"]
 fn a3_whose_planner_times_out_is_logged_as_no_plan_with_its_error_and_the_change_stays() {
     let (dir, run) = run_copy();
     let events = dir.path().join("events.jsonl");

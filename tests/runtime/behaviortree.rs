@@ -98,6 +98,7 @@ fn export(run: &Path, extra: &[&str]) -> (PathBuf, String) {
 }
 
 #[test]
+#[ignore = "heavy: a full run and six trees executed by BehaviorTree.CPP (~4 s)"]
 fn the_vineyards_tree_executes_with_the_verified_p_and_e_and_broken_trees_are_caught() {
     let dir = tempfile::tempdir().unwrap();
     let run = native_vineyard_run(dir.path());
