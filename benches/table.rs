@@ -113,7 +113,7 @@ fn end_to_end(dir: &Path, run: &Path) {
         let config = SearchConfig { checker, search, ..SearchConfig::default() };
         let start = Instant::now();
         pipeline::run(
-            &root().join("specs/vineyard.json"),
+            root().join("specs/vineyard.json"),
             &out,
             &PlannerConfig::default(),
             &config,

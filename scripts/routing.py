@@ -6,8 +6,10 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
     {"distance": [[int]],          shortest-path travel between the problem's nodes, scaled to integers
      "tasks": [node],              the node of each task
      "groups": [{"start": node, "agents": k,
-                 "tasks": [[task, risk_units], ...]}],  agents alike (one start, one capability set) and
-                                                        the tasks they may do (C4, reachable)
+                 "tasks": [[task, risk_units], ...],  agents alike (one start, one capability set) and
+                                                       the tasks they may do (C4, reachable)
+                 "cost": [int] (optional)}],           with the cost objective, what each of those tasks
+                                                       adds to the objective when the group does it
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routings found before, by their arcs: a solution
                                    differs from each in its moves (an arc left out, or a node visited
@@ -20,6 +22,7 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
 The objective adds to the routes' travel the moves that occupancy forces on every plan of them and that
 no route counts (an agent that stays on its start where another agent works, routes ending on one node):
 still a lower bound on the travel of every plan, and one that steers the routes away from such conflicts.
+With the cost objective it adds each task's cost by the group that does it, as given.
 
 Each group is one AddMultipleCircuit over its start (the depot) and the nodes of its tasks: a node is
 visited by one of the group's routes or skipped (a self-loop), a route is open (its return to the depot
@@ -41,6 +44,7 @@ def solve(request):
     task_node = problem["tasks"]
     model = cp_model.CpModel()
     travel = []
+    assigned = []  # the cost objective's terms: what a task adds when a group does it
     assign = {}  # (task, group) -> (literal, risk units)
     arcs_of = []  # per group: (from node, to node, literal) of the arcs between distinct nodes
     visits = {}  # (group, node) -> literal "the group visits the node" (its start aside)
@@ -84,9 +88,12 @@ def solve(request):
             if v == start:
                 ends.setdefault(u, []).append(arc)
         arcs_of.append(arcs)
-        for t, units in group["tasks"]:
+        cost = group.get("cost")
+        for k, (t, units) in enumerate(group["tasks"]):
             done = model.NewBoolVar(f"t{t}_g{g}")
             assign[(t, g)] = (done, units)
+            if cost is not None and cost[k] > 0:
+                assigned.append(cost[k] * done)
             if task_node[t] != start:
                 model.AddImplication(done, visited[task_node[t]])
         # A visit serves a task (shortest-path distances obey the triangle inequality, so a visit that
@@ -116,7 +123,7 @@ def solve(request):
             extra = model.NewIntVar(0, len(enders) - 1, f"ends{node}")
             model.Add(extra >= sum(enders) - 1)
             aside.append(leave[node] * extra)
-    objective = sum(travel) + sum(aside)
+    objective = sum(travel) + sum(aside) + sum(assigned)
     by_arc = {(g, u, v): arc for g, arcs in enumerate(arcs_of) for u, v, arc in arcs}
     for routes in problem.get("forbid") or []:
         # The same arcs and no other visit are the same moves: a node keeps the successor it had. Only

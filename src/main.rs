@@ -7,6 +7,7 @@ use orchestrate::baseline::{BaselineConfig, write_baseline};
 use orchestrate::checker::{CheckerKind, Composition};
 use orchestrate::files::SpecFile;
 use orchestrate::generate::{Generation, generate};
+use orchestrate::mission::Objective;
 use orchestrate::monitor::Monitor;
 use orchestrate::output::Target;
 use orchestrate::pipeline;
@@ -293,6 +294,10 @@ struct PlannerArgs {
     /// its gap to a lower bound; replaces --planner-timeout.
     #[arg(long, value_parser = parse_seconds)]
     planner_budget: Option<Duration>,
+    /// What S2 minimises: travel (the paper's) or cost (travel plus each task's expected cost by
+    /// the agent that does it, at its largest bound) [default: the spec's `objective`, else travel].
+    #[arg(long, value_enum)]
+    objective: Option<Objective>,
 }
 
 impl PlannerArgs {
@@ -302,6 +307,7 @@ impl PlannerArgs {
             timeout: self.planner_timeout,
             mode: self.planner_mode,
             anytime: self.planner_budget,
+            objective: self.objective,
         }
     }
 }

@@ -268,3 +268,40 @@ fn the_schema_in_docs_is_current_and_the_shipped_specs_follow_it() {
         }
     }
 }
+
+#[test]
+fn the_specs_objective_is_planned_and_an_engine_that_cannot_plan_it_is_refused_naming_cpsat() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = write_spec(dir.path(), "ward", |v| {
+        *v = serde_json::from_str(&std::fs::read_to_string(spec("ward")).unwrap()).unwrap();
+        v["objective"] = "cost".into();
+    });
+    let out = dir.path().join("out");
+    let o = run(&spec, &out, &["--checker", "native"], &[]);
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    let s2 = &record["stages"]["S2"]["planner"];
+    assert_eq!(s2["objective"], "cost", "{s2}");
+    // Travel 25.5 (the courier does every delivery) and the six assignments' expected costs.
+    let assigned = 4.0 * (1.0 + 0.05 + 0.05f64.powi(2) + 0.05f64.powi(3)) + 2.0 * 2.0 * (1.0 + 0.1 + 0.01 + 0.001);
+    assert_near!(s2["value"].as_f64().unwrap(), 25.5 + assigned, 1e-9);
+    assert_eq!(s2["proven_optimal"], true);
+    // The flag overrides the spec: travel gives the nurse the deliveries again.
+    let o = run(&spec, &out, &["--checker", "native", "--objective", "travel", "--force"], &[]);
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(out.join("plan.txt")).unwrap().contains("do_task(nurse"));
+
+    for (flags, says) in [
+        (&["--planner", "symk-opt"][..], "--planner symk-opt: the PDDL engines minimise travel only"),
+        (
+            &["--planner-mode", "paper"][..],
+            "--objective cost: the paper's planning (--planner-mode paper) minimises travel",
+        ),
+    ] {
+        let o = run(&spec, &dir.path().join("refused"), flags, &[]);
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+        assert!(!dir.path().join("refused").exists(), "a refused setting leaves no folder");
+    }
+}

@@ -113,7 +113,7 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
     ] {
         for max_distance in [1, 3] {
             n += 1;
-            if (n + rotation) % 2 == 0 {
+            if (n + rotation).is_multiple_of(2) {
                 continue;
             }
             let g = Generation {

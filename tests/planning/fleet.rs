@@ -26,7 +26,7 @@ fn planned(
     planner: &mut PlannerWorker,
     timeout: Duration,
 ) -> orchestrate::Result<KeptPlan> {
-    let config = PlannerConfig { engine, timeout, mode: PlannerMode::Psucc, anytime: None };
+    let config = PlannerConfig { engine, timeout, mode: PlannerMode::Psucc, anytime: None, objective: None };
     plan_mission(
         mission,
         &config,
@@ -179,7 +179,7 @@ fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
         (compared, proven)
     });
     let (compared, proven) = results.iter().fold((0, 0), |(a, b), (c, d)| (a + c, b + d));
-    assert!(compared >= cheap.len() + 1, "symk-opt finished on {compared} missions only");
+    assert!(compared > cheap.len(), "symk-opt finished on {compared} missions only");
     assert!(proven >= compared / 2, "cpsat proved {proven} of {compared}");
 }
 

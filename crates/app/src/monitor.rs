@@ -31,9 +31,22 @@ pub struct Monitor {
 pub fn knowledge(run_dir: &Path, config: AdaptConfig) -> Result<Adaptation> {
     let report = crate::files::read_report(&run_dir.join("pareto.json"))?;
     let spec = crate::files::read_record(&run_dir.join("spec.json"))?;
-    let mission = crate::mission::Mission::parse(&report.spec, &spec)?;
+    let mut mission = crate::mission::Mission::parse(&report.spec, &spec)?;
+    // A3 plans for what the run's S2 planned for, where `run --objective` chose other than the spec.
+    if config.planner.objective.is_none()
+        && let Some(objective) = planned_objective(&run_dir.join("run.json"))
+    {
+        mission.requirements.objective = objective;
+    }
     let plan: Plan = crate::files::read_json(&run_dir.join("plan.json"))?;
     Adaptation::of_run(mission, plan, report, config, &run_dir.display().to_string())
+}
+
+/// The objective run.json's S2 record names (absent: travel; no S2 record, as after synthesize: none).
+fn planned_objective(run: &Path) -> Option<crate::mission::Objective> {
+    let record: serde_json::Value = crate::files::read_json(run).ok()?;
+    let planner = record.get("stages")?.get("S2")?.get("planner")?;
+    serde_json::from_value(planner.get("objective").cloned().unwrap_or("travel".into())).ok()
 }
 
 impl Monitor {

@@ -26,6 +26,7 @@ pub mod exit {
 pub enum Setting {
     Checker,
     Planner,
+    Objective,
     Search,
     Population,
     Runs,
@@ -41,6 +42,7 @@ impl Setting {
         match self {
             Setting::Checker => "checker",
             Setting::Planner => "planner",
+            Setting::Objective => "objective",
             Setting::Search => "search",
             Setting::Population => "population",
             Setting::Runs => "runs",

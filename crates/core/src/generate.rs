@@ -155,6 +155,7 @@ pub fn generate(g: &Generation) -> Result<Spec> {
         tasks,
         agents,
         constraints: ConstraintsSpec { mission_probability_of_success: g.p_succ, min_assignment_probability: 0.5 },
+        objective: None,
     })
 }
 

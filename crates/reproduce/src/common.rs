@@ -123,7 +123,8 @@ pub fn solve(planner: &mut PlannerWorker, mission: &Mission, engine: Engine, tim
 /// The default planner (`auto`) as `orchestrate run` plans, cost-only as the paper's: the whole S1-S2
 /// procedure (its solves, the realisation under occupancy, the replay), timed by the wall clock.
 pub fn plan_default(planner: &mut PlannerWorker, mission: &Mission, timeout: Duration) -> Result<(Plan, Engine, f64)> {
-    let config = PlannerConfig { engine: Engine::Auto, timeout, mode: PlannerMode::Paper, anytime: None };
+    let config =
+        PlannerConfig { engine: Engine::Auto, timeout, mode: PlannerMode::Paper, anytime: None, objective: None };
     let start = Instant::now();
     let kept = plan_mission(
         mission,

@@ -48,9 +48,22 @@ fn decimals(distance: f64) -> usize {
 
 impl Scaling {
     /// The exact scaling (10^k, k the fewest decimals that make every distance whole) where it fits,
-    /// else rounding down at [`RESOLUTION`] units for the largest distance.
+    /// else rounding down at [`RESOLUTION`] units for the largest distance. The cost objective adds
+    /// expected costs, which are seldom whole at any power of ten: its units are rounded down at the
+    /// resolution of the largest distance or assignment.
     pub fn of(mission: &Mission) -> Scaling {
         let largest = mission.paths.iter().map(|p| p.distance).fold(0.0, f64::max);
+        let objective = mission.requirements.objective;
+        if !objective.is_travel() {
+            let assignments = mission
+                .agents
+                .iter()
+                .flat_map(|a| mission.tasks.iter().filter_map(|t| objective.assignment(mission, &a.id, &t.id)));
+            let largest = assignments.fold(largest, f64::max);
+            if largest > 0.0 {
+                return Scaling { units: RESOLUTION / largest, exact: false };
+            }
+        }
         Scaling::exact(mission, EXACT_DECIMALS, EXACT_MAX_UNITS)
             .unwrap_or(Scaling { units: RESOLUTION / largest, exact: false })
     }

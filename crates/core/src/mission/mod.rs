@@ -11,10 +11,12 @@ use std::path::Path;
 use symbols::quoted;
 
 pub mod graph;
+pub mod objective;
 pub mod psucc;
 pub mod symbols;
 pub mod unknown;
 
+pub use objective::Objective;
 pub use unknown::UnknownField;
 
 /// A mission spec: the JSON format the paper publishes. Ids are any text but empty, control
@@ -34,6 +36,10 @@ pub struct Spec {
     pub agents: Vec<AgentSpec>,
     /// The mission's requirements.
     pub constraints: ConstraintsSpec,
+    /// What S2 minimises: `travel` (the paper's, the default) or `cost` (travel plus each task's
+    /// expected cost by the agent that does it). `--objective` overrides it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub objective: Option<Objective>,
 }
 
 /// A location.
@@ -246,6 +252,8 @@ pub struct Capability {
 pub struct Requirements {
     pub mission_probability_of_success: f64,
     pub min_assignment_probability: f64,
+    #[serde(default, skip_serializing_if = "Objective::is_travel")]
+    pub objective: Objective,
 }
 
 impl Mission {
@@ -384,6 +392,7 @@ impl Mission {
                 mission_probability_of_success: self.requirements.mission_probability_of_success,
                 min_assignment_probability: self.requirements.min_assignment_probability,
             },
+            objective: (!self.requirements.objective.is_travel()).then_some(self.requirements.objective),
         }
     }
 }
@@ -669,6 +678,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         Requirements {
             mission_probability_of_success: constraints.mission_probability_of_success,
             min_assignment_probability: constraints.min_assignment_probability,
+            objective: spec.objective.unwrap_or_default(),
         },
         Vec::new(),
     );

@@ -96,6 +96,15 @@ impl Engine {
 
     /// Whether the engine can take the mission's numbers; a refusal names the engine that can.
     pub fn admits(self, mission: &Mission) -> Result<()> {
+        let objective = mission.requirements.objective;
+        if !objective.is_travel() && !matches!(self, Engine::Auto | Engine::Cpsat) {
+            return Err(Error::setting(
+                crate::error::Setting::Planner,
+                Some(&self.to_string()),
+                format!("the PDDL engines minimise travel only; the objective {objective} is planned by cpsat"),
+            )
+            .instead("cpsat"));
+        }
         match self {
             Engine::SymkOpt => crate::pddl::classical::integer_costs(mission).map(|_| ()),
             Engine::Enhsp | Engine::EnhspOpt => {

@@ -17,9 +17,9 @@ use super::routing::{Routes, RoutingProblem};
 use super::{Encoding, Engine, PlannerMode, Solver, bound};
 use crate::clock::{Deadline, Timer};
 use crate::error::{Error, Result};
-use crate::mission::Mission;
 use crate::mission::graph::{Graph, Scaling};
 use crate::mission::psucc::{self, RiskBudget};
+use crate::mission::{Mission, Objective};
 use crate::pddl::Pddl;
 use crate::pddl::classical::{Rounding, Units, render_classical};
 use crate::plan::Plan;
@@ -38,6 +38,8 @@ pub struct PlannerConfig {
     pub mode: PlannerMode,
     /// Anytime: the best plan found within this many seconds, proven optimal or with its gap.
     pub anytime: Option<Duration>,
+    /// What S2 minimises, where it is not the spec's.
+    pub objective: Option<Objective>,
 }
 
 impl Default for PlannerConfig {
@@ -47,6 +49,7 @@ impl Default for PlannerConfig {
             timeout: Duration::from_secs(300),
             mode: PlannerMode::default(),
             anytime: None,
+            objective: None,
         }
     }
 }
@@ -150,7 +153,10 @@ pub struct KeptPlan {
     pub plan: Plan,
     pub engine: Engine,
     pub travel: f64,
-    /// The largest proven lower bound on the travel of any plan that meets the mode's requirement.
+    /// What the plan is optimised for, and its value (the travel, for travel).
+    pub objective: Objective,
+    pub value: f64,
+    /// The largest proven lower bound on the objective of any plan that meets the mode's requirement.
     pub lower_bound: f64,
     /// How far the travel may be above an optimum it is proven equal to, where distances were rounded.
     pub tolerance: f64,
@@ -177,7 +183,7 @@ impl KeptPlan {
     }
 
     pub fn proven_optimal(&self) -> bool {
-        proven(self.travel, self.lower_bound, self.tolerance)
+        proven(self.value, self.lower_bound, self.tolerance)
     }
 
     fn solve_seconds(&self) -> f64 {
@@ -190,11 +196,13 @@ impl KeptPlan {
 
     /// run.json's record of S2.
     pub fn record(&self) -> PlannerRecord {
-        let gap = (self.travel - self.lower_bound).max(0.0);
+        let gap = (self.value - self.lower_bound).max(0.0);
         PlannerRecord {
             engine: self.engine,
             proven_optimal: self.proven_optimal(),
             travel: self.travel,
+            objective: self.objective,
+            value: (!self.objective.is_travel()).then_some(self.value),
             // 0.0, never -0.0, where every distance is 0.
             lower_bound: self.lower_bound + 0.0,
             gap: gap + 0.0,
@@ -210,9 +218,9 @@ impl KeptPlan {
     }
 }
 
-/// A travel equal to a lower bound, up to the rounding of floating point and of distances.
-fn proven(travel: f64, lower_bound: f64, tolerance: f64) -> bool {
-    travel <= lower_bound * (1.0 + 1e-12) + 1e-12 + tolerance
+/// A value equal to a lower bound, up to the rounding of floating point and of distances.
+fn proven(value: f64, lower_bound: f64, tolerance: f64) -> bool {
+    value <= lower_bound * (1.0 + 1e-12) + 1e-12 + tolerance
 }
 
 /// S2 in run.json: the engine that made the plan kept, what is proven of it, and every solve.
@@ -221,6 +229,12 @@ pub struct PlannerRecord {
     pub engine: Engine,
     pub proven_optimal: bool,
     pub travel: f64,
+    /// The objective S2 minimised; with `cost`, `value` is the plan's (travel plus its assignments'
+    /// expected costs) and `lower_bound`, `gap`, the solves' `travel` and `enumerated_to` are of it.
+    #[serde(default, skip_serializing_if = "Objective::is_travel")]
+    pub objective: Objective,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub value: Option<f64>,
     pub lower_bound: f64,
     pub gap: f64,
     /// gap / lower_bound, where the bound is positive.
@@ -268,6 +282,8 @@ struct Candidate {
     engine: Engine,
     problem: Problem,
     travel: f64,
+    /// The objective's value (the travel, for travel: the PDDL engines plan nothing else).
+    value: f64,
     reaches: bool,
 }
 
@@ -364,7 +380,7 @@ impl Procedure<'_> {
             engine_peak_kb: solution.engine_peak_kb,
         });
         let reaches = best >= mission.requirements.mission_probability_of_success;
-        Ok(Candidate { plan: solution.plan, engine, problem: Problem::Pddl(pddl), travel, reaches })
+        Ok(Candidate { plan: solution.plan, engine, problem: Problem::Pddl(pddl), travel, value: travel, reaches })
     }
 
     /// One solve of a routing problem; a relaxation's proven bound (cost-only or rounded down, nothing
@@ -438,7 +454,7 @@ impl Procedure<'_> {
                 Err(e) => return Err(e),
             };
             let proven = self.lower_bound;
-            if let Some(c) = conservative.take_if(|c| c.travel <= proven) {
+            if let Some(c) = conservative.take_if(|c| c.value <= proven) {
                 return Ok(c);
             }
             // The exact budget closes the gap if ENHSP-opt can in the time left; else the conservative
@@ -447,7 +463,7 @@ impl Procedure<'_> {
             let exact = self.risk_budget(Engine::EnhspOpt);
             self.reason = None;
             return match (exact, conservative) {
-                (Ok(exact), Some(c)) => Ok(if c.travel <= exact.travel { c } else { exact }),
+                (Ok(exact), Some(c)) => Ok(if c.value <= exact.value { c } else { exact }),
                 (Ok(exact), None) => Ok(exact),
                 (Err(Error::Timeout { .. }), Some(c)) => Ok(c),
                 (Err(e), _) => Err(e),
@@ -490,7 +506,7 @@ impl Procedure<'_> {
             return quick.ok_or_else(|| self.timed_out(engine));
         }
         match (self.run_engine(engine, mode), quick) {
-            (Ok(best), Some(quick)) if quick.travel < best.travel => Ok(quick),
+            (Ok(best), Some(quick)) if quick.value < best.value => Ok(quick),
             (Ok(best), _) => Ok(best),
             (Err(Error::Timeout { .. }), Some(quick)) => Ok(quick),
             (Err(e), _) => Err(e),
@@ -517,8 +533,23 @@ pub fn plan_mission(
     solver: &mut dyn Solver,
     stages: &mut Stages,
 ) -> (Result<KeptPlan>, String) {
+    let objective = config.objective.unwrap_or(mission.requirements.objective);
+    let chosen;
+    let mission = if objective == mission.requirements.objective {
+        mission
+    } else {
+        let mut m = mission.clone();
+        m.requirements.objective = objective;
+        chosen = m;
+        &chosen
+    };
     let allowed = config.anytime.unwrap_or(config.timeout);
     let engine = config.engine.resolve();
+    if config.mode == PlannerMode::Paper && !objective.is_travel() {
+        let why = "the paper's planning (--planner-mode paper) minimises travel";
+        let e = Error::setting(crate::error::Setting::Objective, Some(&objective.to_string()), why).instead("travel");
+        return (Err(e), String::new());
+    }
     if let Err(e) = engine.admits(mission) {
         return (Err(e), String::new());
     }
@@ -533,7 +564,8 @@ pub fn plan_mission(
         enumerated_to: None,
         scaling: None,
         tolerance: 0.0,
-        lower_bound: bound::travel_lower_bound(mission, &Graph::new(mission)),
+        lower_bound: bound::travel_lower_bound(mission, &Graph::new(mission))
+            + mission.requirements.objective.least_assignments(mission),
         deadline,
         allowed,
         anytime: config.anytime.is_some(),
@@ -551,6 +583,8 @@ pub fn plan_mission(
         plan: kept.plan,
         engine: kept.engine,
         travel: kept.travel,
+        objective: mission.requirements.objective,
+        value: kept.value,
         lower_bound: planning.lower_bound,
         solves: planning.solves,
         realisations: planning.realisations,

@@ -111,7 +111,7 @@ impl Procedure<'_> {
         // the routes found so far stands meanwhile.
         let work = (!self.anytime).then_some(ROUTING_WORK);
         relaxation.request.work = work;
-        let floor = crate::planner::bound::lower_bound_units(mission, &graph);
+        let floor = crate::planner::bound::lower_bound_units(mission, &graph) + relaxation.least_assigned_units();
         let mut ledger = Ledger {
             tried: Vec::new(),
             complete_below: 0,
@@ -185,10 +185,10 @@ impl Procedure<'_> {
         }
         self.concluded(&ledger, &graph);
         let tasks = mission.tasks.len();
+        // symk-opt closes gaps of travel only, on missions it can search.
+        let symk = tasks <= SYMK_FALLBACK_TASKS && mission.requirements.objective.is_travel();
         match ledger.best {
-            Some((plan, _, problem)) if ledger.proven() || tasks > SYMK_FALLBACK_TASKS => {
-                Ok(self.routed(plan, problem))
-            }
+            Some((plan, _, problem)) if ledger.proven() || !symk => Ok(self.routed(plan, problem)),
             Some((plan, units, problem)) => {
                 let why = format!(
                     "to close the gap: cpsat's plan travels {}, the proven bound is {}",
@@ -197,7 +197,7 @@ impl Procedure<'_> {
                 );
                 let ours = self.routed(plan, problem);
                 match self.fallback(mode, why) {
-                    Ok(exact) if exact.travel < ours.travel => Ok(exact),
+                    Ok(exact) if exact.value < ours.value => Ok(exact),
                     Ok(_) | Err(Error::Timeout { .. } | Error::Setting { .. }) => Ok(ours),
                     Err(e) => Err(e),
                 }
@@ -205,7 +205,7 @@ impl Procedure<'_> {
             None if ledger.lower_bound() == u64::MAX => {
                 Err(Error::Unsolvable { reason: self.none_realised(&ledger, relaxed) })
             }
-            None if tasks <= SYMK_FALLBACK_TASKS => {
+            None if symk => {
                 let why = "no routing tried could be realised under the one-agent-per-location rule".to_string();
                 match self.fallback(mode, why) {
                     Err(Error::Unsolvable { reason }) => Err(Error::Unsolvable {
@@ -217,8 +217,13 @@ impl Procedure<'_> {
             None => Err(Error::GaveUp {
                 what: "the planner cpsat".into(),
                 reason: format!(
-                    "{}; the mission has more than {SYMK_FALLBACK_TASKS} tasks, past symk-opt's reach",
-                    self.none_realised(&ledger, relaxed)
+                    "{}; {}",
+                    self.none_realised(&ledger, relaxed),
+                    if tasks > SYMK_FALLBACK_TASKS {
+                        format!("the mission has more than {SYMK_FALLBACK_TASKS} tasks, past symk-opt's reach")
+                    } else {
+                        "symk-opt, which could search further, minimises travel only".to_string()
+                    }
                 ),
             }),
         }
@@ -300,8 +305,11 @@ impl Procedure<'_> {
             Ok(realise(mission, graph, &routes, limits))
         })?;
         ledger.tried.push(routes.arcs.clone());
+        // Occupancy changes the moves, never the assignments: a realisation's objective is its travel
+        // and what the routes' assignments add.
+        let assigned = problem.assigned_units(mission, &routes);
         // The routing's objective bounds its realisations below as the search's least does.
-        ledger.least = ledger.least.min(realised.least.max(routes.units));
+        ledger.least = ledger.least.min(realised.least.saturating_add(assigned).max(routes.units));
         self.realisations.push(RealisationRecord {
             solve,
             routes_travel: graph.scaling.distance(realised.routes_travel),
@@ -313,7 +321,7 @@ impl Procedure<'_> {
             seconds: realised.seconds,
             reaches_p_succ: reaches,
         });
-        match (realised.plan, realised.travel) {
+        match (realised.plan, realised.travel.map(|t| t + assigned)) {
             (Ok(plan), Some(units)) if reaches && ledger.best_units().is_none_or(|b| units < b) => {
                 replayed(self.mission, &plan)?;
                 ledger.best = Some((plan, units, problem.clone()));
@@ -343,7 +351,10 @@ impl Procedure<'_> {
         }
         if let Some((plan, _, _)) = &ledger.best {
             let moves = plan.actions.iter().filter(|a| matches!(a.step, crate::plan::Step::Move { .. })).count();
-            self.tolerance = scaling.tolerance(moves);
+            // Each assignment's cost is rounded down too.
+            let assignments =
+                if self.mission.requirements.objective.is_travel() { 0 } else { self.mission.tasks.len() };
+            self.tolerance = scaling.tolerance(moves + assignments);
         }
     }
 
@@ -382,8 +393,9 @@ impl Procedure<'_> {
 
     fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {
         let travel = plan.travel(self.mission);
+        let value = self.mission.requirements.objective.value(self.mission, travel, plan.tasks());
         let reaches = psucc::probability_of(self.mission, plan.tasks())
             >= self.mission.requirements.mission_probability_of_success;
-        Candidate { plan, engine: Engine::Cpsat, problem: Problem::Routing(Box::new(problem)), travel, reaches }
+        Candidate { plan, engine: Engine::Cpsat, problem: Problem::Routing(Box::new(problem)), travel, value, reaches }
     }
 }

@@ -3,7 +3,8 @@
 //! allocation meets; each group's visits on one route, nearest next), then local search (a group's
 //! whole visit to a location moved to another route of any group that may do its tasks, a segment of
 //! a route reversed) while a move saves travel within p_succ's budget. The plan to fall back on while
-//! CP-SAT has none, and a better start than CP-SAT's routes where it stopped before its proof.
+//! CP-SAT has none, and a better start than CP-SAT's routes where it stopped before its proof. With the
+//! cost objective, what a task's group adds counts beside the travel in every choice.
 
 use super::request::{Request, RouteReply};
 use crate::clock::Deadline;
@@ -31,8 +32,9 @@ struct Relocation {
 /// What the search needs of the problem, looked up once.
 struct Problem<'r> {
     r: &'r Request,
-    /// (task, group) -> the task's risk units for the group's agents, where they may do it.
-    units: HashMap<(usize, usize), u64>,
+    /// (task, group) -> the task's risk units for the group's agents, and what it adds to the
+    /// objective, where they may do it.
+    units: HashMap<(usize, usize), (u64, u64)>,
 }
 
 impl Problem<'_> {
@@ -51,14 +53,18 @@ impl Problem<'_> {
     }
 }
 
+fn add((a, b): (u64, u64), (c, d): (u64, u64)) -> (u64, u64) {
+    (a + c, b + d)
+}
+
 impl Draft {
     /// The greedy draft, or None where some task has no group (the problem is not a mission's).
     pub fn greedy(r: &Request) -> Option<Draft> {
         let mut task_groups = vec![usize::MAX; r.tasks.len()];
         let mut best = vec![(u64::MAX, u64::MAX); r.tasks.len()];
         for (g, group) in r.groups.iter().enumerate() {
-            for &(t, units) in &group.tasks {
-                let key = (units, r.distance[group.start][r.tasks[t]]);
+            for (k, &(t, units)) in group.tasks.iter().enumerate() {
+                let key = (units, r.distance[group.start][r.tasks[t]] + group.cost_of(k));
                 if key < best[t] {
                     (best[t], task_groups[t]) = (key, g);
                 }
@@ -103,9 +109,23 @@ impl Draft {
         Draft { task_groups, routes }
     }
 
-    pub fn travel(&self, r: &Request) -> u64 {
+    /// The objective: the routes' travel and what each task's group adds.
+    pub fn objective(&self, r: &Request) -> u64 {
         let p = Problem { r, units: HashMap::new() };
-        self.routes.iter().map(|(g, stops)| p.travel(*g, stops)).sum()
+        let assigned: u64 = r
+            .groups
+            .iter()
+            .enumerate()
+            .flat_map(|(g, group)| {
+                group
+                    .tasks
+                    .iter()
+                    .enumerate()
+                    .filter(move |(_, (t, _))| self.task_groups[*t] == g)
+                    .map(move |(k, _)| group.cost_of(k))
+            })
+            .sum();
+        self.routes.iter().map(|(g, stops)| p.travel(*g, stops)).sum::<u64>() + assigned
     }
 
     pub fn replies(&self) -> Vec<RouteReply> {
@@ -122,11 +142,13 @@ impl Draft {
             .groups
             .iter()
             .enumerate()
-            .flat_map(|(g, group)| group.tasks.iter().map(move |&(t, u)| ((t, g), u)))
+            .flat_map(|(g, group)| {
+                group.tasks.iter().enumerate().map(move |(k, &(t, u))| ((t, g), (u, group.cost_of(k))))
+            })
             .collect();
         let p = Problem { r, units };
         let budget = r.risk_budget.unwrap_or(u64::MAX);
-        let mut used: u64 = self.task_groups.iter().enumerate().map(|(t, &g)| p.units[&(t, g)]).sum();
+        let mut used: u64 = self.task_groups.iter().enumerate().map(|(t, &g)| p.units[&(t, g)].0).sum();
         while !deadline.passed() {
             let moved = self.move_a_visit(&p, budget, &mut used) || self.reverse_a_segment(&p);
             if !moved {
@@ -146,13 +168,16 @@ impl Draft {
         for (i, (g1, stops)) in self.routes.iter().enumerate() {
             for (k, &u) in stops.iter().enumerate() {
                 let prev = if k == 0 { p.start(*g1) } else { stops[k - 1] };
-                let removed = p.d(prev, u) + stops.get(k + 1).map_or(0, |&next| p.d(u, next))
-                    - stops.get(k + 1).map_or(0, |&next| p.d(prev, next));
                 let tasks: Vec<usize> =
                     (0..self.task_groups.len()).filter(|&t| self.task_groups[t] == *g1 && p.r.tasks[t] == u).collect();
-                let here: u64 = tasks.iter().map(|&t| p.units[&(t, *g1)]).sum();
+                let (here, assigned_here) = tasks.iter().map(|&t| p.units[&(t, *g1)]).fold((0, 0), add);
+                let removed = p.d(prev, u) + stops.get(k + 1).map_or(0, |&next| p.d(u, next))
+                    - stops.get(k + 1).map_or(0, |&next| p.d(prev, next))
+                    + assigned_here;
                 for g2 in 0..p.r.groups.len() {
-                    let Some(there) = tasks.iter().map(|&t| p.units.get(&(t, g2)).copied()).sum::<Option<u64>>() else {
+                    let Some((there, assigned_there)) =
+                        tasks.iter().map(|&t| p.units.get(&(t, g2)).copied()).try_fold((0, 0), |s, u| Some(add(s, u?)))
+                    else {
                         continue;
                     };
                     let after = *used - here + there;
@@ -186,6 +211,7 @@ impl Draft {
                             None => continue,
                         }
                     };
+                    let cost = cost + assigned_there;
                     if cost < removed && best.as_ref().is_none_or(|b| removed - cost > b.saving) {
                         best = Some(Relocation {
                             saving: removed - cost,
@@ -299,12 +325,12 @@ mod tests {
                 let mut improved = greedy.clone();
                 improved.improve(r, &Deadline::after(&crate::clock::still(), std::time::Duration::from_secs(10)));
                 assert!(solves(r, &improved), "seed {seed}: {improved:?}");
-                assert!(improved.travel(r) <= greedy.travel(r), "seed {seed}");
-                saved += greedy.travel(r) - improved.travel(r);
+                assert!(improved.objective(r) <= greedy.objective(r), "seed {seed}");
+                saved += greedy.objective(r) - improved.objective(r);
                 // A solver's routes read back through their arcs are the same draft.
                 let routes = problem.routes(&mission, &improved.replies(), &improved.task_groups, 0, 0, false).unwrap();
                 let again = Draft::from_arcs(r, &routes.arcs, improved.task_groups.clone());
-                assert_eq!(again.travel(r), improved.travel(r), "seed {seed}");
+                assert_eq!(again.objective(r), improved.objective(r), "seed {seed}");
             }
         }
         assert!(saved > 0, "the local search saved nothing on 80 problems");

@@ -50,11 +50,12 @@ pub struct RoutingProblem {
 pub struct Routes {
     /// Per agent that moves or does a task, in the mission's agent order.
     pub routes: Vec<Route>,
-    /// The travel of the routes, in the problem's units.
+    /// The objective of the routes (their travel, and with the cost objective what their assignments
+    /// add), in the problem's units.
     pub units: u64,
-    /// The engine's proven lower bound on the problem's travel, in its units.
+    /// The engine's proven lower bound on the problem's objective, in its units.
     pub bound_units: u64,
-    /// The travel and the bound in the mission's distance.
+    /// The objective and the bound in the mission's distance.
     pub travel: f64,
     pub bound: f64,
     /// The engine proved `travel` least (bound = travel).
@@ -87,20 +88,21 @@ impl RoutingProblem {
     pub fn new(mission: &Mission, graph: &Graph, units: Option<Units>) -> Result<RoutingProblem> {
         let reach = Reach::new(mission);
         let budget = RiskBudget::new(mission);
-        // Agents alike: the same start, and the same capability (PSuccess, attempts) for every task.
-        // (start, each task's (PSuccess bits, attempts) where the agent may do it) -> the agents.
-        type Kind = (String, Vec<Option<(u64, u32)>>);
+        // Agents alike: the same start, and the same capability (PSuccess, attempts; with the cost
+        // objective its cost too) for every task. (start, each task's (PSuccess bits, attempts, cost
+        // bits) where the agent may do it) -> the agents.
+        let objective = mission.requirements.objective;
+        type Kind = (String, Vec<Option<(u64, u32, u64)>>);
         let mut by_kind: BTreeMap<Kind, Vec<String>> = BTreeMap::new();
         for a in &mission.agents {
             let capabilities = mission
                 .tasks
                 .iter()
                 .map(|t| {
-                    reach
-                        .may_do(&a.id, &t.id)
-                        .then(|| mission.capability(&a.id, &t.id))
-                        .flatten()
-                        .map(|c| (c.probability_of_success.to_bits(), c.max_attempts))
+                    reach.may_do(&a.id, &t.id).then(|| mission.capability(&a.id, &t.id)).flatten().map(|c| {
+                        let cost = if objective.is_travel() { 0 } else { c.cost.to_bits() };
+                        (c.probability_of_success.to_bits(), c.max_attempts, cost)
+                    })
                 })
                 .collect();
             by_kind.entry((a.location.clone(), capabilities)).or_default().push(a.id.clone());
@@ -122,7 +124,7 @@ impl RoutingProblem {
         for members in &groups {
             let agent = mission.agent(&members[0]).expect("a mission's agent");
             let start = node(&agent.location);
-            let tasks = mission
+            let tasks: Vec<(usize, u64)> = mission
                 .tasks
                 .iter()
                 .enumerate()
@@ -132,7 +134,11 @@ impl RoutingProblem {
                     Some(u) => u.of(&budget, mission, &agent.id, &t.id).map(|n| (i, u64::from(n))),
                 })
                 .collect();
-            group_requests.push(GroupRequest { start, agents: members.len(), tasks });
+            let cost = (!objective.is_travel()).then(|| {
+                let of = |t: usize| objective.assignment(mission, &agent.id, &mission.tasks[t].id).unwrap_or(0.0);
+                tasks.iter().map(|&(t, _)| graph.scaling.cost(of(t))).collect()
+            });
+            group_requests.push(GroupRequest { start, agents: members.len(), tasks, cost });
         }
         if nodes.len() > MAX_NODES {
             return Err(Error::Planner(format!(
@@ -204,16 +210,44 @@ impl RoutingProblem {
             return Err(Error::Internal("routes that leave a task without its group".into()));
         }
         let mut draft = Draft::from_arcs(&self.request, &routes.arcs, task_groups);
-        let before = draft.travel(&self.request);
+        let before = draft.objective(&self.request);
         draft.improve(&self.request, deadline);
-        if draft.travel(&self.request) >= before {
+        if draft.objective(&self.request) >= before {
             return Ok(None);
         }
         self.of_draft(mission, &draft).map(Some)
     }
 
     fn of_draft(&self, mission: &Mission, draft: &Draft) -> Result<Routes> {
-        self.routes(mission, &draft.replies(), &draft.task_groups, draft.travel(&self.request), 0, false)
+        self.routes(mission, &draft.replies(), &draft.task_groups, draft.objective(&self.request), 0, false)
+    }
+
+    /// What the routes' assignments add to the objective, in units (0 for travel).
+    pub fn assigned_units(&self, mission: &Mission, routes: &Routes) -> u64 {
+        if mission.requirements.objective.is_travel() {
+            return 0;
+        }
+        let task = |id: &str| mission.tasks.iter().position(|t| t.id == id);
+        routes
+            .tasks()
+            .filter_map(|(agent, t)| {
+                let g = self.groups.iter().position(|members| members.iter().any(|a| a == agent))?;
+                let t = task(t)?;
+                let group = &self.request.groups[g];
+                group.tasks.iter().position(|&(u, _)| u == t).map(|k| group.cost_of(k))
+            })
+            .sum()
+    }
+
+    /// No allocation's assignments add fewer units: each task by the group for which it adds least.
+    pub fn least_assigned_units(&self) -> u64 {
+        let mut least = vec![u64::MAX; self.request.tasks.len()];
+        for group in &self.request.groups {
+            for (k, &(t, _)) in group.tasks.iter().enumerate() {
+                least[t] = least[t].min(group.cost_of(k));
+            }
+        }
+        least.into_iter().filter(|&c| c != u64::MAX).sum()
     }
 
     /// The units of the fine budget, rounded as asked.

@@ -26,6 +26,17 @@ pub struct GroupRequest {
     pub agents: usize,
     /// (task, its units of risk for this group's agents).
     pub tasks: Vec<(usize, u64)>,
+    /// With the cost objective, what each of `tasks` adds to the objective when this group does it,
+    /// in the problem's units (rounded down).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost: Option<Vec<u64>>,
+}
+
+impl GroupRequest {
+    /// What the group doing task `t` (an index into `tasks`) adds to the objective.
+    pub fn cost_of(&self, k: usize) -> u64 {
+        self.cost.as_ref().map_or(0, |c| c[k])
+    }
 }
 
 /// One route of the engine's reply: the nodes a group's agent visits after its start.
