@@ -60,7 +60,7 @@ fn vineyard_run_is_verified_replayable_and_reproducible() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("vineyard");
     let config = SearchConfig::default();
-    let outcome = pipeline::run(&spec("vineyard"), &out, &PlannerConfig::default(), &config, &mut session).unwrap();
+    let outcome = pipeline::run(spec("vineyard"), &out, &PlannerConfig::default(), &config, &mut session).unwrap();
     let mission = mission("vineyard");
     let plan = orchestrate::files::read_json::<orchestrate::plan::Plan>(&out.join("plan.json")).unwrap();
     assert_plan_respects_the_spec(&plan, &mission);
