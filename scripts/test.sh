@@ -20,7 +20,7 @@ docker_log=$(mktemp)
 setsid bash scripts/docker-ci.sh >"$docker_log" 2>&1 &
 docker_pid=$!
 # A failing step above ends the check too, with all its processes (its own process group).
-trap 'kill -- -"$docker_pid" 2>/dev/null; rm -f "$docker_log"' EXIT
+trap 'kill -- -"$docker_pid" 2>/dev/null || true; rm -f "$docker_log"' EXIT
 # The core has no effects: clippy refuses the standard library's by name (crates/core/clippy.toml).
 cargo clippy --release --quiet -p orchestrate-core --all-targets -- -D clippy::disallowed_methods -D clippy::disallowed_types
 # Every test of every crate, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test`
