@@ -8,8 +8,11 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
      "groups": [{"start": node, "agents": k,
                  "tasks": [[task, risk_units], ...],  agents alike (one start, one capability set) and
                                                        the tasks they may do (C4, reachable)
-                 "cost": [int] (optional)}],           with the cost objective, what each of those tasks
+                 "cost": [int] (optional),             with the cost objective, what each of those tasks
                                                        adds to the objective when the group does it
+                 "max_work": int, "work": [int]        (optional) a lone agent's limit on the summed
+                                                       work of its tasks, and each task's work
+                }],
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routings found before, by their arcs: a solution
                                    differs from each in its moves (an arc left out, or a node visited
@@ -100,6 +103,9 @@ def solve(request):
         # serves none never helps).
         for u, seen in visited.items():
             model.AddBoolOr([assign[(t, g)][0] for t, _ in group["tasks"] if task_node[t] == u] + [seen.Not()])
+        if group.get("max_work") is not None:
+            model.Add(sum(w * assign[(t, g)][0] for (t, _), w in zip(group["tasks"], group["work"]))
+                      <= group["max_work"])
     for t in range(len(task_node)):
         model.AddExactlyOne([done for (task, _), (done, _) in assign.items() if task == t])
     if problem.get("risk_budget") is not None:

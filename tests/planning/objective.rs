@@ -66,7 +66,8 @@ fn least_route(d: &HashMap<(String, String), f64>, start: &str, stops: &[String]
     go(d, start, &mut stops.to_vec())
 }
 
-/// Every allocation that gamma admits and that reaches p_succ at its largest bounds, with its
+/// Every allocation that gamma admits, that reaches p_succ at its largest bounds and keeps every
+/// agent within its max_work, with its
 /// assignments' expected cost and its least travel without occupancy (each agent on its best open
 /// route): a lower bound on the travel of every plan of it.
 fn allocations(mission: &Mission) -> Vec<(Vec<String>, f64, f64)> {
@@ -102,7 +103,8 @@ fn allocations(mission: &Mission) -> Vec<(Vec<String>, f64, f64)> {
                 list.push(at.clone());
             }
         }
-        if p >= mission.requirements.mission_probability_of_success {
+        let pairs = choice.iter().enumerate().map(|(t, &k)| (options[t][k].0, mission.tasks[t].id.as_str()));
+        if p >= mission.requirements.mission_probability_of_success && mission.over_work(pairs).is_none() {
             let travel: f64 = stops.iter().map(|(a, s)| least_route(&d, &mission.agent(a).unwrap().location, s)).sum();
             let agents = choice.iter().enumerate().map(|(t, &k)| options[t][k].0.to_string()).collect();
             all.push((agents, assigned, travel));
@@ -133,6 +135,8 @@ fn fixed(mission: &Mission, agents: &[String]) -> Mission {
         .map(|t| serde_json::json!({"id": t.id, "instances": [{"id": t.id, "location": t.location}]}))
         .collect();
     for (i, a) in mission.agents.iter().enumerate() {
+        // The allocation meets the limits: symk-opt, which takes none, plans it.
+        spec["agents"][i].as_object_mut().unwrap().remove("max_work");
         spec["agents"][i]["tasks"] = mission
             .tasks
             .iter()
@@ -172,7 +176,7 @@ fn least_value(mission: &Mission, ours: f64, planner: &mut PlannerWorker) -> (f6
 #[ignore = "heavy: CP-SAT on the ward and on 14 generated missions (zero distances, a shared start), symk-opt on the allocations that could beat it (~30 s)"]
 fn the_cost_objective_plans_the_least_travel_plus_expected_cost_that_a_brute_force_finds() {
     let mut planner = PlannerWorker::new();
-    let mut missions = vec![common::mission("ward")];
+    let mut missions = vec![common::mission("ward"), ward_with_limits(3.2, None).unwrap()];
     for seed in 1..=14u64 {
         let g = orchestrate::generate::Generation {
             tasks: 5 + (seed % 3) as usize,
@@ -195,6 +199,12 @@ fn the_cost_objective_plans_the_least_travel_plus_expected_cost_that_a_brute_for
         }
         if seed == 14 {
             spec.agents[1].initial_location = spec.agents[0].initial_location.clone();
+        }
+        // A work limit that binds: the first agent may take about a third of the tasks.
+        if seed % 4 == 1 {
+            let m = Mission::from_spec("w", &spec).unwrap();
+            let most: f64 = m.tasks.iter().filter_map(|t| m.work(&m.agents[0].id, &t.id)).fold(0.0, f64::max);
+            spec.agents[0].max_work = Some(most * g.tasks as f64 / 3.0);
         }
         missions.push(Mission::from_spec(&format!("g{seed}"), &spec).unwrap());
     }
@@ -224,6 +234,45 @@ fn the_cost_objective_plans_the_least_travel_plus_expected_cost_that_a_brute_for
     assert!(proven >= missions.len() - 2, "proven on {proven} of {}", missions.len());
     // The ward's two robots cannot both end in room4: there occupancy costs 0.5 above the relaxation.
     assert!(occupancy_checked >= 1, "no allocation needed symk-opt's search");
+}
+
+/// The ward with the courier's work limited (and the nurse's, where given); None where S0 refuses it.
+fn ward_with_limits(courier: f64, nurse: Option<f64>) -> Option<Mission> {
+    let mut spec: orchestrate::mission::Spec =
+        serde_json::from_str(&std::fs::read_to_string(common::spec("ward")).unwrap()).unwrap();
+    spec.agents[1].max_work = Some(courier);
+    spec.agents[0].max_work = nurse;
+    Mission::from_spec("ward-limited", &spec).ok()
+}
+
+#[test]
+#[ignore = "heavy: CP-SAT on the ward with work limits (~2 s)"]
+fn a_work_limit_that_binds_is_met_by_the_plan_and_one_that_cannot_be_met_is_proven_so() {
+    let mut planner = PlannerWorker::new();
+    // About three deliveries' work for the courier: the fourth goes to the nurse.
+    let limited = ward_with_limits(3.2, None).unwrap();
+    let kept = planned(&limited, Objective::Cost, &mut planner);
+    kept.plan.replay(&limited).unwrap();
+    let work = |agent: &str| {
+        kept.plan.tasks().filter(|(a, _)| *a == agent).map(|(a, t)| limited.work(a, t).unwrap()).sum::<f64>()
+    };
+    assert!(work("courier") <= 3.2, "{}", work("courier"));
+    assert_eq!(kept.plan.tasks().filter(|(a, _)| *a == "courier").count(), 3);
+    assert_eq!(kept.plan.tasks().filter(|(a, _)| *a == "nurse").count(), 1);
+    // One delivery's work for the courier, none for the nurse (hers is 4.0404): no plan, proven.
+    let none = ward_with_limits(2.0, Some(4.0)).unwrap();
+    let config = PlannerConfig { engine: Engine::Cpsat, ..PlannerConfig::default() };
+    let stages = &mut Stages::new(Default::default(), orchestrate::workers::clock::monotonic());
+    match plan_mission(&none, &config, &mut planner, stages).0 {
+        Err(orchestrate::Error::Unsolvable { reason }) => {
+            assert!(reason.contains("max_work (\"nurse\" 4, \"courier\" 2)"), "{reason}")
+        }
+        other => panic!("{:?}", other.map(|k| k.record())),
+    }
+    // The PDDL engines take no limits, and say which engine does.
+    let config = PlannerConfig { engine: Engine::SymkOpt, ..PlannerConfig::default() };
+    let e = plan_mission(&limited, &config, &mut planner, stages).0.unwrap_err();
+    assert!(e.to_string().contains("max_work is planned by cpsat"), "{e}");
 }
 
 #[test]

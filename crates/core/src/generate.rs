@@ -113,6 +113,7 @@ pub fn generate(g: &Generation) -> Result<Spec> {
                         number_of_retries: n,
                     })
                     .collect(),
+                max_work: None,
             }
         })
         .collect();

@@ -99,16 +99,26 @@ impl<'a> Snapshot<'a> {
     }
 
     /// The mission left to plan for A3: every agent where its current move ends, the tasks not done
-    /// (a task attempt in progress is abandoned), the requirements and probabilities in force.
+    /// (a task attempt in progress is abandoned), the requirements and probabilities in force, and
+    /// each work limit less the work of the tasks the agent has done.
     pub fn derived_mission(&self) -> Mission {
         let at = self.positions(true);
         let m = self.mission;
+        let left = |a: &Agent| {
+            a.max_work.map(|limit| {
+                let done = self.plan.tasks().filter(|(by, t)| *by == a.id && self.is_done(t));
+                (limit - done.filter_map(|(by, t)| m.work(by, t)).sum::<f64>()).max(0.0)
+            })
+        };
         Mission::new(
             m.name.clone(),
             m.locations.clone(),
             m.paths.clone(),
             m.tasks.iter().filter(|t| !self.is_done(&t.id)).cloned().collect(),
-            m.agents.iter().map(|a| Agent { location: at[a.id.as_str()].to_string(), ..a.clone() }).collect(),
+            m.agents
+                .iter()
+                .map(|a| Agent { location: at[a.id.as_str()].to_string(), max_work: left(a), ..a.clone() })
+                .collect(),
             m.requirements,
             m.overrides.iter().filter(|o| !self.is_done(&o.task)).cloned().collect(),
         )

@@ -113,6 +113,10 @@ pub struct AgentSpec {
     pub initial_location: String,
     /// What the agent can do, per task type.
     pub tasks: Vec<CapabilitySpec>,
+    /// The most work the agent may be given: the summed expected cost of its tasks at their largest
+    /// bounds (a worker's fatigue, a robot's battery), in the unit of `cost`. Planned by cpsat.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_work: Option<f64>,
 }
 
 /// One agent's capability for one task type.
@@ -235,6 +239,9 @@ pub struct Agent {
     pub kind: String,
     pub location: String,
     pub capabilities: Vec<Capability>,
+    /// The most expected cost of its tasks at their largest bounds ([`Mission::work`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_work: Option<f64>,
 }
 
 /// PSuccess, CostT and Retry of one agent for one task type. `max_attempts` is the spec's
@@ -324,6 +331,32 @@ impl Mission {
         graph::reach(self.locations.len(), start, None, |here| self.index.adjacent[here].iter().map(|&(next, _)| next))
     }
 
+    /// The work of `agent` doing `task`: the expected cost of its attempts and give-up at its largest
+    /// bound (what the cost objective adds, and what `max_work` limits).
+    pub fn work(&self, agent: &str, task: &str) -> Option<f64> {
+        Objective::Cost.assignment(self, agent, task)
+    }
+
+    /// The first agent whose `max_work` the allocation exceeds: (agent, its work, its limit).
+    pub fn over_work<'a>(
+        &'a self,
+        allocation: impl IntoIterator<Item = (&'a str, &'a str)>,
+    ) -> Option<(&'a str, f64, f64)> {
+        let mut work: HashMap<&str, f64> = HashMap::new();
+        for (a, t) in allocation {
+            *work.entry(a).or_default() += self.work(a, t).unwrap_or(0.0);
+        }
+        self.agents.iter().find_map(|a| {
+            let (limit, done) = (a.max_work?, work.get(a.id.as_str()).copied().unwrap_or(0.0));
+            (done > limit).then_some((a.id.as_str(), done, limit))
+        })
+    }
+
+    /// Whether some agent's work is limited (`max_work`).
+    pub fn limits_work(&self) -> bool {
+        self.agents.iter().any(|a| a.max_work.is_some())
+    }
+
     /// Whether the agent may be allocated the task under the mission's gamma (C4).
     pub fn can_allocate(&self, agent: &str, task: &str) -> bool {
         self.capability(agent, task)
@@ -386,6 +419,7 @@ impl Mission {
                             number_of_retries: c.max_attempts,
                         })
                         .collect(),
+                    max_work: a.max_work,
                 })
                 .collect(),
             constraints: ConstraintsSpec {
@@ -661,11 +695,15 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
                 max_attempts: c.number_of_retries,
             });
         }
+        if let Some(w) = a.max_work {
+            check_non_negative(format!("agents[{i}].max_work"), w)?;
+        }
         agents.push(Agent {
             id: a.id.clone(),
             kind: a.kind.clone(),
             location: a.initial_location.clone(),
             capabilities,
+            max_work: a.max_work,
         });
     }
 

@@ -114,6 +114,12 @@ fn negative_cost_or_distance() {
     let mut v = base();
     v["paths"][0]["distance"] = json!(-1);
     assert_eq!(error(&v), "paths[0].distance: -1 is negative or not finite");
+    let mut v = base();
+    v["agents"][0]["max_work"] = json!(-0.5);
+    assert_eq!(error(&v), "agents[0].max_work: -0.5 is negative or not finite");
+    let mut v = base();
+    v["objective"] = json!("speed");
+    assert!(error(&v).contains("unknown variant `speed`, expected `travel` or `cost`"), "{}", error(&v));
 }
 
 #[test]

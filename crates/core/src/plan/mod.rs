@@ -132,6 +132,12 @@ impl Plan {
         if let Some(t) = mission.tasks.iter().find(|t| !done.contains_key(t.id.as_str())) {
             return Err(Error::invalid("plan", format!("task {} is never done (C5)", t.id)));
         }
+        if let Some((agent, work, limit)) = mission.over_work(self.tasks()) {
+            return Err(Error::invalid(
+                "plan",
+                format!("{agent}'s tasks are {work} of work, above its max_work {limit}"),
+            ));
+        }
         Ok(())
     }
 }

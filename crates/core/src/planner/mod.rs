@@ -97,13 +97,18 @@ impl Engine {
     /// Whether the engine can take the mission's numbers; a refusal names the engine that can.
     pub fn admits(self, mission: &Mission) -> Result<()> {
         let objective = mission.requirements.objective;
-        if !objective.is_travel() && !matches!(self, Engine::Auto | Engine::Cpsat) {
-            return Err(Error::setting(
-                crate::error::Setting::Planner,
-                Some(&self.to_string()),
-                format!("the PDDL engines minimise travel only; the objective {objective} is planned by cpsat"),
-            )
-            .instead("cpsat"));
+        let refuse = |why: String| {
+            Err(Error::setting(crate::error::Setting::Planner, Some(&self.to_string()), why).instead("cpsat"))
+        };
+        if !matches!(self, Engine::Auto | Engine::Cpsat) {
+            if !objective.is_travel() {
+                return refuse(format!(
+                    "the PDDL engines minimise travel only; the objective {objective} is planned by cpsat"
+                ));
+            }
+            if mission.limits_work() {
+                return refuse("the PDDL engines do not limit an agent's work; max_work is planned by cpsat".into());
+            }
         }
         match self {
             Engine::SymkOpt => crate::pddl::classical::integer_costs(mission).map(|_| ()),

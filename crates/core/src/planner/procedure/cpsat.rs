@@ -156,8 +156,23 @@ impl Procedure<'_> {
                 }
             }
             // The greedy routes are a solution of the relaxation, so it has one: only a time-out
-            // leaves it without, and the greedy plan stands.
+            // leaves it without, and the greedy plan stands. With work limits the greedy routes may
+            // break them, and CP-SAT proves that no allocation keeps within them.
             Err(Error::Timeout { .. }) => {}
+            Err(Error::Unsolvable { .. }) if mission.limits_work() => {
+                let limits: Vec<String> = mission
+                    .agents
+                    .iter()
+                    .filter_map(|a| a.max_work.map(|w| format!("{} {}", crate::mission::symbols::quoted(&a.id), w)))
+                    .collect();
+                return Err(Error::Unsolvable {
+                    reason: format!(
+                        "no allocation of the tasks keeps every agent within its max_work ({}){}",
+                        limits.join(", "),
+                        if mode == PlannerMode::Psucc { " and reaches p_succ" } else { "" }
+                    ),
+                });
+            }
             Err(e) => return Err(e),
         }
         let most = if self.anytime { ANYTIME_ROUTINGS } else { ROUTINGS };
@@ -185,8 +200,8 @@ impl Procedure<'_> {
         }
         self.concluded(&ledger, &graph);
         let tasks = mission.tasks.len();
-        // symk-opt closes gaps of travel only, on missions it can search.
-        let symk = tasks <= SYMK_FALLBACK_TASKS && mission.requirements.objective.is_travel();
+        // symk-opt closes gaps of travel only, without work limits, on missions it can search.
+        let symk = tasks <= SYMK_FALLBACK_TASKS && Engine::SymkOpt.admits(mission).is_ok();
         match ledger.best {
             Some((plan, _, problem)) if ledger.proven() || !symk => Ok(self.routed(plan, problem)),
             Some((plan, units, problem)) => {
@@ -222,7 +237,8 @@ impl Procedure<'_> {
                     if tasks > SYMK_FALLBACK_TASKS {
                         format!("the mission has more than {SYMK_FALLBACK_TASKS} tasks, past symk-opt's reach")
                     } else {
-                        "symk-opt, which could search further, minimises travel only".to_string()
+                        "symk-opt, which could search further, cannot take this mission's objective or limits"
+                            .to_string()
                     }
                 ),
             }),
@@ -274,6 +290,16 @@ impl Procedure<'_> {
         // objective is no better than the plan kept cannot give a better one (the objective bounds
         // every realisation below). Both are tried, neither realised.
         if ledger.tried.contains(&routes.arcs) {
+            return Ok(());
+        }
+        // An allocation above an agent's max_work is no plan. Local search's routes do not know the
+        // limits: they are dropped. A solve's may exceed one by its rounding: tried, and bounded by the
+        // solve's own bound (its moves with another allocation are never below it).
+        if self.mission.over_work(routes.tasks()).is_some() {
+            if solve.is_some() {
+                ledger.tried.push(routes.arcs);
+                ledger.least = ledger.least.min(routes.bound_units);
+            }
             return Ok(());
         }
         if self.mode == PlannerMode::Psucc && !self.visits_reach(&routes) {

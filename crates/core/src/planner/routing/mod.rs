@@ -16,7 +16,7 @@ use crate::mission::psucc::RiskBudget;
 use crate::mission::{Mission, Reach};
 use crate::pddl::classical::{Rounding, Units};
 use draft::Draft;
-pub use request::{GroupRequest, Request, RouteReply};
+pub use request::{GroupRequest, Request, RouteReply, WORK_UNITS};
 use std::collections::{BTreeMap, HashMap};
 
 /// The most nodes (starts and task locations) whose distance matrix is sent to the solver.
@@ -92,7 +92,8 @@ impl RoutingProblem {
         // objective its cost too) for every task. (start, each task's (PSuccess bits, attempts, cost
         // bits) where the agent may do it) -> the agents.
         let objective = mission.requirements.objective;
-        type Kind = (String, Vec<Option<(u64, u32, u64)>>);
+        // An agent whose work is limited is alone in its group (the limit is each agent's own).
+        type Kind = (String, Option<String>, Vec<Option<(u64, u32, u64)>>);
         let mut by_kind: BTreeMap<Kind, Vec<String>> = BTreeMap::new();
         for a in &mission.agents {
             let capabilities = mission
@@ -105,7 +106,8 @@ impl RoutingProblem {
                     })
                 })
                 .collect();
-            by_kind.entry((a.location.clone(), capabilities)).or_default().push(a.id.clone());
+            let alone = a.max_work.map(|_| a.id.clone());
+            by_kind.entry((a.location.clone(), alone, capabilities)).or_default().push(a.id.clone());
         }
         let mut groups: Vec<Vec<String>> = by_kind.into_values().collect();
         let order = |g: &Vec<String>| mission.agents.iter().position(|a| a.id == g[0]);
@@ -138,7 +140,12 @@ impl RoutingProblem {
                 let of = |t: usize| objective.assignment(mission, &agent.id, &mission.tasks[t].id).unwrap_or(0.0);
                 tasks.iter().map(|&(t, _)| graph.scaling.cost(of(t))).collect()
             });
-            group_requests.push(GroupRequest { start, agents: members.len(), tasks, cost });
+            let max_work = agent.max_work.map(|w| (w * WORK_UNITS).ceil() as u64);
+            let work = max_work.map(|_| {
+                let of = |t: usize| mission.work(&agent.id, &mission.tasks[t].id).unwrap_or(0.0);
+                tasks.iter().map(|&(t, _)| (of(t) * WORK_UNITS).floor() as u64).collect()
+            });
+            group_requests.push(GroupRequest { start, agents: members.len(), tasks, cost, max_work, work });
         }
         if nodes.len() > MAX_NODES {
             return Err(Error::Planner(format!(

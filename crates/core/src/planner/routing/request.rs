@@ -30,7 +30,17 @@ pub struct GroupRequest {
     /// in the problem's units (rounded down).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cost: Option<Vec<u64>>,
+    /// An agent whose work is limited is a group of its own: its limit, and the work of each of
+    /// `tasks`, in [`WORK_UNITS`] (the limit rounded up, the work down: the problem admits every
+    /// allocation within the limits, and S2 keeps only plans that meet them exactly).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_work: Option<u64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work: Option<Vec<u64>>,
 }
+
+/// Units of work per unit of cost.
+pub const WORK_UNITS: f64 = 1e6;
 
 impl GroupRequest {
     /// What the group doing task `t` (an index into `tasks`) adds to the objective.
