@@ -49,6 +49,11 @@ fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
 /// One agent: a move of 2, then x with PSuccess 0.5 and cost 1; p_succ 0.5. The set bounds x by 1
 /// (deployed; P .5, E 2 + 1.5) or 3 (P .875, E 2 + 1.875).
 fn one_task() -> Adaptation {
+    one_task_bounded(&[1, 3])
+}
+
+/// The one-task mission with a set of these bounds of x, the first deployed.
+fn one_task_bounded(bounds: &[u32]) -> Adaptation {
     let spec = r#"{"locations": [{"id": "l0"}, {"id": "l1"}],
         "paths": [{"start_location": "l0", "end_location": "l1", "distance": 2}],
         "tasks": [{"id": "t", "instances": [{"id": "x", "location": "l1"}]}],
@@ -69,7 +74,26 @@ fn one_task() -> Adaptation {
         merged: None,
         max_attempts: BTreeMap::from([("a".to_string(), BTreeMap::from([("x".to_string(), n)]))]),
     };
-    Adaptation::new(mission, plan, vec![bound(1), bound(3)], 0, AdaptConfig::default()).unwrap()
+    Adaptation::new(mission, plan, bounds.iter().map(|&n| bound(n)).collect(), 0, AdaptConfig::default()).unwrap()
+}
+
+#[test]
+fn the_durations_of_successful_runs_have_the_closed_forms_mean_and_quantiles() {
+    // Bound 3 deployed: a successful run moves (1 unit) and makes K attempts, K = k with probability
+    // 0.5^k / 0.875 for k = 1, 2, 3.
+    let knowledge = one_task_bounded(&[3]);
+    let runs = 40_000;
+    let config = SimulationConfig { runs, seed: 5, ..SimulationConfig::default() };
+    let d = simulate(&knowledge, &config, &mut Session::default()).unwrap().duration.unwrap();
+    let weights = [0.5, 0.25, 0.125].map(|w| w / 0.875);
+    let mean: f64 = weights.iter().zip(1..).map(|(w, k)| w * (1.0 + f64::from(k))).sum();
+    let second: f64 = weights.iter().zip(1..).map(|(w, k)| w * (1.0 + f64::from(k)).powi(2)).sum();
+    // The mean of about 35,000 successful runs, within 4.5 of its standard errors.
+    let error = ((second - mean * mean) / (0.875 * runs as f64)).sqrt();
+    assert_near!(d.mean, mean, 4.5 * error, "{d:?}");
+    // P(K = 1) = 0.571 (median 2); P(K <= 2) = 0.857 < 0.9 (90% and 99%: 4).
+    assert_eq!((d.median, d.p90, d.p99, d.max), (2, 4, 4, 4), "{d:?}");
+    assert_eq!((d.nominal, d.worst_case), (2, 4));
 }
 
 #[test]
@@ -106,6 +130,7 @@ fn one_task_matches_the_closed_form_with_and_without_adaptation() {
         "verified_probability",
         "verified_cost",
         "adaptive",
+        "duration",
     ];
     assert_eq!(keys, expected);
     assert_eq!(json["adaptive"].as_object().unwrap().len(), 5);

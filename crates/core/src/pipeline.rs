@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::mission::Mission;
 use crate::model::{RetryModel, prism};
 use crate::plan::Plan;
-use crate::plan::schedule::Schedule;
+use crate::plan::schedule::{Makespan, Schedule};
 use crate::planner::{PlannerConfig, PlannerRecord};
 use crate::progress::Event;
 use crate::record::{Origin, ParetoReport, Quality, RunConfig, RunRecord, StageRecord, evochecker, file_name, to_json};
@@ -158,6 +158,10 @@ pub fn synthesise(
         versions,
         stages,
         quality,
+        makespan: report.deployed.map(|d| Makespan {
+            nominal: Schedule::nominal(plan).makespan,
+            worst_case: Schedule::worst_case(plan, &report.solutions[d].max_attempts).makespan,
+        }),
     };
     files.push(("run.json".to_string(), to_json(&run)?));
     let schedule = Schedule::nominal(plan);

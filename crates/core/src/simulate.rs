@@ -4,7 +4,9 @@
 //! In each run every agent walks its actions: a move costs its distance; a task is attempted, at
 //! CostT(a, t) per attempt, until it succeeds or its bound is spent, when a give-up step (also CostT)
 //! stops the agent. The mission succeeds iff every agent finishes. The success rate gets a Wilson score
-//! interval, the mean cost a normal (CLT) interval with the sample standard deviation.
+//! interval, the mean cost a normal (CLT) interval with the sample standard deviation. A successful
+//! run's duration is its schedule's makespan with the attempts it made (plan::schedule); the
+//! durations are counted by value, so memory stays bounded by the plan's worst case, not the runs.
 //!
 //! Adaptive runs take the attempts in schedule order and report each failure, as C1, to a copy of the
 //! adaptation loop with A3 disabled (so no planner runs): a failure that would spend a bound may make
@@ -16,7 +18,7 @@ use crate::adapt::{Adaptation, Change, DecisionKind, Event, timeline};
 use crate::engines::Engines;
 use crate::error::{Error, Result, Setting};
 use crate::plan::Step;
-use crate::record::{AdaptiveReport, SchemaVersion, SimulationReport};
+use crate::record::{AdaptiveReport, DurationReport, SchemaVersion, SimulationReport};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -65,6 +67,13 @@ impl SimulationReport {
                 a.adaptations
             ));
         }
+        if let Some(d) = &self.duration {
+            out.push_str(&format!(
+                "  duration     mean {:.3}, median {}, 90% {}, 99% {}, longest {} of the successful runs; \
+                 nominal {}, worst case {} (one unit per move and attempt)\n",
+                d.mean, d.median, d.p90, d.p99, d.max, d.nominal, d.worst_case
+            ));
+        }
         out
     }
 }
@@ -91,18 +100,19 @@ pub fn simulate(
     }
     let z = normal_quantile(0.5 + config.confidence / 2.0);
     let verified = knowledge.verified()?;
-    let mut batch = |adaptive: bool| -> Result<(Summary, u64)> {
+    let mut batch = |adaptive: bool| -> Result<(Summary, Sums)> {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         // Running sums, not the runs: memory stays the same for any number of runs.
         let mut sums = Sums::default();
         for _ in 0..config.runs {
             sums.add(&run_once(knowledge, adaptive, &mut rng, engines)?);
         }
-        Ok((sums.summary(z), sums.adaptations))
+        Ok((sums.summary(z), sums))
     };
-    let (plain, _) = batch(false)?;
+    let (plain, sums) = batch(false)?;
     let adaptive = if config.adaptive {
-        let (s, adaptations) = batch(true)?;
+        let (s, sums) = batch(true)?;
+        let adaptations = sums.adaptations;
         Some(AdaptiveReport {
             success_rate: s.success_rate,
             success_interval: s.success_interval,
@@ -123,6 +133,7 @@ pub fn simulate(
         verified_probability: verified.probability_of_success,
         verified_cost: verified.expected_cost,
         adaptive,
+        duration: sums.duration(knowledge),
     })
 }
 
@@ -130,6 +141,8 @@ struct RunOutcome {
     success: bool,
     cost: f64,
     adaptations: u64,
+    /// The makespan of a successful run.
+    duration: Option<u32>,
 }
 
 fn run_once(
@@ -197,7 +210,12 @@ fn run_once(
             stopped[k] = true;
         }
     }
-    Ok(RunOutcome { success: !stopped.contains(&true), cost, adaptations })
+    let success = !stopped.contains(&true);
+    let duration = success.then(|| {
+        let attempts: Vec<u32> = failures.iter().map(|f| f + 1).collect();
+        crate::plan::schedule::Schedule::new(plan, &attempts).makespan
+    });
+    Ok(RunOutcome { success, cost, adaptations, duration })
 }
 
 struct Summary {
@@ -217,6 +235,8 @@ struct Sums {
     cost: f64,
     mean: f64,
     squares: f64,
+    /// Successful runs by duration.
+    durations: std::collections::BTreeMap<u32, u64>,
 }
 
 impl Sums {
@@ -228,6 +248,37 @@ impl Sums {
         let delta = run.cost - self.mean;
         self.mean += delta / self.runs as f64;
         self.squares += delta * (run.cost - self.mean);
+        if let Some(d) = run.duration {
+            *self.durations.entry(d).or_default() += 1;
+        }
+    }
+
+    /// The durations' mean and quantiles (the least duration that `q` of the successful runs do not
+    /// exceed), beside the deployed plan's makespans.
+    fn duration(&self, knowledge: &Adaptation) -> Option<DurationReport> {
+        let n: u64 = self.durations.values().sum();
+        let &max = self.durations.keys().next_back()?;
+        let quantile = |q: f64| {
+            let want = (q * n as f64).ceil().max(1.0) as u64;
+            let mut seen = 0;
+            self.durations
+                .iter()
+                .find(|&(_, &c)| {
+                    seen += c;
+                    seen >= want
+                })
+                .map_or(max, |(&d, _)| d)
+        };
+        let plan = knowledge.plan();
+        Some(DurationReport {
+            mean: self.durations.iter().map(|(&d, &c)| f64::from(d) * c as f64).sum::<f64>() / n as f64,
+            median: quantile(0.5),
+            p90: quantile(0.9),
+            p99: quantile(0.99),
+            max,
+            nominal: crate::plan::schedule::Schedule::nominal(plan).makespan,
+            worst_case: crate::plan::schedule::Schedule::worst_case(plan, &knowledge.deployed().max_attempts).makespan,
+        })
     }
 
     fn summary(&self, z: f64) -> Summary {

@@ -8,7 +8,7 @@
 use super::{Plan, Step};
 use crate::record::SchemaVersion;
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Schedule {
@@ -66,6 +66,29 @@ impl Schedule {
     pub fn nominal(plan: &Plan) -> Schedule {
         Schedule::new(plan, &vec![1; plan.actions.len()])
     }
+
+    /// The longest successful execution: every task takes every attempt its bound allows, by agent
+    /// and task (a task without a bound takes one).
+    pub fn worst_case(plan: &Plan, bounds: &BTreeMap<String, BTreeMap<String, u32>>) -> Schedule {
+        let attempts: Vec<u32> = plan
+            .actions
+            .iter()
+            .map(|a| match &a.step {
+                Step::Do { task, .. } => bounds.get(&a.agent).and_then(|b| b.get(task)).copied().unwrap_or(1),
+                Step::Move { .. } => 1,
+            })
+            .collect();
+        Schedule::new(plan, &attempts)
+    }
+}
+
+/// How long the deployed plan takes, in the schedule's units (one per move and per attempt).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Makespan {
+    /// Every task succeeds at its first attempt.
+    pub nominal: u32,
+    /// Every task succeeds at the last attempt its bound allows.
+    pub worst_case: u32,
 }
 
 #[cfg(test)]
@@ -87,6 +110,21 @@ mod tests {
         // worker2's last action, t1l6a, is its 12th: it starts at 11.
         assert_eq!(start(17), 11);
         assert_eq!(s.makespan, 12);
+    }
+
+    #[test]
+    fn the_worst_case_spends_every_bound() {
+        let plan = example3();
+        let (agent, task) = match &plan.actions[1].step {
+            Step::Do { task, .. } => (plan.actions[1].agent.clone(), task.clone()),
+            Step::Move { .. } => unreachable!("action 1 of Example 3 is t1l4"),
+        };
+        // No bound given: one attempt each, the nominal schedule.
+        assert_eq!(Schedule::worst_case(&plan, &BTreeMap::new()), Schedule::nominal(&plan));
+        let bounds = BTreeMap::from([(agent, BTreeMap::from([(task, 3)]))]);
+        let mut attempts = vec![1; plan.actions.len()];
+        attempts[1] = 3;
+        assert_eq!(Schedule::worst_case(&plan, &bounds), Schedule::new(&plan, &attempts));
     }
 
     #[test]

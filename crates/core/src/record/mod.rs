@@ -15,7 +15,7 @@ pub use adaptation::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Ev
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
 pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of};
 pub use run::{Origin, Quality, RunConfig, RunRecord, StageRecord};
-pub use simulation::{AdaptiveReport, SimulationReport};
+pub use simulation::{AdaptiveReport, DurationReport, SimulationReport};
 
 /// A file or folder name made from a mission's name: no separator, no control character, no leading
 /// dot, at most 100 bytes; the name itself where it is one.

@@ -18,6 +18,9 @@ pub struct RunRecord {
     pub versions: BTreeMap<String, String>,
     pub stages: BTreeMap<Stage, StageRecord>,
     pub quality: Quality,
+    /// The deployed plan's makespan (none deployed: absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub makespan: Option<crate::plan::schedule::Makespan>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -16,6 +16,22 @@ pub struct SimulationReport {
     pub verified_cost: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<AdaptiveReport>,
+    /// How long the successful runs took, in the schedule's units (none succeeded: absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<DurationReport>,
+}
+
+/// The mission's duration over the successful runs (without adaptation), beside the deployed plan's
+/// nominal and worst-case makespan.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DurationReport {
+    pub mean: f64,
+    pub median: u32,
+    pub p90: u32,
+    pub p99: u32,
+    pub max: u32,
+    pub nominal: u32,
+    pub worst_case: u32,
 }
 
 /// The same runs with the adaptation loop.
