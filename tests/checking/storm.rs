@@ -114,18 +114,21 @@ fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
 }
 
 #[test]
-#[ignore = "heavy: Storm checks 100 generated missions (~85 s)"]
+#[ignore = "heavy: Storm checks 20 of 100 generated missions, one of each family (~20 s)"]
 fn native_equals_storm_on_100_generated_missions() {
-    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    // The 100 missions are 20 families (tasks 10-13 by agents 2-6) of five each; every run checks
+    // each family, one of its five by rotation.
+    let rotation = crate::common::rotation("storm");
     let mut storm = storm();
     let mut native = NativeChecker;
-    for k in 0..100u64 {
+    for k in (0..100u64).filter(|k| (k / 20 + rotation) % 5 == 0) {
+        let mut rng = ChaCha8Rng::seed_from_u64(11 + k);
         let model = generated_model(10 + (k % 4) as usize, 2 + (k % 5) as usize, k, &mut rng);
         let vectors = vec![random_attempts(&model, &mut rng)];
         let a = Evaluator::new(&model, &mut native, Composition::PerAgent).evaluate(&vectors).unwrap();
         let b = Evaluator::new(&model, &mut storm, Composition::PerAgent).evaluate(&vectors).unwrap();
         assert_close(&a, &b, &format!("mission {k}"));
-        // The analytic sizes are the ones Storm builds (checked on every tenth mission, for time).
+        // The analytic sizes are the ones Storm builds (checked on two families, for time).
         for (i, agent) in model.agents.iter().enumerate().filter(|_| k % 10 == 0) {
             let q = Query { scope: Scope::Agent(i), attempts: vectors[0][agent.genes.clone()].to_vec() };
             let m = storm.check(&model, &[q]).unwrap()[0];

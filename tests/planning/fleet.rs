@@ -128,7 +128,7 @@ fn fleet(
 }
 
 #[test]
-#[ignore = "heavy: cpsat on 32 generated missions with agents apart, symk-opt on 18 of them, two at a time (~1.5 min)"]
+#[ignore = "heavy: cpsat on 32 generated missions with agents apart, symk-opt on 16 of them, two at a time (~1 min)"]
 fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
     let rotation = common::rotation("fleet");
     let mut missions = Vec::new();
@@ -149,12 +149,12 @@ fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
         }
     }
     // symk-opt proves in about a second where p_succ leaves the allocation free and the mission is
-    // small (up to 27 agent-tasks); where p_succ binds or it is larger, its search takes 20 s to past
-    // two minutes, so each run compares four of those, taken by rotation. cpsat plans all 32.
-    let (cheap, dear): (Vec<usize>, Vec<usize>) = (0..missions.len()).partition(|&i| {
-        let m = &missions[i];
-        !m.name.contains('b') && m.tasks.len() * m.agents.len() <= 27
-    });
+    // small (up to 27 agent-tasks); where p_succ binds its search takes 1 to 35 s, so each run
+    // compares four of those, taken by rotation; from 30 agent-tasks (10 x 3) it takes 20 s to past
+    // two minutes, and cpsat's own record is checked there. cpsat plans all 32.
+    let size = |i: usize| missions[i].tasks.len() * missions[i].agents.len();
+    let (cheap, dear): (Vec<usize>, Vec<usize>) =
+        (0..missions.len()).filter(|&i| size(i) < 30).partition(|&i| !missions[i].name.contains('b'));
     let sampled: Vec<usize> = (0..4).map(|k| dear[(rotation as usize + k * dear.len() / 4) % dear.len()]).collect();
     let plans: Vec<(&Mission, bool)> =
         missions.iter().enumerate().map(|(i, m)| (m, cheap.contains(&i) || sampled.contains(&i))).collect();
