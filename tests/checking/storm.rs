@@ -121,7 +121,7 @@ fn native_equals_storm_on_100_generated_missions() {
     let rotation = crate::common::rotation("storm");
     let mut storm = storm();
     let mut native = NativeChecker;
-    for k in (0..100u64).filter(|k| (k / 20 + rotation) % 5 == 0) {
+    for k in (0..100u64).filter(|k| (k / 20 + rotation).is_multiple_of(5)) {
         let mut rng = ChaCha8Rng::seed_from_u64(11 + k);
         let model = generated_model(10 + (k % 4) as usize, 2 + (k % 5) as usize, k, &mut rng);
         let vectors = vec![random_attempts(&model, &mut rng)];
