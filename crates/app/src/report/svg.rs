@@ -451,26 +451,176 @@ pub fn gantt_svg(
             &laid_out
         }
     };
-
     let agents: Vec<&str> = plan.agents().into_iter().chain(idle.iter().copied()).collect();
-    let longest = plan.actions.iter().map(|a| action_label(&a.step).chars().count()).max().unwrap_or(1);
-    // One unit fits the longest label where it can; very long ids are squeezed into the box instead.
-    let unit = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
-    let (left, top, row, bar) = (110.0, 64.0, 36.0, 24.0);
-    let span = shown.makespan.max(1);
-    let w = left + span as f64 * unit + 24.0;
-    let h = top + agents.len() as f64 * row + 44.0;
-    let t = |time: u32| left + time as f64 * unit;
-
+    let layout = Timeline::new(plan, shown, agents.len());
     let mut out = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" \
          font-family=\"sans-serif\" font-size=\"11\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"timeline-title\">\n",
-        f(w),
-        f(h),
-        f(w),
-        f(h)
+        f(layout.w),
+        f(layout.h),
+        f(layout.w),
+        f(layout.h)
     );
-    out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(w), f(h));
+    out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(layout.w), f(layout.h));
+    timeline_heading(&mut out, plan, shown, attempts_by_action);
+    layout.axis(&mut out, agents.len());
+    let drawn = Drawn { plan, shown, made: &made };
+    for (r, agent) in agents.iter().enumerate() {
+        layout.row(&mut out, r, agent, idle.contains(agent), &drawn);
+    }
+    out += "</svg>\n";
+    Ok(out)
+}
+
+/// What the timeline draws: the plan, its schedule as shown, and the attempts each action made.
+struct Drawn<'a> {
+    plan: &'a Plan,
+    shown: &'a Schedule,
+    made: &'a [usize],
+}
+
+/// The timeline's geometry: the width of a time unit, the margins, a row's and a bar's height.
+struct Timeline {
+    unit: f64,
+    left: f64,
+    top: f64,
+    row: f64,
+    bar: f64,
+    span: u32,
+    w: f64,
+    h: f64,
+}
+
+impl Timeline {
+    fn new(plan: &Plan, shown: &Schedule, agents: usize) -> Timeline {
+        let longest = plan.actions.iter().map(|a| action_label(&a.step).chars().count()).max().unwrap_or(1);
+        // One unit fits the longest label where it can; very long ids are squeezed into the box instead.
+        let unit = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
+        let (left, top, row, bar) = (110.0, 64.0, 36.0, 24.0);
+        let span = shown.makespan.max(1);
+        let w = left + span as f64 * unit + 24.0;
+        let h = top + agents as f64 * row + 44.0;
+        Timeline { unit, left, top, row, bar, span, w, h }
+    }
+
+    fn t(&self, time: u32) -> f64 {
+        self.left + time as f64 * self.unit
+    }
+
+    /// The time axis: a grid line and label per unit.
+    fn axis(&self, out: &mut String, agents: usize) {
+        *out += "<g id=\"timeline-axis\">\n";
+        let axis_y = self.top + agents as f64 * self.row;
+        for time in 0..=self.span {
+            *out += &format!(
+                "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick\" x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{time}</text>\n",
+                f(self.top),
+                f(axis_y + 4.0),
+                f(axis_y + 18.0),
+                x = f(self.t(time))
+            );
+        }
+        *out += &format!("<text x=\"{}\" y=\"{}\">time (units)</text>\n</g>\n", f(self.left), f(axis_y + 36.0));
+    }
+
+    /// One agent's row: its name, and each of its actions as a box per attempt (made) or retry slot.
+    fn row(&self, out: &mut String, r: usize, agent: &str, idle: bool, drawn: &Drawn) {
+        let Drawn { plan, shown, made } = drawn;
+        let (row, w) = (self.row, self.w);
+        let y0 = self.top + r as f64 * row;
+        let stripe = if r.is_multiple_of(2) { "#f6f7f9" } else { "#fff" };
+        *out += &format!("<g class=\"agent-row\" data-agent=\"{}\">\n", escape(agent));
+        *out += &format!("<rect x=\"0\" y=\"{}\" width=\"{}\" height=\"{row}\" fill=\"{stripe}\"/>\n", f(y0), f(w));
+        *out += &format!(
+            "<text class=\"agent\" x=\"10\" y=\"{}\" font-weight=\"bold\">{}</text>\n",
+            f(y0 + row / 2.0 + 4.0),
+            escape(agent)
+        );
+        if idle {
+            *out += &format!(
+                "<text class=\"idle\" x=\"{}\" y=\"{}\" fill=\"{MOVE}\">idle: the plan gives this agent nothing to do</text>\n",
+                f(self.left + 6.0),
+                f(y0 + row / 2.0 + 4.0)
+            );
+        }
+        for (i, action) in plan.actions.iter().enumerate().filter(|(_, a)| a.agent == agent) {
+            let (kind, colour) = match action.step {
+                Step::Move { .. } => ("move", MOVE),
+                Step::Do { .. } => ("task", TASK),
+            };
+            let label = action_label(&action.step);
+            let slots = &shown.actions[i].attempts;
+            *out += &format!(
+                "<g class=\"action {kind}\" data-index=\"{i}\"><title>{}: {} (attempts {} of {})</title>",
+                escape(agent),
+                escape(&label),
+                made[i],
+                slots.len()
+            );
+            for (k, &start) in slots.iter().enumerate() {
+                self.attempt(
+                    out,
+                    (kind, colour),
+                    &label,
+                    k,
+                    made[i],
+                    (self.t(start) + 1.0, y0 + (row - self.bar) / 2.0),
+                );
+            }
+            *out += "</g>\n";
+        }
+        *out += "</g>\n";
+    }
+
+    /// The box of attempt `k` of an action that made `made`, at `(x0, y)`: solid if made, dashed if a
+    /// slot its bound allows; the first carries the action's label, the others their number.
+    fn attempt(
+        &self,
+        out: &mut String,
+        (kind, colour): (&str, &str),
+        label: &str,
+        k: usize,
+        made: usize,
+        (x0, y): (f64, f64),
+    ) {
+        let (unit, bar) = (self.unit, self.bar);
+        let style = if k < made {
+            format!("class=\"attempt {kind}\" fill=\"{colour}\"")
+        } else {
+            format!(
+                "class=\"slot {kind}\" fill=\"{colour}\" fill-opacity=\"0.25\" stroke=\"{colour}\" stroke-dasharray=\"3 2\""
+            )
+        };
+        *out += &format!(
+            "<rect {style} data-attempt=\"{}\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{bar}\" rx=\"3\"/>",
+            k + 1,
+            f(x0),
+            f(y),
+            f(unit - 2.0)
+        );
+        let (text, fill) = match k {
+            0 => (label.to_string(), "#fff"),
+            _ if k < made => (format!("#{}", k + 1), "#fff"),
+            _ => (format!("#{}", k + 1), colour),
+        };
+        let room = unit - 8.0;
+        // Squeeze a label wider than its box (about 6.5 px a character at this size) to fit.
+        let fit = if text.chars().count() as f64 * 6.5 > room {
+            format!(" textLength=\"{}\" lengthAdjust=\"spacingAndGlyphs\"", f(room))
+        } else {
+            String::new()
+        };
+        *out += &format!(
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"{fill}\"{fit}>{}</text>",
+            f(x0 + (unit - 2.0) / 2.0),
+            f(y + bar / 2.0 + 4.0),
+            escape(&text)
+        );
+    }
+}
+
+/// The timeline's title (the makespan shown, with every retry slot where bounds are drawn) and legend.
+fn timeline_heading(out: &mut String, plan: &Plan, shown: &Schedule, attempts_by_action: Option<&[u32]>) {
     let title = match attempts_by_action {
         Some(bounds) if bounds.iter().any(|&b| b > SLOTS_DRAWN) => format!(
             "Timeline: {} actions, makespan {} with every retry slot used (at most {SLOTS_DRAWN} drawn per action)",
@@ -482,7 +632,7 @@ pub fn gantt_svg(
         }
         None => format!("Timeline: {} actions, makespan {}", plan.actions.len(), shown.makespan),
     };
-    out += &format!(
+    *out += &format!(
         "<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",
         escape(&title)
     );
@@ -501,94 +651,7 @@ pub fn gantt_svg(
             "retry slot (bound)",
         ));
     }
-    legend(&mut out, 10.0, 44.0, &entries);
-
-    // Time axis: a grid line and label per unit.
-    out += "<g id=\"timeline-axis\">\n";
-    let axis_y = top + agents.len() as f64 * row;
-    for time in 0..=span {
-        out += &format!(
-            "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick\" x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{time}</text>\n",
-            f(top),
-            f(axis_y + 4.0),
-            f(axis_y + 18.0),
-            x = f(t(time))
-        );
-    }
-    out += &format!("<text x=\"{}\" y=\"{}\">time (units)</text>\n</g>\n", f(left), f(axis_y + 36.0));
-
-    for (r, agent) in agents.iter().enumerate() {
-        let y0 = top + r as f64 * row;
-        let stripe = if r % 2 == 0 { "#f6f7f9" } else { "#fff" };
-        out += &format!("<g class=\"agent-row\" data-agent=\"{}\">\n", escape(agent));
-        out += &format!("<rect x=\"0\" y=\"{}\" width=\"{}\" height=\"{row}\" fill=\"{stripe}\"/>\n", f(y0), f(w));
-        out += &format!(
-            "<text class=\"agent\" x=\"10\" y=\"{}\" font-weight=\"bold\">{}</text>\n",
-            f(y0 + row / 2.0 + 4.0),
-            escape(agent)
-        );
-        if idle.contains(agent) {
-            out += &format!(
-                "<text class=\"idle\" x=\"{}\" y=\"{}\" fill=\"{MOVE}\">idle: the plan gives this agent nothing to do</text>\n",
-                f(left + 6.0),
-                f(y0 + row / 2.0 + 4.0)
-            );
-        }
-        for (i, action) in plan.actions.iter().enumerate().filter(|(_, a)| a.agent == *agent) {
-            let (kind, colour) = match action.step {
-                Step::Move { .. } => ("move", MOVE),
-                Step::Do { .. } => ("task", TASK),
-            };
-            let label = action_label(&action.step);
-            let slots = &shown.actions[i].attempts;
-            out += &format!(
-                "<g class=\"action {kind}\" data-index=\"{i}\"><title>{}: {} (attempts {} of {})</title>",
-                escape(agent),
-                escape(&label),
-                made[i],
-                slots.len()
-            );
-            for (k, &start) in slots.iter().enumerate() {
-                let (x0, y) = (t(start) + 1.0, y0 + (row - bar) / 2.0);
-                let style = if k < made[i] {
-                    format!("class=\"attempt {kind}\" fill=\"{colour}\"")
-                } else {
-                    format!(
-                        "class=\"slot {kind}\" fill=\"{colour}\" fill-opacity=\"0.25\" stroke=\"{colour}\" stroke-dasharray=\"3 2\""
-                    )
-                };
-                out += &format!(
-                    "<rect {style} data-attempt=\"{}\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{bar}\" rx=\"3\"/>",
-                    k + 1,
-                    f(x0),
-                    f(y),
-                    f(unit - 2.0)
-                );
-                let (text, fill) = match k {
-                    0 => (label.clone(), "#fff"),
-                    _ if k < made[i] => (format!("#{}", k + 1), "#fff"),
-                    _ => (format!("#{}", k + 1), colour),
-                };
-                let room = unit - 8.0;
-                // Squeeze a label wider than its box (about 6.5 px a character at this size) to fit.
-                let fit = if text.chars().count() as f64 * 6.5 > room {
-                    format!(" textLength=\"{}\" lengthAdjust=\"spacingAndGlyphs\"", f(room))
-                } else {
-                    String::new()
-                };
-                out += &format!(
-                    "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"{fill}\"{fit}>{}</text>",
-                    f(x0 + (unit - 2.0) / 2.0),
-                    f(y + bar / 2.0 + 4.0),
-                    escape(&text)
-                );
-            }
-            out += "</g>\n";
-        }
-        out += "</g>\n";
-    }
-    out += "</svg>\n";
-    Ok(out)
+    legend(out, 10.0, 44.0, &entries);
 }
 
 #[cfg(test)]
