@@ -169,12 +169,15 @@ def solve(request):
                 "log": f"CP-SAT {name} in {seconds:.3f} s: travel {solver.ObjectiveValue():g}, "
                        f"bound {solver.BestObjectiveBound():g}, {solver.NumBranches()} branches, "
                        f"{solver.NumConflicts()} conflicts"}
+    # The engine's account of a solve that found nothing, for planner.log: a proof is checkable there.
+    account = (f"CP-SAT {name} in {seconds:.3f} s: {solver.NumBranches()} branches, "
+               f"{solver.NumConflicts()} conflicts")
     if status == cp_model.INFEASIBLE:
         return {"kind": "unsolvable", "engine": "cpsat", "planner_status": name, "seconds": seconds,
-                "reason": "the relaxed routing model (without C3) has no solution"}
+                "reason": "the relaxed routing model (without C3) has no solution", "log": account}
     if status == cp_model.UNKNOWN:
         return {"kind": "timeout", "engine": "cpsat", "planner_status": name, "seconds": seconds,
-                "reason": f"no routing found in {seconds:.1f} s"}
+                "reason": f"no routing found in {seconds:.1f} s", "log": account}
     return {"kind": "error", "engine": "cpsat", "planner_status": name,
             "reason": f"CP-SAT: {name} {solver.SolutionInfo()}"}
 

@@ -305,3 +305,33 @@ fn the_specs_objective_is_planned_and_an_engine_that_cannot_plan_it_is_refused_n
         assert!(!dir.path().join("refused").exists(), "a refused setting leaves no folder");
     }
 }
+
+#[test]
+fn a_work_limit_no_allocation_meets_exits_3_naming_every_limit_and_a_bad_one_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let ward = |nurse: f64, courier: f64| {
+        move |v: &mut serde_json::Value| {
+            *v = serde_json::from_str(&std::fs::read_to_string(spec("ward")).unwrap()).unwrap();
+            v["agents"][0]["max_work"] = nurse.into();
+            v["agents"][1]["max_work"] = courier.into();
+        }
+    };
+    // A delivery is 4.0404 of the nurse's work and 1.0526 of the courier's: four do not fit.
+    let spec = write_spec(dir.path(), "tight", ward(4.0, 2.0));
+    let out = dir.path().join("tight-out");
+    let o = run(&spec, &out, &["--checker", "native"], &[]);
+    assert_eq!(o.status.code(), Some(exit::UNSOLVABLE), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(
+            "no allocation of the tasks keeps every agent within its max_work (\"nurse\" 4, \"courier\" 2) and reaches p_succ"
+        ),
+        "{}",
+        stderr(&o)
+    );
+    assert!(out.join("spec.json").exists() && out.join("planner.log").exists() && !out.join("plan.json").exists());
+    let spec = write_spec(dir.path(), "negative", ward(-1.0, 2.0));
+    let o = run(&spec, &dir.path().join("negative-out"), &[], &[]);
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains("agents[0].max_work: -1 is negative or not finite"), "{}", stderr(&o));
+    assert!(!dir.path().join("negative-out").exists());
+}
