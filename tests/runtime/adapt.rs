@@ -363,3 +363,47 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
     assert!(stderr_tail(&o).starts_with("error: events[1]: unknown variant `weather`"), "{}", stderr_tail(&o));
     assert_eq!(saved_log(&run).decisions.len(), 1);
 }
+
+#[test]
+fn an_a3_after_a_run_with_the_cost_objective_plans_for_cost() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ward");
+    let ward = spec("ward");
+    let o = orchestrate(&[
+        "run",
+        "--spec",
+        ward.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--objective",
+        "cost",
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    // The courier's first delivery now fails seven times in ten: no plan of the set reaches p_succ,
+    // and A3 re-plans.
+    let events = dir.path().join("events.json");
+    let change =
+        r#"[{"time": 1, "change": "agent_probability", "agent": "courier", "task": "deliver1", "value": 0.3}]"#;
+    std::fs::write(&events, change).unwrap();
+    let o = orchestrate(&[
+        "adapt",
+        "--run",
+        out.to_str().unwrap(),
+        "--events",
+        events.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
+    let a3 = out.join("a3-t1");
+    let record: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a3.join("run.json")).unwrap()).unwrap();
+    assert_eq!(record["stages"]["S2"]["planner"]["objective"], "cost", "{record}");
+    let plan: orchestrate::plan::Plan = orchestrate::files::read_json(&a3.join("plan.json")).unwrap();
+    // deliver1 goes to the nurse (p_succ needs it); the other deliveries stay with the cheaper courier.
+    let by = |task: &str| plan.tasks().find(|(_, t)| *t == task).map(|(a, _)| a.to_string()).unwrap();
+    assert_eq!(by("deliver1"), "nurse", "{}", plan.to_text());
+    assert!(["deliver2", "deliver3", "deliver4"].iter().all(|t| by(t) == "courier"), "{}", plan.to_text());
+}
