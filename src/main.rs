@@ -295,7 +295,8 @@ struct PlannerArgs {
     #[arg(long, value_parser = parse_seconds)]
     planner_budget: Option<Duration>,
     /// What S2 minimises: travel (the paper's) or cost (travel plus each task's expected cost by
-    /// the agent that does it, at its largest bound) [default: the spec's `objective`, else travel].
+    /// the agent that does it, at its largest bound) [default: the spec's `objective` (adapt: the run's), else
+    /// travel].
     #[arg(long, value_enum)]
     objective: Option<Objective>,
 }
