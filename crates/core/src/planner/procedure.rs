@@ -75,15 +75,18 @@ pub enum Constraint {
 
 impl Constraint {
     /// What the solve is for, in words (its progress line).
-    fn purpose(&self) -> String {
+    fn purpose(&self, objective: Objective) -> String {
         let budget = |b: &Option<Units>| match b {
             None => String::new(),
             Some(u) => format!(", p_succ's budget rounded {}", rounding(u.rounding)),
         };
         match self {
-            Constraint::CostOnly => "least travel, cost only".into(),
-            Constraint::RiskBudget { bound } => format!("least travel within the risk budget {bound}"),
-            Constraint::RiskUnits(u) => format!("least travel within p_succ's budget rounded {}", rounding(u.rounding)),
+            Constraint::CostOnly if objective.is_travel() => "least travel, cost only".into(),
+            Constraint::CostOnly => format!("least {objective}, p_succ aside"),
+            Constraint::RiskBudget { bound } => format!("least {objective} within the risk budget {bound}"),
+            Constraint::RiskUnits(u) => {
+                format!("least {objective} within p_succ's budget rounded {}", rounding(u.rounding))
+            }
             Constraint::OtherRouting { budget: b, tried } => {
                 format!("the best routing other than the {tried} tried, for the proof{}", budget(b))
             }
@@ -303,7 +306,7 @@ impl Procedure<'_> {
     /// The solve's line on stderr, sent once S2 has started.
     fn announcement(&self, engine: Engine, constraint: &Constraint) -> Event {
         let why = self.reason.as_ref().map_or(String::new(), |r| format!(" ({r})"));
-        Event::Detail(format!("{engine}: {}{why}", constraint.purpose()))
+        Event::Detail(format!("{engine}: {}{why}", constraint.purpose(self.mission.requirements.objective)))
     }
 
     fn failed_solve(&mut self, engine: Engine, constraint: Constraint, error: &Error, seconds: f64) {

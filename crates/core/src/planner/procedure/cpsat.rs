@@ -318,11 +318,12 @@ impl Procedure<'_> {
         limits.improve = moving <= SEARCH_AGENTS;
         let reaches = self.reaches(&routes);
         let line = crate::progress::Event::Detail(format!(
-            "realising {} (travel {}) under the one-agent-per-location rule",
+            "realising {} ({} {}) under the one-agent-per-location rule",
             solve.map_or("the routes of the local search".to_string(), |_| format!(
                 "routing {}",
                 ledger.tried.len() + 1
             )),
+            self.mission.requirements.objective,
             crate::template::number(routes.travel)
         ));
         let (mission, progress) = (self.mission, self.progress.clone());
@@ -399,6 +400,7 @@ impl Procedure<'_> {
         let tried = ledger.tried.len();
         let why = ledger.blocked.as_ref().map_or_else(String::new, |b| format!(": {b}"));
         let relaxed = crate::template::number(relaxed);
+        let objective = self.mission.requirements.objective;
         if ledger.lower_bound() == u64::MAX {
             let routings = if tried == 1 {
                 "the relaxation's only routing".to_string()
@@ -406,12 +408,12 @@ impl Procedure<'_> {
                 format!("any of the relaxation's {tried} routings")
             };
             format!(
-                "without the one-agent-per-location rule the least travel would be {relaxed}; with it there is no \
+                "without the one-agent-per-location rule the least {objective} would be {relaxed}; with it there is no \
                  plan, as no plan does {routings}{why}"
             )
         } else {
             format!(
-                "without the one-agent-per-location rule the least travel would be {relaxed}; none of the {tried} \
+                "without the one-agent-per-location rule the least {objective} would be {relaxed}; none of the {tried} \
                  routings tried could be realised{why}"
             )
         }
