@@ -153,23 +153,42 @@ fn fixed(mission: &Mission, agents: &[String]) -> Mission {
     Mission::from_spec(&mission.name, &serde_json::from_value(spec).unwrap()).unwrap()
 }
 
-/// The least value of any plan: cpsat's plan's, unless an allocation whose relaxed value is below it
-/// has a plan that symk-opt (an independent optimal search, occupancy included) finds cheaper; and
-/// how many allocations symk-opt searched.
-fn least_value(mission: &Mission, ours: f64, planner: &mut PlannerWorker) -> (f64, usize) {
-    let (mut least, mut searched) = (ours, 0);
+/// The least value of any plan, found without cpsat: over every allocation whose value without
+/// occupancy is at most `ours` (no other can be below it), symk-opt's least travel of the mission with
+/// that allocation fixed (an independent optimal search, occupancy included) plus its assignments.
+/// Also the least value without occupancy, over every allocation.
+fn least_value(mission: &Mission, ours: f64, planner: &mut PlannerWorker) -> (f64, f64) {
+    let (mut least, mut relaxed_least) = (f64::INFINITY, f64::INFINITY);
     for (agents, assigned, relaxed) in allocations(mission) {
-        if relaxed + assigned < least - 1e-9 {
-            let config = PlannerConfig { engine: Engine::SymkOpt, ..PlannerConfig::default() };
-            let stages = &mut Stages::new(Default::default(), orchestrate::workers::clock::monotonic());
-            if let Ok(symk) = plan_mission(&fixed(mission, &agents), &config, planner, stages).0 {
-                assert!(symk.proven_optimal());
+        relaxed_least = relaxed_least.min(relaxed + assigned);
+        if relaxed + assigned > ours + 1e-6 {
+            continue;
+        }
+        let config = PlannerConfig { engine: Engine::SymkOpt, ..PlannerConfig::default() };
+        let stages = &mut Stages::new(Default::default(), orchestrate::workers::clock::monotonic());
+        match plan_mission(&fixed(mission, &agents), &config, planner, stages).0 {
+            Ok(symk) => {
+                assert!(symk.proven_optimal(), "{}: symk-opt {:?}", mission.name, symk.record());
                 least = least.min(symk.travel + assigned);
-                searched += 1;
             }
+            // Occupancy leaves this allocation without a plan.
+            Err(orchestrate::Error::Unsolvable { .. }) => {}
+            Err(e) => panic!("{}: symk-opt on {agents:?}: {e}", mission.name),
         }
     }
-    (least, searched)
+    (least, relaxed_least)
+}
+
+/// A plan's value summed by hand: its travel and, per task, the expected cost term by term.
+fn value_by_hand(mission: &Mission, plan: &orchestrate::plan::Plan) -> f64 {
+    let assigned: f64 = plan
+        .tasks()
+        .map(|(a, t)| {
+            let c = mission.capability(a, t).unwrap();
+            expected(c.probability_of_success, c.cost, c.max_attempts)
+        })
+        .sum();
+    plan.travel(mission) + assigned
 }
 
 #[test]
@@ -208,32 +227,25 @@ fn the_cost_objective_plans_the_least_travel_plus_expected_cost_that_a_brute_for
         }
         missions.push(Mission::from_spec(&format!("g{seed}"), &spec).unwrap());
     }
-    let (mut proven, mut occupancy_checked) = (0, 0);
+    let mut proven = 0;
     for mission in &missions {
         let name = &mission.name;
         let kept = planned(mission, Objective::Cost, &mut planner);
         kept.plan.replay(mission).unwrap_or_else(|e| panic!("{name}: {e}"));
-        // The value is the plan's travel and its assignments' expected costs, summed here term by term.
-        let assigned: f64 = kept
-            .plan
-            .tasks()
-            .map(|(a, t)| {
-                let c = mission.capability(a, t).unwrap();
-                expected(c.probability_of_success, c.cost, c.max_attempts)
-            })
-            .sum();
-        orchestrate::assert_near!(kept.value, kept.plan.travel(mission) + assigned, 1e-9, "{name}");
-        let (least, searched) = least_value(mission, kept.value, &mut planner);
-        occupancy_checked += searched;
+        orchestrate::assert_near!(kept.value, value_by_hand(mission, &kept.plan), 1e-9, "{name}");
+        let (least, relaxed) = least_value(mission, kept.value, &mut planner);
+        assert!(kept.value >= least - 1e-6, "{name}: value {} below the least {least}", kept.value);
         assert!(kept.lower_bound <= least + 1e-6, "{name}: bound {} above the least value {least}", kept.lower_bound);
         if kept.proven_optimal() {
             orchestrate::assert_near!(kept.value, least, 1e-6, "{name}: proven, but a plan has less");
             proven += 1;
         }
+        // The ward's two robots cannot both end in room4: occupancy costs 0.5 above the relaxation.
+        if name == "ward" {
+            orchestrate::assert_near!(least - relaxed, 0.5, 1e-9, "{name}");
+        }
     }
     assert!(proven >= missions.len() - 2, "proven on {proven} of {}", missions.len());
-    // The ward's two robots cannot both end in room4: there occupancy costs 0.5 above the relaxation.
-    assert!(occupancy_checked >= 1, "no allocation needed symk-opt's search");
 }
 
 /// The ward with the courier's work limited (and the nurse's, where given); None where S0 refuses it.
@@ -286,19 +298,20 @@ fn on_the_ward_no_delivery_is_left_to_the_nurse_that_a_robot_does_for_less() {
     let human_tasks = |k: &KeptPlan| k.plan.tasks().filter(|(a, _)| humans.contains(a)).count();
     // Least travel gives the nurse the deliveries (her way to the rooms is one unit shorter) ...
     assert!(human_tasks(&by_travel) > 0, "{:?}", by_travel.plan.tasks().collect::<Vec<_>>());
-    // ... the cost objective none that a robot does at a lower expected cost.
-    let cost = |a: &str, t: &str| Objective::Cost.assignment(&ward, a, t);
-    for (agent, task) in by_cost.plan.tasks().filter(|(a, _)| humans.contains(a)) {
-        for robot in ward.agents.iter().filter(|r| !humans.contains(&r.id.as_str())) {
-            if ward.can_allocate(&robot.id, task) {
-                assert!(cost(&robot.id, task) >= cost(agent, task), "{task}: {agent} where {} is cheaper", robot.id);
-            }
-        }
+    // ... the cost objective gives each of them to a robot whose expected cost for it is lower.
+    let cost = |a: &str, t: &str| {
+        let c = ward.capability(a, t).unwrap();
+        expected(c.probability_of_success, c.cost, c.max_attempts)
+    };
+    for (nurse, task) in by_travel.plan.tasks().filter(|(a, _)| humans.contains(a)) {
+        let (robot, _) = by_cost.plan.tasks().find(|(_, t)| *t == task).unwrap();
+        assert!(!humans.contains(&robot), "{task} stays with {robot}");
+        assert!(cost(robot, task) < cost(nurse, task), "{task}: {robot} is not cheaper than {nurse}");
     }
     assert_eq!(human_tasks(&by_cost), 0);
     assert!(by_cost.proven_optimal() && by_travel.proven_optimal());
     // Each plan is the best by its own measure.
     assert!(by_cost.plan.travel(&ward) >= by_travel.travel - 1e-9);
-    let value = |k: &KeptPlan| Objective::Cost.value(&ward, k.plan.travel(&ward), k.plan.tasks());
-    assert!(value(&by_cost) < value(&by_travel) - 1.0, "{} against {}", value(&by_cost), value(&by_travel));
+    let (cost_plan, travel_plan) = (value_by_hand(&ward, &by_cost.plan), value_by_hand(&ward, &by_travel.plan));
+    assert!(cost_plan < travel_plan - 1.0, "{cost_plan} against {travel_plan}");
 }

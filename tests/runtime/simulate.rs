@@ -41,6 +41,11 @@ fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     assert!(inside(report.verified_probability, report.success_interval), "{report:?}");
     assert!(inside(report.verified_cost, report.cost_interval), "{report:?}");
     // The deployed plan gives each t3 task one attempt; A1 moves to plans with more after a failure.
+    // Example 3's schedule ends at 12 when every first attempt succeeds; a successful run lies between
+    // that and the deployed bounds' worst case.
+    let d = report.duration.clone().unwrap();
+    assert_eq!(d.nominal, 12, "{d:?}");
+    assert!(d.nominal <= d.median && d.median <= d.p99 && d.p99 <= d.max && d.max <= d.worst_case, "{d:?}");
     let adaptive = report.adaptive.clone().unwrap();
     assert!(adaptive.adaptations > 0);
     assert!(adaptive.success_interval[0] > report.success_interval[1], "{adaptive:?}");
@@ -114,7 +119,8 @@ fn one_task_matches_the_closed_form_with_and_without_adaptation() {
     // The first failure spends the bound: A1 deploys 3 attempts, as if they had been deployed at once.
     let adaptive = report.adaptive.clone().unwrap();
     assert!(inside(0.875, adaptive.success_interval) && inside(3.875, adaptive.cost_interval), "{adaptive:?}");
-    let z = normal_quantile(0.9995);
+    // The 99.95% point of the normal distribution (not normal_quantile, which is tested below).
+    let z = 3.2905267314919255;
     let half = z * (runs as f64 * 0.25).sqrt();
     assert_near!(adaptive.adaptations as f64, runs as f64 / 2.0, half, "{adaptive:?}");
     // The report serialises with exactly its keys.

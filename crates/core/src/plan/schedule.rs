@@ -119,12 +119,15 @@ mod tests {
             Step::Do { task, .. } => (plan.actions[1].agent.clone(), task.clone()),
             Step::Move { .. } => unreachable!("action 1 of Example 3 is t1l4"),
         };
-        // No bound given: one attempt each, the nominal schedule.
-        assert_eq!(Schedule::worst_case(&plan, &BTreeMap::new()), Schedule::nominal(&plan));
-        let bounds = BTreeMap::from([(agent, BTreeMap::from([(task, 3)]))]);
-        let mut attempts = vec![1; plan.actions.len()];
-        attempts[1] = 3;
-        assert_eq!(Schedule::worst_case(&plan, &bounds), Schedule::new(&plan, &attempts));
+        // No bound given: one attempt each, worker2's twelve actions end at 12.
+        assert_eq!(Schedule::worst_case(&plan, &BTreeMap::new()).makespan, 12);
+        // t1l4 bounded by 3 (a bound of another agent's for it changes nothing): worker2's chain, and
+        // with it its last action, two units later.
+        let bounds =
+            BTreeMap::from([(agent, BTreeMap::from([(task.clone(), 3)])), ("r1".into(), BTreeMap::from([(task, 9)]))]);
+        let s = Schedule::worst_case(&plan, &bounds);
+        assert_eq!(s.actions[1].attempts, vec![1, 2, 3]);
+        assert_eq!((s.actions[17].start(), s.makespan), (13, 14));
     }
 
     #[test]
