@@ -2,7 +2,7 @@
 # CI's Docker check: build the image's runtime (Dockerfile, --target prebuilt: the binary that
 # scripts/setup.sh built) with buildah, then inside it run the vineyard (exit 0, pareto.json parseable)
 # and one bad spec (an out-of-range probability: exit 2), and the quick reproduction's RQ2 (stamped with
-# the commit and the image). scripts/test.sh runs it after the tests.
+# the commit and the image). scripts/test.sh runs it beside the tests, once they are built.
 #
 #   bash scripts/docker-ci.sh            # reuses the cached base image and build layers
 #   bash scripts/docker-ci.sh --clean    # removes this script's images and storage, then exits

@@ -14,15 +14,19 @@ if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 &
     (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 ||
         echo "test: chromium could not be installed; the browser test will fail (ORCHESTRATE_SKIP_BROWSER=1 skips it)" >&2
 fi
-# The image's check builds and runs the image while the tests run (it mostly waits on apt and
-# buildah); its output is kept and shown at the end, and its failure fails the suite.
-docker_log=$(mktemp)
-setsid bash scripts/docker-ci.sh >"$docker_log" 2>&1 &
-docker_pid=$!
-# A failing step above ends the check too, with all its processes (its own process group).
-trap 'kill -- -"$docker_pid" 2>/dev/null || true; rm -f "$docker_log"' EXIT
 # The core has no effects: clippy refuses the standard library's by name (crates/core/clippy.toml).
 cargo clippy --release --quiet -p orchestrate-core --all-targets -- -D clippy::disallowed_methods -D clippy::disallowed_types
+# Every test binary built first: the build may replace target/release/orchestrate, which the image's
+# check copies into the image.
+cargo test --release --workspace --no-run
+# The image's check builds and runs the image while the tests run (it mostly waits on apt and
+# buildah), at most 30 minutes; its output is shown at the end, and its failure fails the suite. In a
+# process group of its own, so that a failing step below ends it with all its processes (and shows
+# what it had printed).
+docker_log=$(mktemp)
+setsid timeout 1800 bash scripts/docker-ci.sh >"$docker_log" 2>&1 &
+docker_pid=$!
+trap 'kill -- -"$docker_pid" 2>/dev/null && tail -n 20 "$docker_log" >&2; rm -f "$docker_log"' EXIT
 # Every test of every crate, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test`
 # leaves out).
 cargo test --release --workspace -- --include-ignored
@@ -31,4 +35,3 @@ docker_rc=0
 wait "$docker_pid" || docker_rc=$?
 cat "$docker_log" >&2
 exit "$docker_rc"
-
