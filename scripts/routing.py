@@ -157,6 +157,7 @@ def solve(request):
     status = solver.Solve(model)
     seconds = time.perf_counter() - t0
     name = solver.StatusName(status)
+    search = f"{solver.NumBranches()} branches, {solver.NumConflicts()} conflicts"
     if status in (cp_model.OPTIMAL, cp_model.FEASIBLE):
         return {"kind": "routed", "engine": "cpsat", "planner_status": name, "seconds": seconds,
                 # CP-SAT runs in this worker: its peak is the worker's own.
@@ -167,11 +168,9 @@ def solve(request):
                 "tasks": [next(g for (task, g), (done, _) in assign.items() if task == t and solver.Value(done))
                           for t in range(len(task_node))],
                 "log": f"CP-SAT {name} in {seconds:.3f} s: travel {solver.ObjectiveValue():g}, "
-                       f"bound {solver.BestObjectiveBound():g}, {solver.NumBranches()} branches, "
-                       f"{solver.NumConflicts()} conflicts"}
+                       f"bound {solver.BestObjectiveBound():g}, {search}"}
     # The engine's account of a solve that found nothing, for planner.log: a proof is checkable there.
-    account = (f"CP-SAT {name} in {seconds:.3f} s: {solver.NumBranches()} branches, "
-               f"{solver.NumConflicts()} conflicts")
+    account = f"CP-SAT {name} in {seconds:.3f} s: {search}"
     if status == cp_model.INFEASIBLE:
         return {"kind": "unsolvable", "engine": "cpsat", "planner_status": name, "seconds": seconds,
                 "reason": "the relaxed routing model (without C3) has no solution", "log": account}

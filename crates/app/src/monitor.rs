@@ -34,7 +34,7 @@ pub fn knowledge(run_dir: &Path, config: AdaptConfig) -> Result<Adaptation> {
     let mut mission = crate::mission::Mission::parse(&report.spec, &spec)?;
     // A3 plans for what the run's S2 planned for, where `run --objective` chose other than the spec.
     if config.planner.objective.is_none()
-        && let Some(objective) = planned_objective(&run_dir.join("run.json"))
+        && let Some(objective) = planned_objective(&run_dir.join("run.json"))?
     {
         mission.requirements.objective = objective;
     }
@@ -42,11 +42,14 @@ pub fn knowledge(run_dir: &Path, config: AdaptConfig) -> Result<Adaptation> {
     Adaptation::of_run(mission, plan, report, config, &run_dir.display().to_string())
 }
 
-/// The objective run.json's S2 record names (absent: travel; no S2 record, as after synthesize: none).
-fn planned_objective(run: &Path) -> Option<crate::mission::Objective> {
-    let record: serde_json::Value = crate::files::read_json(run).ok()?;
-    let planner = record.get("stages")?.get("S2")?.get("planner")?;
-    serde_json::from_value(planner.get("objective").cloned().unwrap_or("travel".into())).ok()
+/// The objective of run.json's S2 record; none where S2 did not run (synthesize) or there is no
+/// run.json. A run.json that does not read is an error, not the spec's objective in silence.
+fn planned_objective(run: &Path) -> Result<Option<crate::mission::Objective>> {
+    if !run.exists() {
+        return Ok(None);
+    }
+    let record: crate::record::RunRecord = crate::files::read_json(run)?;
+    Ok(record.stages.get(&crate::stages::Stage::S2).and_then(|s| s.planner.as_ref()).map(|p| p.objective))
 }
 
 impl Monitor {

@@ -141,6 +141,7 @@ pub fn synthesise(
             (stage, StageRecord { seconds, planner, counts: (stage == Stage::S4).then_some(stats) })
         })
         .collect();
+    let schedule = Schedule::nominal(plan);
     let run = RunRecord {
         schema_version: Default::default(),
         mission: mission.name.clone(),
@@ -159,12 +160,11 @@ pub fn synthesise(
         stages,
         quality,
         makespan: report.deployed.map(|d| Makespan {
-            nominal: Schedule::nominal(plan).makespan,
+            nominal: schedule.makespan,
             worst_case: Schedule::worst_case(plan, &report.solutions[d].max_attempts).makespan,
         }),
     };
     files.push(("run.json".to_string(), to_json(&run)?));
-    let schedule = Schedule::nominal(plan);
     files.push(("schedule.json".to_string(), to_json(&schedule)?));
     Ok(Artifacts { files, mission: mission.clone(), plan: plan.clone(), model, set, report, run, schedule })
 }

@@ -48,7 +48,8 @@ impl Objective {
         travel + allocation.into_iter().map(|(a, t)| self.assignment(mission, a, t).unwrap_or(0.0)).sum::<f64>()
     }
 
-    /// No allocation's assignments add less: each task by the agent for which it adds least.
+    /// No allocation's assignments add less: each task by the agent, among those gamma lets do it, for
+    /// which it adds least.
     pub fn least_assignments(&self, mission: &Mission) -> f64 {
         mission
             .tasks
@@ -57,6 +58,7 @@ impl Objective {
                 mission
                     .agents
                     .iter()
+                    .filter(|a| mission.can_allocate(&a.id, &t.id))
                     .filter_map(|a| self.assignment(mission, &a.id, &t.id))
                     .fold(f64::INFINITY, f64::min)
             })

@@ -219,6 +219,7 @@ impl Fleet<'_, '_, '_> {
         let target = self.state.progress.target(agent)?;
         let from = self.state.progress.at[agent];
         let mut labels = vec![(UNREACHABLE, NO_PARENT); self.graph.len()];
+        let nothing_avoided = vec![false; self.graph.len()];
         let step = |here: usize, next: usize, cost: u64| {
             if forbidden.contains(&next) {
                 return None;
@@ -229,7 +230,7 @@ impl Fleet<'_, '_, '_> {
             }
             let estimate = *estimates
                 .entry((next, here))
-                .or_insert_with(|| self.chain_to_free(next, here, &vec![false; self.graph.len()]).map(|(c, _)| c));
+                .or_insert_with(|| self.chain_to_free(next, here, &nothing_avoided).map(|(c, _)| c));
             estimate.map(|c| cost.saturating_add(c.saturating_mul(u64::from(count))))
         };
         let end = shortest(self.graph, from, &mut labels, step, |here, _, _| here == target)?;

@@ -234,16 +234,22 @@ impl RoutingProblem {
         if mission.requirements.objective.is_travel() {
             return 0;
         }
-        let task = |id: &str| mission.tasks.iter().position(|t| t.id == id);
-        routes
-            .tasks()
-            .filter_map(|(agent, t)| {
-                let g = self.groups.iter().position(|members| members.iter().any(|a| a == agent))?;
-                let t = task(t)?;
-                let group = &self.request.groups[g];
-                group.tasks.iter().position(|&(u, _)| u == t).map(|k| group.cost_of(k))
-            })
-            .sum()
+        // Lookups built once: a routing's tasks are many on a fleet.
+        let task: HashMap<&str, usize> = mission.tasks.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
+        let group: HashMap<&str, usize> = self
+            .groups
+            .iter()
+            .enumerate()
+            .flat_map(|(g, members)| members.iter().map(move |a| (a.as_str(), g)))
+            .collect();
+        let cost: HashMap<(usize, usize), u64> = self
+            .request
+            .groups
+            .iter()
+            .enumerate()
+            .flat_map(|(g, r)| r.tasks.iter().enumerate().map(move |(k, &(t, _))| ((t, g), r.cost_of(k))))
+            .collect();
+        routes.tasks().filter_map(|(agent, t)| cost.get(&(*task.get(t)?, *group.get(agent)?))).sum()
     }
 
     /// No allocation's assignments add fewer units: each task by the group for which it adds least.
