@@ -385,7 +385,7 @@ fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
         bin().args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(
-        stderr(&o).contains("events[0].time: invalid type: string \"soon\", expected a whole number"),
+        stderr(&o).contains("events[0].time: invalid type: string \"soon\", expected a number"),
         "{}",
         stderr(&o)
     );

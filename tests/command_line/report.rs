@@ -201,7 +201,9 @@ fn schedule_json_when_present_gives_the_attempts() {
     // t1 took three attempts (actions are tried 1, 3, 1, ... times).
     let mut attempts = vec![1; 8];
     attempts[1] = 3;
-    let schedule = orchestrate::plan::schedule::Schedule::new(&plan(), &attempts);
+    let spec = std::fs::read_to_string(dir.path().join("spec.json")).unwrap();
+    let mission = orchestrate::mission::Mission::parse("spec", &spec).unwrap();
+    let schedule = orchestrate::plan::schedule::Schedule::new(&mission, &plan(), &attempts);
     std::fs::write(dir.path().join("schedule.json"), serde_json::to_string(&schedule).unwrap()).unwrap();
     write_report(dir.path()).unwrap();
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();

@@ -34,7 +34,7 @@ fn open(config: AdaptConfig) -> Adaptation {
 }
 
 fn failure(time: u32, agent: &str, task: &str) -> Event {
-    Event { time, change: Change::TaskFailure { agent: agent.into(), task: task.into() } }
+    Event { time: f64::from(time), change: Change::TaskFailure { agent: agent.into(), task: task.into() } }
 }
 
 /// The deployed plan meets the requirements in force: P >= p_succ for the rest of the mission, every
@@ -120,7 +120,7 @@ fn c2_beyond_every_plan_of_the_set_replans_and_the_exact_search_meets_it() {
     let best = report_best_probability();
     let target = (best + 1.0) / 2.0;
     let d = adaptation
-        .apply(&Event { time: 0, change: Change::MissionProbability { value: target } }, &mut session)
+        .apply(&Event { time: 0.0, change: Change::MissionProbability { value: target } }, &mut session)
         .unwrap();
     assert_eq!(d.decision, DecisionKind::A3, "{d:?}");
     assert_feasible(&adaptation, &d);
@@ -142,7 +142,7 @@ fn c2_that_no_plan_can_meet_is_recorded_as_no_plan() {
         let mut adaptation = open(AdaptConfig { search: exact.clone(), planner, ..AdaptConfig::default() });
         let before = adaptation.plan().clone();
         let d = adaptation
-            .apply(&Event { time: 0, change: Change::MissionProbability { value: 1.0 } }, &mut session)
+            .apply(&Event { time: 0.0, change: Change::MissionProbability { value: 1.0 } }, &mut session)
             .unwrap();
         assert_eq!(d.decision, DecisionKind::NoPlan);
         assert_eq!(d.stages, stages);
@@ -158,7 +158,7 @@ fn c4_below_gamma_replans_without_that_allocation() {
     let mut session = Session::default();
     let mut adaptation = open(AdaptConfig::default());
     let change = Change::AgentProbability { agent: "worker2".into(), task: "t3l9".into(), value: 0.3 };
-    let d = adaptation.apply(&Event { time: 0, change }, &mut session).unwrap();
+    let d = adaptation.apply(&Event { time: 0.0, change }, &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::A3);
     assert_feasible(&adaptation, &d);
     assert_closed_form(&adaptation, &d);

@@ -44,7 +44,7 @@ fn vineyard_verified_values_lie_in_the_999_intervals_of_20000_runs() {
     // Example 3's schedule ends at 12 when every first attempt succeeds; a successful run lies between
     // that and the deployed bounds' worst case.
     let d = report.duration.clone().unwrap();
-    assert_eq!(d.nominal, 12, "{d:?}");
+    assert_eq!(d.nominal, 12.0, "{d:?}");
     assert!(d.nominal <= d.median && d.median <= d.p99 && d.p99 <= d.max && d.max <= d.worst_case, "{d:?}");
     let adaptive = report.adaptive.clone().unwrap();
     assert!(adaptive.adaptations > 0);
@@ -59,12 +59,18 @@ fn one_task() -> Adaptation {
 
 /// The one-task mission with a set of these bounds of x, the first deployed.
 fn one_task_bounded(bounds: &[u32]) -> Adaptation {
+    one_task_timed(bounds, "")
+}
+
+/// The one-task mission with `timing` (JSON members) added to the agent's capability for t.
+fn one_task_timed(bounds: &[u32], timing: &str) -> Adaptation {
     let spec = r#"{"locations": [{"id": "l0"}, {"id": "l1"}],
         "paths": [{"start_location": "l0", "end_location": "l1", "distance": 2}],
         "tasks": [{"id": "t", "instances": [{"id": "x", "location": "l1"}]}],
-        "agents": [{"id": "a", "initial_location": "l0", "tasks": [{"type": "t", "probability_of_success": 0.5, "cost": 1, "number_of_retries": 3}]}],
+        "agents": [{"id": "a", "initial_location": "l0", "tasks": [{"type": "t", "probability_of_success": 0.5, "cost": 1, "number_of_retries": 3TIMING}]SPEED}],
         "constraints": {"mission_probability_of_success": 0.5, "min_assignment_probability": 0.5}}"#;
-    let mission = Mission::parse("one", spec).unwrap();
+    let (duration, speed) = timing.split_once('|').unwrap_or(("", ""));
+    let mission = Mission::parse("one", &spec.replace("TIMING", duration).replace("SPEED", speed)).unwrap();
     let plan = Plan {
         planner: "hand".into(),
         actions: vec![
@@ -84,21 +90,25 @@ fn one_task_bounded(bounds: &[u32]) -> Adaptation {
 
 #[test]
 fn the_durations_of_successful_runs_have_the_closed_forms_mean_and_quantiles() {
-    // Bound 3 deployed: a successful run moves (1 unit) and makes K attempts, K = k with probability
-    // 0.5^k / 0.875 for k = 1, 2, 3.
-    let knowledge = one_task_bounded(&[3]);
-    let runs = 40_000;
-    let config = SimulationConfig { runs, seed: 5, ..SimulationConfig::default() };
-    let d = simulate(&knowledge, &config, &mut Session::default()).unwrap().duration.unwrap();
-    let weights = [0.5, 0.25, 0.125].map(|w| w / 0.875);
-    let mean: f64 = weights.iter().zip(1..).map(|(w, k)| w * (1.0 + f64::from(k))).sum();
-    let second: f64 = weights.iter().zip(1..).map(|(w, k)| w * (1.0 + f64::from(k)).powi(2)).sum();
-    // The mean of about 35,000 successful runs, within 4.5 of its standard errors.
-    let error = ((second - mean * mean) / (0.875 * runs as f64)).sqrt();
-    assert_near!(d.mean, mean, 4.5 * error, "{d:?}");
-    // P(K = 1) = 0.571 (median 2); P(K <= 2) = 0.857 < 0.9 (90% and 99%: 4).
-    assert_eq!((d.median, d.p90, d.p99, d.max), (2, 4, 4, 4), "{d:?}");
-    assert_eq!((d.nominal, d.worst_case), (2, 4));
+    // Bound 3 deployed: a successful run moves and makes K attempts, K = k with probability
+    // 0.5^k / 0.875 for k = 1, 2, 3. Untimed, the move and each attempt take one unit; timed, the move
+    // takes its distance 2 over the speed 0.8 (2.5) and each attempt 1.5.
+    for (timing, step, attempt) in [("", 1.0, 1.0), (r#", "duration": 1.5|, "speed": 0.8"#, 2.5, 1.5)] {
+        let knowledge = one_task_timed(&[3], timing);
+        let runs = 40_000;
+        let config = SimulationConfig { runs, seed: 5, ..SimulationConfig::default() };
+        let d = simulate(&knowledge, &config, &mut Session::default()).unwrap().duration.unwrap();
+        let weights = [0.5, 0.25, 0.125].map(|w| w / 0.875);
+        let time = |k: u32| step + attempt * f64::from(k);
+        let mean: f64 = weights.iter().zip(1..).map(|(w, k)| w * time(k)).sum();
+        let second: f64 = weights.iter().zip(1..).map(|(w, k)| w * time(k).powi(2)).sum();
+        // The mean of about 35,000 successful runs, within 4.5 of its standard errors.
+        let error = ((second - mean * mean) / (0.875 * runs as f64)).sqrt();
+        assert_near!(d.mean, mean, 4.5 * error, "{d:?}");
+        // P(K = 1) = 0.571 (the median one attempt); P(K <= 2) = 0.857 < 0.9 (90% and 99%: three).
+        assert_eq!((d.median, d.p90, d.p99, d.max), (time(1), time(3), time(3), time(3)), "{d:?}");
+        assert_eq!((d.nominal, d.worst_case), (time(1), time(3)));
+    }
 }
 
 #[test]
@@ -178,4 +188,59 @@ fn the_normal_quantile_matches_known_values() {
         assert_near!(q, z, 1e-9 * z.abs().max(1.0), "{p}: {q} vs {z}");
         assert_near!(normal_cdf(z), p, 1e-14 * p.max(1e-3), "cdf({z}) = {} vs {p}", normal_cdf(z));
     }
+}
+
+#[test]
+fn timed_moves_and_attempts_give_the_hand_computed_schedule_and_duration() {
+    // A corridor l0 -3- l1 -1.5- l2. b (speed 0.5) starts on l1, does y there (the type's duration
+    // 2), moves to l2 (1.5 / 0.5 = 3) and does z (its own duration 1.25). a (speed 2) waits for b to
+    // have left l1, moves there (3 / 2 = 1.5) and does x (0.7). Every attempt succeeds.
+    let spec = r#"{"locations": [{"id": "l0"}, {"id": "l1"}, {"id": "l2"}],
+        "paths": [{"start_location": "l0", "end_location": "l1", "distance": 3},
+                  {"start_location": "l1", "end_location": "l2", "distance": 1.5}],
+        "tasks": [{"id": "t", "duration": 2, "instances": [{"id": "x", "location": "l1"}, {"id": "y", "location": "l1"}]},
+                  {"id": "u", "instances": [{"id": "z", "location": "l2"}]}],
+        "agents": [{"id": "a", "initial_location": "l0", "speed": 2, "tasks": [{"type": "t", "probability_of_success": 1, "cost": 1, "number_of_retries": 2, "duration": 0.7}]},
+                   {"id": "b", "initial_location": "l1", "speed": 0.5, "tasks": [{"type": "t", "probability_of_success": 1, "cost": 1, "number_of_retries": 2},
+                                                                                 {"type": "u", "probability_of_success": 1, "cost": 1, "number_of_retries": 2, "duration": 1.25}]}],
+        "constraints": {"mission_probability_of_success": 0.5, "min_assignment_probability": 0.5}}"#;
+    let mission = Mission::parse("corridor", spec).unwrap();
+    let step = |agent: &str, step: Step| (agent.to_string(), step);
+    let steps = [
+        step("b", Step::Do { task: "y".into(), location: "l1".into() }),
+        step("b", Step::Move { from: "l1".into(), to: "l2".into() }),
+        step("a", Step::Move { from: "l0".into(), to: "l1".into() }),
+        step("a", Step::Do { task: "x".into(), location: "l1".into() }),
+        step("b", Step::Do { task: "z".into(), location: "l2".into() }),
+    ];
+    let actions = steps.into_iter().enumerate().map(|(index, (agent, step))| Action { index, agent, step }).collect();
+    let plan = Plan { planner: "hand".into(), actions };
+    plan.replay(&mission).unwrap();
+    let schedule = orchestrate::plan::schedule::Schedule::nominal(&mission, &plan);
+    let expected = [(0.0, 2.0), (2.0, 5.0), (5.0, 6.5), (6.5, 7.2), (5.0, 6.25)];
+    for (a, (start, end)) in schedule.actions.iter().zip(expected) {
+        assert_near!(a.start(), start, 1e-9);
+        assert_near!(a.end(), end, 1e-9);
+    }
+    assert_near!(schedule.makespan, 7.2, 1e-9);
+    // Bounds of 2. Every attempt succeeds, so every run lasts the nominal 7.2; in the worst case the
+    // bounds allow, y ends at 4, b leaves l1 at 7, z ends at 9.5, a moves 7 to 8.5 and x ends at 9.9.
+    let bounds = BTreeMap::from([
+        ("a".to_string(), BTreeMap::from([("x".to_string(), 2)])),
+        ("b".to_string(), BTreeMap::from([("y".to_string(), 2), ("z".to_string(), 2)])),
+    ]);
+    let solution = ReportedSolution {
+        probability_of_success: 1.0,
+        expected_cost: 0.0,
+        feasible: true,
+        merged: None,
+        max_attempts: bounds,
+    };
+    let knowledge = Adaptation::new(mission, plan, vec![solution], 0, AdaptConfig::default()).unwrap();
+    let config = SimulationConfig { runs: 100, seed: 1, ..SimulationConfig::default() };
+    let d = simulate(&knowledge, &config, &mut Session::default()).unwrap().duration.unwrap();
+    for value in [d.mean, d.median, d.max, d.nominal] {
+        assert_near!(value, 7.2, 1e-9, "{d:?}");
+    }
+    assert_near!(d.worst_case, 9.9, 1e-9, "{d:?}");
 }

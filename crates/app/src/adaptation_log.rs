@@ -75,7 +75,7 @@ mod tests {
 
     fn decision(time: u32) -> Decision {
         Decision {
-            time,
+            time: f64::from(time),
             changes: vec![Change::MissionProbability { value: 0.5 }, Change::AssignmentThreshold { value: 0.25 }],
             decision: DecisionKind::A2,
             stages: vec![Stage::S3, Stage::S4],

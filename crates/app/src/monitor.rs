@@ -236,7 +236,7 @@ mod tests {
         assert_eq!(String::from_utf8(errors).unwrap(), "error: events[1].value: 1.7 is not in (0, 1]\n");
         let printed: Vec<Decision> =
             String::from_utf8(output).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
-        assert_eq!(printed.iter().map(|d| d.time).collect::<Vec<_>>(), [1, 2]);
+        assert_eq!(printed.iter().map(|d| d.time).collect::<Vec<_>>(), [1.0, 2.0]);
         assert_eq!((&printed, &saved(&path)), (&m.log().decisions, m.log()));
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary file left behind");
     }

@@ -111,9 +111,11 @@ pub fn generate(g: &Generation) -> Result<Spec> {
                         probability_of_success: p,
                         cost: c,
                         number_of_retries: n,
+                        duration: None,
                     })
                     .collect(),
                 max_work: None,
+                speed: None,
             }
         })
         .collect();

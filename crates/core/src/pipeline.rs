@@ -141,7 +141,7 @@ pub fn synthesise(
             (stage, StageRecord { seconds, planner, counts: (stage == Stage::S4).then_some(stats) })
         })
         .collect();
-    let schedule = Schedule::nominal(plan);
+    let schedule = Schedule::nominal(mission, plan);
     let run = RunRecord {
         schema_version: Default::default(),
         mission: mission.name.clone(),
@@ -161,7 +161,7 @@ pub fn synthesise(
         quality,
         makespan: report.deployed.map(|d| Makespan {
             nominal: schedule.makespan,
-            worst_case: Schedule::worst_case(plan, &report.solutions[d].max_attempts).makespan,
+            worst_case: Schedule::worst_case(mission, plan, &report.solutions[d].max_attempts).makespan,
         }),
     };
     files.push(("run.json".to_string(), to_json(&run)?));

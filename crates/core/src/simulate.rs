@@ -142,7 +142,7 @@ struct RunOutcome {
     cost: f64,
     adaptations: u64,
     /// The makespan of a successful run.
-    duration: Option<u32>,
+    duration: Option<f64>,
 }
 
 fn run_once(
@@ -171,9 +171,12 @@ fn run_once(
         }
         let mut live = (0..agents.len()).filter(|&k| !stopped[k] && cursor[k] < sequences[k].len());
         // The loop must hear of failures in time order, so the earliest next attempt goes first.
-        let schedule = adaptive.then(|| timeline(plan, &failures));
+        let schedule = adaptive.then(|| timeline(mission, plan, &failures));
         let next = match &schedule {
-            Some(s) => live.min_by_key(|&k| s.actions[sequences[k][cursor[k]]].attempts.last().copied()),
+            Some(s) => live.min_by(|&j, &k| {
+                let next = |k: usize| *s.actions[sequences[k][cursor[k]]].attempts.last().expect("an attempt");
+                next(j).total_cmp(&next(k))
+            }),
             None => live.next(),
         };
         let Some(k) = next else { break };
@@ -213,7 +216,7 @@ fn run_once(
     let success = !stopped.contains(&true);
     let duration = success.then(|| {
         let attempts: Vec<u32> = failures.iter().map(|f| f + 1).collect();
-        crate::plan::schedule::Schedule::new(plan, &attempts).makespan
+        crate::plan::schedule::Schedule::new(mission, plan, &attempts).makespan
     });
     Ok(RunOutcome { success, cost, adaptations, duration })
 }
@@ -235,8 +238,8 @@ struct Sums {
     cost: f64,
     mean: f64,
     squares: f64,
-    /// Successful runs by duration.
-    durations: std::collections::BTreeMap<u32, u64>,
+    /// The successful runs' durations.
+    durations: Vec<f64>,
 }
 
 impl Sums {
@@ -249,35 +252,28 @@ impl Sums {
         self.mean += delta / self.runs as f64;
         self.squares += delta * (run.cost - self.mean);
         if let Some(d) = run.duration {
-            *self.durations.entry(d).or_default() += 1;
+            self.durations.push(d);
         }
     }
 
     /// The durations' mean and quantiles (the least duration that `q` of the successful runs do not
     /// exceed), beside the deployed plan's makespans.
     fn duration(&self, knowledge: &Adaptation) -> Option<DurationReport> {
-        let n: u64 = self.durations.values().sum();
-        let &max = self.durations.keys().next_back()?;
-        let quantile = |q: f64| {
-            let want = (q * n as f64).ceil().max(1.0) as u64;
-            let mut seen = 0;
-            self.durations
-                .iter()
-                .find(|&(_, &c)| {
-                    seen += c;
-                    seen >= want
-                })
-                .map_or(max, |(&d, _)| d)
-        };
-        let plan = knowledge.plan();
+        let mut sorted = self.durations.clone();
+        sorted.sort_by(f64::total_cmp);
+        let n = sorted.len();
+        let &max = sorted.last()?;
+        let quantile = |q: f64| sorted[((q * n as f64).ceil() as usize).clamp(1, n) - 1];
+        let (mission, plan) = (knowledge.mission(), knowledge.plan());
+        use crate::plan::schedule::Schedule;
         Some(DurationReport {
-            mean: self.durations.iter().map(|(&d, &c)| f64::from(d) * c as f64).sum::<f64>() / n as f64,
+            mean: sorted.iter().sum::<f64>() / n as f64,
             median: quantile(0.5),
             p90: quantile(0.9),
             p99: quantile(0.99),
             max,
-            nominal: crate::plan::schedule::Schedule::nominal(plan).makespan,
-            worst_case: crate::plan::schedule::Schedule::worst_case(plan, &knowledge.deployed().max_attempts).makespan,
+            nominal: Schedule::nominal(mission, plan).makespan,
+            worst_case: Schedule::worst_case(mission, plan, &knowledge.deployed().max_attempts).makespan,
         })
     }
 

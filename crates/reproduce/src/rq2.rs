@@ -22,7 +22,7 @@ use std::fmt::Write;
 /// One decision of the scenario beside the paper's: a row of RQ2.md's table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DecisionRow {
-    pub time: u32,
+    pub time: f64,
     /// The names of the changes of the event.
     pub change: String,
     /// The paper's decision, as its RQ2 text gives it.
@@ -72,6 +72,7 @@ fn decisions_table(rows: &[DecisionRow]) -> Table {
 
 /// The executed timeline for the figure: the plan, its schedule and Plan A's bounds.
 struct Timeline {
+    mission: orchestrate::mission::Mission,
     plan: Plan,
     schedule: Schedule,
     bounds: Vec<u32>,
@@ -82,9 +83,9 @@ struct Scenario {
     repeats: usize,
     rows: Vec<DecisionRow>,
     /// When worker2 starts t3l9 on our schedule, if it does.
-    t3l9: Option<u32>,
+    t3l9: Option<f64>,
     /// The times of our C4 and C3 events.
-    c4_c3: (u32, u32),
+    c4_c3: (f64, f64),
     /// The events file's C4 and C3 changes, as JSON.
     changes: (Option<String>, Option<String>),
     timeline: Timeline,
@@ -93,7 +94,7 @@ struct Scenario {
 
 pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     let scenario = measure(quick, say)?;
-    let svg = gantt_svg(&scenario.timeline.plan, &[], &scenario.timeline.schedule, Some(&scenario.timeline.bounds))?;
+    let svg = gantt_svg(&scenario.timeline.mission, &scenario.timeline.plan, &[], &scenario.timeline.schedule, Some(&scenario.timeline.bounds))?;
     Ok(PartResult { text: render(&scenario), svg, facts: scenario.facts })
 }
 
@@ -144,7 +145,8 @@ fn measure(quick: bool, say: &Say) -> Result<Scenario> {
         .collect();
     // The executed timeline: each failure of the scenario adds an attempt to its action.
     let plan: Plan = orchestrate::files::read_json(&input.join("plan.json"))?;
-    let schedule = Schedule::new(&plan, &attempts(&plan, &events));
+    let mission = orchestrate::mission::Mission::parse("vineyard", VINEYARD.1)?;
+    let schedule = Schedule::new(&mission, &plan, &attempts(&plan, &events));
     let t3l9 = plan
         .actions
         .iter()
@@ -167,7 +169,7 @@ fn measure(quick: bool, say: &Say) -> Result<Scenario> {
         t3l9,
         c4_c3: (decisions[3].time, decisions[4].time),
         changes: (changed(3), changed(4)),
-        timeline: Timeline { plan, schedule, bounds },
+        timeline: Timeline { mission, plan, schedule, bounds },
         facts: facts(&decisions, &latencies),
     })
 }
@@ -235,7 +237,7 @@ mod tests {
     fn a_decision_row_is_the_line_of_the_current_table() {
         let rows = [
             DecisionRow {
-                time: 2,
+                time: 2.0,
                 change: "task_failure".into(),
                 paper: "A1 (Plan B: more retries of t1l4)",
                 decision: DecisionKind::A1,
@@ -245,7 +247,7 @@ mod tests {
                 latency_ms: 0.1404,
             },
             DecisionRow {
-                time: 10,
+                time: 10.0,
                 change: "assignment_threshold".into(),
                 paper: "A3 (re-plan from S0)",
                 decision: DecisionKind::A3,
@@ -255,7 +257,7 @@ mod tests {
                 latency_ms: 394.1976,
             },
             DecisionRow {
-                time: 4,
+                time: 4.0,
                 change: "mission_probability".into(),
                 paper: "N/A (all plans meet 0.8)",
                 decision: DecisionKind::None,

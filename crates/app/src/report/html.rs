@@ -89,7 +89,7 @@ pub fn render(
     let (report, numbers) = displayed(full);
     let (schedule, schedule_source) = match schedule {
         Some(s) => (s, "schedule.json"),
-        None => (Schedule::nominal(plan), "the nominal schedule (every task succeeds at its first attempt)"),
+        None => (Schedule::nominal(mission, plan), "the nominal schedule (every task succeeds at its first attempt)"),
     };
 
     let deployed = report
@@ -102,7 +102,7 @@ pub fn render(
     let pareto_svg = svg::pareto_svg(&report, &numbers)?;
     let in_plan = plan.agents();
     let idle: Vec<&str> = mission.agents.iter().map(|a| a.id.as_str()).filter(|a| !in_plan.contains(a)).collect();
-    let timeline_svg = svg::gantt_svg(plan, &idle, &schedule, bounds.as_deref())?;
+    let timeline_svg = svg::gantt_svg(mission, plan, &idle, &schedule, bounds.as_deref())?;
 
     let agents = bound_columns(&report);
     let page = Page {

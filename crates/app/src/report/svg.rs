@@ -413,13 +413,14 @@ fn action_label(step: &Step) -> String {
 /// Retry slots drawn per action at most.
 const SLOTS_DRAWN: u32 = 50;
 
-/// The plan as a per-agent timeline, one box per attempt (one time unit each), moves and tasks in two
+/// The plan as a per-agent timeline, one box per attempt (as long as it takes), moves and tasks in two
 /// colours. With `attempts_by_action` (the deployed bounds, one per plan action, 1 for a move) each action
 /// also shows its remaining retry slots, lighter, after the attempts `schedule` gives it, and the
 /// timeline is laid out anew so the slots fit: the worst case the bounds allow.
 /// The plan's timeline, one row per agent, and one for each of the mission's `idle` agents (that
 /// the plan gives nothing to do), saying so.
 pub fn gantt_svg(
+    mission: &crate::mission::Mission,
     plan: &Plan,
     idle: &[&str],
     schedule: &Schedule,
@@ -447,7 +448,7 @@ pub fn gantt_svg(
         Some(bounds) => {
             // A huge bound would lay out (and draw) one box per slot: draw at most SLOTS_DRAWN.
             let slots: Vec<u32> = bounds.iter().zip(&made).map(|(&b, &m)| b.min(SLOTS_DRAWN).max(m as u32)).collect();
-            laid_out = Schedule::new(plan, &slots);
+            laid_out = Schedule::new(mission, plan, &slots);
             &laid_out
         }
     };
@@ -479,41 +480,50 @@ struct Drawn<'a> {
     made: &'a [usize],
 }
 
-/// The timeline's geometry: the width of a time unit, the margins, a row's and a bar's height.
+/// The timeline's geometry: the width of a time unit, the margins, a row's and a bar's height, the
+/// time shown and the axis' ticks.
 struct Timeline {
     unit: f64,
     left: f64,
     top: f64,
     row: f64,
     bar: f64,
-    span: u32,
+    ticks: (Vec<f64>, usize),
     w: f64,
     h: f64,
 }
+
+/// The widest timeline drawn, in pixels: a long mission is drawn to scale within it.
+const WIDEST: f64 = 20_000.0;
 
 impl Timeline {
     fn new(plan: &Plan, shown: &Schedule, agents: usize) -> Timeline {
         let longest = plan.actions.iter().map(|a| action_label(&a.step).chars().count()).max().unwrap_or(1);
         // One unit fits the longest label where it can; very long ids are squeezed into the box instead.
-        let unit = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
+        let label_width = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
         let (left, top, row, bar) = (110.0, 64.0, 36.0, 24.0);
-        let span = shown.makespan.max(1);
-        let w = left + span as f64 * unit + 24.0;
+        let span = shown.makespan.max(1.0);
+        // The shortest action gets a label's width where the page allows it (the paper's one unit each).
+        let shortest = shown.actions.iter().map(|a| a.duration).filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
+        let unit = (label_width / shortest.min(1.0)).min(WIDEST / span);
+        let ticks = if span <= 40.0 { ((0..=span.ceil() as u32).map(f64::from).collect(), 0) } else { ticks(0.0, span, 20) };
+        let w = left + span * unit + 24.0;
         let h = top + agents as f64 * row + 44.0;
-        Timeline { unit, left, top, row, bar, span, w, h }
+        Timeline { unit, left, top, row, bar, ticks, w, h }
     }
 
-    fn t(&self, time: u32) -> f64 {
-        self.left + time as f64 * self.unit
+    fn t(&self, time: f64) -> f64 {
+        self.left + time * self.unit
     }
 
-    /// The time axis: a grid line and label per unit.
+    /// The time axis: a grid line and label per tick.
     fn axis(&self, out: &mut String, agents: usize) {
         *out += "<g id=\"timeline-axis\">\n";
         let axis_y = self.top + agents as f64 * self.row;
-        for time in 0..=self.span {
+        let (ticks, decimals) = &self.ticks;
+        for &time in ticks {
             *out += &format!(
-                "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick\" x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{time}</text>\n",
+                "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{GRID}\"/><text class=\"tick\" x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{time:.decimals$}</text>\n",
                 f(self.top),
                 f(axis_y + 4.0),
                 f(axis_y + 18.0),
@@ -550,6 +560,7 @@ impl Timeline {
             };
             let label = action_label(&action.step);
             let slots = &shown.actions[i].attempts;
+            let width = (shown.actions[i].duration * self.unit).max(3.0);
             *out += &format!(
                 "<g class=\"action {kind}\" data-index=\"{i}\"><title>{}: {} (attempts {} of {})</title>",
                 escape(agent),
@@ -564,7 +575,7 @@ impl Timeline {
                     &label,
                     k,
                     made[i],
-                    (self.t(start) + 1.0, y0 + (row - self.bar) / 2.0),
+                    (self.t(start) + 1.0, y0 + (row - self.bar) / 2.0, width),
                 );
             }
             *out += "</g>\n";
@@ -572,8 +583,9 @@ impl Timeline {
         *out += "</g>\n";
     }
 
-    /// The box of attempt `k` of an action that made `made`, at `(x0, y)`: solid if made, dashed if a
-    /// slot its bound allows; the first carries the action's label, the others their number.
+    /// The box of attempt `k` of an action that made `made`, at `(x0, y)` and `width` wide: solid if
+    /// made, dashed if a slot its bound allows; the first carries the action's label, the others their
+    /// number.
     fn attempt(
         &self,
         out: &mut String,
@@ -581,9 +593,9 @@ impl Timeline {
         label: &str,
         k: usize,
         made: usize,
-        (x0, y): (f64, f64),
+        (x0, y, unit): (f64, f64, f64),
     ) {
-        let (unit, bar) = (self.unit, self.bar);
+        let bar = self.bar;
         let style = if k < made {
             format!("class=\"attempt {kind}\" fill=\"{colour}\"")
         } else {
@@ -604,6 +616,10 @@ impl Timeline {
             _ => (format!("#{}", k + 1), colour),
         };
         let room = unit - 8.0;
+        // A box too narrow for any text is its title's alone.
+        if room < 6.5 {
+            return;
+        }
         // Squeeze a label wider than its box (about 6.5 px a character at this size) to fit.
         let fit = if text.chars().count() as f64 * 6.5 > room {
             format!(" textLength=\"{}\" lengthAdjust=\"spacingAndGlyphs\"", f(room))
@@ -625,12 +641,16 @@ fn timeline_heading(out: &mut String, plan: &Plan, shown: &Schedule, attempts_by
         Some(bounds) if bounds.iter().any(|&b| b > SLOTS_DRAWN) => format!(
             "Timeline: {} actions, makespan {} with every retry slot used (at most {SLOTS_DRAWN} drawn per action)",
             plan.actions.len(),
-            shown.makespan
+            crate::template::number(shown.makespan)
         ),
         Some(_) => {
-            format!("Timeline: {} actions, makespan {} with every retry slot used", plan.actions.len(), shown.makespan)
+            format!(
+                "Timeline: {} actions, makespan {} with every retry slot used",
+                plan.actions.len(),
+                crate::template::number(shown.makespan)
+            )
         }
-        None => format!("Timeline: {} actions, makespan {}", plan.actions.len(), shown.makespan),
+        None => format!("Timeline: {} actions, makespan {}", plan.actions.len(), crate::template::number(shown.makespan)),
     };
     *out += &format!(
         "<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",
@@ -689,8 +709,9 @@ mod tests {
             "{svg}"
         );
         let plan = orchestrate_core::testing::example3();
-        let schedule = Schedule::nominal(&plan);
-        let svg = gantt_svg(&plan, &["r2"], &schedule, None).unwrap();
+        let vineyard = orchestrate_core::testing::spec("vineyard");
+        let schedule = Schedule::nominal(&vineyard, &plan);
+        let svg = gantt_svg(&vineyard, &plan, &["r2"], &schedule, None).unwrap();
         assert_eq!(svg.matches("class=\"agent-row\"").count(), plan.agents().len() + 1);
         assert!(svg.contains("data-agent=\"r2\"") && svg.contains("idle: the plan gives this agent nothing to do"));
     }
@@ -741,8 +762,9 @@ mod tests {
         let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3)), &[0]).unwrap_err().to_string();
         assert_eq!(e, "pareto.json deployed: index 3 of 1 solutions");
         let plan = orchestrate_core::testing::example3();
-        let schedule = Schedule::nominal(&plan);
-        let e = gantt_svg(&plan, &[], &schedule, Some(&[1, 2])).unwrap_err().to_string();
+        let vineyard = orchestrate_core::testing::spec("vineyard");
+        let schedule = Schedule::nominal(&vineyard, &plan);
+        let e = gantt_svg(&vineyard, &plan, &[], &schedule, Some(&[1, 2])).unwrap_err().to_string();
         assert_eq!(e, "attempt bounds: 2 bounds for a plan of 18 actions");
     }
 }

@@ -13,17 +13,17 @@ use crate::search::{Evaluator, Solution};
 use std::collections::BTreeMap;
 
 /// The timeline when each task action has taken its failed attempts so far plus one more (assumed to
-/// succeed) and each move one unit.
-pub fn timeline(plan: &Plan, failures: &[u32]) -> Schedule {
+/// succeed).
+pub fn timeline(mission: &Mission, plan: &Plan, failures: &[u32]) -> Schedule {
     let attempts: Vec<u32> = failures.iter().map(|f| f + 1).collect();
-    Schedule::new(plan, &attempts)
+    Schedule::new(mission, plan, &attempts)
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Phase {
     /// Ended before the time.
     Done,
-    /// Running during the time unit.
+    /// Running at the time.
     Current,
     /// Not started.
     Pending,
@@ -40,15 +40,15 @@ pub(crate) struct Snapshot<'a> {
 
 impl<'a> Snapshot<'a> {
     /// `t` counts from the plan's start; a negative `t` is before the plan starts.
-    pub fn new(mission: &'a Mission, plan: &'a Plan, failures: &'a [u32], t: i64) -> Snapshot<'a> {
-        let schedule = timeline(plan, failures);
+    pub fn new(mission: &'a Mission, plan: &'a Plan, failures: &'a [u32], t: f64) -> Snapshot<'a> {
+        let schedule = timeline(mission, plan, failures);
         let phases = schedule
             .actions
             .iter()
             .map(|a| {
-                if i64::from(a.end()) <= t {
+                if a.end() <= t {
                     Phase::Done
-                } else if i64::from(a.start()) <= t {
+                } else if a.start() <= t {
                     Phase::Current
                 } else {
                     Phase::Pending

@@ -64,7 +64,8 @@ impl Default for AdaptConfig {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct State {
     /// The time of the last event (none before the first).
-    pub time: Option<u32>,
+    #[serde(serialize_with = "crate::record::time::whole_option")]
+    pub time: Option<f64>,
     pub agents: Vec<AgentState>,
     /// Tasks of the deployed plan's mission done so far, in plan order.
     pub done_tasks: Vec<String>,
@@ -101,14 +102,14 @@ pub struct Adaptation {
     mission: Mission,
     plan: Plan,
     /// When the plan's schedule starts (0, or one unit after the A3 that made it).
-    pub(crate) start: u32,
+    pub(crate) start: f64,
     /// Failed attempts per plan action.
     failures: Vec<u32>,
     /// PS: total attempt bounds per agent and task (P and E as synthesised, from the plan's start or
     /// from the state that A2 re-synthesised it in).
     set: Vec<ReportedSolution>,
     deployed: usize,
-    time: Option<u32>,
+    time: Option<f64>,
     received: usize,
     log: AdaptationLog,
     /// The deployed plan's file in the run folder: plan.json, then an A3's; none when not kept.
@@ -173,7 +174,7 @@ impl Adaptation {
             config,
             mission,
             plan,
-            start: 0,
+            start: 0.0,
             failures,
             set,
             deployed,
@@ -203,14 +204,14 @@ impl Adaptation {
     }
 
     /// The time of the last event applied.
-    pub fn time(&self) -> Option<u32> {
+    pub fn time(&self) -> Option<f64> {
         self.time
     }
 
     /// P and E of the deployed plan from the plan's start, verified by the native checker.
     pub fn verified(&self) -> Result<Solution> {
         let fresh = vec![0; self.plan.actions.len()];
-        let rest = Snapshot::new(&self.mission, &self.plan, &fresh, -1).remaining()?;
+        let rest = Snapshot::new(&self.mission, &self.plan, &fresh, -1.0).remaining()?;
         let bounds = rest
             .attempts(self.deployed())
             .ok_or_else(|| Error::Internal("the deployed solution lacks a bound".into()))?;
@@ -240,7 +241,7 @@ impl Adaptation {
 
     /// The execution state at the last event.
     pub fn state(&self) -> State {
-        let now = self.snapshot(self.time.unwrap_or(0));
+        let now = self.snapshot(self.time.unwrap_or(0.0));
         let at = now.positions(false);
         let agents = self
             .mission
@@ -379,8 +380,8 @@ impl Adaptation {
     }
 
     /// The plan's progress at an absolute time.
-    fn snapshot(&self, time: u32) -> Snapshot<'_> {
-        Snapshot::new(&self.mission, &self.plan, &self.failures, i64::from(time) - i64::from(self.start))
+    fn snapshot(&self, time: f64) -> Snapshot<'_> {
+        Snapshot::new(&self.mission, &self.plan, &self.failures, time - self.start)
     }
 
     /// Rejects a bad event before anything changes.
@@ -402,9 +403,9 @@ impl Adaptation {
                         format!("{agent} does not do {task} in the deployed plan"),
                     ));
                 };
-                let next =
-                    i64::from(*now.schedule.actions[i].attempts.last().expect("an attempt")) + i64::from(self.start);
-                if now.phases[i] != Phase::Current || next != i64::from(event.time) {
+                // The attempt under way: with one time unit per attempt, the one starting at the time.
+                let next = now.schedule.actions[i].attempts.last().expect("an attempt") + self.start;
+                if now.phases[i] != Phase::Current || event.time < next {
                     let when = match now.phases[i] {
                         Phase::Done => "it is done".to_string(),
                         _ => format!("its next attempt starts at {next}"),
@@ -474,7 +475,7 @@ impl Adaptation {
     /// Lines 9-18 of Algorithm 1 on the updated knowledge.
     fn decide(
         &mut self,
-        time: u32,
+        time: f64,
         values: Values,
         stages: &mut Vec<Stage>,
         engines: &mut dyn Engines,
@@ -523,7 +524,7 @@ impl Adaptation {
     }
 
     /// A2: S3-S4 for the rest of the plan; true if a feasible solution was deployed.
-    fn resynthesise(&mut self, time: u32, stages: &mut Vec<Stage>, engines: &mut dyn Engines) -> Result<bool> {
+    fn resynthesise(&mut self, time: f64, stages: &mut Vec<Stage>, engines: &mut dyn Engines) -> Result<bool> {
         stages.extend([Stage::S3, Stage::S4]);
         let rest = self.snapshot(time).remaining()?;
         if rest.model.genes.iter().any(|g| g.max_attempts == 0) {
@@ -562,7 +563,7 @@ impl Adaptation {
     /// no feasible solution.
     fn replan(
         &mut self,
-        time: u32,
+        time: f64,
         stages: &mut Vec<Stage>,
         why: String,
         engines: &mut dyn Engines,
@@ -615,14 +616,14 @@ impl Adaptation {
         self.mission = mission;
         self.plan = artifacts.plan.clone();
         self.plan_file = self.config.keep_replans.then(|| format!("{folder}/plan.json"));
-        self.start = time + 1;
+        self.start = time + 1.0;
         self.set = artifacts.report.solutions.clone();
         self.deployed = k;
         Ok((DecisionKind::A3, None, Some(Replanned { folder, artifacts })))
     }
 
     /// P and E of the deployed plan for the rest of the mission (none if it is not consistent).
-    fn deployed_measure(&self, time: u32) -> Result<Option<Solution>> {
+    fn deployed_measure(&self, time: f64) -> Result<Option<Solution>> {
         let rest = self.snapshot(time).remaining()?;
         match rest.attempts(self.deployed()) {
             Some(v) => Ok(rest.evaluate(&[v])?.pop()),
@@ -726,7 +727,7 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
 }
 
 /// The refusal of a change set at a time already decided.
-fn decided_already(index: usize, time: u32) -> Error {
+fn decided_already(index: usize, time: f64) -> Error {
     Error::invalid(
         format!("events[{index}].time"),
         format!("the changes of time {time} were decided already; send the changes of one time as one JSON array"),

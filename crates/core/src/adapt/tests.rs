@@ -21,7 +21,7 @@ fn task(p: f64, cost: f64, n: i32) -> (f64, f64) {
 }
 
 fn event(time: u32, change: Change) -> Event {
-    Event { time, change }
+    Event { time: f64::from(time), change }
 }
 
 fn fail(time: u32, agent: &str, task: &str) -> Event {
@@ -276,7 +276,7 @@ fn state_follows_the_schedule_and_the_failures() {
     a.apply(&fail(1, "a", "x"), &mut session).unwrap();
     a.apply(&event(2, Change::MissionProbability { value: 0.6 }), &mut session).unwrap();
     let s = a.state();
-    assert_eq!((s.time, s.done_tasks.clone()), (Some(2), vec!["y".to_string()]));
+    assert_eq!((s.time, s.done_tasks.clone()), (Some(2.0), vec!["y".to_string()]));
     let by_agent: BTreeMap<&str, &AgentState> = s.agents.iter().map(|x| (x.agent.as_str(), x)).collect();
     let agent_a = by_agent["a"];
     assert_eq!(
@@ -293,12 +293,12 @@ fn the_derived_mission_finishes_moves_and_drops_tasks_done() {
     let mut session = no_planner();
     let mut a = adaptation(3, false);
     a.apply(&fail(1, "a", "x"), &mut session).unwrap();
-    let derived = a.snapshot(2).derived_mission();
+    let derived = a.snapshot(2.0).derived_mission();
     assert_eq!(derived.tasks.iter().map(|t| t.id.as_str()).collect::<Vec<_>>(), ["x"]);
     let at: Vec<(&str, &str)> = derived.agents.iter().map(|x| (x.id.as_str(), x.location.as_str())).collect();
     assert_eq!(at, [("a", "l1"), ("b", "l0"), ("c", "l2")]);
     // At 0 both moves are running: they count as finished.
-    let derived = adaptation(0, false).snapshot(0).derived_mission();
+    let derived = adaptation(0, false).snapshot(0.0).derived_mission();
     assert_eq!(derived.agent("c").unwrap().location, "l2");
     assert_eq!(derived.tasks.len(), 2);
 }
@@ -426,7 +426,7 @@ fn a3_deploys_the_new_plan_with_what_a_run_folder_holds_and_judges_the_next_even
     let derived = Mission::parse("tiny", spec).unwrap();
     assert_eq!(derived.agent("b").unwrap().location, "l0");
     assert_eq!(derived.agent("a").unwrap().location, "l1");
-    assert_eq!(replanned.artifacts.run.config.origin, Origin::Replanned { replanned_at: 0 });
+    assert_eq!(replanned.artifacts.run.config.origin, Origin::Replanned { replanned_at: 0.0 });
     // The new plan starts at 1: a's first attempt of x is then, and spends its one attempt, so A1
     // moves to the cheapest solution of the new set that allows a second.
     let d = a.apply(&fail(1, "a", "x"), &mut session).unwrap();
@@ -526,7 +526,7 @@ fn a_change_set_is_one_decision_made_on_the_state_after_all_of_it() {
     let applied = together.apply_set(&[fail(1, "a", "x"), c4.clone()], &mut session).unwrap();
     let d = applied.decision;
     assert!(applied.failure.is_none());
-    assert_eq!((d.decision, &d.stages, d.time), (DecisionKind::A2, &second.stages, 1));
+    assert_eq!((d.decision, &d.stages, d.time), (DecisionKind::A2, &second.stages, 1.0));
     assert_eq!(d.changes, [fail(1, "a", "x").change, c4.change.clone()]);
     assert_eq!(d.change_names(), "task_failure+agent_probability");
     assert_close(d.probability_of_success, second.probability_of_success.unwrap());
@@ -580,7 +580,7 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
     assert_eq!(sets.iter().take(2).map(|s| s.as_ref().unwrap().len()).collect::<Vec<_>>(), [2, 2]);
     let e = sets[2].as_ref().unwrap_err().to_string();
     assert!(e.starts_with("events[4].time: the changes of time 3 were decided already"), "{e}");
-    assert_eq!(sets[3].as_ref().unwrap()[0].time, 4);
+    assert_eq!(sets[3].as_ref().unwrap()[0].time, 4.0);
     // A bad member refuses its set, named by its number among the events.
     let sets = read_events(
         r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}, {"time": 1, "change": "weather"}]"#,
@@ -610,6 +610,6 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
     assert!(e.to_string().starts_with("events[2].time: the changes of time 1 were decided already"), "{e}");
     let line = r#"{"time": 2, "change": "mission_probability", "value": 0.6}"#;
     let d = a.apply_line(line, &mut session).unwrap().unwrap().decision;
-    assert_eq!(d.time, 2);
+    assert_eq!(d.time, 2.0);
     assert_eq!(a.log().decisions.len(), 2);
 }

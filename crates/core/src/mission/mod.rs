@@ -84,7 +84,8 @@ pub struct TaskTypeSpec {
     /// Informative only.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    /// Informative only.
+    /// How long one attempt at a task of this type takes (>= 0), for every agent whose capability
+    /// gives none; absent: one time unit, the paper's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub duration: Option<f64>,
     /// The tasks to do: each instance is done once, by one agent, at its location.
@@ -117,6 +118,10 @@ pub struct AgentSpec {
     /// bounds (a worker's fatigue, a robot's battery), in the unit of `cost`. Planned by cpsat.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_work: Option<f64>,
+    /// The distance the agent covers per time unit (> 0): a move takes its path's distance over it.
+    /// Absent: every move takes one time unit, the paper's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
 }
 
 /// One agent's capability for one task type.
@@ -133,6 +138,9 @@ pub struct CapabilitySpec {
     #[serde(deserialize_with = "whole_number")]
     #[schemars(with = "u32")]
     pub number_of_retries: u32,
+    /// How long one attempt takes (>= 0); absent: the task type's duration, else one time unit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
 }
 
 /// A whole number, written as JSON writes it: `2` and `2.0` are the same number.
@@ -242,6 +250,9 @@ pub struct Agent {
     /// The most expected cost of its tasks at their largest bounds ([`Mission::work`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_work: Option<f64>,
+    /// Distance per time unit (absent: a move takes one unit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
 }
 
 /// PSuccess, CostT and Retry of one agent for one task type. `max_attempts` is the spec's
@@ -252,6 +263,9 @@ pub struct Capability {
     pub probability_of_success: f64,
     pub cost: f64,
     pub max_attempts: u32,
+    /// How long one attempt takes (the capability's, else its task type's; absent: one time unit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration: Option<f64>,
 }
 
 /// p_succ (C6) and gamma (C4).
@@ -313,6 +327,25 @@ impl Mission {
             c.probability_of_success = o.probability_of_success;
         }
         Some(c)
+    }
+
+    /// How long `agent` takes to move between two neighbouring locations: the path's distance over
+    /// its speed, else one time unit.
+    pub fn move_time(&self, agent: &str, from: &str, to: &str) -> f64 {
+        match self.agent(agent).and_then(|a| a.speed) {
+            Some(speed) => self.distance(from, to).unwrap_or(0.0) / speed,
+            None => 1.0,
+        }
+    }
+
+    /// How long one attempt of `agent` at `task` takes (one time unit where the spec gives none).
+    pub fn attempt_time(&self, agent: &str, task: &str) -> f64 {
+        self.capability(agent, task).and_then(|c| c.duration).unwrap_or(1.0)
+    }
+
+    /// Whether some move or attempt takes other than one time unit.
+    pub fn is_timed(&self) -> bool {
+        self.agents.iter().any(|a| a.speed.is_some() || a.capabilities.iter().any(|c| c.duration.is_some()))
     }
 
     /// The distance of the path between two locations, in either direction.
@@ -417,9 +450,11 @@ impl Mission {
                             probability_of_success: c.probability_of_success,
                             cost: c.cost,
                             number_of_retries: c.max_attempts,
+                            duration: c.duration,
                         })
                         .collect(),
                     max_work: a.max_work,
+                    speed: a.speed,
                 })
                 .collect(),
             constraints: ConstraintsSpec {
@@ -665,6 +700,13 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         return Err(Error::invalid("agents", "the mission has no agent"));
     }
     let task_types: BTreeSet<&str> = spec.tasks.iter().map(|t| t.id.as_str()).collect();
+    let mut type_duration = HashMap::new();
+    for (i, t) in spec.tasks.iter().enumerate() {
+        if let Some(d) = t.duration {
+            check_non_negative(format!("tasks[{i}].duration"), d)?;
+        }
+        type_duration.insert(t.id.as_str(), t.duration);
+    }
     let mut agents = Vec::new();
     for (i, a) in spec.agents.iter().enumerate() {
         known_location(format!("agents[{i}].initial_location"), &a.initial_location)?;
@@ -688,15 +730,24 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
                     "0 is less than 1 (it bounds the attempts)",
                 ));
             }
+            if let Some(d) = c.duration {
+                check_non_negative(format!("{place}.duration"), d)?;
+            }
             capabilities.push(Capability {
                 task_type: c.task_type.clone(),
                 probability_of_success: c.probability_of_success,
                 cost: c.cost,
                 max_attempts: c.number_of_retries,
+                duration: c.duration.or(type_duration[c.task_type.as_str()]),
             });
         }
         if let Some(w) = a.max_work {
             check_non_negative(format!("agents[{i}].max_work"), w)?;
+        }
+        if let Some(s) = a.speed
+            && !(s.is_finite() && s > 0.0)
+        {
+            return Err(Error::invalid(format!("agents[{i}].speed"), format!("{s} is not a positive number")));
         }
         agents.push(Agent {
             id: a.id.clone(),
@@ -704,6 +755,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
             location: a.initial_location.clone(),
             capabilities,
             max_work: a.max_work,
+            speed: a.speed,
         });
     }
 

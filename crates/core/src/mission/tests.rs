@@ -118,6 +118,15 @@ fn negative_cost_or_distance() {
     v["agents"][0]["max_work"] = json!(-0.5);
     assert_eq!(error(&v), "agents[0].max_work: -0.5 is negative or not finite");
     let mut v = base();
+    v["agents"][0]["speed"] = json!(0);
+    assert_eq!(error(&v), "agents[0].speed: 0 is not a positive number");
+    let mut v = base();
+    v["agents"][0]["tasks"][0]["duration"] = json!(-2);
+    assert_eq!(error(&v), "agents[0].tasks[0].duration: -2 is negative or not finite");
+    let mut v = base();
+    v["tasks"][0]["duration"] = json!(-1.5);
+    assert_eq!(error(&v), "tasks[0].duration: -1.5 is negative or not finite");
+    let mut v = base();
     v["objective"] = json!("speed");
     assert!(error(&v).contains("unknown variant `speed`, expected `travel` or `cost`"), "{}", error(&v));
 }

@@ -28,7 +28,8 @@ impl std::fmt::Display for DecisionKind {
 /// A monitored change at a time of the schedule.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
-    pub time: u32,
+    #[serde(serialize_with = "super::time::whole", deserialize_with = "super::time::at_or_after_zero")]
+    pub time: f64,
     #[serde(flatten)]
     pub change: Change,
 }
@@ -61,7 +62,8 @@ impl Change {
 /// of the mission (null when no plan was found).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Decision {
-    pub time: u32,
+    #[serde(serialize_with = "super::time::whole")]
+    pub time: f64,
     /// The change set, in the order given.
     pub changes: Vec<Change>,
     pub decision: DecisionKind,

@@ -10,6 +10,7 @@ pub mod evochecker;
 pub mod pareto;
 pub mod run;
 pub mod simulation;
+pub mod time;
 
 pub use adaptation::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Event, StageError};
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};

@@ -56,7 +56,8 @@ pub enum Origin {
     },
     Replanned {
         /// The time of the change set whose A3 made the plan.
-        replanned_at: u32,
+        #[serde(serialize_with = "super::time::whole")]
+        replanned_at: f64,
     },
 }
 

@@ -26,12 +26,18 @@ pub struct SimulationReport {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DurationReport {
     pub mean: f64,
-    pub median: u32,
-    pub p90: u32,
-    pub p99: u32,
-    pub max: u32,
-    pub nominal: u32,
-    pub worst_case: u32,
+    #[serde(serialize_with = "super::time::whole")]
+    pub median: f64,
+    #[serde(serialize_with = "super::time::whole")]
+    pub p90: f64,
+    #[serde(serialize_with = "super::time::whole")]
+    pub p99: f64,
+    #[serde(serialize_with = "super::time::whole")]
+    pub max: f64,
+    #[serde(serialize_with = "super::time::whole")]
+    pub nominal: f64,
+    #[serde(serialize_with = "super::time::whole")]
+    pub worst_case: f64,
 }
 
 /// The same runs with the adaptation loop.
