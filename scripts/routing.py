@@ -12,7 +12,14 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
                                                        adds to the objective when the group does it
                  "max_work": int, "work": [int]        (optional) a lone agent's limit on the summed
                                                        work of its tasks, and each task's work
+                 "time": [[int]], "task_time": [int]   (optional) the time between the group's nodes
+                                                       (its start, then its task nodes in increasing
+                                                       order) and of each of its tasks, scaled to
+                                                       integers and rounded down
                 }],
+     "makespan": bool (optional),  minimise the latest time a route's last task is done (groups then
+                                   carry their times), not the travel
+     "deadline": int (optional),   no route's last task is done later (groups carry their times)
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routings found before, by their arcs: a solution
                                    differs from each in its moves (an arc left out, or a node visited
@@ -48,6 +55,10 @@ def solve(request):
     model = cp_model.CpModel()
     travel = []
     assigned = []  # the cost objective's terms: what a task adds when a group does it
+    makespan = problem.get("makespan", False)
+    deadline = problem.get("deadline")
+    finish = []  # with times: when each visit's tasks are done, and each start's tasks
+    horizon = 0  # no visit is done later
     assign = {}  # (task, group) -> (literal, risk units)
     arcs_of = []  # per group: (from node, to node, literal) of the arcs between distinct nodes
     visits = {}  # (group, node) -> literal "the group visits the node" (its start aside)
@@ -106,6 +117,10 @@ def solve(request):
         if group.get("max_work") is not None:
             model.Add(sum(w * assign[(t, g)][0] for (t, _), w in zip(group["tasks"], group["work"]))
                       <= group["max_work"])
+        if group.get("time") is not None:
+            done, latest = _timed(model, g, group, nodes, arcs, assign, task_node)
+            finish += done
+            horizon = max(horizon, latest)
     for t in range(len(task_node)):
         model.AddExactlyOne([done for (task, _), (done, _) in assign.items() if task == t])
     if problem.get("risk_budget") is not None:
@@ -130,6 +145,13 @@ def solve(request):
             model.Add(extra >= sum(enders) - 1)
             aside.append(leave[node] * extra)
     objective = sum(travel) + sum(aside) + sum(assigned)
+    if finish and (makespan or deadline is not None):
+        latest = model.NewIntVar(0, horizon, "makespan")
+        model.AddMaxEquality(latest, finish)
+        if deadline is not None:
+            model.Add(latest <= deadline)
+        if makespan:
+            objective = latest
     by_arc = {(g, u, v): arc for g, arcs in enumerate(arcs_of) for u, v, arc in arcs}
     for routes in problem.get("forbid") or []:
         # The same arcs and no other visit are the same moves: a node keeps the successor it had. Only
@@ -179,6 +201,32 @@ def solve(request):
                 "reason": f"no routing found in {seconds:.1f} s", "log": account}
     return {"kind": "error", "engine": "cpsat", "planner_status": name,
             "reason": f"CP-SAT: {name} {solver.SolutionInfo()}"}
+
+
+def _timed(model, g, group, nodes, arcs, assign, task_node):
+    """The times each of the group's visits is done: after the visit before it on its route, the way
+    between and the group's tasks there. The group's tasks on its start, which the routes leave out,
+    count as shared among its agents (a plan may share them so; realise.rs gives them to the first):
+    the start's own finish is at least their share."""
+    time, task_time = group["time"], group["task_time"]
+    start = nodes[0]
+    work = {u: [] for u in nodes}
+    for (t, _), d in zip(group["tasks"], task_time):
+        work[task_node[t]].append(d * assign[(t, g)][0])
+    # No visit is done later than every way and every task, one after another.
+    horizon = sum(max(row) for row in time) + sum(task_time)
+    at = {start: model.NewIntVar(0, sum(task_time), f"g{g}_time{start}")}
+    model.Add(group["agents"] * at[start] >= sum(work[start]))
+    for u in nodes[1:]:
+        at[u] = model.NewIntVar(0, horizon, f"g{g}_time{u}")
+    place = {u: i for i, u in enumerate(nodes)}
+    for u, v, arc in arcs:
+        if v != start:
+            # A lone agent leaves its start once its tasks there are done; of several alike, the
+            # routes may leave at once (another agent may have done them).
+            before = at[u] if u != start or group["agents"] == 1 else 0
+            model.Add(at[v] >= before + time[place[u]][place[v]] + sum(work[v])).OnlyEnforceIf(arc)
+    return list(at.values()), horizon
 
 
 def _routes(problem, arcs_of, solver):

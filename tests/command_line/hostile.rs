@@ -384,11 +384,7 @@ fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
     let o =
         bin().args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("events[0].time: invalid type: string \"soon\", expected a number"),
-        "{}",
-        stderr(&o)
-    );
+    assert!(stderr(&o).contains("events[0].time: invalid type: string \"soon\", expected a number"), "{}", stderr(&o));
     assert!(!stderr(&o).contains("u32"), "{}", stderr(&o));
 }
 

@@ -6,5 +6,6 @@ mod common;
 
 mod engines;
 mod fleet;
+mod makespan;
 mod objective;
 mod psucc;

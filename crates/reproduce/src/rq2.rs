@@ -94,7 +94,13 @@ struct Scenario {
 
 pub fn run(quick: bool, say: &Say) -> Result<PartResult> {
     let scenario = measure(quick, say)?;
-    let svg = gantt_svg(&scenario.timeline.mission, &scenario.timeline.plan, &[], &scenario.timeline.schedule, Some(&scenario.timeline.bounds))?;
+    let svg = gantt_svg(
+        &scenario.timeline.mission,
+        &scenario.timeline.plan,
+        &[],
+        &scenario.timeline.schedule,
+        Some(&scenario.timeline.bounds),
+    )?;
     Ok(PartResult { text: render(&scenario), svg, facts: scenario.facts })
 }
 

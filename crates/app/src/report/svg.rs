@@ -506,7 +506,8 @@ impl Timeline {
         // The shortest action gets a label's width where the page allows it (the paper's one unit each).
         let shortest = shown.actions.iter().map(|a| a.duration).filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
         let unit = (label_width / shortest.min(1.0)).min(WIDEST / span);
-        let ticks = if span <= 40.0 { ((0..=span.ceil() as u32).map(f64::from).collect(), 0) } else { ticks(0.0, span, 20) };
+        let ticks =
+            if span <= 40.0 { ((0..=span.ceil() as u32).map(f64::from).collect(), 0) } else { ticks(0.0, span, 20) };
         let w = left + span * unit + 24.0;
         let h = top + agents as f64 * row + 44.0;
         Timeline { unit, left, top, row, bar, ticks, w, h }
@@ -650,7 +651,9 @@ fn timeline_heading(out: &mut String, plan: &Plan, shown: &Schedule, attempts_by
                 crate::template::number(shown.makespan)
             )
         }
-        None => format!("Timeline: {} actions, makespan {}", plan.actions.len(), crate::template::number(shown.makespan)),
+        None => {
+            format!("Timeline: {} actions, makespan {}", plan.actions.len(), crate::template::number(shown.makespan))
+        }
     };
     *out += &format!(
         "<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",

@@ -54,7 +54,7 @@ impl Scaling {
     pub fn of(mission: &Mission) -> Scaling {
         let largest = mission.paths.iter().map(|p| p.distance).fold(0.0, f64::max);
         let objective = mission.requirements.objective;
-        if !objective.is_travel() {
+        if objective.adds_cost() {
             let assignments = mission
                 .agents
                 .iter()

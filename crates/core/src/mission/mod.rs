@@ -14,6 +14,7 @@ pub mod graph;
 pub mod objective;
 pub mod psucc;
 pub mod symbols;
+pub mod timing;
 pub mod unknown;
 
 pub use objective::Objective;

@@ -1,5 +1,6 @@
-//! What S2 minimises: the paper's travel, or travel plus the expected cost of each task by the agent
-//! that does it.
+//! What S2 minimises: the paper's travel, travel plus the expected cost of each task by the agent
+//! that does it, or the nominal makespan (when the last agent is done if every first attempt
+//! succeeds, in the schedule's time: plan::schedule).
 //!
 //! The cost of an assignment is the expected cost of the task's attempts and give-up when its agent
 //! may use its largest bound: cost * sum_{k<=n} (1-p)^k (closed_form::task_measure), which tends to
@@ -21,6 +22,9 @@ pub enum Objective {
     Travel,
     /// The travel plus each task's expected cost by its agent at the agent's largest bound.
     Cost,
+    /// The nominal makespan: when the last agent is done if every first attempt succeeds, waits for
+    /// occupied locations included.
+    Makespan,
 }
 
 impl Objective {
@@ -28,17 +32,23 @@ impl Objective {
         *self == Objective::Travel
     }
 
+    /// Whether each assignment adds its expected cost to the travel.
+    pub fn adds_cost(&self) -> bool {
+        *self == Objective::Cost
+    }
+
     /// What the objective adds to the travel for `agent` doing `task` (0 for travel; None where the
     /// agent cannot do it).
     pub fn assignment(&self, mission: &Mission, agent: &str, task: &str) -> Option<f64> {
         let c = mission.capability(agent, task)?;
         Some(match self {
-            Objective::Travel => 0.0,
+            Objective::Travel | Objective::Makespan => 0.0,
             Objective::Cost => crate::closed_form::task_measure(c.probability_of_success, c.cost, c.max_attempts).1,
         })
     }
 
-    /// The objective's value of an allocation of the given travel.
+    /// The objective's value of an allocation of the given travel (not the makespan's: that is the
+    /// plan's schedule's).
     pub fn value<'a>(
         &self,
         mission: &Mission,
@@ -72,6 +82,7 @@ impl std::fmt::Display for Objective {
         f.write_str(match self {
             Objective::Travel => "travel",
             Objective::Cost => "cost",
+            Objective::Makespan => "makespan",
         })
     }
 }

@@ -128,7 +128,11 @@ fn negative_cost_or_distance() {
     assert_eq!(error(&v), "tasks[0].duration: -1.5 is negative or not finite");
     let mut v = base();
     v["objective"] = json!("speed");
-    assert!(error(&v).contains("unknown variant `speed`, expected `travel` or `cost`"), "{}", error(&v));
+    assert!(
+        error(&v).contains("unknown variant `speed`, expected one of `travel`, `cost`, `makespan`"),
+        "{}",
+        error(&v)
+    );
 }
 
 #[test]

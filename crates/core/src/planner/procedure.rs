@@ -567,8 +567,10 @@ pub fn plan_mission(
         enumerated_to: None,
         scaling: None,
         tolerance: 0.0,
-        lower_bound: bound::travel_lower_bound(mission, &Graph::new(mission))
-            + mission.requirements.objective.least_assignments(mission),
+        lower_bound: match objective {
+            Objective::Makespan => cpsat::least_makespan(mission),
+            _ => bound::travel_lower_bound(mission, &Graph::new(mission)) + objective.least_assignments(mission),
+        },
         deadline,
         allowed,
         anytime: config.anytime.is_some(),

@@ -18,9 +18,10 @@
 use super::{Candidate, Constraint, Problem, Procedure, RealisationRecord, replayed};
 use crate::error::{Error, Result};
 use crate::mission::graph::Graph;
-use crate::mission::psucc;
+use crate::mission::{Mission, Objective, psucc};
 use crate::pddl::classical::Rounding;
 use crate::plan::Plan;
+use crate::plan::schedule::Schedule;
 use crate::planner::realise::{Blocked, Limits, realise};
 use crate::planner::routing::{Routes, RoutingProblem};
 use crate::planner::{Engine, PlannerMode};
@@ -104,14 +105,20 @@ impl Procedure<'_> {
     pub(super) fn routing(&mut self, mode: PlannerMode) -> Result<Candidate> {
         let mission = self.mission;
         let graph = Graph::new(mission);
-        self.scaling = Some(graph.scaling);
         let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
         let mut relaxation = self.stages.time(Stage::S1, || RoutingProblem::new(mission, &graph, down))?;
+        // The objective's units: the graph's for travel and cost, time's for the makespan.
+        let scaling = relaxation.scaling;
+        self.scaling = Some(scaling);
+        let makespan = mission.requirements.objective == Objective::Makespan;
         // A solve gets its share of work unless an anytime budget asked for all the time: the plan of
         // the routes found so far stands meanwhile.
         let work = (!self.anytime).then_some(ROUTING_WORK);
         relaxation.request.work = work;
-        let floor = crate::planner::bound::lower_bound_units(mission, &graph) + relaxation.least_assigned_units();
+        let floor = match makespan {
+            true => scaling.cost(least_makespan(mission)),
+            false => crate::planner::bound::lower_bound_units(mission, &graph) + relaxation.least_assigned_units(),
+        };
         let mut ledger = Ledger {
             tried: Vec::new(),
             complete_below: 0,
@@ -175,7 +182,13 @@ impl Procedure<'_> {
             }
             Err(e) => return Err(e),
         }
-        let most = if self.anytime { ANYTIME_ROUTINGS } else { ROUTINGS };
+        // The next routing's relaxed makespan is no less than the first's, which bounds every plan's
+        // already: for the makespan, more routings can find a plan, never raise the bound.
+        let most = match (self.anytime, makespan) {
+            (_, true) if ledger.best.is_some() => 0,
+            (true, _) => ANYTIME_ROUTINGS,
+            (false, _) => ROUTINGS,
+        };
         let enumerating = crate::clock::Timer::start(self.deadline.clock());
         while !ledger.proven()
             && (ledger.worth_more() || self.anytime)
@@ -198,7 +211,7 @@ impl Procedure<'_> {
                 Err(e) => return Err(e),
             }
         }
-        self.concluded(&ledger, &graph);
+        self.concluded(&ledger, scaling);
         let tasks = mission.tasks.len();
         // symk-opt closes gaps of travel only, without work limits, on missions it can search.
         let symk = tasks <= SYMK_FALLBACK_TASKS && Engine::SymkOpt.admits(mission).is_ok();
@@ -207,7 +220,7 @@ impl Procedure<'_> {
             Some((plan, units, problem)) => {
                 let why = format!(
                     "to close the gap: cpsat's plan travels {}, the proven bound is {}",
-                    crate::template::number(graph.scaling.distance(units)),
+                    crate::template::number(scaling.distance(units)),
                     crate::template::number(self.lower_bound)
                 );
                 let ours = self.routed(plan, problem);
@@ -316,6 +329,8 @@ impl Procedure<'_> {
         // Past a few agents the search cannot look at every plan: a prioritised plan stands, and only
         // where there is none is the search tried, for a plan.
         limits.improve = moving <= SEARCH_AGENTS;
+        let soonest = self.mission.requirements.objective == Objective::Makespan;
+        limits.soonest = soonest;
         let reaches = self.reaches(&routes);
         let line = crate::progress::Event::Detail(format!(
             "realising {} ({} {}) under the one-agent-per-location rule",
@@ -333,10 +348,18 @@ impl Procedure<'_> {
         })?;
         ledger.tried.push(routes.arcs.clone());
         // Occupancy changes the moves, never the assignments: a realisation's objective is its travel
-        // and what the routes' assignments add.
+        // and what the routes' assignments add, or its nominal makespan.
         let assigned = problem.assigned_units(mission, &routes);
-        // The routing's objective bounds its realisations below as the search's least does.
-        ledger.least = ledger.least.min(realised.least.saturating_add(assigned).max(routes.units));
+        // The routing's objective bounds its realisations below as the search's least does (a least
+        // travel, which says nothing of time: waits only add to a route's time).
+        ledger.least = ledger.least.min(match soonest {
+            true => routes.units,
+            false => realised.least.saturating_add(assigned).max(routes.units),
+        });
+        let value = |plan: &Plan, travel: u64| match soonest {
+            true => problem.scaling.cost(Schedule::nominal(mission, plan).makespan),
+            false => travel + assigned,
+        };
         self.realisations.push(RealisationRecord {
             solve,
             routes_travel: graph.scaling.distance(realised.routes_travel),
@@ -348,9 +371,10 @@ impl Procedure<'_> {
             seconds: realised.seconds,
             reaches_p_succ: reaches,
         });
-        match (realised.plan, realised.travel.map(|t| t + assigned)) {
-            (Ok(plan), Some(units)) if reaches && ledger.best_units().is_none_or(|b| units < b) => {
+        match (realised.plan, realised.travel) {
+            (Ok(plan), Some(travel)) if reaches && ledger.best_units().is_none_or(|b| value(&plan, travel) < b) => {
                 replayed(self.mission, &plan)?;
+                let units = value(&plan, travel);
                 ledger.best = Some((plan, units, problem.clone()));
             }
             (Err(blocked), _) => {
@@ -362,8 +386,7 @@ impl Procedure<'_> {
     }
 
     /// The ledger's bound and the enumeration's reach, into what the procedure records.
-    fn concluded(&mut self, ledger: &Ledger, graph: &Graph) {
-        let scaling = graph.scaling;
+    fn concluded(&mut self, ledger: &Ledger, scaling: crate::mission::graph::Scaling) {
         let bound = ledger.lower_bound();
         if bound != u64::MAX {
             self.lower_bound = self.lower_bound.max(scaling.distance(bound));
@@ -378,10 +401,13 @@ impl Procedure<'_> {
         }
         if let Some((plan, _, _)) = &ledger.best {
             let moves = plan.actions.iter().filter(|a| matches!(a.step, crate::plan::Step::Move { .. })).count();
-            // Each assignment's cost is rounded down too.
-            let assignments =
-                if self.mission.requirements.objective.is_travel() { 0 } else { self.mission.tasks.len() };
-            self.tolerance = scaling.tolerance(moves + assignments);
+            // Each assignment's cost is rounded down too; with the makespan, each action's time.
+            let rounded = match self.mission.requirements.objective {
+                Objective::Travel => moves,
+                Objective::Cost => moves + self.mission.tasks.len(),
+                Objective::Makespan => plan.actions.len(),
+            };
+            self.tolerance = scaling.tolerance(rounded);
         }
     }
 
@@ -421,9 +447,39 @@ impl Procedure<'_> {
 
     fn routed(&self, plan: Plan, problem: RoutingProblem) -> Candidate {
         let travel = plan.travel(self.mission);
-        let value = self.mission.requirements.objective.value(self.mission, travel, plan.tasks());
+        let value = match self.mission.requirements.objective {
+            Objective::Makespan => Schedule::nominal(self.mission, &plan).makespan,
+            objective => objective.value(self.mission, travel, plan.tasks()),
+        };
         let reaches = psucc::probability_of(self.mission, plan.tasks())
             >= self.mission.requirements.mission_probability_of_success;
         Candidate { plan, engine: Engine::Cpsat, problem: Problem::Routing(Box::new(problem)), travel, value, reaches }
     }
+}
+
+/// No plan's nominal makespan is shorter: each task needs some agent that may do it to get there and
+/// do it, and the tasks' least times shared out among every agent.
+pub(crate) fn least_makespan(mission: &Mission) -> f64 {
+    let starts: Vec<(&str, Vec<f64>)> = mission
+        .agents
+        .iter()
+        .map(|a| {
+            let start = mission.location(&a.location).expect("a mission's location");
+            (a.id.as_str(), crate::mission::timing::times_from(mission, &a.id, start))
+        })
+        .collect();
+    let (mut reach, mut work) = (0.0, 0.0);
+    for t in &mission.tasks {
+        let at = mission.location(&t.location).expect("a mission's location");
+        let able = starts.iter().filter(|(a, _)| mission.can_allocate(a, &t.id));
+        let (soonest, least) = able.fold((f64::INFINITY, f64::INFINITY), |(s, l), (a, time)| {
+            let d = mission.attempt_time(a, &t.id);
+            (s.min(time[at] + d), l.min(d))
+        });
+        if soonest.is_finite() {
+            reach = f64::max(reach, soonest);
+            work += least;
+        }
+    }
+    f64::max(reach, work / mission.agents.len().max(1) as f64)
 }

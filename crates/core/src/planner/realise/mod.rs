@@ -11,9 +11,12 @@
 //!   into a free location, on travel in units with the routes' own travel left as the heuristic. Within
 //!   its bound of states it finds these routes' least travel, or proves that no plan of them travels
 //!   less than a bound: the evidence that S2's lower bound rests on.
+//! - `timed`, for the makespan objective: prioritised planning in time around the locations the
+//!   agents before hold; its plan stands where it finishes sooner than the prioritised execution's.
 
 mod fleet;
 mod search;
+mod timed;
 
 use super::routing::Routes;
 use crate::clock::{Deadline, Timer};
@@ -31,6 +34,8 @@ pub struct Limits {
     pub deadline: Deadline,
     /// Search for a plan travelling less than the prioritised one (else only where there is none).
     pub improve: bool,
+    /// Look for the plan that finishes soonest (the makespan objective), not the least travel.
+    pub soonest: bool,
 }
 
 impl Limits {
@@ -38,7 +43,7 @@ impl Limits {
     pub const STATES: usize = 400_000;
 
     pub fn until(deadline: Deadline) -> Limits {
-        Limits { states: Limits::STATES, deadline, improve: true }
+        Limits { states: Limits::STATES, deadline, improve: true, soonest: false }
     }
 }
 
@@ -56,6 +61,14 @@ enum Event {
     Do { agent: usize, task: usize },
 }
 
+impl Event {
+    fn agent(&self) -> usize {
+        match *self {
+            Event::Move { agent, .. } | Event::Do { agent, .. } => agent,
+        }
+    }
+}
+
 /// Which search made a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -64,6 +77,8 @@ pub enum Method {
     Prioritised,
     /// The exhaustive search: the least travel of these routes.
     Exhaustive,
+    /// Prioritised planning in time: the plan that finishes soonest of those it found.
+    Timed,
 }
 
 /// What the exhaustive search settled.
@@ -155,6 +170,9 @@ pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes, limits: Limits
         Ok((events, travel)) => found = Some((events, travel, Method::Prioritised)),
         Err(d) => held = Some(d.held(mission, graph)),
     }
+    if limits.soonest {
+        return soonest(mission, graph, found, held, routes_travel, &timer, &legs, &starts);
+    }
     let mut least = routes_travel;
     let mut settled = Settled::NotNeeded;
     let mut states = 0;
@@ -188,6 +206,54 @@ pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes, limits: Limits
         None => (Err(Blocked { held, proven: least == u64::MAX }), None, None),
     };
     Realised { plan, method, travel, routes_travel, least, settled, states, seconds: timer.seconds() }
+}
+
+/// The plan that finishes soonest of the prioritised execution's and the timed one's.
+#[allow(clippy::too_many_arguments)]
+fn soonest(
+    mission: &Mission,
+    graph: &Graph,
+    prioritised: Option<(Vec<Event>, u64, Method)>,
+    held: Option<Held>,
+    routes_travel: u64,
+    timer: &Timer,
+    legs: &[Vec<Leg>],
+    starts: &[usize],
+) -> Realised {
+    let makespan = |plan: &Plan| plan::schedule::Schedule::nominal(mission, plan).makespan;
+    let mut best = prioritised.map(|(events, travel, method)| {
+        let plan = to_plan(mission, graph, &events);
+        (makespan(&plan), plan, travel, method)
+    });
+    if let Some((events, _)) = timed::run(mission, legs, starts) {
+        let plan = to_plan(mission, graph, &events);
+        let travel = events
+            .iter()
+            .filter_map(|e| match *e {
+                Event::Move { from, to, .. } => graph.edges(from).iter().find(|&&(n, _)| n == to).map(|&(_, c)| c),
+                Event::Do { .. } => None,
+            })
+            .fold(0u64, u64::saturating_add);
+        let time = makespan(&plan);
+        if plan.replay(mission).is_ok() && best.as_ref().is_none_or(|b| time < b.0) {
+            best = Some((time, plan, travel, Method::Timed));
+        }
+    }
+    let (plan, method, travel) = match best {
+        Some((_, plan, travel, method)) => (Ok(plan), Some(method), Some(travel)),
+        None => (Err(Blocked { held, proven: false }), None, None),
+    };
+    let least = travel.map_or(routes_travel, |t| t.min(routes_travel));
+    Realised {
+        plan,
+        method,
+        travel,
+        routes_travel,
+        least,
+        settled: Settled::Skipped,
+        states: 0,
+        seconds: timer.seconds(),
+    }
 }
 
 /// Each agent's legs: its tasks at the start (a leg to where it stands), then its stops in order.

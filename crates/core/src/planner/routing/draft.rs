@@ -4,7 +4,9 @@
 //! whole visit to a location moved to another route of any group that may do its tasks, a segment of
 //! a route reversed) while a move saves travel within p_succ's budget. The plan to fall back on while
 //! CP-SAT has none, and a better start than CP-SAT's routes where it stopped before its proof. With the
-//! cost objective, what a task's group adds counts beside the travel in every choice.
+//! cost objective, what a task's group adds counts beside the travel in every choice. With the
+//! makespan objective the draft is a list schedule instead (each task, longest first, to the agent
+//! that would be done with it soonest), which the travel's local search does not touch.
 
 use super::request::{Request, RouteReply};
 use crate::clock::Deadline;
@@ -50,6 +52,24 @@ impl Problem<'_> {
     fn travel(&self, g: usize, stops: &[usize]) -> u64 {
         let mut from = self.start(g);
         stops.iter().map(|&n| self.d(std::mem::replace(&mut from, n), n)).sum()
+    }
+}
+
+/// A group's times: between its nodes, and of each of its tasks.
+struct Clock<'r> {
+    time: &'r [Vec<u64>],
+    task: &'r [u64],
+    place: HashMap<usize, usize>,
+}
+
+impl<'r> Clock<'r> {
+    fn new(group: &'r super::request::GroupRequest, task_node: &[usize]) -> Option<Clock<'r>> {
+        let place = group.nodes(task_node).into_iter().enumerate().map(|(i, n)| (n, i)).collect();
+        Some(Clock { time: group.time.as_deref()?, task: group.task_time.as_deref()?, place })
+    }
+
+    fn between(&self, a: usize, b: usize) -> u64 {
+        self.time[self.place[&a]][self.place[&b]]
     }
 }
 
@@ -109,8 +129,79 @@ impl Draft {
         Draft { task_groups, routes }
     }
 
-    /// The objective: the routes' travel and what each task's group adds.
+    /// A list schedule for the makespan objective: each task, those that take longest to reach and do
+    /// first, to the agent (a route of a group that may do it) that would finish it soonest. None
+    /// where the problem has no times, or the schedule exceeds p_succ's budget.
+    pub fn balanced(r: &Request) -> Option<Draft> {
+        let clocks: Vec<Clock> = r.groups.iter().map(|g| Clock::new(g, &r.tasks)).collect::<Option<_>>()?;
+        // Each agent: its group, where it is, when it is done there, its stops.
+        let mut agents: Vec<(usize, usize, u64, Vec<usize>)> = Vec::new();
+        for (g, group) in r.groups.iter().enumerate() {
+            agents.extend((0..group.agents).map(|_| (g, group.start, 0, Vec::new())));
+        }
+        let mut by_task: Vec<Vec<(usize, usize)>> = vec![Vec::new(); r.tasks.len()];
+        for (g, group) in r.groups.iter().enumerate() {
+            for (k, &(t, _)) in group.tasks.iter().enumerate() {
+                by_task[t].push((g, k));
+            }
+        }
+        let reach = |t: usize| {
+            by_task[t].iter().map(|&(g, k)| clocks[g].between(r.groups[g].start, r.tasks[t]) + clocks[g].task[k]).min()
+        };
+        let mut order: Vec<usize> = (0..r.tasks.len()).collect();
+        order.sort_by_key(|&t| std::cmp::Reverse(reach(t)));
+        let mut task_groups = vec![usize::MAX; r.tasks.len()];
+        let mut used = 0;
+        for t in order {
+            let node = r.tasks[t];
+            // A group visits a node once: where one of its agents does, the task joins that visit.
+            let mut best: Option<(u64, usize, usize)> = None;
+            for &(g, k) in &by_task[t] {
+                let clock = &clocks[g];
+                // The group's tasks on its start are its first agent's, done before it leaves.
+                let visiting = match node == r.groups[g].start {
+                    true => agents.iter().position(|a| a.0 == g),
+                    false => agents.iter().position(|a| a.0 == g && a.3.contains(&node)),
+                };
+                let candidates: Vec<usize> = match visiting {
+                    Some(i) => vec![i],
+                    None => (0..agents.len()).filter(|&i| agents[i].0 == g).collect(),
+                };
+                for i in candidates {
+                    let (_, at, done, stops) = &agents[i];
+                    let here = stops.contains(&node) || *at == node || node == r.groups[g].start;
+                    let way = if here { 0 } else { clock.between(*at, node) };
+                    let finish = done + way + clock.task[k];
+                    if best.is_none_or(|b| finish < b.0) {
+                        best = Some((finish, i, k));
+                    }
+                }
+            }
+            let (finish, i, k) = best?;
+            let agent = &mut agents[i];
+            if agent.1 != node && !agent.3.contains(&node) && node != r.groups[agent.0].start {
+                agent.3.push(node);
+                agent.1 = node;
+            }
+            agent.2 = finish;
+            task_groups[t] = agent.0;
+            used += r.groups[agent.0].tasks[k].1;
+        }
+        if used > r.risk_budget.unwrap_or(u64::MAX) {
+            return None;
+        }
+        let routes = agents.into_iter().filter(|a| !a.3.is_empty()).map(|(g, _, _, stops)| (g, stops)).collect();
+        Some(Draft { task_groups, routes })
+    }
+
+    /// The objective: the routes' travel and what each task's group adds; with times, the latest time
+    /// a route's last task is done (waits for occupied locations aside).
     pub fn objective(&self, r: &Request) -> u64 {
+        if r.makespan
+            && let Some(clocks) = r.groups.iter().map(|g| Clock::new(g, &r.tasks)).collect::<Option<Vec<_>>>()
+        {
+            return self.makespan(r, &clocks);
+        }
         let p = Problem { r, units: HashMap::new() };
         let assigned: u64 = r
             .groups
@@ -126,6 +217,38 @@ impl Draft {
             })
             .sum();
         self.routes.iter().map(|(g, stops)| p.travel(*g, stops)).sum::<u64>() + assigned
+    }
+
+    /// The latest time a route's last task is done, or a group's tasks on its start (its first
+    /// agent's, before it leaves).
+    fn makespan(&self, r: &Request, clocks: &[Clock]) -> u64 {
+        let mut at_start = vec![0; r.groups.len()];
+        let mut work: HashMap<(usize, usize), u64> = HashMap::new();
+        for (g, group) in r.groups.iter().enumerate() {
+            for (k, &(t, _)) in group.tasks.iter().enumerate() {
+                if self.task_groups[t] != g {
+                    continue;
+                }
+                if r.tasks[t] == group.start {
+                    at_start[g] += clocks[g].task[k];
+                } else {
+                    *work.entry((g, r.tasks[t])).or_default() += clocks[g].task[k];
+                }
+            }
+        }
+        // The group's first route is its first agent's, which does the tasks on the start first.
+        let mut latest = 0;
+        for (g, stops) in &self.routes {
+            let mut from = r.groups[*g].start;
+            let route: u64 = stops
+                .iter()
+                .map(|&n| {
+                    clocks[*g].between(std::mem::replace(&mut from, n), n) + work.get(&(*g, n)).copied().unwrap_or(0)
+                })
+                .sum();
+            latest = latest.max(route + std::mem::take(&mut at_start[*g]));
+        }
+        at_start.into_iter().fold(latest, u64::max)
     }
 
     pub fn replies(&self) -> Vec<RouteReply> {

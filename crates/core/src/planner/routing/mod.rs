@@ -13,7 +13,7 @@ mod request;
 use crate::error::{Error, Result};
 use crate::mission::graph::{Graph, Scaling};
 use crate::mission::psucc::RiskBudget;
-use crate::mission::{Mission, Reach};
+use crate::mission::{Mission, Objective, Reach};
 use crate::pddl::classical::{Rounding, Units};
 use draft::Draft;
 pub use request::{GroupRequest, Request, RouteReply, WORK_UNITS};
@@ -92,8 +92,10 @@ impl RoutingProblem {
         // objective its cost too) for every task. (start, each task's (PSuccess bits, attempts, cost
         // bits) where the agent may do it) -> the agents.
         let objective = mission.requirements.objective;
-        // An agent whose work is limited is alone in its group (the limit is each agent's own).
-        type Kind = (String, Option<String>, Vec<Option<(u64, u32, u64)>>);
+        // An agent whose work is limited is alone in its group (the limit is each agent's own); with
+        // times, agents alike move at one speed and take as long per task.
+        let timed = objective == Objective::Makespan;
+        type Kind = (String, Option<String>, Option<u64>, Vec<Option<(u64, u32, u64, u64)>>);
         let mut by_kind: BTreeMap<Kind, Vec<String>> = BTreeMap::new();
         for a in &mission.agents {
             let capabilities = mission
@@ -101,13 +103,15 @@ impl RoutingProblem {
                 .iter()
                 .map(|t| {
                     reach.may_do(&a.id, &t.id).then(|| mission.capability(&a.id, &t.id)).flatten().map(|c| {
-                        let cost = if objective.is_travel() { 0 } else { c.cost.to_bits() };
-                        (c.probability_of_success.to_bits(), c.max_attempts, cost)
+                        let cost = if objective.adds_cost() { c.cost.to_bits() } else { 0 };
+                        let duration = if timed { mission.attempt_time(&a.id, &t.id).to_bits() } else { 0 };
+                        (c.probability_of_success.to_bits(), c.max_attempts, cost, duration)
                     })
                 })
                 .collect();
             let alone = a.max_work.map(|_| a.id.clone());
-            by_kind.entry((a.location.clone(), alone, capabilities)).or_default().push(a.id.clone());
+            let speed = a.speed.filter(|_| timed).map(f64::to_bits);
+            by_kind.entry((a.location.clone(), alone, speed, capabilities)).or_default().push(a.id.clone());
         }
         let mut groups: Vec<Vec<String>> = by_kind.into_values().collect();
         let order = |g: &Vec<String>| mission.agents.iter().position(|a| a.id == g[0]);
@@ -136,7 +140,7 @@ impl RoutingProblem {
                     Some(u) => u.of(&budget, mission, &agent.id, &t.id).map(|n| (i, u64::from(n))),
                 })
                 .collect();
-            let cost = (!objective.is_travel()).then(|| {
+            let cost = objective.adds_cost().then(|| {
                 let of = |t: usize| objective.assignment(mission, &agent.id, &mission.tasks[t].id).unwrap_or(0.0);
                 tasks.iter().map(|&(t, _)| graph.scaling.cost(of(t))).collect()
             });
@@ -145,7 +149,43 @@ impl RoutingProblem {
                 let of = |t: usize| mission.work(&agent.id, &mission.tasks[t].id).unwrap_or(0.0);
                 tasks.iter().map(|&(t, _)| (of(t) * WORK_UNITS).floor() as u64).collect()
             });
-            group_requests.push(GroupRequest { start, agents: members.len(), tasks, cost, max_work, work });
+            group_requests.push(GroupRequest {
+                start,
+                agents: members.len(),
+                tasks,
+                cost,
+                max_work,
+                work,
+                time: None,
+                task_time: None,
+            });
+        }
+        let clock = crate::mission::timing::units(mission);
+        if timed {
+            for (members, group) in groups.iter().zip(&mut group_requests) {
+                let agent = &members[0];
+                let ids: Vec<usize> = group
+                    .nodes(&tasks)
+                    .iter()
+                    .map(|&n| mission.location(&nodes[n]).expect("a mission's location"))
+                    .collect();
+                let units = |t: f64| clock.cost(t);
+                group.time = Some(
+                    ids.iter()
+                        .map(|&from| {
+                            let time = crate::mission::timing::times_from(mission, agent, from);
+                            ids.iter().map(|&to| units(time[to])).collect()
+                        })
+                        .collect(),
+                );
+                group.task_time = Some(
+                    group
+                        .tasks
+                        .iter()
+                        .map(|&(t, _)| units(mission.attempt_time(agent, &mission.tasks[t].id)))
+                        .collect(),
+                );
+            }
         }
         if nodes.len() > MAX_NODES {
             return Err(Error::Planner(format!(
@@ -164,7 +204,8 @@ impl RoutingProblem {
                 (visited.len() + 1).pow(2)
             })
             .sum();
-        let leave = (arcs <= ASIDE_ARCS)
+        // Step-asides cost travel, which the makespan does not count.
+        let leave = (arcs <= ASIDE_ARCS && !timed)
             .then(|| ids.iter().map(|&n| graph.edges(n).iter().map(|&(_, c)| c).min().unwrap_or(0)).collect());
         // Unreachable pairs are never asked (C1 leaves them out): a large cost that sums without overflow.
         let distance = ids
@@ -183,15 +224,20 @@ impl RoutingProblem {
                 forbid: Vec::new(),
                 work: None,
                 leave,
+                makespan: timed,
+                deadline: None,
             },
             nodes,
             groups,
-            scaling: graph.scaling,
+            scaling: if timed { clock } else { graph.scaling },
         })
     }
 
     /// Routes without a solver (draft.rs): greedy, then improved by local search until `deadline`.
     pub fn drafted(&self, mission: &Mission, deadline: &crate::clock::Deadline) -> Result<Routes> {
+        if let Some(draft) = Draft::balanced(&self.request) {
+            return self.of_draft(mission, &draft);
+        }
         let mut draft = Draft::greedy(&self.request)
             .ok_or_else(|| Error::Internal("a task has no group in the routing problem".into()))?;
         draft.improve(&self.request, deadline);
@@ -205,6 +251,10 @@ impl RoutingProblem {
         routes: &Routes,
         deadline: &crate::clock::Deadline,
     ) -> Result<Option<Routes>> {
+        // Its moves save travel, not time.
+        if self.request.makespan {
+            return Ok(None);
+        }
         let task = |id: &str| mission.tasks.iter().position(|t| t.id == id);
         let group = |agent: &str| self.groups.iter().position(|members| members.iter().any(|a| a == agent));
         let mut task_groups = vec![usize::MAX; mission.tasks.len()];
@@ -231,7 +281,7 @@ impl RoutingProblem {
 
     /// What the routes' assignments add to the objective, in units (0 for travel).
     pub fn assigned_units(&self, mission: &Mission, routes: &Routes) -> u64 {
-        if mission.requirements.objective.is_travel() {
+        if !mission.requirements.objective.adds_cost() {
             return 0;
         }
         // Lookups built once: a routing's tasks are many on a fleet.

@@ -18,6 +18,12 @@ pub struct Request {
     /// Per node, the least cost of a path from it: what an agent standing there pays to step aside.
     /// Absent on a large problem, whose objective is then the routes' travel alone.
     pub leave: Option<Vec<u64>>,
+    /// Minimise the latest time a route's last task is done (the groups carry their times).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub makespan: bool,
+    /// No route's last task may be done later, in the problem's units of time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub deadline: Option<u64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -37,12 +43,31 @@ pub struct GroupRequest {
     pub max_work: Option<u64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub work: Option<Vec<u64>>,
+    /// With times (the makespan objective, a deadline): the time between the group's [`nodes`]
+    /// and of each of `tasks`, in the problem's units of time (rounded down).
+    ///
+    /// [`nodes`]: GroupRequest::nodes
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time: Option<Vec<Vec<u64>>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub task_time: Option<Vec<u64>>,
 }
 
 /// Units of work per unit of cost.
 pub const WORK_UNITS: f64 = 1e6;
 
 impl GroupRequest {
+    /// The nodes of the group's circuit as routing.py numbers them: its start, then the nodes of its
+    /// tasks (`task_node` of each task) in increasing order.
+    pub fn nodes(&self, task_node: &[usize]) -> Vec<usize> {
+        let mut nodes: Vec<usize> =
+            self.tasks.iter().map(|&(t, _)| task_node[t]).filter(|&n| n != self.start).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        nodes.insert(0, self.start);
+        nodes
+    }
+
     /// What the group doing task `t` (an index into `tasks`) adds to the objective.
     pub fn cost_of(&self, k: usize) -> u64 {
         self.cost.as_ref().map_or(0, |c| c[k])
