@@ -20,6 +20,7 @@ orchestrate builds (src/planner/routing.rs) and this module solves as given:
      "makespan": bool (optional),  minimise the latest time a route's last task is done (groups then
                                    carry their times), not the travel
      "deadline": int (optional),   no route's last task is done later (groups carry their times)
+     "hint": {"arcs": [[group, from, to]], "tasks": [group]} (optional)  a routing to start from
      "risk_budget": int | null,    the sum of the risk units of the tasks done is at most this
      "forbid": [[[group, from, to], ...], ...],  routings found before, by their arcs: a solution
                                    differs from each in its moves (an arc left out, or a node visited
@@ -162,6 +163,14 @@ def solve(request):
         differs += [literal for key, literal in visits.items() if key not in seen]
         model.AddBoolOr(differs)
     model.Minimize(objective)
+    hint = problem.get("hint")
+    if hint is not None:
+        used = {tuple(a) for a in hint["arcs"]}
+        for g, arcs in enumerate(arcs_of):
+            for u, v, arc in arcs:
+                model.AddHint(arc, (g, u, v) in used)
+        for (t, g), (done, _) in assign.items():
+            model.AddHint(done, hint["tasks"][t] == g)
 
     solver = cp_model.CpSolver()
     if timeout is not None:

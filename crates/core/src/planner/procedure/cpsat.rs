@@ -131,6 +131,10 @@ impl Procedure<'_> {
         // A plan at once from routes without a solver, which every later step can only improve on.
         let greedy = relaxation.drafted(mission, &self.deadline.within(DRAFT_TIME))?;
         let mut relaxed = greedy.travel;
+        // The makespan's model is slow to find good routings of its own: it starts from the draft's.
+        if makespan {
+            relaxation.request.hint = Some(relaxation.hint(mission, &greedy));
+        }
         self.realise_routes(&mut ledger, &graph, &relaxation, greedy, None)?;
         match self.route(&relaxation, down.map_or(Constraint::CostOnly, Constraint::RiskUnits)) {
             Ok((first, solve)) => {

@@ -16,7 +16,7 @@ use crate::mission::psucc::RiskBudget;
 use crate::mission::{Mission, Objective, Reach};
 use crate::pddl::classical::{Rounding, Units};
 use draft::Draft;
-pub use request::{GroupRequest, Request, RouteReply, WORK_UNITS};
+pub use request::{GroupRequest, Hint, Request, RouteReply, WORK_UNITS};
 use std::collections::{BTreeMap, HashMap};
 
 /// The most nodes (starts and task locations) whose distance matrix is sent to the solver.
@@ -226,6 +226,7 @@ impl RoutingProblem {
                 leave,
                 makespan: timed,
                 deadline: None,
+                hint: None,
             },
             nodes,
             groups,
@@ -277,6 +278,19 @@ impl RoutingProblem {
 
     fn of_draft(&self, mission: &Mission, draft: &Draft) -> Result<Routes> {
         self.routes(mission, &draft.replies(), &draft.task_groups, draft.objective(&self.request), 0, false)
+    }
+
+    /// The routes as a hint for the solver: their arcs and each task's group.
+    pub fn hint(&self, mission: &Mission, routes: &Routes) -> Hint {
+        let group = |agent: &str| self.groups.iter().position(|members| members.iter().any(|a| a == agent));
+        let mut tasks = vec![0; mission.tasks.len()];
+        let index: HashMap<&str, usize> = mission.tasks.iter().enumerate().map(|(i, t)| (t.id.as_str(), i)).collect();
+        for (agent, t) in routes.tasks() {
+            if let (Some(&t), Some(g)) = (index.get(t), group(agent)) {
+                tasks[t] = g;
+            }
+        }
+        Hint { arcs: routes.arcs.clone(), tasks }
     }
 
     /// What the routes' assignments add to the objective, in units (0 for travel).

@@ -24,6 +24,15 @@ pub struct Request {
     /// No route's last task may be done later, in the problem's units of time.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub deadline: Option<u64>,
+    /// A routing to start the search from: its arcs, and each task's group.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hint: Option<Hint>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Hint {
+    pub arcs: Vec<(usize, usize, usize)>,
+    pub tasks: Vec<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
