@@ -80,6 +80,35 @@ MISSIONS
     $bin synthesize --run "$work/o" --out "$work/e" --force --checker native --search epsilon >/dev/null 2>&1 || true
     python3 -c "import json,sys; q=json.load(open('$work/e/run.json'))['quality']['exact_front']; print('| $1 x $2 $3 --apart --varied |', q.split(': ')[1].split(' points in ')[0], '|', q.split(' points in ')[1].split(' s')[0], '|')"
   done
+  echo
+  # S2's objectives: the deployed plan's nominal makespan, travel and E[cost], and S2's bound on its
+  # objective (the native checker: S2 is what differs).
+  echo "| mission | objective | makespan (nominal / worst case) | travel | lower bound | gap | E[cost] | S2 s |"
+  echo "|---|---|---:|---:|---:|---:|---:|---:|"
+  while read -r tasks agents grid flags; do
+    # shellcheck disable=SC2086
+    $bin generate --tasks "$tasks" --agents "$agents" --grid "$grid" --seed 1 $flags --out "$work/g.json" --force
+    for objective in travel cost makespan; do
+      $bin run --spec "$work/g.json" --out "$work/o" --force --checker native --objective "$objective" >/dev/null 2>&1 || true
+      python3 - "$tasks x $agents $grid ${flags:-(agents at l1)}" "$objective" "$work" <<'PY'
+import json, sys
+name, objective, work = sys.argv[1:4]
+run = json.load(open(f"{work}/o/run.json"))
+pareto = json.load(open(f"{work}/o/pareto.json"))
+s2 = run["stages"]["S2"]["planner"]
+m = run["makespan"]
+gap = f"{s2['relative_gap']:.2f}" if s2["relative_gap"] is not None else "-"
+cost = pareto["solutions"][pareto["deployed"]]["expected_cost"]
+print(f"| {name} | {objective} | {m['nominal']:g} / {m['worst_case']:g} | {s2['travel']:g} | {s2['lower_bound']:g} | "
+      f"{gap} | {cost:.2f} | {run['stages']['S2']['seconds']:.1f} |")
+PY
+    done
+  done <<'MISSIONS'
+50 10 5x5
+40 8 3x3
+40 8 6x6 --apart
+30 6 4x4 --apart
+MISSIONS
   exit 0
 fi
 if [ "${1:-}" != "--planners" ]; then

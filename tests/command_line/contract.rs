@@ -335,3 +335,27 @@ fn a_work_limit_no_allocation_meets_exits_3_naming_every_limit_and_a_bad_one_exi
     assert!(stderr(&o).contains("agents[0].max_work: -1 is negative or not finite"), "{}", stderr(&o));
     assert!(!dir.path().join("negative-out").exists());
 }
+
+#[test]
+fn a_deadline_no_plan_can_meet_exits_3_naming_it_and_the_pddl_engines_refuse_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let by = |deadline: f64| {
+        move |v: &mut serde_json::Value| {
+            *v = serde_json::from_str(&std::fs::read_to_string(spec("vineyard")).unwrap()).unwrap();
+            v["constraints"]["deadline"] = deadline.into();
+        }
+    };
+    let spec = write_spec(dir.path(), "soon", by(2.0));
+    let out = dir.path().join("soon-out");
+    let o = run(&spec, &out, &["--checker", "native"], &[]);
+    assert_eq!(o.status.code(), Some(exit::UNSOLVABLE), "{}", stderr(&o));
+    assert!(stderr(&o).contains("no plan finishes by the deadline 2: none can before"), "{}", stderr(&o));
+    assert!(out.join("spec.json").exists() && !out.join("plan.json").exists());
+    let o = run(&spec, &dir.path().join("symk"), &["--planner", "symk-opt"], &[]);
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains("a deadline is planned by cpsat"), "{}", stderr(&o));
+    let spec = write_spec(dir.path(), "negative", by(-1.0));
+    let o = run(&spec, &dir.path().join("negative-out"), &[], &[]);
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains("constraints.deadline: -1 is negative or not finite"), "{}", stderr(&o));
+}

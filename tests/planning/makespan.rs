@@ -182,3 +182,62 @@ fn the_makespan_objective_is_a_real_schedule_and_its_bound_never_exceeds_the_bru
     let optimum = brute_force(&missions[0]);
     assert!((apart.value - optimum).abs() < 1e-9, "apart: {} against {optimum}", apart.value);
 }
+
+/// The vineyard with a deadline on its nominal makespan.
+fn vineyard_by(deadline: f64) -> Mission {
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(crate::common::spec("vineyard")).unwrap()).unwrap();
+    spec["constraints"]["deadline"] = serde_json::json!(deadline);
+    Mission::parse("vineyard", &spec.to_string()).unwrap()
+}
+
+fn planned_travel(mission: &Mission, planner: &mut PlannerWorker) -> orchestrate::Result<KeptPlan> {
+    let config = PlannerConfig { engine: Engine::Cpsat, ..PlannerConfig::default() };
+    let stages = &mut Stages::new(Default::default(), orchestrate::workers::clock::monotonic());
+    plan_mission(mission, &config, planner, stages).0
+}
+
+#[test]
+#[ignore = "heavy: CP-SAT on the vineyard with three deadlines (~5 s)"]
+fn a_deadline_that_binds_is_met_and_one_that_cannot_be_is_refused_with_its_reason() {
+    let mut planner = PlannerWorker::new();
+    let free = planned_travel(&crate::common::mission("vineyard"), &mut planner).unwrap();
+    let unhurried = Schedule::nominal(&crate::common::mission("vineyard"), &free.plan).makespan;
+    assert!(unhurried > 8.0, "the least travel's plan finishes at {unhurried}");
+    // By 8: another plan, travelling more (the least travel is 8) and finishing in time.
+    let mission = vineyard_by(8.0);
+    let kept = planned_travel(&mission, &mut planner).unwrap();
+    kept.plan.replay(&mission).unwrap();
+    let makespan = Schedule::nominal(&mission, &kept.plan).makespan;
+    assert!(makespan <= 8.0 && kept.travel > free.travel, "makespan {makespan}, travel {}", kept.travel);
+    // By 3: some task cannot be done so soon by any agent that may do it (Floyd-Warshall's moves
+    // from the start and its attempt): refused before any search, naming the deadline.
+    let late = vineyard_by(3.0);
+    let at = |id: &str| late.locations.iter().position(|l| l == id).unwrap();
+    let soonest = late
+        .tasks
+        .iter()
+        .map(|t| {
+            late.agents
+                .iter()
+                .filter(|a| late.can_allocate(&a.id, &t.id))
+                .map(|a| times(&late, &a.id)[at(&a.location)][at(&t.location)] + late.attempt_time(&a.id, &t.id))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(soonest > 3.0, "{soonest}");
+    match planned_travel(&late, &mut planner) {
+        Err(orchestrate::Error::Unsolvable { reason }) => {
+            let says = format!("no plan finishes by the deadline 3: none can before {soonest}");
+            assert!(reason.contains(&says), "{reason}")
+        }
+        other => panic!("{:?}", other.map(|k| k.record())),
+    }
+    // By 7: the relaxation allows it, no realised plan meets it: gave up, never "unsolvable".
+    match planned_travel(&vineyard_by(7.0), &mut planner) {
+        Err(orchestrate::Error::GaveUp { reason, .. }) => {
+            assert!(reason.contains("no plan found finishes by the deadline 7"), "{reason}")
+        }
+        other => panic!("{:?}", other.map(|k| k.record())),
+    }
+}

@@ -157,7 +157,11 @@ pub fn generate(g: &Generation) -> Result<Spec> {
         paths,
         tasks,
         agents,
-        constraints: ConstraintsSpec { mission_probability_of_success: g.p_succ, min_assignment_probability: 0.5 },
+        constraints: ConstraintsSpec {
+            mission_probability_of_success: g.p_succ,
+            min_assignment_probability: 0.5,
+            deadline: None,
+        },
         objective: None,
     })
 }

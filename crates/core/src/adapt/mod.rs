@@ -572,7 +572,15 @@ impl Adaptation {
             return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled")), None));
         }
         stages.push(Stage::S0);
-        let mission = self.snapshot(time).derived_mission();
+        let mut mission = self.snapshot(time).derived_mission();
+        // The deadline counts from the mission's start; the new plan starts one unit after the time.
+        if let Some(d) = mission.requirements.deadline.as_mut() {
+            *d -= time + 1.0;
+            if *d < 0.0 {
+                let why = format!("{why}; the deadline has passed for a plan starting at {}", time + 1.0);
+                return Ok((DecisionKind::NoPlan, Some(why), None));
+            }
+        }
         if let Some(why) = unallocatable(&mission) {
             return Ok((DecisionKind::NoPlan, Some(why), None));
         }

@@ -162,6 +162,10 @@ pub struct ConstraintsSpec {
     /// gamma: an agent may be allocated a task only if its probability_of_success for it is at least
     /// this, in (0, 1].
     pub min_assignment_probability: f64,
+    /// The time by which the last agent must be done when every first attempt succeeds (the nominal
+    /// makespan, in the schedule's time units). Planned by cpsat.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadline: Option<f64>,
 }
 
 /// A validated mission: ids trimmed and resolved, every rule of S0 checked.
@@ -276,6 +280,9 @@ pub struct Requirements {
     pub min_assignment_probability: f64,
     #[serde(default, skip_serializing_if = "Objective::is_travel")]
     pub objective: Objective,
+    /// The latest nominal makespan a plan may have.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadline: Option<f64>,
 }
 
 impl Mission {
@@ -461,6 +468,7 @@ impl Mission {
             constraints: ConstraintsSpec {
                 mission_probability_of_success: self.requirements.mission_probability_of_success,
                 min_assignment_probability: self.requirements.min_assignment_probability,
+                deadline: self.requirements.deadline,
             },
             objective: (!self.requirements.objective.is_travel()).then_some(self.requirements.objective),
         }
@@ -696,6 +704,9 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         false,
     )?;
     check_fraction("constraints.min_assignment_probability".into(), constraints.min_assignment_probability, false)?;
+    if let Some(d) = constraints.deadline {
+        check_non_negative("constraints.deadline".into(), d)?;
+    }
 
     if spec.agents.is_empty() {
         return Err(Error::invalid("agents", "the mission has no agent"));
@@ -770,6 +781,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
             mission_probability_of_success: constraints.mission_probability_of_success,
             min_assignment_probability: constraints.min_assignment_probability,
             objective: spec.objective.unwrap_or_default(),
+            deadline: constraints.deadline,
         },
         Vec::new(),
     );

@@ -138,7 +138,20 @@ impl Plan {
                 format!("{agent}'s tasks are {work} of work, above its max_work {limit}"),
             ));
         }
+        if let Some(late) = self.past_deadline(mission) {
+            return Err(Error::invalid("plan", late));
+        }
         Ok(())
+    }
+
+    /// Why the plan misses the mission's deadline, if it does: its nominal makespan is later.
+    pub fn past_deadline(&self, mission: &Mission) -> Option<String> {
+        let deadline = mission.requirements.deadline?;
+        let makespan = schedule::Schedule::nominal(mission, self).makespan;
+        (makespan > deadline * (1.0 + 1e-12) + 1e-9).then(|| {
+            use crate::template::number;
+            format!("its nominal makespan {} is past the deadline {}", number(makespan), number(deadline))
+        })
     }
 }
 

@@ -109,6 +109,9 @@ impl Engine {
             if mission.limits_work() {
                 return refuse("the PDDL engines do not limit an agent's work; max_work is planned by cpsat".into());
             }
+            if mission.requirements.deadline.is_some() {
+                return refuse("the PDDL engines do not plan in time; a deadline is planned by cpsat".into());
+            }
         }
         match self {
             Engine::SymkOpt => crate::pddl::classical::integer_costs(mission).map(|_| ()),

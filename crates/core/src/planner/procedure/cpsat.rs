@@ -73,6 +73,8 @@ struct Ledger {
     blocked: Option<Blocked>,
     /// CP-SAT proved the relaxation's optimum: only then can it enumerate the routings past it in time.
     relaxation_solved: bool,
+    /// The soonest nominal makespan of the plans realised that missed the deadline.
+    late: Option<f64>,
 }
 
 impl Ledger {
@@ -105,6 +107,19 @@ impl Procedure<'_> {
     pub(super) fn routing(&mut self, mode: PlannerMode) -> Result<Candidate> {
         let mission = self.mission;
         let graph = Graph::new(mission);
+        if let Some(deadline) = mission.requirements.deadline {
+            let soonest = least_makespan(mission);
+            if soonest > deadline * (1.0 + 1e-12) + 1e-9 {
+                return Err(Error::Unsolvable {
+                    reason: format!(
+                        "no plan finishes by the deadline {}: none can before {} (each task's soonest finish by an \
+                         agent that may do it, and the tasks' least durations shared out among the agents)",
+                        crate::template::number(deadline),
+                        crate::template::number(soonest)
+                    ),
+                });
+            }
+        }
         let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
         let mut relaxation = self.stages.time(Stage::S1, || RoutingProblem::new(mission, &graph, down))?;
         // The objective's units: the graph's for travel and cost, time's for the makespan.
@@ -127,6 +142,7 @@ impl Procedure<'_> {
             best: None,
             blocked: None,
             relaxation_solved: false,
+            late: None,
         };
         // A plan at once from routes without a solver, which every later step can only improve on.
         let greedy = relaxation.drafted(mission, &self.deadline.within(DRAFT_TIME))?;
@@ -170,32 +186,38 @@ impl Procedure<'_> {
             // leaves it without, and the greedy plan stands. With work limits the greedy routes may
             // break them, and CP-SAT proves that no allocation keeps within them.
             Err(Error::Timeout { .. }) => {}
-            Err(Error::Unsolvable { .. }) if mission.limits_work() => {
+            Err(Error::Unsolvable { .. }) if mission.limits_work() || mission.requirements.deadline.is_some() => {
                 let limits: Vec<String> = mission
                     .agents
                     .iter()
                     .filter_map(|a| a.max_work.map(|w| format!("{} {}", crate::mission::symbols::quoted(&a.id), w)))
                     .collect();
+                let mut binds = Vec::new();
+                if !limits.is_empty() {
+                    binds.push(format!("keeps every agent within its max_work ({})", limits.join(", ")));
+                }
+                if let Some(d) = mission.requirements.deadline {
+                    binds.push(format!(
+                        "finishes by the deadline {} even without the one-agent-per-location rule",
+                        crate::template::number(d)
+                    ));
+                }
+                if mode == PlannerMode::Psucc {
+                    binds.push("reaches p_succ".into());
+                }
                 return Err(Error::Unsolvable {
-                    reason: format!(
-                        "no allocation of the tasks keeps every agent within its max_work ({}){}",
-                        limits.join(", "),
-                        if mode == PlannerMode::Psucc { " and reaches p_succ" } else { "" }
-                    ),
+                    reason: format!("no allocation of the tasks {}", binds.join(" and ")),
                 });
             }
             Err(e) => return Err(e),
         }
-        // The next routing's relaxed makespan is no less than the first's, which bounds every plan's
-        // already: for the makespan, more routings can find a plan, never raise the bound.
-        let most = match (self.anytime, makespan) {
-            (_, true) if ledger.best.is_some() => 0,
-            (true, _) => ANYTIME_ROUTINGS,
-            (false, _) => ROUTINGS,
-        };
+        let most = if self.anytime { ANYTIME_ROUTINGS } else { ROUTINGS };
         let enumerating = crate::clock::Timer::start(self.deadline.clock());
+        // For the makespan, more routings seldom raise the bound (the next one's relaxed makespan is no
+        // less than the first's) but are searched for a plan that queues less, where CP-SAT solves the
+        // relaxation (each solve of one it cannot takes all its work).
         while !ledger.proven()
-            && (ledger.worth_more() || self.anytime)
+            && (ledger.worth_more() || self.anytime || (makespan && ledger.relaxation_solved))
             && ledger.tried.len() < most
             && (self.anytime || ledger.best.is_none() || enumerating.elapsed() < PROOF_TIME)
         {
@@ -246,6 +268,20 @@ impl Procedure<'_> {
                     other => other,
                 }
             }
+            None if ledger.late.is_some() => Err(Error::GaveUp {
+                what: "the planner cpsat".into(),
+                reason: format!(
+                    "no plan found finishes by the deadline {}: the soonest of the {} routings realised finishes at {}, \
+                     and without the one-agent-per-location rule a plan could finish by {}",
+                    crate::template::number(mission.requirements.deadline.unwrap_or(f64::INFINITY)),
+                    self.realisations.len(),
+                    crate::template::number(ledger.late.unwrap_or(f64::INFINITY)),
+                    crate::template::number(match makespan {
+                        true => self.lower_bound.max(least_makespan(mission)),
+                        false => least_makespan(mission),
+                    })
+                ),
+            }),
             None => Err(Error::GaveUp {
                 what: "the planner cpsat".into(),
                 reason: format!(
@@ -376,6 +412,10 @@ impl Procedure<'_> {
             reaches_p_succ: reaches,
         });
         match (realised.plan, realised.travel) {
+            (Ok(plan), Some(_)) if reaches && plan.past_deadline(mission).is_some() => {
+                let makespan = Schedule::nominal(mission, &plan).makespan;
+                ledger.late = Some(ledger.late.map_or(makespan, |l| l.min(makespan)));
+            }
             (Ok(plan), Some(travel)) if reaches && ledger.best_units().is_none_or(|b| value(&plan, travel) < b) => {
                 replayed(self.mission, &plan)?;
                 let units = value(&plan, travel);

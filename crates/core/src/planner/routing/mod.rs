@@ -94,7 +94,7 @@ impl RoutingProblem {
         let objective = mission.requirements.objective;
         // An agent whose work is limited is alone in its group (the limit is each agent's own); with
         // times, agents alike move at one speed and take as long per task.
-        let timed = objective == Objective::Makespan;
+        let timed = objective == Objective::Makespan || mission.requirements.deadline.is_some();
         type Kind = (String, Option<String>, Option<u64>, Vec<Option<(u64, u32, u64, u64)>>);
         let mut by_kind: BTreeMap<Kind, Vec<String>> = BTreeMap::new();
         for a in &mission.agents {
@@ -205,7 +205,7 @@ impl RoutingProblem {
             })
             .sum();
         // Step-asides cost travel, which the makespan does not count.
-        let leave = (arcs <= ASIDE_ARCS && !timed)
+        let leave = (arcs <= ASIDE_ARCS && objective != Objective::Makespan)
             .then(|| ids.iter().map(|&n| graph.edges(n).iter().map(|&(_, c)| c).min().unwrap_or(0)).collect());
         // Unreachable pairs are never asked (C1 leaves them out): a large cost that sums without overflow.
         let distance = ids
@@ -224,13 +224,14 @@ impl RoutingProblem {
                 forbid: Vec::new(),
                 work: None,
                 leave,
-                makespan: timed,
-                deadline: None,
+                makespan: objective == Objective::Makespan,
+                // No plan that meets the deadline has a relaxed time above it in units (rounded down).
+                deadline: mission.requirements.deadline.map(|d| clock.cost(d)),
                 hint: None,
             },
             nodes,
             groups,
-            scaling: if timed { clock } else { graph.scaling },
+            scaling: if objective == Objective::Makespan { clock } else { graph.scaling },
         })
     }
 
