@@ -294,22 +294,44 @@ struct PlannerArgs {
     /// its gap to a lower bound; replaces --planner-timeout.
     #[arg(long, value_parser = parse_seconds)]
     planner_budget: Option<Duration>,
-    /// What S2 minimises: travel (the paper's) or cost (travel plus each task's expected cost by
-    /// the agent that does it, at its largest bound) [default: the spec's `objective` (adapt: the run's), else
-    /// travel].
-    #[arg(long, value_enum)]
-    objective: Option<Objective>,
+    /// What S2 minimises: travel (the paper's), cost (travel plus each task's expected cost by the
+    /// agent that does it, at its largest bound) or makespan (when the last agent is done if every
+    /// first attempt succeeds); `cost,makespan` (run only): the trade-off, several allocations each
+    /// verified [default: the spec's `objective` (adapt: the run's), else travel].
+    #[arg(long, value_enum, value_delimiter = ',')]
+    objective: Vec<Objective>,
+    /// With `--objective cost,makespan`: the most allocations the trade-off looks for (at least 2).
+    #[arg(long, default_value_t = orchestrate::tradeoff::POINTS as u16, value_parser = clap::value_parser!(u16).range(2..=100))]
+    points: u16,
 }
 
 impl PlannerArgs {
-    fn config(&self) -> PlannerConfig {
-        PlannerConfig {
+    /// The planner's settings for one objective (a trade-off is `tradeoff`'s).
+    fn config(&self) -> Result<PlannerConfig> {
+        let objective = match self.objective[..] {
+            [] => None,
+            [one] => Some(one),
+            _ => {
+                let given = self.objective.iter().map(|o| o.to_string()).collect::<Vec<_>>().join(",");
+                let why = "one objective, or the trade-off cost,makespan for `run`";
+                return Err(orchestrate::Error::setting(orchestrate::error::Setting::Objective, Some(&given), why));
+            }
+        };
+        Ok(PlannerConfig {
             engine: self.planner,
             timeout: self.planner_timeout,
             mode: self.planner_mode,
             anytime: self.planner_budget,
-            objective: self.objective,
-        }
+            objective,
+        })
+    }
+
+    /// Whether the objectives ask for the trade-off of cost and makespan.
+    fn tradeoff(&self) -> bool {
+        let mut given = self.objective.clone();
+        given.sort_by_key(|o| o.to_string());
+        given.dedup();
+        given == [Objective::Cost, Objective::Makespan]
     }
 }
 
@@ -413,6 +435,35 @@ impl SearchArgs {
             workers: orchestrate::workers::storm::default_workers(),
         }
     }
+}
+
+/// The trade-off's allocations, one line each.
+fn tradeoff_table(t: &orchestrate::tradeoff::Tradeoff) -> String {
+    use orchestrate::template::number;
+    let mut out = format!("{} allocations of the trade-off of cost and makespan:\n", t.allocations.len());
+    for a in &t.allocations {
+        let verified = match (a.probability_of_success, a.expected_cost) {
+            (Some(p), Some(e)) => format!("P {p:.6}, E {}", number(e)),
+            _ => "no feasible bounds".into(),
+        };
+        out += &format!(
+            "  {}: makespan {} (worst case {}), S2 cost {}, travel {}; {verified}\n",
+            a.folder,
+            number(a.makespan.nominal),
+            number(a.makespan.worst_case),
+            number(a.cost),
+            number(a.travel)
+        );
+    }
+    for s in &t.skipped {
+        out += &format!(
+            "  skipped ({}{}): {}\n",
+            s.objective,
+            s.deadline.map_or(String::new(), |d| format!(" by {}", number(d))),
+            s.reason
+        );
+    }
+    out
 }
 
 fn print_outcome(outcome: &pipeline::Outcome, json: bool) -> Result<()> {
@@ -522,7 +573,25 @@ fn reproduce_command(ReproduceArgs { quick, only, out }: ReproduceArgs) -> Resul
 /// `orchestrate run`: S0-S4.
 fn run_command(RunArgs { spec, out, planner, search }: RunArgs, session: &mut Session) -> Result<()> {
     let target = Target { out: out.out.unwrap_or_else(|| pipeline::default_out(&spec.spec)), force: out.force };
-    let outcome = pipeline::run(spec.file(), target, &planner.config(), &search.config(), session)?;
+    if planner.tradeoff() {
+        let config = PlannerArgs { objective: Vec::new(), ..planner }.config()?;
+        let outcome = orchestrate::tradeoff::run(
+            spec.file(),
+            target,
+            &config,
+            &search.config(),
+            usize::from(planner.points),
+            session,
+        )?;
+        if search.json {
+            say!("{}", to_json(&outcome.tradeoff)?);
+        } else {
+            say!("{}", tradeoff_table(&outcome.tradeoff));
+            sayln!("files: {}", outcome.out.display());
+        }
+        return Ok(());
+    }
+    let outcome = pipeline::run(spec.file(), target, &planner.config()?, &search.config(), session)?;
     print_outcome(&outcome, search.json)
 }
 
@@ -569,7 +638,7 @@ fn adapt_command(
     AdaptArgs { run, events, deploy, prefer, checker, planner, json }: AdaptArgs,
     session: &mut Session,
 ) -> Result<()> {
-    let planner = planner.config();
+    let planner = planner.config()?;
     let mut config = AdaptConfig { deploy, planner, ..AdaptConfig::default() };
     config.search.checker = checker;
     config.search.preference = prefer;

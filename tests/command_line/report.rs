@@ -26,6 +26,7 @@ fn solution(p: f64, cost: f64, p_succ: f64, [t1, t3, t2, t4]: [u32; 4]) -> Repor
         expected_cost: cost,
         feasible: p >= p_succ,
         merged: None,
+        makespan: None,
         max_attempts,
     }
 }

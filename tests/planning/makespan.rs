@@ -241,3 +241,57 @@ fn a_deadline_that_binds_is_met_and_one_that_cannot_be_is_refused_with_its_reaso
         other => panic!("{:?}", other.map(|k| k.record())),
     }
 }
+
+#[test]
+#[ignore = "heavy: the vineyard's trade-off of cost and makespan, each allocation through S3-S4 (~10 s)"]
+fn the_tradeoff_gives_non_dominated_allocations_each_replayed_and_verified() {
+    use orchestrate::plan::Plan;
+    use orchestrate::record::ParetoReport;
+    use orchestrate::tradeoff::Tradeoff;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t");
+    let o = crate::common::orchestrate(&[
+        "run",
+        "--spec",
+        crate::common::spec("vineyard").to_str().unwrap(),
+        "--objective",
+        "cost,makespan",
+        "--checker",
+        "native",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", crate::common::stderr(&o));
+    let t: Tradeoff = serde_json::from_str(&std::fs::read_to_string(out.join("tradeoff.json")).unwrap()).unwrap();
+    assert!(t.allocations.len() >= 3, "{t:?}");
+    for (i, a) in t.allocations.iter().enumerate() {
+        let folder = out.join(&a.folder);
+        let mission = Mission::parse("vineyard", &std::fs::read_to_string(folder.join("spec.json")).unwrap()).unwrap();
+        assert_eq!(mission.requirements.deadline, a.deadline);
+        let plan: Plan = serde_json::from_str(&std::fs::read_to_string(folder.join("plan.json")).unwrap()).unwrap();
+        // The plan keeps every rule of its mission, its deadline included, and its numbers are its own.
+        plan.replay(&mission).unwrap();
+        let makespan = Schedule::nominal(&mission, &plan).makespan;
+        let by_hand: f64 = plan.travel(&mission)
+            + plan
+                .tasks()
+                .map(|(agent, task)| {
+                    let c = mission.capability(agent, task).unwrap();
+                    (0..=c.max_attempts).map(|k| c.cost * (1.0 - c.probability_of_success).powi(k as i32)).sum::<f64>()
+                })
+                .sum::<f64>();
+        assert!((a.makespan.nominal - makespan).abs() < 1e-9 && (a.cost - by_hand).abs() < 1e-9, "{a:?}");
+        // Verified: the deployed bounds' P and E are the closed form's, and reach p_succ.
+        let report: ParetoReport =
+            serde_json::from_str(&std::fs::read_to_string(folder.join("pareto.json")).unwrap()).unwrap();
+        let deployed = &report.solutions[report.deployed.unwrap()];
+        let (p, e) = crate::common::closed_form(&mission, &plan, &deployed.max_attempts);
+        assert!((deployed.probability_of_success - p).abs() < 1e-9 && (deployed.expected_cost - e).abs() < 1e-9);
+        assert!(p >= mission.requirements.mission_probability_of_success);
+        assert_eq!(deployed.makespan.unwrap(), a.makespan);
+        // Sooner costs more: none beats another on both.
+        if let Some(next) = t.allocations.get(i + 1) {
+            assert!(next.makespan.nominal > a.makespan.nominal && next.cost < a.cost, "{a:?} then {next:?}");
+        }
+    }
+}

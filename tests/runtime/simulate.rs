@@ -83,6 +83,7 @@ fn one_task_timed(bounds: &[u32], timing: &str) -> Adaptation {
         expected_cost: 0.0,
         feasible: true,
         merged: None,
+        makespan: None,
         max_attempts: BTreeMap::from([("a".to_string(), BTreeMap::from([("x".to_string(), n)]))]),
     };
     Adaptation::new(mission, plan, bounds.iter().map(|&n| bound(n)).collect(), 0, AdaptConfig::default()).unwrap()
@@ -234,6 +235,7 @@ fn timed_moves_and_attempts_give_the_hand_computed_schedule_and_duration() {
         expected_cost: 0.0,
         feasible: true,
         merged: None,
+        makespan: None,
         max_attempts: bounds,
     };
     let knowledge = Adaptation::new(mission, plan, vec![solution], 0, AdaptConfig::default()).unwrap();

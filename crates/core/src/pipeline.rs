@@ -118,7 +118,7 @@ pub fn synthesise(
         ),
         exact_front: reference.describe(),
     };
-    let report = ParetoReport::new(
+    let mut report = ParetoReport::new(
         &mission.name,
         &model,
         &set,
@@ -127,6 +127,11 @@ pub fn synthesise(
         config.search,
         config.preference,
     );
+    let schedule = Schedule::nominal(mission, plan);
+    for s in &mut report.solutions {
+        let worst_case = Schedule::worst_case(mission, plan, &s.max_attempts).makespan;
+        s.makespan = Some(Makespan { nominal: schedule.makespan, worst_case });
+    }
     let stem = file_name(&mission.name);
     files.push(("pareto.json".to_string(), to_json(&report)?));
     files.push((format!("{stem}_NSGAII_Front"), evochecker::front(&set)));
@@ -141,7 +146,6 @@ pub fn synthesise(
             (stage, StageRecord { seconds, planner, counts: (stage == Stage::S4).then_some(stats) })
         })
         .collect();
-    let schedule = Schedule::nominal(mission, plan);
     let run = RunRecord {
         schema_version: Default::default(),
         mission: mission.name.clone(),
@@ -159,10 +163,7 @@ pub fn synthesise(
         versions,
         stages,
         quality,
-        makespan: report.deployed.map(|d| Makespan {
-            nominal: schedule.makespan,
-            worst_case: Schedule::worst_case(mission, plan, &report.solutions[d].max_attempts).makespan,
-        }),
+        makespan: report.deployed.and_then(|d| report.solutions[d].makespan),
     };
     files.push(("run.json".to_string(), to_json(&run)?));
     files.push(("schedule.json".to_string(), to_json(&schedule)?));

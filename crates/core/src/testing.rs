@@ -200,7 +200,14 @@ pub mod tiny {
             ("a".to_string(), BTreeMap::from([("x".to_string(), x)])),
             ("c".to_string(), BTreeMap::from([("y".to_string(), y)])),
         ]);
-        ReportedSolution { probability_of_success: 0.0, expected_cost: 0.0, feasible: true, merged: None, max_attempts }
+        ReportedSolution {
+            probability_of_success: 0.0,
+            expected_cost: 0.0,
+            feasible: true,
+            merged: None,
+            max_attempts,
+            makespan: None,
+        }
     }
 
     /// PS: (x, y) = (1, 1) P .63, (2, 1) P .693, (1, 3) P .8757, (3, 3) P .972.

@@ -316,6 +316,7 @@ mod tests {
             expected_cost: 100.0 - i as f64 * 1e-3,
             feasible: true,
             merged: None,
+            makespan: None,
             max_attempts: Default::default(),
         };
         let full = ParetoReport {

@@ -698,6 +698,7 @@ mod tests {
                     expected_cost: e,
                     feasible: p >= 1.0,
                     merged: None,
+                    makespan: None,
                     max_attempts: Default::default(),
                 })
                 .collect(),

@@ -32,6 +32,10 @@ pub struct ReportedSolution {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub merged: Option<u64>,
     pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
+    /// The plan's makespan with these bounds: nominal (every first attempt succeeds, the same for
+    /// every solution of a plan) and worst case (every attempt they allow).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub makespan: Option<crate::plan::schedule::Makespan>,
 }
 
 /// The bounds of a vector keyed by agent and task.
@@ -80,6 +84,7 @@ impl ParetoReport {
                 feasible: s.feasible(p_succ),
                 merged: set.merged.get(i).copied(),
                 max_attempts: attempts_by_agent(model, &s.attempts),
+                makespan: None,
             })
             .collect();
         ParetoReport {

@@ -211,6 +211,9 @@ impl Procedure<'_> {
             }
             Err(e) => return Err(e),
         }
+        if makespan {
+            self.realise_others(&mut ledger, &graph, &relaxation, mode)?;
+        }
         let most = if self.anytime { ANYTIME_ROUTINGS } else { ROUTINGS };
         let enumerating = crate::clock::Timer::start(self.deadline.clock());
         // For the makespan, more routings seldom raise the bound (the next one's relaxed makespan is no
@@ -425,6 +428,51 @@ impl Procedure<'_> {
                 ledger.blocked.get_or_insert(blocked);
             }
             _ => {}
+        }
+        Ok(())
+    }
+
+    /// For the makespan: the routings of least travel and of least cost, realised in time. Where the
+    /// agents queue, the makespan's own routings may finish later than these; they only add plans
+    /// (their objective is not the makespan's, so they bound nothing and are not tried routings).
+    fn realise_others(
+        &mut self,
+        ledger: &mut Ledger,
+        graph: &Graph,
+        relaxation: &RoutingProblem,
+        mode: PlannerMode,
+    ) -> Result<()> {
+        let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
+        for objective in [Objective::Travel, Objective::Cost] {
+            let mut other = self.mission.clone();
+            other.requirements.objective = objective;
+            let mut problem = RoutingProblem::new(&other, graph, down)?;
+            problem.request.work = relaxation.request.work;
+            // Its relaxation bounds another objective: the makespan's bound stays as it was.
+            let bound = self.lower_bound;
+            let routed = self.route(&problem, down.map_or(Constraint::CostOnly, Constraint::RiskUnits));
+            self.lower_bound = bound;
+            let routes = match routed {
+                Ok((routes, _)) => routes,
+                Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => continue,
+                Err(e) => return Err(e),
+            };
+            if self.mission.over_work(routes.tasks()).is_some() || !self.reaches(&routes) {
+                continue;
+            }
+            let mut limits = Limits::until(self.deadline.within(SEARCH_TIME));
+            limits.soonest = true;
+            let mission = self.mission;
+            let realised = self.stages.time(Stage::S2, || Ok(realise(mission, graph, &routes, limits)))?;
+            if let Ok(plan) = realised.plan
+                && plan.past_deadline(mission).is_none()
+            {
+                let units = relaxation.scaling.cost(Schedule::nominal(mission, &plan).makespan);
+                if ledger.best_units().is_none_or(|b| units < b) {
+                    replayed(mission, &plan)?;
+                    ledger.best = Some((plan, units, relaxation.clone()));
+                }
+            }
         }
         Ok(())
     }
