@@ -460,17 +460,21 @@ impl Procedure<'_> {
             if self.mission.over_work(routes.tasks()).is_some() || !self.reaches(&routes) {
                 continue;
             }
-            let mut limits = Limits::until(self.deadline.within(SEARCH_TIME));
-            limits.soonest = true;
-            let mission = self.mission;
-            let realised = self.stages.time(Stage::S2, || Ok(realise(mission, graph, &routes, limits)))?;
-            if let Ok(plan) = realised.plan
-                && plan.past_deadline(mission).is_none()
-            {
-                let units = relaxation.scaling.cost(Schedule::nominal(mission, &plan).makespan);
-                if ledger.best_units().is_none_or(|b| units < b) {
-                    replayed(mission, &plan)?;
-                    ledger.best = Some((plan, units, relaxation.clone()));
+            // The plan that objective's run makes of them (its least travel), and the one in time.
+            let moving = routes.routes.iter().filter(|r| !r.stops.is_empty()).count();
+            for soonest in [false, true] {
+                let mut limits = Limits::until(self.deadline.within(SEARCH_TIME));
+                (limits.improve, limits.soonest) = (moving <= SEARCH_AGENTS, soonest);
+                let mission = self.mission;
+                let realised = self.stages.time(Stage::S2, || Ok(realise(mission, graph, &routes, limits)))?;
+                if let Ok(plan) = realised.plan
+                    && plan.past_deadline(mission).is_none()
+                {
+                    let units = relaxation.scaling.cost(Schedule::nominal(mission, &plan).makespan);
+                    if ledger.best_units().is_none_or(|b| units < b) {
+                        replayed(mission, &plan)?;
+                        ledger.best = Some((plan, units, relaxation.clone()));
+                    }
                 }
             }
         }
