@@ -170,3 +170,16 @@ pub fn side_by_side<T: Sync, R: Send>(items: &[T], work: impl Fn(&[&T]) -> R + S
         handles.into_iter().map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e))).collect()
     })
 }
+
+/// The next choice of one option per place (`sizes[t]` options at place t), as a number in mixed
+/// radix; false once every choice has been given.
+pub fn next_choice(choice: &mut [usize], sizes: impl Fn(usize) -> usize) -> bool {
+    for (t, c) in choice.iter_mut().enumerate() {
+        *c += 1;
+        if *c < sizes(t) {
+            return true;
+        }
+        *c = 0;
+    }
+    false
+}

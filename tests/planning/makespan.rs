@@ -90,16 +90,7 @@ fn brute_force(mission: &Mission) -> f64 {
                 .fold(0.0, f64::max);
             best = best.min(makespan);
         }
-        let mut t = 0;
-        while t < choice.len() {
-            choice[t] += 1;
-            if choice[t] < options[t].len() {
-                break;
-            }
-            choice[t] = 0;
-            t += 1;
-        }
-        if t == choice.len() {
+        if !crate::common::next_choice(&mut choice, |t| options[t].len()) {
             return best;
         }
     }

@@ -109,17 +109,7 @@ fn allocations(mission: &Mission) -> Vec<(Vec<String>, f64, f64)> {
             let agents = choice.iter().enumerate().map(|(t, &k)| options[t][k].0.to_string()).collect();
             all.push((agents, assigned, travel));
         }
-        // The next allocation, as a number in mixed radix.
-        let mut t = 0;
-        while t < choice.len() {
-            choice[t] += 1;
-            if choice[t] < options[t].len() {
-                break;
-            }
-            choice[t] = 0;
-            t += 1;
-        }
-        if t == choice.len() {
+        if !common::next_choice(&mut choice, |t| options[t].len()) {
             return all;
         }
     }

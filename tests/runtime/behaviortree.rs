@@ -108,6 +108,10 @@ fn the_vineyards_tree_executes_with_the_verified_p_and_e_and_broken_trees_are_ca
     let (path, xml) = export(&run, &[]);
     assert!(xml.contains("<root BTCPP_format=\"4\" main_tree_to_execute=\"mission\">"));
     assert!(xml.contains("<ParallelAll max_failures=\"1\">") && xml.contains("<TreeNodesModel>"));
+    // Each move and attempt with its planned time: one unit each in the paper's vineyard.
+    let plan: orchestrate::plan::Plan =
+        serde_json::from_str(&std::fs::read_to_string(run.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(xml.matches(" duration=\"1\"/>").count(), plan.actions.len());
     // One RetryUntilSuccessful per task, with the deployed bound.
     for (agent, tasks) in &deployed.max_attempts {
         for (task, n) in tasks {

@@ -21,6 +21,8 @@ use std::path::Path;
 /// A deployed plan: the plan, its total bounds of attempts, and where they come from.
 #[derive(Debug, Clone)]
 pub struct Deployment {
+    /// The mission the plan replays against (its times).
+    pub mission: crate::mission::Mission,
     pub plan: Plan,
     pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
     /// "solution 26 of pareto.json", "the A3 decision at time 10 of adaptation.json", ...
@@ -45,8 +47,9 @@ pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
                 format!("the plan deployed at time {} was not kept in a file", last.time),
             )
         })?;
-        let plan = replayed(run, file)?;
+        let (mission, plan) = replayed(run, file)?;
         return Ok(Deployment {
+            mission,
             plan,
             max_attempts: last.deployed.max_attempts.clone(),
             source: format!("the plan deployed after the decision at time {} of adaptation.json ({file})", last.time),
@@ -67,8 +70,9 @@ pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
         })?,
     };
     let chosen = &report.solutions[index];
-    let plan = replayed(run, "plan.json")?;
+    let (mission, plan) = replayed(run, "plan.json")?;
     Ok(Deployment {
+        mission,
         plan,
         max_attempts: chosen.max_attempts.clone(),
         source: format!("solution {index} of pareto.json"),
@@ -79,7 +83,7 @@ pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
 
 /// The plan of `file` (in the run folder), replayed against the mission beside it (its folder's
 /// spec.json: the run's, or an A3's derived mission) before anything is exported of it.
-fn replayed(run: &Path, file: &str) -> Result<Plan> {
+fn replayed(run: &Path, file: &str) -> Result<(crate::mission::Mission, Plan)> {
     let path = run.join(file);
     let plan: Plan = crate::files::read_json(&path)?;
     let spec = path.with_file_name("spec.json");
@@ -87,7 +91,7 @@ fn replayed(run: &Path, file: &str) -> Result<Plan> {
     plan.replay(&mission).map_err(|e| {
         Error::invalid(path.display().to_string(), format!("does not replay against {}: {e}", spec.display()))
     })?;
-    Ok(plan)
+    Ok((mission, plan))
 }
 
 /// One node of an agent's sequence, as the template reads it.
@@ -95,8 +99,8 @@ fn replayed(run: &Path, file: &str) -> Result<Plan> {
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum Node<'a> {
     Wait { location: &'a str, occupant: &'a str, action: usize },
-    Move { from: &'a str, to: &'a str, action: usize },
-    Task { task: &'a str, location: &'a str, attempts: u32, action: usize },
+    Move { from: &'a str, to: &'a str, action: usize, duration: String },
+    Task { task: &'a str, location: &'a str, attempts: u32, action: usize, duration: String },
 }
 
 #[derive(serde::Serialize)]
@@ -126,14 +130,16 @@ pub fn behaviour_tree(deployment: &Deployment) -> Result<String> {
                     let occupant = plan.actions[i].agent.as_str();
                     agents[k].steps.push(Node::Wait { location: to, occupant, action: i });
                 }
-                agents[k].steps.push(Node::Move { from, to, action: j });
+                let duration = crate::template::number(deployment.mission.move_time(&action.agent, from, to));
+                agents[k].steps.push(Node::Move { from, to, action: j, duration });
             }
             Step::Do { task, location } => {
                 let attempts = deployment.max_attempts.get(&action.agent).and_then(|m| m.get(task)).copied();
                 let attempts = attempts.ok_or_else(|| {
                     Error::invalid(format!("max_attempts.{}.{task}", action.agent), "no bound for a task of the plan")
                 })?;
-                agents[k].steps.push(Node::Task { task, location, attempts, action: j });
+                let duration = crate::template::number(deployment.mission.attempt_time(&action.agent, task));
+                agents[k].steps.push(Node::Task { task, location, attempts, action: j, duration });
             }
         }
     }

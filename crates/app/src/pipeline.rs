@@ -50,13 +50,7 @@ pub fn run(
         Ok((mission, text, dir))
     })?;
     planner::check_reachable(&mission, planner_config)?;
-    let origin = Origin::KeptPlan {
-        spec: spec_path.display().to_string(),
-        planner: planner_config.engine,
-        planner_timeout_s: planner_config.timeout.as_secs_f64(),
-        planner_budget_s: planner_config.anytime.map(|b| b.as_secs_f64()),
-        planner_mode: planner_config.mode,
-    };
+    let origin = kept_plan(spec_path, planner_config);
     match orchestrate_core::pipeline::run(&mission, spec_text, planner_config, config, origin, stages, session) {
         Ok(artifacts) => commit(dir, &artifacts),
         Err(Incomplete { files, stages, error }) => {
@@ -78,6 +72,17 @@ pub fn run(
             let out = dir.commit()?;
             Err(if logged { Error::Logged { source: Box::new(error), log: out.join("planner.log") } } else { error })
         }
+    }
+}
+
+/// The origin of a run that planned the spec with these settings.
+pub fn kept_plan(spec: &Path, planner: &PlannerConfig) -> Origin {
+    Origin::KeptPlan {
+        spec: spec.display().to_string(),
+        planner: planner.engine,
+        planner_timeout_s: planner.timeout.as_secs_f64(),
+        planner_budget_s: planner.anytime.map(|b| b.as_secs_f64()),
+        planner_mode: planner.mode,
     }
 }
 

@@ -83,13 +83,7 @@ pub fn run(
     }
     crate::planner::check_reachable(&mission, planner)?;
     let dir = OutputDir::create(&target.out, target.force, &[&spec_path])?;
-    let origin = Origin::KeptPlan {
-        spec: spec_path.display().to_string(),
-        planner: planner.engine,
-        planner_timeout_s: planner.timeout.as_secs_f64(),
-        planner_budget_s: planner.anytime.map(|b| b.as_secs_f64()),
-        planner_mode: planner.mode,
-    };
+    let origin = crate::pipeline::kept_plan(&spec_path, planner);
     let mut sweep = Sweep {
         mission: &mission,
         planner,
