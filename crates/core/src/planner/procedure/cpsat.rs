@@ -46,6 +46,11 @@ const SEARCH_TIME: Duration = Duration::from_secs(20);
 /// the bound).
 const ROUTING_WORK: f64 = 20.0;
 
+/// The same for the model in time (the makespan's, a deadline's), which starts from the draft's routing and seldom proves its
+/// optimum: past a few seconds CP-SAT improves it little (30 x 6 4x4 and 40 x 8 6x6 apart, 40 x 8 3x3:
+/// the same plans with 5 as with 20; 50 x 10 5x5: 30 against 28, in 13 s against 35).
+const MAKESPAN_WORK: f64 = 5.0;
+
 /// The enumeration for the proof stops after this long without an anytime budget: past it a proof is
 /// out of reach and the plan's gap is stated instead.
 const PROOF_TIME: Duration = Duration::from_secs(5);
@@ -128,7 +133,9 @@ impl Procedure<'_> {
         let makespan = mission.requirements.objective == Objective::Makespan;
         // A solve gets its share of work unless an anytime budget asked for all the time: the plan of
         // the routes found so far stands meanwhile.
-        let work = (!self.anytime).then_some(ROUTING_WORK);
+        // A deadline puts the times in the model too.
+        let timed = makespan || mission.requirements.deadline.is_some();
+        let work = (!self.anytime).then_some(if timed { MAKESPAN_WORK } else { ROUTING_WORK });
         relaxation.request.work = work;
         let floor = match makespan {
             true => scaling.cost(least_makespan(mission)),
