@@ -285,6 +285,13 @@ pub struct Requirements {
     pub deadline: Option<f64>,
 }
 
+impl Requirements {
+    /// Whether a plan of this nominal makespan meets the deadline (up to floating point's rounding).
+    pub fn meets_deadline(&self, makespan: f64) -> bool {
+        self.deadline.is_none_or(|d| makespan <= d * (1.0 + 1e-12) + 1e-9)
+    }
+}
+
 impl Mission {
     /// A mission of validated parts (ids resolved, every location of a path, task or agent listed).
     pub fn new(

@@ -148,7 +148,7 @@ impl Plan {
     pub fn past_deadline(&self, mission: &Mission) -> Option<String> {
         let deadline = mission.requirements.deadline?;
         let makespan = schedule::Schedule::nominal(mission, self).makespan;
-        (makespan > deadline * (1.0 + 1e-12) + 1e-9).then(|| {
+        (!mission.requirements.meets_deadline(makespan)).then(|| {
             use crate::template::number;
             format!("its nominal makespan {} is past the deadline {}", number(makespan), number(deadline))
         })

@@ -412,7 +412,8 @@ impl Procedure<'_> {
             Constraint::RiskUnits(units) => units.rounding == Rounding::Down,
             Constraint::RiskBudget { .. } | Constraint::OtherRouting { .. } => false,
         };
-        if relaxation {
+        // A relaxation of another objective (the makespan's look at the least travel's) bounds nothing here.
+        if relaxation && problem.objective == mission.requirements.objective {
             self.lower_bound = self.lower_bound.max(routes.bound);
         }
         self.solves.push(SolveRecord {

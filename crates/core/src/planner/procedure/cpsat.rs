@@ -112,34 +112,35 @@ impl Procedure<'_> {
     pub(super) fn routing(&mut self, mode: PlannerMode) -> Result<Candidate> {
         let mission = self.mission;
         let graph = Graph::new(mission);
-        if let Some(deadline) = mission.requirements.deadline {
-            let soonest = least_makespan(mission);
-            if soonest > deadline * (1.0 + 1e-12) + 1e-9 {
-                return Err(Error::Unsolvable {
-                    reason: format!(
-                        "no plan finishes by the deadline {}: none can before {} (each task's soonest finish by an \
-                         agent that may do it, and the tasks' least durations shared out among the agents)",
-                        crate::template::number(deadline),
-                        crate::template::number(soonest)
-                    ),
-                });
-            }
+        let makespan = mission.requirements.objective == Objective::Makespan;
+        // No plan finishes sooner: the makespan's floor, and what a deadline is held against.
+        let soonest = (makespan || mission.requirements.deadline.is_some()).then(|| least_makespan(mission));
+        if let (Some(deadline), Some(soonest)) = (mission.requirements.deadline, soonest)
+            && !mission.requirements.meets_deadline(soonest)
+        {
+            return Err(Error::Unsolvable {
+                reason: format!(
+                    "no plan finishes by the deadline {}: none can before {} (each task's soonest finish by an agent \
+                     that may do it, and the tasks' least durations shared out among the agents)",
+                    crate::template::number(deadline),
+                    crate::template::number(soonest)
+                ),
+            });
         }
         let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
         let mut relaxation = self.stages.time(Stage::S1, || RoutingProblem::new(mission, &graph, down))?;
         // The objective's units: the graph's for travel and cost, time's for the makespan.
         let scaling = relaxation.scaling;
         self.scaling = Some(scaling);
-        let makespan = mission.requirements.objective == Objective::Makespan;
         // A solve gets its share of work unless an anytime budget asked for all the time: the plan of
         // the routes found so far stands meanwhile.
         // A deadline puts the times in the model too.
         let timed = makespan || mission.requirements.deadline.is_some();
         let work = (!self.anytime).then_some(if timed { MAKESPAN_WORK } else { ROUTING_WORK });
         relaxation.request.work = work;
-        let floor = match makespan {
-            true => scaling.cost(least_makespan(mission)),
-            false => crate::planner::bound::lower_bound_units(mission, &graph) + relaxation.least_assigned_units(),
+        let floor = match soonest.filter(|_| makespan) {
+            Some(soonest) => scaling.cost(soonest),
+            None => crate::planner::bound::lower_bound_units(mission, &graph) + relaxation.least_assigned_units(),
         };
         let mut ledger = Ledger {
             tried: Vec::new(),
@@ -287,8 +288,8 @@ impl Procedure<'_> {
                     self.realisations.len(),
                     crate::template::number(ledger.late.unwrap_or(f64::INFINITY)),
                     crate::template::number(match makespan {
-                        true => self.lower_bound.max(least_makespan(mission)),
-                        false => least_makespan(mission),
+                        true => self.lower_bound,
+                        false => soonest.unwrap_or(0.0),
                     })
                 ),
             }),
@@ -406,10 +407,6 @@ impl Procedure<'_> {
             true => routes.units,
             false => realised.least.saturating_add(assigned).max(routes.units),
         });
-        let value = |plan: &Plan, travel: u64| match soonest {
-            true => problem.scaling.cost(Schedule::nominal(mission, plan).makespan),
-            false => travel + assigned,
-        };
         self.realisations.push(RealisationRecord {
             solve,
             routes_travel: graph.scaling.distance(realised.routes_travel),
@@ -422,14 +419,22 @@ impl Procedure<'_> {
             reaches_p_succ: reaches,
         });
         match (realised.plan, realised.travel) {
-            (Ok(plan), Some(_)) if reaches && plan.past_deadline(mission).is_some() => {
-                let makespan = Schedule::nominal(mission, &plan).makespan;
-                ledger.late = Some(ledger.late.map_or(makespan, |l| l.min(makespan)));
-            }
-            (Ok(plan), Some(travel)) if reaches && ledger.best_units().is_none_or(|b| value(&plan, travel) < b) => {
-                replayed(self.mission, &plan)?;
-                let units = value(&plan, travel);
-                ledger.best = Some((plan, units, problem.clone()));
+            (Ok(plan), Some(travel)) if reaches => {
+                // The plan's nominal makespan, once: what the makespan objective and a deadline ask.
+                let timed = soonest || mission.requirements.deadline.is_some();
+                let makespan = timed.then(|| Schedule::nominal(mission, &plan).makespan);
+                if let Some(m) = makespan.filter(|&m| !mission.requirements.meets_deadline(m)) {
+                    ledger.late = Some(ledger.late.map_or(m, |l| l.min(m)));
+                    return Ok(());
+                }
+                let units = match makespan.filter(|_| soonest) {
+                    Some(m) => problem.scaling.cost(m),
+                    None => travel + assigned,
+                };
+                if ledger.best_units().is_none_or(|b| units < b) {
+                    replayed(self.mission, &plan)?;
+                    ledger.best = Some((plan, units, problem.clone()));
+                }
             }
             (Err(blocked), _) => {
                 ledger.blocked.get_or_insert(blocked);
@@ -455,11 +460,7 @@ impl Procedure<'_> {
             other.requirements.objective = objective;
             let mut problem = RoutingProblem::new(&other, graph, down)?;
             problem.request.work = relaxation.request.work;
-            // Its relaxation bounds another objective: the makespan's bound stays as it was.
-            let bound = self.lower_bound;
-            let routed = self.route(&problem, down.map_or(Constraint::CostOnly, Constraint::RiskUnits));
-            self.lower_bound = bound;
-            let routes = match routed {
+            let routes = match self.route(&problem, down.map_or(Constraint::CostOnly, Constraint::RiskUnits)) {
                 Ok((routes, _)) => routes,
                 Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => continue,
                 Err(e) => return Err(e),

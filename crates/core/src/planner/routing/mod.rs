@@ -43,6 +43,8 @@ pub struct RoutingProblem {
     pub(crate) groups: Vec<Vec<String>>,
     /// How distances became the problem's whole units.
     pub scaling: Scaling,
+    /// What the problem's objective is.
+    pub objective: Objective,
 }
 
 /// The engine's solution in the mission's ids.
@@ -232,6 +234,7 @@ impl RoutingProblem {
             nodes,
             groups,
             scaling: if objective == Objective::Makespan { clock } else { graph.scaling },
+            objective,
         })
     }
 
