@@ -11,10 +11,11 @@ has its attributes replaced by name="k", k indexing the attributes read here; th
 the exported one. DoTask succeeds with the agent's PSuccess (a seeded generator) and costs CostT, Move
 costs the path's distance, GiveUp costs CostT and fails (as the model's give-up step), and the agent
 leaves the mission's locations; WaitUntilLeft
-runs until the plan's action it names is done or that action's agent has stopped. The reply, on
+runs until the plan's action it names is done or that action's agent has stopped, WaitUntilRoom until
+`needed` of its actions are. A location holds `capacity` agents (1 where the request gives none). The reply, on
 stdout: the runs, the successes (the tree's SUCCESS), the sum of costs and of their squares, the
 parsed attributes, and what a correct tree never does: a task attempted past its bound, an action of
-an agent after its GiveUp, a move into a location another agent stands on.
+an agent after its GiveUp, a move into a location that holds its capacity of other agents.
 """
 
 import json
@@ -24,7 +25,7 @@ import xml.etree.ElementTree as ET
 
 import behaviortreepy as bt
 
-OURS = ("Move", "DoTask", "GiveUp", "WaitUntilLeft")
+OURS = ("Move", "DoTask", "GiveUp", "WaitUntilLeft", "WaitUntilRoom")
 S = bt.NodeStatus
 
 
@@ -45,6 +46,9 @@ def main():
     for a, b, d in request["distance"]:
         distance[(a, b)] = distance[(b, a)] = d
     capability = request["capability"]
+    capacity = request.get("capacity", {})
+    # The agent of each of the plan's actions, for WaitUntilRoom's moves out.
+    by_action = {int(x["action"]): x["agent"] for x in nodes if x["tag"] in ("Move", "DoTask")}
     bounds = request["bounds"]
     rng = random.Random(request["seed"])
     state = {}
@@ -60,7 +64,8 @@ def main():
         x = node(n)
         act(x["agent"])
         here = state["at"]
-        if any(at == x["to"] for other, at in here.items() if other != x["agent"]):
+        holding = sum(at == x["to"] for other, at in here.items() if other != x["agent"])
+        if holding >= capacity.get(x["to"], 1):
             state["violations"]["entered_occupied"] += 1
         here[x["agent"]] = x["to"]
         state["cost"] += distance[(x["from"], x["to"])]
@@ -96,11 +101,18 @@ def main():
             return S.SUCCESS
         return S.RUNNING
 
+    def room(n):
+        x = node(n)
+        actions = [int(a) for a in x["actions"].split(";")]
+        done = sum(a in state["done"] or by_action[a] in state["stopped"] for a in actions)
+        return S.SUCCESS if done >= int(x["needed"]) else S.RUNNING
+
     factory = bt.BehaviorTreeFactory()
     factory.register_simple_action("Move", move)
     factory.register_simple_action("DoTask", do_task)
     factory.register_simple_action("GiveUp", give_up)
     factory.register_simple_stateful_action("WaitUntilLeft", wait, wait, lambda n: None)
+    factory.register_simple_stateful_action("WaitUntilRoom", room, room, lambda n: None)
     tree = factory.create_tree_from_text(text)
 
     successes, total, squares = 0, 0.0, 0.0

@@ -43,6 +43,7 @@ fn execute(xml: &Path, mission: &Mission, bounds: &Bounds, runs: usize, seed: u6
         "distance": mission.paths.iter().map(|p| json!([p.from, p.to, p.distance])).collect::<Vec<_>>(),
         "capability": capability,
         "bounds": bounds,
+        "capacity": mission.locations.iter().zip(&mission.capacities).collect::<BTreeMap<_, _>>(),
     });
     let mut child = std::process::Command::new(python())
         .arg(root().join("tests/bt/execute.py"))
@@ -253,4 +254,57 @@ fn any_id_is_escaped_and_read_back_by_the_engine_and_occupancy_is_waited_for() {
             execute(&path, &mission, &deployed.max_attempts, 200, 3).violations["entered_occupied"].as_u64().unwrap();
     }
     assert!(entered > 0);
+}
+
+#[test]
+fn a_location_that_holds_two_is_entered_once_one_of_its_agents_has_left() {
+    // a and b start on l1, which holds two; c (on l4) enters l1 after a and b move out of it in the
+    // plan's order, and needs only one of them gone: a WaitUntilRoom, executed by the engine with no
+    // move into a full location, at the verified P and E.
+    let dir = tempfile::tempdir().unwrap();
+    let robot = |id: &str, at: &str, task: &str| {
+        json!({"id": id, "type": "robot", "initial_location": at,
+               "tasks": [{"type": task, "probability_of_success": 0.8, "cost": 2, "number_of_retries": 2}]})
+    };
+    let spec = json!({
+        "locations": [{"id": "l1", "capacity": 2}, {"id": "l2", "capacity": 2}, {"id": "l4"}],
+        "paths": [{"start_location": "l1", "end_location": "l2", "distance": 1},
+                  {"start_location": "l4", "end_location": "l1", "distance": 1}],
+        "tasks": [{"id": "weld", "instances": [{"id": "t1", "location": "l1"}]},
+                  {"id": "paint", "instances": [{"id": "t2", "location": "l2"}]}],
+        "agents": [robot("a", "l1", "weld"), robot("b", "l1", "paint"), robot("c", "l4", "weld")],
+        "constraints": {"mission_probability_of_success": 0.5, "min_assignment_probability": 0.5}
+    });
+    let plan = json!({"planner": "test", "actions": [
+        {"index": 0, "agent": "a", "kind": "do", "task": "t1", "location": "l1"},
+        {"index": 1, "agent": "a", "kind": "move", "from": "l1", "to": "l2"},
+        {"index": 2, "agent": "b", "kind": "move", "from": "l1", "to": "l2"},
+        {"index": 3, "agent": "c", "kind": "move", "from": "l4", "to": "l1"},
+        {"index": 4, "agent": "b", "kind": "do", "task": "t2", "location": "l2"}]});
+    let input = dir.path().join("input");
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::write(input.join("spec.json"), spec.to_string()).unwrap();
+    std::fs::write(input.join("plan.json"), plan.to_string()).unwrap();
+    let run = dir.path().join("run");
+    let o = orchestrate(&[
+        "synthesize",
+        "--run",
+        input.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (path, xml) = export(&run, &[]);
+    assert!(
+        xml.contains("<WaitUntilRoom agent=\"c\" location=\"l1\" actions=\"1;2\" needed=\"1\"/>")
+            && xml.contains("<Action ID=\"WaitUntilRoom\">"),
+        "{xml}"
+    );
+    let mission = Mission::parse("room", &spec.to_string()).unwrap();
+    let report = orchestrate::files::read_report(&run.join("pareto.json")).unwrap();
+    let deployed = &report.solutions[report.deployed.unwrap()];
+    let runs = execute(&path, &mission, &deployed.max_attempts, 20_000, 5);
+    verify(&runs, deployed.probability_of_success, deployed.expected_cost).unwrap();
 }

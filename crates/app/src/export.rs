@@ -8,9 +8,10 @@
 //! model's independent agents assume. The mission tree runs the agents in a `ParallelAll max_failures="1"`:
 //! every agent runs to its own end, as the model's agents do after another has stopped, and the
 //! mission succeeds when every agent does. (A `Parallel` would halt the other agents at the first
-//! failure, and their costs would no longer be the verified E.) Occupancy is a `WaitUntilLeft` before
-//! each move into a location that another agent left before it in the plan's order: the agent waits
-//! until that move out is done, or its agent has stopped.
+//! failure, and their costs would no longer be the verified E.) Occupancy ([`Plan::rooms`]) is a
+//! `WaitUntilLeft` before a move for each move out of its destination that must be done first (or its
+//! agent stopped), and a `WaitUntilRoom` where a location that holds more than one agent needs only
+//! some of them.
 
 use crate::error::{Error, Result};
 use crate::plan::{Plan, Step};
@@ -98,9 +99,30 @@ fn replayed(run: &Path, file: &str) -> Result<(crate::mission::Mission, Plan)> {
 #[derive(serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 enum Node<'a> {
-    Wait { location: &'a str, occupant: &'a str, action: usize },
-    Move { from: &'a str, to: &'a str, action: usize, duration: String },
-    Task { task: &'a str, location: &'a str, attempts: u32, action: usize, duration: String },
+    Wait {
+        location: &'a str,
+        occupant: &'a str,
+        action: usize,
+    },
+    /// At least `needed` of the moves out `actions` (`;`-separated) done.
+    Room {
+        location: &'a str,
+        actions: String,
+        needed: usize,
+    },
+    Move {
+        from: &'a str,
+        to: &'a str,
+        action: usize,
+        duration: String,
+    },
+    Task {
+        task: &'a str,
+        location: &'a str,
+        attempts: u32,
+        action: usize,
+        duration: String,
+    },
 }
 
 #[derive(serde::Serialize)]
@@ -116,19 +138,24 @@ pub fn behaviour_tree(deployment: &Deployment) -> Result<String> {
     let plan = &deployment.plan;
     let mut agents: Vec<AgentTree> =
         plan.agents().into_iter().map(|id| AgentTree { id, tree: format!("agent: {id}"), steps: Vec::new() }).collect();
-    for (j, action) in plan.actions.iter().enumerate() {
+    let rooms = plan.rooms(&deployment.mission);
+    for ((j, action), room) in plan.actions.iter().enumerate().zip(rooms) {
         let k = agents.iter().position(|a| a.id == action.agent).expect("an agent of the plan");
         match &action.step {
             Step::Move { from, to } => {
-                // The last move out of `to` before this one, in the plan's order: if another agent's,
-                // this agent waits for it (those before it waited in turn).
-                let last_out = plan.actions[..j]
-                    .iter()
-                    .rposition(|a| matches!(&a.step, Step::Move { from: f, .. } if f == to))
-                    .filter(|&i| plan.actions[i].agent != action.agent);
-                if let Some(i) = last_out {
-                    let occupant = plan.actions[i].agent.as_str();
-                    agents[k].steps.push(Node::Wait { location: to, occupant, action: i });
+                let occupant = |i: usize| plan.actions[i].agent.as_str();
+                match room {
+                    Some(r) if r.needed == r.exits.len() => {
+                        for i in r.exits {
+                            agents[k].steps.push(Node::Wait { location: to, occupant: occupant(i), action: i });
+                        }
+                    }
+                    Some(r) => agents[k].steps.push(Node::Room {
+                        location: to,
+                        actions: r.exits.iter().map(usize::to_string).collect::<Vec<_>>().join(";"),
+                        needed: r.needed,
+                    }),
+                    None => {}
                 }
                 let duration = crate::template::number(deployment.mission.move_time(&action.agent, from, to));
                 agents[k].steps.push(Node::Move { from, to, action: j, duration });
@@ -149,6 +176,7 @@ pub fn behaviour_tree(deployment: &Deployment) -> Result<String> {
         source => &deployment.source,
         probability => value(deployment.probability_of_success),
         cost => value(deployment.expected_cost),
+        rooms => agents.iter().flat_map(|a| &a.steps).any(|s| matches!(s, Node::Room { .. })),
         agents => crate::template::value(&agents),
     };
     crate::template::render("behaviortree.xml.j2", include_str!("../../../templates/behaviortree.xml.j2"), context)

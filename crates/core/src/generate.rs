@@ -59,6 +59,7 @@ fn grid(width: usize, height: usize) -> (Vec<LocationSpec>, Vec<PathSpec>) {
                 id: id(x, y),
                 description: None,
                 coordinates: Some(Coordinates { x: (x + 1) as f64, y: (y + 1) as f64 }),
+                capacity: None,
             });
             let mut join = |to: String| {
                 paths.push(PathSpec {

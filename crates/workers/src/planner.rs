@@ -324,7 +324,10 @@ fn parse_action(index: usize, a: &DriverAction, symbols: &Symbols) -> Result<Act
     let bad = || Error::Planner(format!("unexpected action {}({})", a.name, p.join(", ")));
     let id = |kind: Kind, i: usize| symbols.id(kind, &p[i]).map(str::to_string).ok_or_else(bad);
     let step = match (a.name.to_ascii_lowercase().as_str(), p.len()) {
-        ("move" | "move_from_shared", 3) => Step::Move { from: id(Kind::Location, 1)?, to: id(Kind::Location, 2)? },
+        // The classical move with capacities has four counts after its locations.
+        ("move" | "move_from_shared", 3) | ("move", 7) => {
+            Step::Move { from: id(Kind::Location, 1)?, to: id(Kind::Location, 2)? }
+        }
         // do_risky_task's last two parameters are levels of the classical risk budget.
         ("do_task", 3) | ("do_risky_task", 5) => {
             Step::Do { task: id(Kind::Task, 1)?, location: id(Kind::Location, 2)? }

@@ -113,6 +113,7 @@ impl<'a> Snapshot<'a> {
         Mission::new(
             m.name.clone(),
             m.locations.clone(),
+            m.capacities.clone(),
             m.paths.clone(),
             m.tasks.iter().filter(|t| !self.is_done(&t.id)).cloned().collect(),
             m.agents

@@ -121,6 +121,8 @@ pub struct Graph {
     /// (neighbour, integer cost) of each location; paths go both ways.
     adjacent: Vec<Vec<(usize, u64)>>,
     pub scaling: Scaling,
+    /// How many agents each location holds at once (the mission's).
+    pub capacity: Vec<u32>,
 }
 
 impl Graph {
@@ -133,7 +135,7 @@ impl Graph {
             adjacent[a].push((b, c));
             adjacent[b].push((a, c));
         }
-        Graph { locations: mission.locations.clone(), index, adjacent, scaling }
+        Graph { locations: mission.locations.clone(), index, adjacent, scaling, capacity: mission.capacities.clone() }
     }
 
     pub fn len(&self) -> usize {

@@ -54,6 +54,10 @@ pub struct LocationSpec {
     /// Informative only (distances come from `paths`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coordinates: Option<Coordinates>,
+    /// How many agents may stand on the location at once (default 1: the paper's rule C3). Agents
+    /// that start on one location may exceed it until they leave.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub capacity: Option<u32>,
 }
 
 /// Where a location lies on a map; informative only.
@@ -173,6 +177,9 @@ pub struct ConstraintsSpec {
 pub struct Mission {
     pub name: String,
     pub locations: Vec<String>,
+    /// How many agents each location holds at once, in the order of `locations`.
+    #[serde(skip_serializing_if = "all_one")]
+    pub capacities: Vec<u32>,
     pub paths: Vec<Edge>,
     pub tasks: Vec<Task>,
     pub agents: Vec<Agent>,
@@ -294,9 +301,11 @@ impl Requirements {
 
 impl Mission {
     /// A mission of validated parts (ids resolved, every location of a path, task or agent listed).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         name: String,
         locations: Vec<String>,
+        capacities: Vec<u32>,
         paths: Vec<Edge>,
         tasks: Vec<Task>,
         agents: Vec<Agent>,
@@ -304,7 +313,13 @@ impl Mission {
         overrides: Vec<ProbabilityOverride>,
     ) -> Mission {
         let index = Index::new(&locations, &paths, &tasks, &agents);
-        Mission { name, locations, paths, tasks, agents, requirements, overrides, index }
+        debug_assert_eq!(capacities.len(), locations.len(), "a capacity per location");
+        Mission { name, locations, capacities, paths, tasks, agents, requirements, overrides, index }
+    }
+
+    /// Whether some location holds more than one agent at once (else the paper's C3 alone).
+    pub fn has_capacities(&self) -> bool {
+        !all_one(&self.capacities)
     }
 
     pub fn parse(name: &str, text: &str) -> Result<Mission> {
@@ -429,7 +444,13 @@ impl Mission {
             locations: self
                 .locations
                 .iter()
-                .map(|id| LocationSpec { id: id.clone(), description: None, coordinates: None })
+                .zip(&self.capacities)
+                .map(|(id, &c)| LocationSpec {
+                    id: id.clone(),
+                    description: None,
+                    coordinates: None,
+                    capacity: (c != 1).then_some(c),
+                })
                 .collect(),
             paths: self
                 .paths
@@ -480,6 +501,10 @@ impl Mission {
             objective: (!self.requirements.objective.is_travel()).then_some(self.requirements.objective),
         }
     }
+}
+
+fn all_one(capacities: &[u32]) -> bool {
+    capacities.iter().all(|&c| c == 1)
 }
 
 /// A mission is named after its spec file's stem, as the paper's are.
@@ -778,9 +803,22 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
         });
     }
 
+    let mut capacities = Vec::with_capacity(spec.locations.len());
+    for (i, l) in spec.locations.iter().enumerate() {
+        match l.capacity {
+            Some(0) => {
+                return Err(Error::invalid(
+                    format!("locations[{i}].capacity"),
+                    "0: a location must hold at least one agent (omit it for the paper's one)",
+                ));
+            }
+            c => capacities.push(c.unwrap_or(1)),
+        }
+    }
     let mission = Mission::new(
         name.to_string(),
         spec.locations.iter().map(|l| l.id.clone()).collect(),
+        capacities,
         paths,
         tasks,
         agents,

@@ -121,6 +121,15 @@ fn negative_cost_or_distance() {
     v["agents"][0]["speed"] = json!(0);
     assert_eq!(error(&v), "agents[0].speed: 0 is not a positive number");
     let mut v = base();
+    v["locations"][1]["capacity"] = json!(0);
+    assert_eq!(
+        error(&v),
+        "locations[1].capacity: 0: a location must hold at least one agent (omit it for the paper's one)"
+    );
+    let mut v = base();
+    v["locations"][1]["capacity"] = json!(1.5);
+    assert!(error(&v).contains("invalid type: floating point `1.5`, expected u32"), "{}", error(&v));
+    let mut v = base();
     v["agents"][0]["tasks"][0]["duration"] = json!(-2);
     assert_eq!(error(&v), "agents[0].tasks[0].duration: -2 is negative or not finite");
     let mut v = base();

@@ -1,6 +1,7 @@
 //! S1 for engines without numeric fluents (SymK): classical PDDL with action costs, from
 //! templates/classical-*.pddl.j2. Travel becomes integer action costs (the distances scaled by a power
-//! of ten, exactly), occupancy the predicate `empty`, and p_succ an optional budget of whole units of
+//! of ten, exactly), occupancy the predicate `empty` (counts of agents where a location holds more than
+//! one), and p_succ an optional budget of whole units of
 //! risk, rounded down (a relaxation: its optimum is a lower bound) or up (every plan within it reaches
 //! p_succ).
 
@@ -114,6 +115,41 @@ fn level(i: u32) -> String {
     format!("risk_{i}")
 }
 
+/// Occupancy by counting, where some location holds more than one agent: the counts 0 to the number
+/// of agents (no location holds more), and each location's count at the start and capacity (at
+/// most the number of agents: a larger one allows nothing more).
+#[derive(Serialize)]
+struct CountsView<'a> {
+    names: Vec<String>,
+    locations: Vec<Counted<'a>>,
+}
+
+#[derive(Serialize)]
+struct Counted<'a> {
+    id: &'a str,
+    count: usize,
+    capacity: usize,
+}
+
+impl<'a> CountsView<'a> {
+    fn new(mission: &'a Mission, symbols: &'a Symbols) -> CountsView<'a> {
+        let agents = mission.agents.len();
+        CountsView {
+            names: (0..=agents).map(|n| format!("count_{n}")).collect(),
+            locations: mission
+                .locations
+                .iter()
+                .zip(&mission.capacities)
+                .map(|(l, &c)| Counted {
+                    id: symbols.location(l),
+                    count: mission.agents.iter().filter(|a| &a.location == l).count(),
+                    capacity: (c as usize).min(agents),
+                })
+                .collect(),
+        }
+    }
+}
+
 /// Renders the classical domain and problem, with p_succ as units of risk when `units` is given.
 pub fn render_classical(mission: &Mission, units: Option<Units>) -> Result<Pddl> {
     let (scale, costs) = integer_costs(mission)?;
@@ -128,6 +164,7 @@ pub fn render_classical(mission: &Mission, units: Option<Units>) -> Result<Pddl>
             gamma => number(mission.requirements.min_assignment_probability),
             scale => scale,
             levels => units.is_some(),
+            counts => mission.has_capacities(),
         },
     )?;
     let pairs = || {
@@ -194,6 +231,7 @@ pub fn render_classical(mission: &Mission, units: Option<Units>) -> Result<Pddl>
             agents => value(&super::placed_agents(mission, symbols)),
             paths => value(&paths),
             empty => value(&empty),
+            counts => mission.has_capacities().then(|| value(&CountsView::new(mission, symbols))),
             may_do => value(&may_do),
         },
     )?;

@@ -25,6 +25,7 @@ pub struct Pddl {
 struct Occupancy<'a> {
     id: &'a str,
     count: usize,
+    capacity: u32,
 }
 
 /// A number of one agent and one task (PSuccess, risk).
@@ -69,6 +70,7 @@ pub fn render_pddl_with(mission: &Mission, budget: Option<&RiskBudget>) -> Resul
             domain => DOMAIN_NAME,
             gamma => number(mission.requirements.min_assignment_probability),
             budget => budget.is_some(),
+            capacities => mission.has_capacities(),
         },
     )?;
     let problem = render_problem(mission, &symbols, budget)?;
@@ -79,9 +81,11 @@ fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&RiskBudg
     let occupancy: Vec<Occupancy> = mission
         .locations
         .iter()
-        .map(|l| Occupancy {
+        .zip(&mission.capacities)
+        .map(|(l, &capacity)| Occupancy {
             id: symbols.location(l),
             count: mission.agents.iter().filter(|a| &a.location == l).count(),
+            capacity,
         })
         .collect();
     let p_success =
@@ -112,6 +116,7 @@ fn render_problem(mission: &Mission, symbols: &Symbols, budget: Option<&RiskBudg
             agents => crate::template::value(&agents),
             paths => crate::template::value(&paths),
             occupancy => crate::template::value(&occupancy),
+            capacities => mission.has_capacities(),
             p_success => crate::template::value(&p_success),
             risks => crate::template::value(&risks),
             budget => budget.map(|b| number(b.bound)),

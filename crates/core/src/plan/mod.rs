@@ -73,8 +73,8 @@ impl Plan {
     }
 
     /// Replays the plan from the mission's initial state and checks C1-C5: every move along a path from
-    /// where the agent stands (C1, C2), no two agents on one location once they have left the start
-    /// (C3), each task done once by an agent allowed by gamma at the task's location (C4), and every task
+    /// where the agent stands (C1, C2), into a location holding fewer agents than its capacity (C3; one
+    /// where the spec gives none; agents that share a start may exceed it until they leave), each task done once by an agent allowed by gamma at the task's location (C4), and every task
     /// of the mission done (C5).
     pub fn replay(&self, mission: &Mission) -> Result<()> {
         let mut at: HashMap<&str, &str> = mission.agents.iter().map(|a| (a.id.as_str(), a.location.as_str())).collect();
@@ -99,8 +99,11 @@ impl Plan {
                     if mission.distance(from, to).is_none() {
                         return Err(Error::invalid(place, format!("no path from {from} to {to}")));
                     }
-                    if count.get(to.as_str()).copied().unwrap_or(0) > 0 {
-                        return Err(Error::invalid(place, format!("{to} is occupied")));
+                    let capacity = mission.location(to).map_or(1, |l| mission.capacities[l]) as usize;
+                    let there = count.get(to.as_str()).copied().unwrap_or(0);
+                    if there >= capacity {
+                        let why = if capacity == 1 { "occupied".to_string() } else { format!("full ({there} agents)") };
+                        return Err(Error::invalid(place, format!("{to} is {why}")));
                     }
                     *count.get_mut(from.as_str()).expect("agent's location is counted") -= 1;
                     *count.entry(to).or_default() += 1;
@@ -153,6 +156,55 @@ impl Plan {
             format!("its nominal makespan {} is past the deadline {}", number(makespan), number(deadline))
         })
     }
+
+    /// What each move waits for under occupancy (C3) where nothing keeps time (a behaviour tree): the
+    /// moves out of its destination that other agents made before it in the plan's order, of which
+    /// `needed` must be done. With capacity 1 that is every one since the location's last entry (which
+    /// waited for those before); with capacity `c`, entering a location that `m` agents hold in plan
+    /// order, all but `c - m - 1` of each other agent's last move out (the schedule's rule).
+    pub fn rooms(&self, mission: &Mission) -> Vec<Option<Room>> {
+        let mut count: HashMap<&str, u32> = HashMap::new();
+        for a in &mission.agents {
+            *count.entry(&a.location).or_default() += 1;
+        }
+        // Per location, each agent's last move out, and the last move in.
+        let mut exits: HashMap<&str, BTreeMap<&str, usize>> = HashMap::new();
+        let mut entered: HashMap<&str, usize> = HashMap::new();
+        let mut out = Vec::with_capacity(self.actions.len());
+        for (j, a) in self.actions.iter().enumerate() {
+            let Step::Move { from, to } = &a.step else {
+                out.push(None);
+                continue;
+            };
+            let capacity = mission.location(to).map_or(1, |l| mission.capacities[l]);
+            let since = entered.get(to.as_str()).filter(|_| capacity == 1).copied();
+            let mut listed: Vec<usize> = exits
+                .get(to.as_str())
+                .into_iter()
+                .flatten()
+                .filter(|&(&by, &i)| by != a.agent && since.is_none_or(|e| i > e))
+                .map(|(_, &i)| i)
+                .collect();
+            listed.sort_unstable();
+            let holding = count.get(to.as_str()).copied().unwrap_or(0);
+            let spare = capacity.saturating_sub(holding).saturating_sub(1) as usize;
+            let needed = listed.len().saturating_sub(spare);
+            out.push((needed > 0).then_some(Room { exits: listed, needed }));
+            exits.entry(from).or_default().insert(&a.agent, j);
+            entered.insert(to, j);
+            let left = count.entry(from).or_default();
+            *left = left.saturating_sub(1);
+            *count.entry(to).or_default() += 1;
+        }
+        out
+    }
+}
+
+/// A move's wait under occupancy: at least `needed` of the moves `exits` (plan indices) done first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Room {
+    pub exits: Vec<usize>,
+    pub needed: usize,
 }
 
 #[cfg(test)]

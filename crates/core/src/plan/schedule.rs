@@ -3,8 +3,10 @@
 //! paper's).
 //!
 //! The sequential plan fixes each agent's order and, through occupancy (C3), some cross-agent order: an
-//! agent may enter a location only after the agent that left it before (in plan order) has finished
-//! moving out. Everything else runs as early as possible. The schedule is also schedule.json, a record
+//! agent enters a location holding `m` agents (in plan order) of capacity `c` only once all but `c - m -
+//! 1` of the moves out of it before (in plan order) have ended; with the paper's capacity 1, once every
+//! agent that left it before has finished moving out. Then, at any time, a location holds at most its
+//! capacity (or the agents that start there). Everything else runs as early as possible. The schedule is also schedule.json, a record
 //! with its `schema_version`.
 
 use super::{Plan, Step};
@@ -49,14 +51,24 @@ impl Schedule {
     /// task), each as long as the mission says.
     pub fn new(mission: &Mission, plan: &Plan, attempts: &[u32]) -> Schedule {
         let mut ready: HashMap<&str, f64> = HashMap::new();
-        // For each location, when the last agent to leave it has finished leaving.
-        let mut vacated: HashMap<&str, f64> = HashMap::new();
+        // For each location, the ends of the moves out of it so far, latest first, as many as its
+        // capacity (the later ones decide), and the agents on it in plan order.
+        let mut vacated: HashMap<&str, Vec<f64>> = HashMap::new();
+        let mut count: HashMap<&str, u32> = HashMap::new();
+        for agent in &mission.agents {
+            *count.entry(&agent.location).or_default() += 1;
+        }
+        let capacity = |l: &str| mission.location(l).map_or(1, |i| mission.capacities[i]);
         let mut actions = Vec::with_capacity(plan.actions.len());
         for (a, &n) in plan.actions.iter().zip(attempts) {
             let mut start = ready.get(a.agent.as_str()).copied().unwrap_or(0.0);
             let duration = match &a.step {
                 Step::Move { from, to } => {
-                    start = start.max(vacated.get(to.as_str()).copied().unwrap_or(0.0));
+                    let room = capacity(to).saturating_sub(count.get(to.as_str()).copied().unwrap_or(0));
+                    let ends = vacated.get(to.as_str()).map_or(&[][..], Vec::as_slice);
+                    if let Some(&end) = ends.get(room.max(1) as usize - 1) {
+                        start = start.max(end);
+                    }
                     mission.move_time(&a.agent, from, to)
                 }
                 Step::Do { task, .. } => mission.attempt_time(&a.agent, task),
@@ -64,8 +76,14 @@ impl Schedule {
             let attempts = (0..n.max(1)).map(|k| start + f64::from(k) * duration).collect();
             let scheduled = ScheduledAction { index: a.index, agent: a.agent.clone(), attempts, duration };
             let end = scheduled.end();
-            if let Step::Move { from, .. } = &a.step {
-                vacated.insert(from, end);
+            if let Step::Move { from, to } = &a.step {
+                let ends = vacated.entry(from).or_default();
+                let at = ends.partition_point(|&e| e >= end);
+                ends.insert(at, end);
+                ends.truncate(capacity(from) as usize);
+                let left = count.entry(from).or_default();
+                *left = left.saturating_sub(1);
+                *count.entry(to).or_default() += 1;
             }
             ready.insert(&a.agent, end);
             actions.push(scheduled);
@@ -124,6 +142,123 @@ mod tests {
         // worker2's last action, t1l6a, is its 12th: it starts at 11.
         assert_eq!(start(17), 11.0);
         assert_eq!(s.makespan, 12.0);
+    }
+
+    /// l1 - l2 - l3 and l4 - l1, unit paths; agents (id, start), one task type `work` that takes
+    /// `duration` a try; `actions` as (agent, "move", from, to) or (agent, "do", task, location).
+    fn mission_and_plan(
+        capacities: [u32; 4],
+        agents: &[(&str, &str)],
+        tasks: &[(&str, &str)],
+        duration: f64,
+        actions: &[(&str, &str, &str, &str)],
+    ) -> (Mission, Plan) {
+        let locations: Vec<_> = ["l1", "l2", "l3", "l4"]
+            .iter()
+            .zip(capacities)
+            .map(|(l, c)| serde_json::json!({"id": l, "capacity": c}))
+            .collect();
+        let paths: Vec<_> = [["l1", "l2"], ["l2", "l3"], ["l4", "l1"]]
+            .iter()
+            .map(|[a, b]| serde_json::json!({"start_location": a, "end_location": b, "distance": 1}))
+            .collect();
+        let spec = serde_json::json!({
+            "locations": locations,
+            "paths": paths,
+            "tasks": [{"id": "work", "duration": duration, "instances": tasks.iter().map(|(t, l)| serde_json::json!({"id": t, "location": l})).collect::<Vec<_>>()}],
+            "agents": agents.iter().map(|(a, l)| serde_json::json!({"id": a, "type": "robot", "initial_location": l,
+                "tasks": [{"type": "work", "probability_of_success": 0.9, "cost": 1, "number_of_retries": 1}]})).collect::<Vec<_>>(),
+            "constraints": {"mission_probability_of_success": 0.1, "min_assignment_probability": 0.5}
+        });
+        let mission = Mission::parse("m", &spec.to_string()).unwrap();
+        let actions = actions
+            .iter()
+            .enumerate()
+            .map(|(index, &(agent, kind, a, b))| super::super::Action {
+                index,
+                agent: agent.into(),
+                step: match kind {
+                    "move" => Step::Move { from: a.into(), to: b.into() },
+                    _ => Step::Do { task: a.into(), location: b.into() },
+                },
+            })
+            .collect();
+        let plan = Plan { planner: "test".into(), actions };
+        plan.replay(&mission).unwrap();
+        (mission, plan)
+    }
+
+    #[test]
+    fn a_location_that_holds_two_lets_agents_cross_on_it_at_once() {
+        let (m, plan) = mission_and_plan(
+            [1, 2, 1, 1],
+            &[("a", "l1"), ("b", "l3")],
+            &[("t1", "l3"), ("t2", "l1")],
+            1.0,
+            &[
+                ("a", "move", "l1", "l2"),
+                ("b", "move", "l3", "l2"),
+                ("a", "move", "l2", "l3"),
+                ("b", "move", "l2", "l1"),
+                ("a", "do", "t1", "l3"),
+                ("b", "do", "t2", "l1"),
+            ],
+        );
+        let s = Schedule::nominal(&m, &plan);
+        let starts: Vec<f64> = s.actions.iter().map(ScheduledAction::start).collect();
+        // Both on l2 during [0, 1]; each then enters the location the other has left at 1.
+        assert_eq!(starts, vec![0.0, 0.0, 1.0, 1.0, 2.0, 2.0]);
+        assert_eq!(s.makespan, 3.0);
+    }
+
+    #[test]
+    fn an_agent_enters_a_shared_start_once_every_agent_on_it_has_left() {
+        // a and b start on l1; a's task there takes 5, so a leaves at 5-6 though its move comes before
+        // b's in the plan (b leaves at 0-1; l2 holds both). c then enters l1 after both have left (6),
+        // not when the last to leave in plan order has (1); with room for two on l1, after one (1).
+        let run = |l1: u32| {
+            let (m, plan) = mission_and_plan(
+                [l1, 2, 1, 1],
+                &[("a", "l1"), ("b", "l1"), ("c", "l4")],
+                &[("t1", "l1"), ("t2", "l2")],
+                5.0,
+                &[
+                    ("a", "do", "t1", "l1"),
+                    ("a", "move", "l1", "l2"),
+                    ("b", "move", "l1", "l2"),
+                    ("c", "move", "l4", "l1"),
+                    ("b", "do", "t2", "l2"),
+                ],
+            );
+            Schedule::nominal(&m, &plan).actions.iter().map(ScheduledAction::start).collect::<Vec<f64>>()
+        };
+        assert_eq!(run(1), vec![0.0, 5.0, 0.0, 6.0, 1.0]);
+        assert_eq!(run(2), vec![0.0, 5.0, 0.0, 1.0, 1.0]);
+    }
+
+    #[test]
+    fn rooms_name_the_moves_out_that_the_schedule_waits_for() {
+        let rooms = |l1: u32| {
+            let (m, plan) = mission_and_plan(
+                [l1, 2, 1, 1],
+                &[("a", "l1"), ("b", "l1"), ("c", "l4")],
+                &[("t1", "l1"), ("t2", "l2")],
+                5.0,
+                &[
+                    ("a", "do", "t1", "l1"),
+                    ("a", "move", "l1", "l2"),
+                    ("b", "move", "l1", "l2"),
+                    ("c", "move", "l4", "l1"),
+                    ("b", "do", "t2", "l2"),
+                ],
+            );
+            plan.rooms(&m)
+        };
+        use super::super::Room;
+        // c waits for both moves out of l1 (the last in plan order alone is not enough: a is still
+        // there), or for one of them where l1 holds two; nobody waits to enter the empty bay l2.
+        assert_eq!(rooms(1), vec![None, None, None, Some(Room { exits: vec![1, 2], needed: 2 }), None]);
+        assert_eq!(rooms(2)[3], Some(Room { exits: vec![1, 2], needed: 1 }));
     }
 
     #[test]

@@ -79,7 +79,7 @@ fn run_in(
         graph,
         order,
         distances,
-        state: State { progress: Progress::new(legs, starts, graph.len()), wanted, travel: 0 },
+        state: State { progress: Progress::new(legs, starts, &graph.capacity), wanted, travel: 0 },
         events: Vec::new(),
     };
     for a in 0..starts.len() {
@@ -176,7 +176,7 @@ impl Fleet<'_, '_, '_> {
             .graph
             .edges(here)
             .iter()
-            .filter(|&&(n, c)| on_shortest_way(to, here, n, c) && self.state.progress.count[n] == 0)
+            .filter(|&&(n, c)| on_shortest_way(to, here, n, c) && self.state.progress.free(n))
             .map(|&(n, _)| n)
             .collect();
         steps
@@ -224,14 +224,16 @@ impl Fleet<'_, '_, '_> {
             if forbidden.contains(&next) {
                 return None;
             }
-            let count = self.state.progress.count[next];
-            if count == 0 {
+            let p = &self.state.progress;
+            if p.free(next) {
                 return Some(cost);
             }
+            // Pushes that make room for one.
+            let pushes = p.count[next] + 1 - p.capacity[next];
             let estimate = *estimates
                 .entry((next, here))
                 .or_insert_with(|| self.chain_to_free(next, here, &nothing_avoided).map(|(c, _)| c));
-            estimate.map(|c| cost.saturating_add(c.saturating_mul(u64::from(count))))
+            estimate.map(|c| cost.saturating_add(c.saturating_mul(u64::from(pushes))))
         };
         let end = shortest(self.graph, from, &mut labels, step, |here, _, _| here == target)?;
         Some((labels[end].0.0, way_to(&labels, end)))
@@ -245,7 +247,7 @@ impl Fleet<'_, '_, '_> {
         let mut i = 1;
         while self.state.progress.leg[agent] == leg {
             let Some(&next) = path.get(i) else { return false };
-            if self.state.progress.count[next] > 0 && !self.clear(next, agent, &path[i + 1..]) {
+            if !self.state.progress.free(next) && !self.clear(next, agent, &path[i + 1..]) {
                 if forbidden.len() >= REPLANS {
                     return false;
                 }
@@ -262,9 +264,9 @@ impl Fleet<'_, '_, '_> {
         true
     }
 
-    /// Empties `location` for `agent` (who stands next to it) by pushing its holders along chains to
-    /// free locations, away from the agent's way ahead and later stops where that costs little.
-    /// Whether it is empty.
+    /// Makes room on `location` for `agent` (who stands next to it) by pushing its holders along chains
+    /// to free locations, away from the agent's way ahead and later stops where that costs little.
+    /// Whether it has room.
     fn clear(&mut self, location: usize, agent: usize, ahead: &[usize]) -> bool {
         let keep = self.state.progress.at[agent];
         let mut avoid = vec![false; self.graph.len()];
@@ -275,18 +277,19 @@ impl Fleet<'_, '_, '_> {
         for leg in &p.legs[agent][p.leg[agent]..] {
             avoid[leg.to] = true;
         }
-        while self.state.progress.count[location] > 0 {
+        while !self.state.progress.free(location) {
             let Some((_, chain)) = self.chain_to_free(location, keep, &avoid) else { return false };
             self.shift(&chain);
         }
         true
     }
 
-    /// Moves the holders along `chain` (held location first, a free one last): each to where the next
-    /// holder stood, the last into the free location, walking through free locations between. The
-    /// holder nearest the free end moves first, so each enters locations just left or free.
+    /// Moves one holder of each full location along `chain` (the full location first, a free one
+    /// last): each to where the next holder stood, the last into the free location, walking through
+    /// free locations between. The holder nearest the free end moves first, so each enters locations
+    /// just left or free.
     fn shift(&mut self, chain: &[usize]) {
-        let held: Vec<usize> = (0..chain.len() - 1).filter(|&i| self.state.progress.count[chain[i]] > 0).collect();
+        let held: Vec<usize> = (0..chain.len() - 1).filter(|&i| !self.state.progress.free(chain[i])).collect();
         for (j, &i) in held.iter().enumerate().rev() {
             let end = held.get(j + 1).copied().unwrap_or(chain.len() - 1);
             let holder = (0..self.agents()).find(|&b| self.state.progress.at[b] == chain[i]).expect("a holder");
@@ -296,21 +299,22 @@ impl Fleet<'_, '_, '_> {
         }
     }
 
-    /// The cheapest chain from `location` to a free location, not through `keep` nor a location more
-    /// than one agent holds: its cost and the locations, `location` first. A free location no agent
+    /// The cheapest chain from `location` to a free location, not through `keep` nor a location that
+    /// holds more agents than its capacity: its cost and the locations, `location` first. A free location no agent
     /// heads for and outside `avoid` is preferred while it costs at most twice the nearest free one.
     fn chain_to_free(&self, location: usize, keep: usize, avoid: &[bool]) -> Option<(u64, Vec<usize>)> {
-        let count = &self.state.progress.count;
+        let p = &self.state.progress;
         // Sparse labels: the search stops near `location`, and runs for each push of a large map.
         let mut labels: HashMap<usize, (Length, usize)> = HashMap::new();
         let mut nearest: Option<(Length, usize)> = None;
-        let step =
-            |_: usize, next: usize, cost: u64| (next != keep && next != location && count[next] <= 1).then_some(cost);
+        let step = |_: usize, next: usize, cost: u64| {
+            (next != keep && next != location && p.count[next] <= p.capacity[next]).then_some(cost)
+        };
         shortest(self.graph, location, &mut labels, step, |here, length, _| {
             if nearest.is_some_and(|(n, _)| length.0 > n.0.saturating_mul(2) && length > n) {
                 return true;
             }
-            if here != location && count[here] == 0 {
+            if here != location && p.free(here) {
                 if self.state.wanted[here] == 0 && !avoid[here] {
                     nearest = Some((length, here));
                     return true;
@@ -331,6 +335,7 @@ impl Fleet<'_, '_, '_> {
             let to = self.distances.to(target).to_vec();
             for &(next, cost) in self.graph.edges(from) {
                 if on_shortest_way(&to, from, next, cost)
+                    && !self.state.progress.free(next)
                     && let Some(holder) = (0..n).find(|&b| b != a && self.state.progress.at[b] == next)
                 {
                     return Deadlock { agent: a, from, target, location: next, holder };

@@ -147,7 +147,7 @@ impl std::fmt::Display for Blocked {
                 if h.only_way { "only way" } else { "way" },
                 quoted(&h.target)
             )?,
-            None => write!(f, "no order of the agents' moves keeps one agent per location")?,
+            None => write!(f, "no order of the agents' moves keeps every location within its capacity")?,
         }
         if self.proven {
             write!(f, ", and no order of moves, detours and step-asides does these routes")?;
@@ -186,7 +186,7 @@ pub fn realise(mission: &Mission, graph: &Graph, routes: &Routes, limits: Limits
             states = outcome.states;
             match outcome.result {
                 search::Result::Found { moves, travel } => {
-                    found = Some((replay(&legs, &starts, graph.len(), &moves), travel, Method::Exhaustive));
+                    found = Some((replay(&legs, &starts, &graph.capacity, &moves), travel, Method::Exhaustive));
                     least = travel;
                     settled = Settled::Exhausted;
                 }
@@ -295,19 +295,26 @@ fn routes_travel(legs: &[Vec<Leg>], starts: &[usize], distances: &mut Distances)
 struct Progress<'l> {
     legs: &'l [Vec<Leg>],
     at: Vec<usize>,
-    /// Agents on each location (more than one only on a start not yet left by all).
+    /// Agents on each location (more than its capacity only on a start not yet left by all).
     count: Vec<u32>,
+    /// How many agents each location holds at once.
+    capacity: &'l [u32],
     /// The next leg of each agent.
     leg: Vec<usize>,
 }
 
 impl<'l> Progress<'l> {
-    fn new(legs: &'l [Vec<Leg>], starts: &[usize], locations: usize) -> Progress<'l> {
-        let mut count = vec![0; locations];
+    fn new(legs: &'l [Vec<Leg>], starts: &[usize], capacity: &'l [u32]) -> Progress<'l> {
+        let mut count = vec![0; capacity.len()];
         for &s in starts {
             count[s] += 1;
         }
-        Progress { legs, at: starts.to_vec(), count, leg: vec![0; starts.len()] }
+        Progress { legs, at: starts.to_vec(), count, capacity, leg: vec![0; starts.len()] }
+    }
+
+    /// Whether an agent may enter the location.
+    fn free(&self, location: usize) -> bool {
+        self.count[location] < self.capacity[location]
     }
 
     fn finished(&self, agent: usize) -> bool {
@@ -326,7 +333,7 @@ impl<'l> Progress<'l> {
     /// Moves the agent (into a free location), then does the tasks of every leg it now stands at.
     fn step(&mut self, agent: usize, to: usize, events: &mut Vec<Event>) {
         let from = self.at[agent];
-        debug_assert_eq!(self.count[to], 0, "a move enters a free location");
+        debug_assert!(self.free(to), "a move enters a free location");
         self.count[from] -= 1;
         self.count[to] += 1;
         self.at[agent] = to;
@@ -345,8 +352,8 @@ impl<'l> Progress<'l> {
 }
 
 /// The events of a list of moves, with every task done where its agent arrives.
-fn replay(legs: &[Vec<Leg>], starts: &[usize], locations: usize, moves: &[(usize, usize)]) -> Vec<Event> {
-    let mut progress = Progress::new(legs, starts, locations);
+fn replay(legs: &[Vec<Leg>], starts: &[usize], capacity: &[u32], moves: &[(usize, usize)]) -> Vec<Event> {
+    let mut progress = Progress::new(legs, starts, capacity);
     let mut events = Vec::new();
     for a in 0..starts.len() {
         progress.arrive(a, &mut events);

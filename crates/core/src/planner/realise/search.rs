@@ -1,5 +1,5 @@
 //! The exhaustive search (see the module above): A* over joint states, a state being every agent's
-//! location and next leg. A move takes one agent along one path into a location no agent holds; tasks
+//! location and next leg. A move takes one agent along one path into a location below its capacity; tasks
 //! are done on arrival (a plan gains nothing by waiting with them). The heuristic, each agent's travel
 //! along shortest ways through the stops it has left, never overestimates and never drops by more
 //! than a move costs, so the first plan taken from the queue travels least, and when the search stops
@@ -113,7 +113,8 @@ pub(super) fn run(
             let (here, leg) = (usize::from(state[a]), usize::from(state[n + a]));
             let before = estimate(a, here, leg);
             for &(next, cost) in graph.edges(here) {
-                if state[..n].contains(&(next as u16)) {
+                let there = state[..n].iter().filter(|&&l| usize::from(l) == next).count();
+                if there >= graph.capacity[next] as usize {
                     continue;
                 }
                 let leg_next = advance(a, next, leg);

@@ -127,6 +127,35 @@ fn agents_that_must_pass_each_other_in_a_corridor_are_blocked_with_the_place_and
 }
 
 #[test]
+fn agents_pass_each_other_in_a_corridor_on_a_location_that_holds_two() {
+    let mut m = mission(
+        &["l1", "l2", "l3"],
+        &unit(&[("l1", "l2"), ("l2", "l3")]),
+        &[("t1", "l3"), ("t2", "l1")],
+        &[("a", "l1"), ("b", "l3")],
+    );
+    m.capacities = vec![1, 2, 1];
+    let routes = || vec![to("a", "l3", "t1"), to("b", "l1", "t2")];
+    // Each walks the corridor once, both on l2 at one time: the routes' own travel.
+    let r = realised(&m, routes());
+    assert_eq!((r.routes_travel, r.travel, r.least), (4, Some(4), 4));
+    let plan = r.plan.unwrap();
+    assert!(plan.replay(&m).is_ok());
+    // The paper's rule refuses the same plan: l2 is occupied when the second agent enters it.
+    let mut one = m.clone();
+    one.capacities = vec![1; 3];
+    assert!(plan.replay(&one).unwrap_err().to_string().ends_with("l2 is occupied"), "{}", plan.to_text());
+    // In time too: both meet on l2 at 1, cross, and are done at 3 (a move and a task a unit each).
+    let graph = Graph::new(&m);
+    let routes =
+        Routes { routes: routes(), units: 0, bound_units: 0, travel: 0.0, bound: 0.0, optimal: true, arcs: Vec::new() };
+    let soonest = realise(&m, &graph, &routes, Limits { soonest: true, ..Limits::until(still_deadline()) });
+    let plan = soonest.plan.unwrap();
+    plan.replay(&m).unwrap();
+    assert_eq!(plan::schedule::Schedule::nominal(&m, &plan).makespan, 3.0, "{}", plan.to_text());
+}
+
+#[test]
 fn agents_that_must_pass_at_a_t_junction_use_its_arm() {
     // w - m - e with the arm m - s: a goes from w to e, b from e to w; one waits in the arm.
     let m = mission(
@@ -195,6 +224,7 @@ fn the_prioritised_execution_realises_a_crowded_grid_without_search() {
 /// Every plan of the routes, by Dijkstra over (locations, the tasks done) with tasks as actions of
 /// their own, written apart from the search under test: the least travel in units, or None.
 fn least_by_brute_force(mission: &Mission, routes: &[Route]) -> Option<u64> {
+    let capacity = &mission.capacities;
     let graph = Graph::new(mission);
     let n = mission.agents.len();
     let agent = |id: &str| mission.agents.iter().position(|a| a.id == id).unwrap();
@@ -226,7 +256,7 @@ fn least_by_brute_force(mission: &Mission, routes: &[Route]) -> Option<u64> {
                 next.push((cost, (at.clone(), d)));
             }
             for &(to, c) in graph.edges(at[a]) {
-                if !at.contains(&to) {
+                if (at.iter().filter(|&&l| l == to).count() as u32) < capacity[to] {
                     let mut moved = at.clone();
                     moved[a] = to;
                     next.push((cost + c, (moved, done.clone())));
@@ -248,7 +278,8 @@ fn the_search_finds_the_least_travel_an_independent_brute_force_finds_on_random_
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut blocked = 0;
-    for case in 0..60 {
+    // The last 30 cases with locations that hold one or two agents.
+    for case in 0..90 {
         // A random connected roadmap of 5-7 locations (a random tree plus a few chords), distances 0-2.
         let size = rng.random_range(5..=7);
         let names: Vec<String> = (0..size).map(|i| format!("l{i}")).collect();
@@ -269,7 +300,10 @@ fn the_search_finds_the_least_travel_an_independent_brute_force_finds_on_random_
         let t: Vec<(&str, &str)> = tasks.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
         let ids: Vec<String> = (0..agents).map(|a| format!("a{a}")).collect();
         let ag: Vec<(&str, &str)> = ids.iter().zip(&starts).map(|(a, &s)| (a.as_str(), loc[s])).collect();
-        let m = mission(&loc, &p, &t, &ag);
+        let mut m = mission(&loc, &p, &t, &ag);
+        if case >= 60 {
+            m.capacities = (0..size).map(|_| rng.random_range(1..=2)).collect();
+        }
         // Each task to a random agent, in the order drawn; tasks on an agent's start done there first.
         let mut routes: Vec<Route> =
             ids.iter().map(|a| Route { agent: a.clone(), at_start: Vec::new(), stops: Vec::new() }).collect();

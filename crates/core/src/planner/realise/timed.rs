@@ -115,18 +115,19 @@ fn plan_in(mission: &Mission, legs: &[Vec<Leg>], starts: &[usize], order: &[usiz
     let mut events = Vec::new();
     let mut makespan: f64 = 0.0;
     let mut planned = vec![false; starts.len()];
-    // Where the agents planned so far stay once done.
-    let mut parked = vec![false; mission.locations.len()];
+    // How many of the agents planned so far stay on each location once done.
+    let mut parked = vec![0u32; mission.locations.len()];
     for (a, &s) in starts.iter().enumerate() {
-        parked[s] |= legs[a].is_empty();
+        parked[s] += u32::from(legs[a].is_empty());
     }
+    let capacity = &mission.capacities;
     for &a in order.iter().filter(|&&a| !legs[a].is_empty()) {
         planned[a] = true;
         // Where the agent stays once done must leave every agent still to plan a way to its stops.
         let rest: Vec<usize> = (0..starts.len()).filter(|&b| !planned[b] && !legs[b].is_empty()).collect();
         let open = |l: usize| {
-            let mut blocked = parked.clone();
-            blocked[l] = true;
+            let mut blocked: Vec<bool> = parked.iter().zip(capacity).map(|(&p, &c)| p >= c).collect();
+            blocked[l] = parked[l] + 1 >= capacity[l];
             rest.iter().all(|&b| {
                 let reach = crate::mission::graph::reach(blocked.len(), starts[b], None, |here| {
                     mission.neighbours(here).iter().map(|&(n, _)| n).filter(|&n| !blocked[n]).collect::<Vec<_>>()
@@ -136,7 +137,7 @@ fn plan_in(mission: &Mission, legs: &[Vec<Leg>], starts: &[usize], order: &[usiz
         };
         let (timed, own) = plan_agent(mission, &legs[a], starts[a], a, &holds, &open)?;
         if let Some((l, _)) = own.last() {
-            parked[*l] = true;
+            parked[*l] += 1;
         }
         holds[starts[a]].retain(|h| h.agent != a);
         for (location, hold) in own {
@@ -148,23 +149,36 @@ fn plan_in(mission: &Mission, legs: &[Vec<Leg>], starts: &[usize], order: &[usiz
     Some((events, makespan))
 }
 
-/// The free intervals of a location for `agent`: the complement of the others' holds, in order.
-/// With `at_start` (the agent's own start, from time 0) the holds of the others that start there
-/// too are no obstacle: they share it until each leaves.
-fn free(holds: &[Hold], agent: usize, at_start: bool) -> Vec<(f64, f64)> {
-    let mut busy: Vec<(f64, f64)> =
-        holds.iter().filter(|h| h.agent != agent && !(at_start && h.start)).map(|h| (h.from, h.to)).collect();
-    busy.sort_by(|a, b| a.0.total_cmp(&b.0));
+/// The free intervals of a location of `capacity` for `agent`: the times the others' holds leave
+/// room, in order. With `at_start` (the agent's own start, from time 0) the holds of the others that
+/// start there too are no obstacle: they share it until each leaves.
+fn free(holds: &[Hold], agent: usize, at_start: bool, capacity: u32) -> Vec<(f64, f64)> {
+    // (time, change in holders), a hold's end before another's start at one time.
+    let mut changes: Vec<(f64, i32)> = holds
+        .iter()
+        .filter(|h| h.agent != agent && !(at_start && h.start))
+        .flat_map(|h| [(h.from, 1), (h.to, -1)])
+        .filter(|c| c.0.is_finite())
+        .collect();
+    changes.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let capacity = i64::from(capacity);
     let mut out = Vec::new();
-    let mut from = 0.0;
-    for (s, e) in busy {
-        if s > from + EPS {
-            out.push((from, s));
+    let (mut holders, mut from) = (0i64, Some(0.0));
+    for (t, change) in changes {
+        holders += i64::from(change);
+        match from {
+            Some(f) if holders >= capacity => {
+                if t > f + EPS {
+                    out.push((f, t));
+                }
+                from = None;
+            }
+            None if holders < capacity => from = Some(t),
+            _ => {}
         }
-        from = f64::max(from, e);
     }
-    if from.is_finite() {
-        out.push((from, f64::INFINITY));
+    if let Some(f) = from {
+        out.push((f, f64::INFINITY));
     }
     out
 }
@@ -182,7 +196,7 @@ fn plan_agent(
     let mut search = Search { mission, agent, holds, intervals: HashMap::new() };
     // Where the agent is: location, the interval it holds there, since when it holds it, and when it
     // is done there so far.
-    let first = free(&holds[start], agent, true);
+    let first = free(&holds[start], agent, true, mission.capacities[start]);
     let (mut here, mut interval, mut entered, mut now) = (start, *first.first()?, 0.0, 0.0);
     if interval.0 > EPS {
         return None;
@@ -242,8 +256,8 @@ struct Search<'a> {
 
 impl Search<'_> {
     fn free_at(&mut self, l: usize) -> Vec<(f64, f64)> {
-        let (holds, agent) = (self.holds, self.agent);
-        self.intervals.entry(l).or_insert_with(|| free(&holds[l], agent, false)).clone()
+        let (holds, agent, capacity) = (self.holds, self.agent, self.mission.capacities[l]);
+        self.intervals.entry(l).or_insert_with(|| free(&holds[l], agent, false, capacity)).clone()
     }
 
     /// Dijkstra over (location, free interval) by arrival time from `here` (held in `interval`, done

@@ -206,9 +206,16 @@ impl RoutingProblem {
                 (visited.len() + 1).pow(2)
             })
             .sum();
-        // Step-asides cost travel, which the makespan does not count.
-        let leave = (arcs <= ASIDE_ARCS && objective != Objective::Makespan)
-            .then(|| ids.iter().map(|&n| graph.edges(n).iter().map(|&(_, c)| c).min().unwrap_or(0)).collect());
+        // Step-asides cost travel, which the makespan does not count; a location that holds more than
+        // one agent forces none.
+        let leave = (arcs <= ASIDE_ARCS && objective != Objective::Makespan).then(|| {
+            ids.iter()
+                .map(|&n| match graph.capacity[n] {
+                    1 => graph.edges(n).iter().map(|&(_, c)| c).min().unwrap_or(0),
+                    _ => 0,
+                })
+                .collect()
+        });
         // Unreachable pairs are never asked (C1 leaves them out): a large cost that sums without overflow.
         let distance = ids
             .iter()
