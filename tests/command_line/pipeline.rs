@@ -9,7 +9,7 @@ use orchestrate::plan::{Plan, Step};
 use orchestrate::planner::{Engine, PlannerConfig};
 use orchestrate::record::attempts_of;
 use orchestrate::search::Evaluator;
-use orchestrate::search::SearchConfig;
+use orchestrate::search::{Preference, SearchConfig};
 use orchestrate::session::Session;
 use orchestrate::workers::storm::StormChecker;
 use std::collections::{BTreeMap, HashMap};
@@ -210,4 +210,46 @@ fn synthesize_with_each_checker_agrees_on_the_exact_front() {
         assert_near!(a.probability_of_success, b.probability_of_success, 1e-9);
         assert_near!(a.expected_cost, b.expected_cost, 1e-9);
     }
+}
+
+#[test]
+fn each_preference_deploys_the_feasible_solution_it_names() {
+    // The vineyard's exact front on Example 3's plan: cost deploys the least E, probability the most
+    // likely, makespan the soonest worst case (every attempt of its bounds, by the plan's schedule).
+    let mut session = Session::default();
+    let dir = tempfile::tempdir().unwrap();
+    let mission = mission("vineyard");
+    let plan = example3();
+    let run = run_folder(dir.path(), "vineyard", &plan);
+    let p_succ = mission.requirements.mission_probability_of_success;
+    let mut deployed = Vec::new();
+    for preference in [Preference::Cost, Preference::Probability, Preference::Makespan] {
+        let config = SearchConfig {
+            checker: CheckerKind::Native,
+            search: orchestrate::search::SearchKind::Exact,
+            preference,
+            ..SearchConfig::default()
+        };
+        let out = dir.path().join(format!("{preference:?}"));
+        let report = pipeline::synthesize(&run, &out, &config, &mut session).unwrap().report;
+        let feasible: Vec<(usize, &orchestrate::record::ReportedSolution)> =
+            report.solutions.iter().enumerate().filter(|(_, s)| s.probability_of_success >= p_succ).collect();
+        let worst = |s: &orchestrate::record::ReportedSolution| {
+            let w = orchestrate::plan::schedule::Schedule::worst_case(&mission, &plan, &s.max_attempts).makespan;
+            assert_eq!(s.makespan.unwrap().worst_case, w);
+            w
+        };
+        let best = |key: &dyn Fn(&orchestrate::record::ReportedSolution) -> (f64, f64)| {
+            feasible.iter().min_by(|a, b| key(a.1).partial_cmp(&key(b.1)).unwrap()).unwrap().0
+        };
+        let expected = match preference {
+            Preference::Cost => best(&|s| (s.expected_cost, -s.probability_of_success)),
+            Preference::Probability => best(&|s| (-s.probability_of_success, s.expected_cost)),
+            Preference::Makespan => best(&|s| (worst(s), s.expected_cost)),
+        };
+        assert_eq!(report.deployed, Some(expected), "{preference:?}");
+        deployed.push(worst(&report.solutions[expected]));
+    }
+    // The most likely plan allows more attempts, so its worst case is later.
+    assert!(deployed[1] > deployed[2], "{deployed:?}");
 }

@@ -285,4 +285,18 @@ fn the_tradeoff_gives_non_dominated_allocations_each_replayed_and_verified() {
             assert!(next.makespan.nominal > a.makespan.nominal && next.cost < a.cost, "{a:?} then {next:?}");
         }
     }
+    // The report: the front against makespan (each allocation's E at its nominal and worst-case
+    // makespan) and a row per allocation linking to its run's report.
+    let svg = std::fs::read_to_string(out.join("tradeoff.svg")).unwrap();
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains(&svg), "the page holds the figure");
+    for a in &t.allocations {
+        let e = a.expected_cost.unwrap();
+        for m in [a.makespan.nominal, a.makespan.worst_case] {
+            let point = format!("({m}, {e})</title>");
+            assert!(svg.contains(&point), "{point} in {svg}");
+        }
+        assert!(html.contains(&format!("<a href=\"{0}/report.html\">{0}</a>", a.folder)));
+        assert!(out.join(&a.folder).join("report.html").exists());
+    }
 }

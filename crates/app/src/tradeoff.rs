@@ -132,7 +132,72 @@ pub fn run(
     let tradeoff =
         Tradeoff { schema_version: SchemaVersion::default(), mission: mission.name.clone(), allocations, skipped };
     dir.write("tradeoff.json", crate::record::to_json(&tradeoff)?)?;
+    let (svg, html) = page(&tradeoff)?;
+    dir.write("tradeoff.svg", svg.clone())?;
+    dir.write("report.html", html)?;
     Ok(Outcome { out: dir.commit()?, tradeoff })
+}
+
+/// tradeoff.svg (the deployed plans' E and P against their makespans) and report.html around it.
+fn page(tradeoff: &Tradeoff) -> Result<(String, String)> {
+    use crate::report::svg::{Panel, Series, chart_svg};
+    use crate::template::number;
+    let verified: Vec<&Allocation> = tradeoff.allocations.iter().filter(|a| a.expected_cost.is_some()).collect();
+    let series = |name: &str, of: &dyn Fn(&Allocation) -> (f64, f64)| Series {
+        name: name.to_string(),
+        points: verified.iter().map(|a| of(a)).collect(),
+        line: true,
+    };
+    let panel = |title: &str, y_title: &str, y: &dyn Fn(&Allocation) -> f64| Panel {
+        title: title.to_string(),
+        x_title: "makespan".to_string(),
+        y_title: y_title.to_string(),
+        x_log: false,
+        y_log: false,
+        series: vec![
+            series("nominal", &|a| (a.makespan.nominal, y(a))),
+            series("worst case", &|a| (a.makespan.worst_case, y(a))),
+        ],
+    };
+    let svg = chart_svg(
+        "tradeoff",
+        &format!("The trade-off of cost and makespan: {}", tradeoff.mission),
+        &[
+            panel("Expected cost against makespan", "E[cost]", &|a| a.expected_cost.unwrap_or(f64::NAN)),
+            panel("Probability of success against makespan", "P[success]", &|a| {
+                a.probability_of_success.unwrap_or(f64::NAN)
+            }),
+        ],
+        2,
+    );
+    let or_dash = |x: Option<f64>| x.map_or_else(|| "–".to_string(), number);
+    let allocations: Vec<minijinja::Value> = tradeoff
+        .allocations
+        .iter()
+        .map(|a| {
+            minijinja::context! {
+                folder => &a.folder,
+                objective => a.objective.to_string(),
+                cells => vec![
+                    or_dash(a.deadline),
+                    number(a.cost),
+                    number(a.travel),
+                    number(a.makespan.nominal),
+                    number(a.makespan.worst_case),
+                    or_dash(a.probability_of_success),
+                    or_dash(a.expected_cost),
+                ],
+            }
+        })
+        .collect();
+    let skipped: Vec<String> =
+        tradeoff.skipped.iter().map(|s| format!("{} by {}: {}", s.objective, or_dash(s.deadline), s.reason)).collect();
+    let html = crate::template::render(
+        "tradeoff.html.j2",
+        include_str!("../../../templates/tradeoff.html.j2"),
+        minijinja::context! { mission => &tradeoff.mission, svg => &svg, allocations => allocations, skipped => skipped },
+    )?;
+    Ok((svg, html))
 }
 
 /// The sweep so far: each plan taken through S3-S4, and the points without one.

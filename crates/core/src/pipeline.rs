@@ -118,7 +118,9 @@ pub fn synthesise(
         ),
         exact_front: reference.describe(),
     };
-    let mut report = ParetoReport::new(
+    let schedule = Schedule::nominal(mission, plan);
+    let nominal = schedule.makespan;
+    let report = ParetoReport::new(
         &mission.name,
         &model,
         &set,
@@ -126,12 +128,8 @@ pub fn synthesise(
         config.composition,
         config.search,
         config.preference,
+        &|bounds| Makespan { nominal, worst_case: Schedule::worst_case(mission, plan, bounds).makespan },
     );
-    let schedule = Schedule::nominal(mission, plan);
-    for s in &mut report.solutions {
-        let worst_case = Schedule::worst_case(mission, plan, &s.max_attempts).makespan;
-        s.makespan = Some(Makespan { nominal: schedule.makespan, worst_case });
-    }
     let stem = file_name(&mission.name);
     files.push(("pareto.json".to_string(), to_json(&report)?));
     files.push((format!("{stem}_NSGAII_Front"), evochecker::front(&set)));

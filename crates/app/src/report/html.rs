@@ -30,6 +30,8 @@ struct Page {
     deployed: Option<usize>,
     deployed_p: String,
     deployed_cost: String,
+    /// "nominal N, worst case W" where the solution has makespans.
+    deployed_makespan: String,
     /// Where the timeline's attempts come from.
     schedule_source: &'static str,
     pareto_svg: String,
@@ -117,6 +119,13 @@ pub fn render(
         deployed: full.deployed,
         deployed_p: deployed.map(|s| format!("{:.9}", s.probability_of_success)).unwrap_or_default(),
         deployed_cost: deployed.map(|s| format!("{:.6}", s.expected_cost)).unwrap_or_default(),
+        deployed_makespan: deployed
+            .and_then(|s| s.makespan)
+            .map(|m| {
+                use crate::template::number;
+                format!("{} nominal, {} worst case", number(m.nominal), number(m.worst_case))
+            })
+            .unwrap_or_default(),
         schedule_source,
         pareto_svg: pareto_svg.clone(),
         timeline_svg,
@@ -197,6 +206,7 @@ fn bound_rows(report: &ParetoReport, numbers: &[usize], agents: &[(String, Vec<S
                 format!("{:.9}", s.probability_of_success),
                 format!("{:.6}", s.expected_cost),
                 if s.feasible { "yes" } else { "no" }.to_string(),
+                s.makespan.map_or_else(|| "–".to_string(), |m| crate::template::number(m.worst_case)),
             ];
             for (agent, tasks) in agents {
                 for task in tasks {

@@ -6,7 +6,7 @@ use crate::checker::native::NativeChecker;
 use crate::error::Result;
 use crate::mission::{Agent, Mission, Reach};
 use crate::model::RetryModel;
-use crate::plan::schedule::Schedule;
+use crate::plan::schedule::{Makespan, Schedule};
 use crate::plan::{Action, Plan, Step};
 use crate::record::{ReportedSolution, attempts_of};
 use crate::search::{Evaluator, Solution};
@@ -137,6 +137,29 @@ impl<'a> Snapshot<'a> {
         })
     }
 
+    /// The plan's makespans given what has happened, on its clock: each task done with the attempts it
+    /// took, each task not done at once (nominal) or with every attempt `totals` allows it in all
+    /// (worst case; never fewer than it has already used).
+    pub fn makespan(&self, totals: &BTreeMap<String, BTreeMap<String, u32>>) -> Makespan {
+        let attempts: Vec<u32> = self
+            .plan
+            .actions
+            .iter()
+            .zip(&self.phases)
+            .zip(self.failures)
+            .map(|((a, phase), &failed)| match &a.step {
+                Step::Do { task, .. } if *phase != Phase::Done => {
+                    totals.get(&a.agent).and_then(|m| m.get(task)).copied().unwrap_or(1).max(failed + 1)
+                }
+                _ => failed + 1,
+            })
+            .collect();
+        Makespan {
+            nominal: self.schedule.makespan,
+            worst_case: Schedule::new(self.mission, self.plan, &attempts).makespan,
+        }
+    }
+
     /// The retry model of the actions not done (the one in progress included), each task's bound
     /// reduced by the attempts it has failed.
     pub fn remaining(&self) -> Result<Remaining> {
@@ -190,11 +213,18 @@ impl Remaining {
 
     /// Turns a solution over the remaining genes into total bounds (attempts failed added back).
     pub fn to_totals(&self, solution: &mut ReportedSolution) {
+        solution.max_attempts = self.totals(&solution.max_attempts);
+    }
+
+    /// Bounds over the remaining genes as total bounds.
+    pub fn totals(&self, bounds: &BTreeMap<String, BTreeMap<String, u32>>) -> BTreeMap<String, BTreeMap<String, u32>> {
+        let mut totals = bounds.clone();
         for (g, u) in self.model.genes.iter().zip(&self.used) {
-            if let Some(n) = solution.max_attempts.get_mut(&g.agent).and_then(|m| m.get_mut(&g.task)) {
+            if let Some(n) = totals.get_mut(&g.agent).and_then(|m| m.get_mut(&g.task)) {
                 *n += u;
             }
         }
+        totals
     }
 
     /// P and E of the rest of the mission for each vector, verified by the native checker.

@@ -23,6 +23,7 @@ use crate::error::{Error, Result};
 use crate::mission::{Mission, ProbabilityOverride, check_fraction};
 use crate::model::RetryModel;
 use crate::pipeline::Artifacts;
+use crate::plan::schedule::Makespan;
 use crate::plan::{Plan, Step};
 use crate::planner::{Engine, PlannerConfig};
 use crate::record::{Origin, ParetoReport, ReportedSolution, attempts_of, to_json};
@@ -505,11 +506,13 @@ impl Adaptation {
             .filter_map(|(i, s)| rest.attempts(s).map(|v| (i, v)))
             .unzip();
         let values = rest.evaluate(&vectors)?;
-        drop(now);
+        let worst_case = |k: usize| now.makespan(&self.set[members[k]].max_attempts).worst_case;
         if members.iter().zip(&values).any(|(&i, s)| i == self.deployed && s.feasible(p_succ)) {
             return Ok((DecisionKind::None, None, None));
         }
-        match self.config.search.preference.select(&values, p_succ) {
+        let chosen = self.config.search.preference.select(&values, p_succ, &worst_case);
+        drop(now);
+        match chosen {
             Some(k) => {
                 self.deployed = members[k];
                 Ok((DecisionKind::A1, None, None))
@@ -531,7 +534,9 @@ impl Adaptation {
             return Ok(false);
         }
         let p_succ = self.mission.requirements.mission_probability_of_success;
-        let report = self.synthesise(&rest.model, p_succ, engines)?;
+        let now = self.snapshot(time);
+        let report = self.synthesise(&rest.model, p_succ, engines, &|bounds| now.makespan(&rest.totals(bounds)))?;
+        drop(now);
         let Some(k) = report.deployed else { return Ok(false) };
         let mut set = report.solutions;
         set.iter_mut().for_each(|s| rest.to_totals(s));
@@ -542,7 +547,13 @@ impl Adaptation {
 
     /// S4 on a model with the configured search and the engines' checker, as a report (with the
     /// selected solution).
-    fn synthesise(&self, model: &RetryModel, p_succ: f64, engines: &mut dyn Engines) -> Result<ParetoReport> {
+    fn synthesise(
+        &self,
+        model: &RetryModel,
+        p_succ: f64,
+        engines: &mut dyn Engines,
+        makespan: &dyn Fn(&BTreeMap<String, BTreeMap<String, u32>>) -> Makespan,
+    ) -> Result<ParetoReport> {
         let config = &SearchConfig {
             checker: self.config.search.checker.resolve(model, self.config.search.composition).0,
             ..self.config.search.clone()
@@ -556,6 +567,7 @@ impl Adaptation {
             config.composition,
             config.search,
             config.preference,
+            makespan,
         ))
     }
 

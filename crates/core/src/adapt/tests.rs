@@ -289,6 +289,20 @@ fn state_follows_the_schedule_and_the_failures() {
 }
 
 #[test]
+fn the_makespan_from_now_counts_the_attempts_failed_and_those_a_plan_allows() {
+    use crate::plan::schedule::Makespan;
+    let mut session = no_planner();
+    let mut a = adaptation(3, false);
+    // a failed x's first attempt (1-2); at 2 its second runs, y is done.
+    a.apply(&fail(1, "a", "x"), &mut session).unwrap();
+    let now = a.snapshot(2.0);
+    // x at 3 attempts in all: a's attempts at 1, 2 and 3, done at 4; y's bound no longer matters.
+    assert_eq!(now.makespan(&solution(3, 3).max_attempts), Makespan { nominal: 3.0, worst_case: 4.0 });
+    // A bound below the attempts already made counts as those made and the one under way.
+    assert_eq!(now.makespan(&solution(1, 1).max_attempts), Makespan { nominal: 3.0, worst_case: 3.0 });
+}
+
+#[test]
 fn the_derived_mission_finishes_moves_and_drops_tasks_done() {
     let mut session = no_planner();
     let mut a = adaptation(3, false);

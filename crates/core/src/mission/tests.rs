@@ -128,7 +128,10 @@ fn negative_cost_or_distance() {
     );
     let mut v = base();
     v["locations"][1]["capacity"] = json!(1.5);
-    assert!(error(&v).contains("invalid type: floating point `1.5`, expected u32"), "{}", error(&v));
+    assert_eq!(
+        error(&v),
+        "locations[1].capacity: invalid type: floating point `1.5`, expected a whole number from 0 to 4294967295"
+    );
     let mut v = base();
     v["agents"][0]["tasks"][0]["duration"] = json!(-2);
     assert_eq!(error(&v), "agents[0].tasks[0].duration: -2 is negative or not finite");

@@ -64,6 +64,9 @@ pub fn attempts_of(model: &RetryModel, solution: &ReportedSolution) -> Result<Ve
 }
 
 impl ParetoReport {
+    /// The report of `set`, each solution with its `makespan` (from its bounds by agent and task) and
+    /// the one `preference` deploys.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         spec: &str,
         model: &RetryModel,
@@ -72,21 +75,27 @@ impl ParetoReport {
         composition: Composition,
         search: SearchKind,
         preference: Preference,
+        makespan: &dyn Fn(&BTreeMap<String, BTreeMap<String, u32>>) -> crate::plan::schedule::Makespan,
     ) -> ParetoReport {
         let p_succ = set.mission_probability_of_success;
-        let solutions = set
+        let solutions: Vec<ReportedSolution> = set
             .solutions
             .iter()
             .enumerate()
-            .map(|(i, s)| ReportedSolution {
-                probability_of_success: s.probability_of_success,
-                expected_cost: s.expected_cost,
-                feasible: s.feasible(p_succ),
-                merged: set.merged.get(i).copied(),
-                max_attempts: attempts_by_agent(model, &s.attempts),
-                makespan: None,
+            .map(|(i, s)| {
+                let max_attempts = attempts_by_agent(model, &s.attempts);
+                ReportedSolution {
+                    probability_of_success: s.probability_of_success,
+                    expected_cost: s.expected_cost,
+                    feasible: s.feasible(p_succ),
+                    merged: set.merged.get(i).copied(),
+                    makespan: Some(makespan(&max_attempts)),
+                    max_attempts,
+                }
             })
             .collect();
+        let worst_case = |i: usize| solutions[i].makespan.map_or(0.0, |m| m.worst_case);
+        let deployed = preference.select(&set.solutions, p_succ, &worst_case);
         ParetoReport {
             schema_version: SchemaVersion::default(),
             spec: spec.to_string(),
@@ -94,7 +103,7 @@ impl ParetoReport {
             checker,
             composition,
             search,
-            deployed: preference.select(&set.solutions, p_succ),
+            deployed,
             solutions,
         }
     }

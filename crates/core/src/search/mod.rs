@@ -245,16 +245,24 @@ pub enum Preference {
     Cost,
     /// Highest probability of success; ties broken by lower cost.
     Probability,
+    /// Soonest worst-case finish (every attempt the bounds allow, on the mission's clock); ties broken
+    /// by lower cost.
+    Makespan,
 }
 
 impl Preference {
-    /// The index of the preferred feasible solution, if any.
-    pub fn select(self, solutions: &[Solution], p_succ: f64) -> Option<usize> {
+    /// The index of the preferred feasible solution, if any; `worst_case` gives a solution's (by
+    /// index) worst-case makespan, which only `Makespan` asks.
+    pub fn select(self, solutions: &[Solution], p_succ: f64, worst_case: &dyn Fn(usize) -> f64) -> Option<usize> {
         solutions
             .iter()
             .enumerate()
             .filter(|(_, s)| s.feasible(p_succ))
-            .min_by(|(_, a), (_, b)| match self {
+            .min_by(|&(i, a), &(j, b)| match self {
+                Preference::Makespan => worst_case(i)
+                    .total_cmp(&worst_case(j))
+                    .then(a.expected_cost.total_cmp(&b.expected_cost))
+                    .then(b.probability_of_success.total_cmp(&a.probability_of_success)),
                 Preference::Cost => a
                     .expected_cost
                     .total_cmp(&b.expected_cost)
