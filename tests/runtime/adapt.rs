@@ -91,6 +91,17 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     let t3l9 =
         adaptation.plan().actions.iter().find(|a| matches!(&a.step, Step::Do { task, .. } if task == "t3l9")).unwrap();
     assert_ne!(t3l9.agent, "worker2");
+    // Each decision states when the plan it deploys finishes, on the mission's clock: A3's new plan
+    // starts at 11 (one unit after the change), so its own schedule's makespans plus 11.
+    use orchestrate::plan::schedule::Schedule;
+    let (mission, plan) = (adaptation.mission(), adaptation.plan());
+    let bounds = &adaptation.deployed().max_attempts;
+    let a3 = log.decisions[4].makespan.unwrap();
+    assert_eq!(a3.nominal, 11.0 + Schedule::nominal(mission, plan).makespan);
+    assert_eq!(a3.worst_case, 11.0 + Schedule::worst_case(mission, plan, bounds).makespan);
+    // Every decision has them, the worst case never before the nominal.
+    let first = log.decisions[0].makespan.unwrap();
+    assert!(first.nominal <= first.worst_case && log.decisions.iter().all(|d| d.makespan.is_some()));
     eprintln!("{}", serde_json::to_string_pretty(&log).unwrap());
 }
 

@@ -88,6 +88,7 @@ mod tests {
                 plan: Some("a3-t1/plan.json".into()),
                 max_attempts: BTreeMap::from([("r <1>".into(), BTreeMap::from([("t".into(), 3)]))]),
             },
+            makespan: None,
         }
     }
 

@@ -375,6 +375,10 @@ impl Adaptation {
             reason,
             error: failure.as_ref().map(StageError::from),
             deployed: Deployed { plan: self.plan_file.clone(), max_attempts: self.deployed().max_attempts.clone() },
+            makespan: measured.as_ref().map(|_| {
+                let m = self.snapshot(time).makespan(&self.deployed().max_attempts);
+                Makespan { nominal: self.start + m.nominal, worst_case: self.start + m.worst_case }
+            }),
         };
         self.log.decisions.push(decision.clone());
         Ok(Applied { decision, failure, replanned: replanned.filter(|_| self.config.keep_replans) })

@@ -82,6 +82,10 @@ pub struct Decision {
     pub error: Option<StageError>,
     /// The plan deployed after the decision (the old one after "none" and "no plan").
     pub deployed: Deployed,
+    /// When that plan finishes given what has happened, on the mission's clock: nominal (every attempt
+    /// from now succeeds) and worst case (every attempt its bounds allow); absent after "no plan".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub makespan: Option<crate::plan::schedule::Makespan>,
 }
 
 /// A deployed plan: its file in the run folder (none when it was not kept in a file) and each task's
