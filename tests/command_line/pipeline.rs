@@ -253,3 +253,73 @@ fn each_preference_deploys_the_feasible_solution_it_names() {
     // The most likely plan allows more attempts, so its worst case is later.
     assert!(deployed[1] > deployed[2], "{deployed:?}");
 }
+
+#[test]
+fn a_worst_case_deadline_keeps_only_bounds_that_meet_it_and_their_exact_front() {
+    // The vineyard with at most two attempts a task (1,024 vectors) and Example 3's plan, done by 15
+    // even when every attempt is used: the front of the bounds that meet it by brute force (closed-form
+    // P and E, the schedule's worst case), against the exhaustive and exact searches (equal) and
+    // NSGA-II (every plan meets it and lies on or under that front).
+    let mut spec = mission("vineyard").to_spec();
+    for a in &mut spec.agents {
+        for c in &mut a.tasks {
+            c.number_of_retries = c.number_of_retries.min(2);
+        }
+    }
+    spec.constraints.worst_case_deadline = Some(15.0);
+    let mission = orchestrate::mission::Mission::from_spec("vineyard", &spec).unwrap();
+    let plan = example3();
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("input");
+    std::fs::create_dir_all(&input).unwrap();
+    std::fs::write(input.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();
+    std::fs::write(input.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
+    let pairs: Vec<(String, String)> = plan.tasks().map(|(a, t)| (a.to_string(), t.to_string())).collect();
+    let mut kept: Vec<(f64, f64)> = Vec::new();
+    for code in 0..1u32 << pairs.len() {
+        let mut bounds: BTreeMap<String, BTreeMap<String, u32>> = BTreeMap::new();
+        for (k, (a, t)) in pairs.iter().enumerate() {
+            let most = mission.capability(a, t).unwrap().max_attempts;
+            bounds.entry(a.clone()).or_default().insert(t.clone(), (1 + (code >> k & 1)).min(most));
+        }
+        let worst = orchestrate::plan::schedule::Schedule::worst_case(&mission, &plan, &bounds).makespan;
+        if worst <= 15.0 {
+            kept.push(closed_form(&mission, &plan, &bounds));
+        }
+    }
+    let dominated = |x: &(f64, f64), by: &(f64, f64)| {
+        by.0 >= x.0 - 1e-12 && by.1 <= x.1 + 1e-9 && (by.0 > x.0 + 1e-12 || by.1 < x.1 - 1e-9)
+    };
+    let mut front: Vec<(f64, f64)> = kept.iter().filter(|x| !kept.iter().any(|y| dominated(x, y))).copied().collect();
+    front.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    front.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-9);
+    let mut session = Session::default();
+    for search in [orchestrate::search::SearchKind::Exhaustive, orchestrate::search::SearchKind::Exact] {
+        let config = SearchConfig { checker: CheckerKind::Native, search, ..SearchConfig::default() };
+        let report =
+            pipeline::synthesize(&input, &dir.path().join(format!("{search}")), &config, &mut session).unwrap().report;
+        let mut got: Vec<(f64, f64)> =
+            report.solutions.iter().map(|s| (s.probability_of_success, s.expected_cost)).collect();
+        got.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(got.len(), front.len(), "{search}: {got:?} against {front:?}");
+        for (g, f) in got.iter().zip(&front) {
+            assert_near!(g.0, f.0, 1e-9);
+            assert_near!(g.1, f.1, 1e-9);
+        }
+        assert!(report.solutions.iter().all(|s| s.makespan.unwrap().worst_case <= 15.0));
+    }
+    let config = SearchConfig { checker: CheckerKind::Native, ..SearchConfig::default() };
+    let report = pipeline::synthesize(&input, &dir.path().join("nsga2"), &config, &mut session).unwrap().report;
+    for s in &report.solutions {
+        let worst = orchestrate::plan::schedule::Schedule::worst_case(&mission, &plan, &s.max_attempts).makespan;
+        assert!(worst <= 15.0, "{s:?}");
+        let x = (s.probability_of_success, s.expected_cost);
+        assert!(front.iter().any(|f| dominated(&x, f) || ((f.0 - x.0).abs() < 1e-9 && (f.1 - x.1).abs() < 1e-9)));
+    }
+    // Below the plan's nominal makespan (12), no bounds meet it: the plan is refused, saying so.
+    spec.constraints.worst_case_deadline = Some(11.0);
+    std::fs::write(input.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();
+    let e = pipeline::synthesize(&input, &dir.path().join("late"), &config, &mut session).err().unwrap();
+    assert_eq!(e.exit_code(), orchestrate::error::exit::INVALID);
+    assert!(e.to_string().contains("its nominal makespan 12 is past the deadline 11"), "{e}");
+}

@@ -162,6 +162,7 @@ pub fn generate(g: &Generation) -> Result<Spec> {
             mission_probability_of_success: g.p_succ,
             min_assignment_probability: 0.5,
             deadline: None,
+            worst_case_deadline: None,
         },
         objective: None,
     })

@@ -99,7 +99,8 @@ pub fn synthesise(
 ) -> Result<Artifacts> {
     let Ran { stages, origin, planner } = ran;
     let p_succ = mission.requirements.mission_probability_of_success;
-    let model = stages.time(Stage::S3, || RetryModel::new(mission, plan))?;
+    let model =
+        stages.time(Stage::S3, || RetryModel::new(mission, plan).map(|m| m.with_worst_case_deadline(mission, plan)))?;
     let (checker, checker_choice) = config.checker.resolve(&model, config.composition);
     if let Some(why) = &checker_choice {
         engines.progress().send(Event::Detail(format!("checker auto: {why}")));

@@ -510,23 +510,34 @@ impl Adaptation {
             .filter_map(|(i, s)| rest.attempts(s).map(|v| (i, v)))
             .unzip();
         let values = rest.evaluate(&vectors)?;
-        let worst_case = |k: usize| now.makespan(&self.set[members[k]].max_attempts).worst_case;
-        if members.iter().zip(&values).any(|(&i, s)| i == self.deployed && s.feasible(p_succ)) {
+        // On the mission's clock; a member past the worst-case deadline is no choice.
+        let worst_case = |k: usize| self.start + now.makespan(&self.set[members[k]].max_attempts).worst_case;
+        let requirements = &self.mission.requirements;
+        let in_time: Vec<usize> =
+            (0..members.len()).filter(|&k| requirements.meets_worst_case_deadline(worst_case(k))).collect();
+        if in_time.iter().any(|&k| members[k] == self.deployed && values[k].feasible(p_succ)) {
             return Ok((DecisionKind::None, None, None));
         }
-        let chosen = self.config.search.preference.select(&values, p_succ, &worst_case);
+        let candidates: Vec<Solution> = in_time.iter().map(|&k| values[k].clone()).collect();
+        let chosen =
+            self.config.search.preference.select(&candidates, p_succ, &|j| worst_case(in_time[j])).map(|j| in_time[j]);
         drop(now);
         match chosen {
             Some(k) => {
                 self.deployed = members[k];
                 Ok((DecisionKind::A1, None, None))
             }
-            None => self.replan(
-                time,
-                stages,
-                "no plan of the set is consistent with the progress and feasible".into(),
-                engines,
-            ),
+            None => {
+                let why = match requirements.worst_case_deadline {
+                    Some(d) => format!(
+                        "no plan of the set is consistent with the progress, feasible and done by the worst-case \
+                         deadline {}",
+                        crate::template::number(d)
+                    ),
+                    None => "no plan of the set is consistent with the progress and feasible".into(),
+                };
+                self.replan(time, stages, why, engines)
+            }
         }
     }
 
@@ -539,9 +550,37 @@ impl Adaptation {
         }
         let p_succ = self.mission.requirements.mission_probability_of_success;
         let now = self.snapshot(time);
-        let report = self.synthesise(&rest.model, p_succ, engines, &|bounds| now.makespan(&rest.totals(bounds)))?;
+        let start = self.start;
+        let report = self.synthesise(&rest.model, p_succ, engines, &|bounds| {
+            let m = now.makespan(&rest.totals(bounds));
+            Makespan { nominal: start + m.nominal, worst_case: start + m.worst_case }
+        })?;
         drop(now);
-        let Some(k) = report.deployed else { return Ok(false) };
+        // The rest's search knows no clock: the deployed plan must also be done by the worst-case
+        // deadline, else the preferred one of those that are.
+        let requirements = &self.mission.requirements;
+        let in_time =
+            |s: &ReportedSolution| s.makespan.is_none_or(|m| requirements.meets_worst_case_deadline(m.worst_case));
+        let k = match report.deployed {
+            Some(k) if in_time(&report.solutions[k]) => k,
+            _ => {
+                let eligible: Vec<usize> =
+                    (0..report.solutions.len()).filter(|&i| in_time(&report.solutions[i])).collect();
+                let values: Vec<Solution> = eligible
+                    .iter()
+                    .map(|&i| Solution {
+                        attempts: Vec::new(),
+                        probability_of_success: report.solutions[i].probability_of_success,
+                        expected_cost: report.solutions[i].expected_cost,
+                    })
+                    .collect();
+                let worst = |j: usize| report.solutions[eligible[j]].makespan.map_or(0.0, |m| m.worst_case);
+                match self.config.search.preference.select(&values, p_succ, &worst) {
+                    Some(j) => eligible[j],
+                    None => return Ok(false),
+                }
+            }
+        };
         let mut set = report.solutions;
         set.iter_mut().for_each(|s| rest.to_totals(s));
         self.set = set;
@@ -589,8 +628,9 @@ impl Adaptation {
         }
         stages.push(Stage::S0);
         let mut mission = self.snapshot(time).derived_mission();
-        // The deadline counts from the mission's start; the new plan starts one unit after the time.
-        if let Some(d) = mission.requirements.deadline.as_mut() {
+        // The deadlines count from the mission's start; the new plan starts one unit after the time.
+        let r = &mut mission.requirements;
+        for d in [r.deadline.as_mut(), r.worst_case_deadline.as_mut()].into_iter().flatten() {
             *d -= time + 1.0;
             if *d < 0.0 {
                 let why = format!("{why}; the deadline has passed for a plan starting at {}", time + 1.0);

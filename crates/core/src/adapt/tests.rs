@@ -289,6 +289,38 @@ fn state_follows_the_schedule_and_the_failures() {
 }
 
 #[test]
+fn a_plan_past_the_worst_case_deadline_is_left_for_one_in_time() {
+    // Done by 3 even when every attempt is used: (3, 3) takes until 4 (a move, then three attempts),
+    // so the change re-chooses among (1, 1) and (2, 1), done by 2 and 3.
+    let mut mission = crate::testing::tiny::mission();
+    mission.requirements.worst_case_deadline = Some(3.0);
+    let config = crate::adapt::AdaptConfig { replan: false, ..Default::default() };
+    let mut a = Adaptation::new(mission, plan(), set(), 3, config).unwrap();
+    let d = a.apply(&event(1, Change::MissionProbability { value: 0.6 }), &mut no_planner()).unwrap();
+    assert_eq!(d.decision, DecisionKind::A1);
+    assert!(matches!(bounds(&a), (1, 1) | (2, 1)), "{:?}", bounds(&a));
+    assert!(d.makespan.unwrap().worst_case <= 3.0, "{d:?}");
+    // A failure of x at 2 (its second attempt under (2, 1)) or any later leaves no plan in time.
+    let mut late = Adaptation::new(
+        {
+            let mut m = crate::testing::tiny::mission();
+            m.requirements.worst_case_deadline = Some(3.0);
+            m
+        },
+        plan(),
+        vec![solution(2, 1)],
+        0,
+        crate::adapt::AdaptConfig { replan: false, ..Default::default() },
+    )
+    .unwrap();
+    let d = late.apply(&fail(1, "a", "x"), &mut no_planner()).unwrap();
+    assert_eq!(d.decision, DecisionKind::None, "x's second attempt ends at 3: {d:?}");
+    let d = late.apply(&fail(2, "a", "x"), &mut no_planner()).unwrap();
+    assert_eq!(d.decision, DecisionKind::NoPlan);
+    assert!(d.reason.as_deref().is_some_and(|r| r.contains("worst-case deadline 3")), "{d:?}");
+}
+
+#[test]
 fn the_makespan_from_now_counts_the_attempts_failed_and_those_a_plan_allows() {
     use crate::plan::schedule::Makespan;
     let mut session = no_planner();

@@ -170,6 +170,11 @@ pub struct ConstraintsSpec {
     /// makespan, in the schedule's time units). Planned by cpsat.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deadline: Option<f64>,
+    /// The time by which the last agent must be done even when every task takes every attempt its
+    /// bound allows (the worst-case makespan): S2 plans it as a nominal deadline (cpsat), S4 keeps
+    /// only bounds that meet it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_case_deadline: Option<f64>,
 }
 
 /// A validated mission: ids trimmed and resolved, every rule of S0 checked.
@@ -290,13 +295,35 @@ pub struct Requirements {
     /// The latest nominal makespan a plan may have.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deadline: Option<f64>,
+    /// The latest worst-case makespan (every attempt the bounds allow) a deployed plan may have.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worst_case_deadline: Option<f64>,
 }
 
 impl Requirements {
-    /// Whether a plan of this nominal makespan meets the deadline (up to floating point's rounding).
-    pub fn meets_deadline(&self, makespan: f64) -> bool {
-        self.deadline.is_none_or(|d| makespan <= d * (1.0 + 1e-12) + 1e-9)
+    /// The latest nominal makespan a plan may have: the deadline, and the worst-case one (no bounds
+    /// finish sooner than one attempt each).
+    pub fn nominal_deadline(&self) -> Option<f64> {
+        match (self.deadline, self.worst_case_deadline) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
+
+    /// Whether a plan of this nominal makespan meets the deadlines (up to floating point's rounding).
+    pub fn meets_deadline(&self, makespan: f64) -> bool {
+        self.nominal_deadline().is_none_or(|d| within(makespan, d))
+    }
+
+    /// Whether a worst-case makespan meets the worst-case deadline.
+    pub fn meets_worst_case_deadline(&self, makespan: f64) -> bool {
+        self.worst_case_deadline.is_none_or(|d| within(makespan, d))
+    }
+}
+
+/// `time <= deadline`, up to the rounding of sums of durations.
+fn within(time: f64, deadline: f64) -> bool {
+    time <= deadline * (1.0 + 1e-12) + 1e-9
 }
 
 impl Mission {
@@ -497,6 +524,7 @@ impl Mission {
                 mission_probability_of_success: self.requirements.mission_probability_of_success,
                 min_assignment_probability: self.requirements.min_assignment_probability,
                 deadline: self.requirements.deadline,
+                worst_case_deadline: self.requirements.worst_case_deadline,
             },
             objective: (!self.requirements.objective.is_travel()).then_some(self.requirements.objective),
         }
@@ -739,6 +767,9 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
     if let Some(d) = constraints.deadline {
         check_non_negative("constraints.deadline".into(), d)?;
     }
+    if let Some(d) = constraints.worst_case_deadline {
+        check_non_negative("constraints.worst_case_deadline".into(), d)?;
+    }
 
     if spec.agents.is_empty() {
         return Err(Error::invalid("agents", "the mission has no agent"));
@@ -827,6 +858,7 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
             min_assignment_probability: constraints.min_assignment_probability,
             objective: spec.objective.unwrap_or_default(),
             deadline: constraints.deadline,
+            worst_case_deadline: constraints.worst_case_deadline,
         },
         Vec::new(),
     );

@@ -24,6 +24,67 @@ pub struct RetryModel {
     /// The names of the mission's ids in the rendered model.
     #[serde(default)]
     pub symbols: Symbols,
+    /// The mission's worst-case deadline on this plan, where it has one: S4 keeps only bounds that
+    /// meet it (the checkers need nothing of it).
+    #[serde(skip)]
+    pub worst_case: Option<WorstCase>,
+}
+
+/// The plan's schedule when every task takes every attempt its bound allows, against the mission's
+/// worst-case deadline. The makespan never falls when a bound rises, so the bounds that meet the
+/// deadline are closed downwards, and all ones (the nominal makespan) meet it if any do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorstCase {
+    mission: Mission,
+    plan: Plan,
+    /// The gene of each plan action's task (None for a move).
+    genes: Vec<Option<usize>>,
+    pub deadline: f64,
+}
+
+impl WorstCase {
+    pub fn makespan(&self, attempts: &[u32]) -> f64 {
+        let per_action: Vec<u32> = self.genes.iter().map(|g| g.map_or(1, |g| attempts[g])).collect();
+        crate::plan::schedule::Schedule::new(&self.mission, &self.plan, &per_action).makespan
+    }
+
+    /// Why no bounds meet the deadline (one attempt each is too late).
+    pub fn too_late(&self) -> String {
+        let ones = vec![1; self.genes.iter().flatten().count()];
+        format!(
+            "no attempt bounds meet the worst-case deadline {}: the plan's nominal makespan (one attempt each) is {}",
+            crate::template::number(self.deadline),
+            crate::template::number(self.makespan(&ones))
+        )
+    }
+
+    pub fn meets(&self, attempts: &[u32]) -> bool {
+        self.mission.requirements.meets_worst_case_deadline(self.makespan(attempts))
+    }
+
+    /// The bounds lowered until they meet the deadline, a bound of the agent that finishes last first
+    /// (its largest), else the largest of any: the search's repair, so that every vector it weighs
+    /// meets the deadline. None where even one attempt each is too late.
+    pub fn repair(&self, attempts: &[u32]) -> Option<Vec<u32>> {
+        let mut v = attempts.to_vec();
+        loop {
+            let per_action: Vec<u32> = self.genes.iter().map(|g| g.map_or(1, |g| v[g])).collect();
+            let schedule = crate::plan::schedule::Schedule::new(&self.mission, &self.plan, &per_action);
+            if self.mission.requirements.meets_worst_case_deadline(schedule.makespan) {
+                return Some(v);
+            }
+            let last = schedule.actions.iter().max_by(|a, b| a.end().total_cmp(&b.end())).map(|a| a.agent.as_str());
+            let largest = |own: bool| {
+                (0..self.plan.actions.len())
+                    .filter(|&i| !own || Some(self.plan.actions[i].agent.as_str()) == last)
+                    .filter_map(|i| self.genes[i])
+                    .filter(|&g| v[g] > 1)
+                    .max_by_key(|&g| (v[g], std::cmp::Reverse(g)))
+            };
+            let lowered = largest(true).or_else(|| largest(false))?;
+            v[lowered] -= 1;
+        }
+    }
 }
 
 /// One agent's chain: its plan actions in order, and the slice of the genes that bound its tasks.
@@ -108,7 +169,21 @@ impl RetryModel {
             }
             agents.push(AgentModel { agent: agent.to_string(), steps, genes: first_gene..genes.len() });
         }
-        Ok(RetryModel { mission: mission.name.clone(), agents, genes, symbols })
+        Ok(RetryModel { mission: mission.name.clone(), agents, genes, symbols, worst_case: None })
+    }
+
+    /// The model with the mission's worst-case deadline on the plan, where the mission has one.
+    pub fn with_worst_case_deadline(mut self, mission: &Mission, plan: &Plan) -> RetryModel {
+        self.worst_case = mission.requirements.worst_case_deadline.map(|deadline| {
+            let mut genes = vec![None; plan.actions.len()];
+            for step in self.agents.iter().flat_map(|a| &a.steps) {
+                if let StepKind::Task { gene, .. } = step.kind {
+                    genes[step.action] = Some(gene);
+                }
+            }
+            WorstCase { mission: mission.clone(), plan: plan.clone(), genes, deadline }
+        });
+        self
     }
 
     /// The EvoChecker name of a gene's bound, `<agent>_maxRetry_<task>` as in the authors' published

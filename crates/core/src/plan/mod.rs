@@ -149,7 +149,7 @@ impl Plan {
 
     /// Why the plan misses the mission's deadline, if it does: its nominal makespan is later.
     pub fn past_deadline(&self, mission: &Mission) -> Option<String> {
-        let deadline = mission.requirements.deadline?;
+        let deadline = mission.requirements.nominal_deadline()?;
         let makespan = schedule::Schedule::nominal(mission, self).makespan;
         (!mission.requirements.meets_deadline(makespan)).then(|| {
             use crate::template::number;

@@ -109,7 +109,7 @@ impl Engine {
             if mission.limits_work() {
                 return refuse("the PDDL engines do not limit an agent's work; max_work is planned by cpsat".into());
             }
-            if mission.requirements.deadline.is_some() {
+            if mission.requirements.nominal_deadline().is_some() {
                 return refuse("the PDDL engines do not plan in time; a deadline is planned by cpsat".into());
             }
         }

@@ -483,6 +483,10 @@ impl ExactFront {
     }
 }
 
+/// The most vectors within a worst-case deadline that `--search exact` enumerates where the deadline
+/// cuts the exact front.
+pub const DEADLINE_VECTORS: usize = 1_000_000;
+
 /// Vectors per evaluator call: large enough for a checker to parallelise, small enough to report often.
 const BATCH: usize = 4096;
 
@@ -524,4 +528,60 @@ fn successor(v: &[u32], maxes: &[u32]) -> Option<Attempts> {
         next[i] = 1;
     }
     None
+}
+
+/// Every attempt vector that meets the model's worst-case deadline, evaluated; refused past `limit`
+/// of them. The vectors that meet it are closed downwards, so the enumeration raises one bound at a
+/// time and stops raising it at the first value too late (the rest, at one, only get later).
+pub fn within_deadline(evaluator: &mut Evaluator, limit: usize) -> Result<Vec<Solution>> {
+    let model = evaluator.model();
+    let w = model.worst_case.as_ref().expect("a worst-case deadline");
+    let maxes: Vec<u32> = model.genes.iter().map(|g| g.max_attempts).collect();
+    let mut found = Vec::new();
+    let mut v = vec![1; maxes.len()];
+    // Depth-first over the genes: each gene's values from 1 while the vector (later genes at one)
+    // meets the deadline.
+    fn go(
+        i: usize,
+        v: &mut Vec<u32>,
+        maxes: &[u32],
+        w: &crate::model::WorstCase,
+        found: &mut Vec<Vec<u32>>,
+        limit: usize,
+    ) -> bool {
+        if i == maxes.len() {
+            found.push(v.clone());
+            return found.len() <= limit;
+        }
+        for n in 1..=maxes[i] {
+            v[i] = n;
+            if n > 1 && !w.meets(v) {
+                break;
+            }
+            if !go(i + 1, v, maxes, w, found, limit) {
+                return false;
+            }
+        }
+        v[i] = 1;
+        true
+    }
+    if !w.meets(&v) {
+        return Err(Error::NoFeasible(w.too_late()));
+    }
+    if !go(0, &mut v, &maxes, w, &mut found, limit) {
+        return Err(Error::setting(
+            crate::error::Setting::Search,
+            Some("exact"),
+            format!(
+                "more than {limit} attempt vectors meet the worst-case deadline, too many to enumerate for the \
+                 front of those that do"
+            ),
+        )
+        .instead("nsga2"));
+    }
+    let mut solutions = Vec::with_capacity(found.len());
+    for batch in found.chunks(BATCH) {
+        solutions.extend(evaluator.evaluate(batch)?);
+    }
+    Ok(solutions)
 }

@@ -147,7 +147,23 @@ impl<'a> Evaluator<'a> {
     }
 
     /// Evaluates a batch; the checker sees each distinct uncached query once.
+    /// P and E of each vector; under a worst-case deadline, of the vector repaired to meet it (the
+    /// solutions then hold the repaired bounds).
     pub fn evaluate(&mut self, batch: &[Attempts]) -> Result<Vec<Solution>> {
+        let repaired: Vec<Attempts>;
+        let batch = match &self.model.worst_case {
+            None => batch,
+            Some(w) => {
+                repaired = batch
+                    .iter()
+                    .map(|a| {
+                        self.model.check_attempts(a)?;
+                        w.repair(a).ok_or_else(|| Error::NoFeasible(w.too_late()))
+                    })
+                    .collect::<Result<_>>()?;
+                &repaired
+            }
+        };
         let per_vector: Vec<Vec<Query>> = batch
             .iter()
             .map(|a| {

@@ -109,7 +109,7 @@ mod tests {
                 .collect();
             agents.push(AgentModel { agent, steps, genes: first..genes.len() });
         }
-        RetryModel { mission: "m".into(), agents, genes, symbols: Default::default() }
+        RetryModel { mission: "m".into(), agents, genes, symbols: Default::default(), worst_case: None }
     }
 
     fn probability(model: &RetryModel, bounds: &[u32]) -> f64 {

@@ -48,10 +48,35 @@ impl Default for SearchConfig {
 /// budget, else an epsilon front (exact within epsilon where P reaches p_succ), or why neither was
 /// made, and the time it took.
 pub struct Reference {
-    pub front: std::result::Result<ReferenceFront, Exceeded>,
+    pub front: std::result::Result<ReferenceFront, Unavailable>,
     pub seconds: f64,
     /// Why the exact front was given up for the epsilon one, where it was.
     pub exact_exceeded: Option<Exceeded>,
+}
+
+/// Why there is no reference front.
+#[derive(Debug)]
+pub enum Unavailable {
+    Exceeded(Exceeded),
+    /// The worst-case deadline excludes `past` of the exact front's `points`: the front of the bounds
+    /// that meet it may hold points the exact front does not.
+    Cut {
+        past: usize,
+        points: usize,
+    },
+}
+
+impl std::fmt::Display for Unavailable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unavailable::Exceeded(e) => e.fmt(f),
+            Unavailable::Cut { past, points } => write!(
+                f,
+                "the worst-case deadline excludes {past} of the exact front's {points} points, so the front of \
+                 the bounds that meet it is not the exact front's"
+            ),
+        }
+    }
 }
 
 pub enum ReferenceFront {
@@ -91,16 +116,20 @@ impl Reference {
                     ..exact::REFERENCE_BUDGET
                 };
                 let front = exact::epsilon_front(model, left, EPSILON, p_succ, clock);
-                (front.map(ReferenceFront::Epsilon), Some(exceeded))
+                (front.map(ReferenceFront::Epsilon).map_err(Unavailable::Exceeded), Some(exceeded))
             }
         };
+        let front = front.and_then(|f| uncut(model, f));
         Reference { front, seconds: start.seconds(), exact_exceeded }
     }
 
     /// The exact front within `budget`, for `--search exact` (no epsilon front instead).
     fn exact(model: &RetryModel, budget: exact::FrontBudget, clock: &SharedClock) -> Reference {
         let start = Timer::start(clock);
-        let front = exact::pareto_front(model, budget, clock).map(|f| ReferenceFront::Exact(f.distinct()));
+        let front = exact::pareto_front(model, budget, clock)
+            .map(|f| ReferenceFront::Exact(f.distinct()))
+            .map_err(Unavailable::Exceeded)
+            .and_then(|f| uncut(model, f));
         Reference { front, seconds: start.seconds(), exact_exceeded: None }
     }
 
@@ -120,6 +149,16 @@ impl Reference {
     }
 }
 
+/// The front where the model's worst-case deadline (if any) excludes none of it; the bounds that meet
+/// the deadline are closed downwards, so every one of them is then dominated by a point of it or
+/// equal to one, and it is their front too.
+fn uncut(model: &RetryModel, front: ReferenceFront) -> std::result::Result<ReferenceFront, Unavailable> {
+    let Some(w) = &model.worst_case else { return Ok(front) };
+    let points = front.solutions().len();
+    let past = front.solutions().iter().filter(|s| !w.meets(&s.attempts)).count();
+    if past == 0 { Ok(front) } else { Err(Unavailable::Cut { past, points }) }
+}
+
 /// The epsilon of the reference and of `--search epsilon`: P within 0.1% (so within 0.001), E within
 /// 0.1%, where P reaches p_succ.
 pub const EPSILON: f64 = 1e-3;
@@ -135,6 +174,11 @@ pub fn run(
     progress: &Progress,
     clock: &SharedClock,
 ) -> Result<(ParetoSet, EvaluationStats, Reference)> {
+    if let Some(w) = &model.worst_case
+        && !w.meets(&vec![1; model.genes.len()])
+    {
+        return Err(Error::NoFeasible(w.too_late()));
+    }
     let mut evaluator = Evaluator::new(model, checker, config.composition);
     let (set, reference) = match config.search {
         SearchKind::Nsga2 => {
@@ -152,11 +196,21 @@ pub fn run(
                 SearchKind::Exact => Reference::exact(model, exact::SEARCH_BUDGET, clock),
                 _ => {
                     let start = Timer::start(clock);
-                    let front = exact::epsilon_front(model, exact::SEARCH_BUDGET, EPSILON, p_succ, clock);
+                    let front = exact::epsilon_front(model, exact::SEARCH_BUDGET, EPSILON, p_succ, clock)
+                        .map(ReferenceFront::Epsilon)
+                        .map_err(Unavailable::Exceeded)
+                        .and_then(|f| uncut(model, f));
                     let seconds = start.seconds();
-                    Reference { front: front.map(ReferenceFront::Epsilon), seconds, exact_exceeded: None }
+                    Reference { front, seconds, exact_exceeded: None }
                 }
             };
+            // Where the worst-case deadline cuts the front, the front of the bounds that meet it is
+            // found by enumerating them (each vector repaired into them, as every search's are).
+            if let Err(Unavailable::Cut { .. }) = reference.front {
+                let all = exact::within_deadline(&mut evaluator, exact::DEADLINE_VECTORS)?;
+                let set = ParetoSet::from_solutions(&all, p_succ);
+                return Ok((set, evaluator.stats, reference));
+            }
             let front = reference.front.as_ref().map_err(|e| {
                 let value = config.search.to_string();
                 let instead = if config.search == SearchKind::Exact { "epsilon or nsga2" } else { "nsga2" };
@@ -190,7 +244,11 @@ pub fn run(
             (ParetoSet { mission_probability_of_success: p_succ, solutions, merged }, reference)
         }
         SearchKind::Exhaustive => {
-            let all = exact::exhaustive(&mut evaluator, 1_000_000)?;
+            // Under a worst-case deadline, every vector that meets it (the others are repaired to them).
+            let all = match model.worst_case {
+                Some(_) => exact::within_deadline(&mut evaluator, exact::DEADLINE_VECTORS)?,
+                None => exact::exhaustive(&mut evaluator, 1_000_000)?,
+            };
             (ParetoSet::from_solutions(&all, p_succ), Reference::compute(model, p_succ, clock))
         }
     };

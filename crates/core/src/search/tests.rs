@@ -47,7 +47,7 @@ fn model(agents: &[Vec<S>]) -> RetryModel {
             .collect();
         models.push(AgentModel { agent, steps, genes: first..genes.len() });
     }
-    RetryModel { mission: "test".into(), agents: models, genes, symbols: Default::default() }
+    RetryModel { mission: "test".into(), agents: models, genes, symbols: Default::default(), worst_case: None }
 }
 
 /// Four agents: moves between tasks, certain and unlikely tasks, equal tasks, and a task-free agent.

@@ -124,8 +124,13 @@ fn mission_scope_composes_agents() {
     let (a, mut genes) = agent("a", &[None, Some((0.9, 1.0, 3))], 0);
     let (b, more) = agent("b", &[Some((0.8, 2.0, 2)), None], 1);
     genes.extend(more);
-    let model =
-        RetryModel { mission: "m".into(), agents: vec![a.clone(), b.clone()], genes, symbols: Default::default() };
+    let model = RetryModel {
+        mission: "m".into(),
+        agents: vec![a.clone(), b.clone()],
+        genes,
+        symbols: Default::default(),
+        worst_case: None,
+    };
     let mut checker = NativeChecker;
     let q = |scope, attempts: Vec<u32>| Query { scope, attempts };
     let m = checker

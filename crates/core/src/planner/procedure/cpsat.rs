@@ -114,8 +114,8 @@ impl Procedure<'_> {
         let graph = Graph::new(mission);
         let makespan = mission.requirements.objective == Objective::Makespan;
         // No plan finishes sooner: the makespan's floor, and what a deadline is held against.
-        let soonest = (makespan || mission.requirements.deadline.is_some()).then(|| least_makespan(mission));
-        if let (Some(deadline), Some(soonest)) = (mission.requirements.deadline, soonest)
+        let soonest = (makespan || mission.requirements.nominal_deadline().is_some()).then(|| least_makespan(mission));
+        if let (Some(deadline), Some(soonest)) = (mission.requirements.nominal_deadline(), soonest)
             && !mission.requirements.meets_deadline(soonest)
         {
             return Err(Error::Unsolvable {
@@ -135,7 +135,7 @@ impl Procedure<'_> {
         // A solve gets its share of work unless an anytime budget asked for all the time: the plan of
         // the routes found so far stands meanwhile.
         // A deadline puts the times in the model too.
-        let timed = makespan || mission.requirements.deadline.is_some();
+        let timed = makespan || mission.requirements.nominal_deadline().is_some();
         let work = (!self.anytime).then_some(if timed { MAKESPAN_WORK } else { ROUTING_WORK });
         relaxation.request.work = work;
         let floor = match soonest.filter(|_| makespan) {
@@ -194,7 +194,9 @@ impl Procedure<'_> {
             // leaves it without, and the greedy plan stands. With work limits the greedy routes may
             // break them, and CP-SAT proves that no allocation keeps within them.
             Err(Error::Timeout { .. }) => {}
-            Err(Error::Unsolvable { .. }) if mission.limits_work() || mission.requirements.deadline.is_some() => {
+            Err(Error::Unsolvable { .. })
+                if mission.limits_work() || mission.requirements.nominal_deadline().is_some() =>
+            {
                 let limits: Vec<String> = mission
                     .agents
                     .iter()
@@ -204,7 +206,7 @@ impl Procedure<'_> {
                 if !limits.is_empty() {
                     binds.push(format!("keeps every agent within its max_work ({})", limits.join(", ")));
                 }
-                if let Some(d) = mission.requirements.deadline {
+                if let Some(d) = mission.requirements.nominal_deadline() {
                     binds.push(format!(
                         "finishes by the deadline {} even without the one-agent-per-location rule",
                         crate::template::number(d)
@@ -284,7 +286,7 @@ impl Procedure<'_> {
                 reason: format!(
                     "no plan found finishes by the deadline {}: the soonest of the {} routings realised finishes at {}, \
                      and without the one-agent-per-location rule a plan could finish by {}",
-                    crate::template::number(mission.requirements.deadline.unwrap_or(f64::INFINITY)),
+                    crate::template::number(mission.requirements.nominal_deadline().unwrap_or(f64::INFINITY)),
                     self.realisations.len(),
                     crate::template::number(ledger.late.unwrap_or(f64::INFINITY)),
                     crate::template::number(match makespan {
@@ -421,7 +423,7 @@ impl Procedure<'_> {
         match (realised.plan, realised.travel) {
             (Ok(plan), Some(travel)) if reaches => {
                 // The plan's nominal makespan, once: what the makespan objective and a deadline ask.
-                let timed = soonest || mission.requirements.deadline.is_some();
+                let timed = soonest || mission.requirements.nominal_deadline().is_some();
                 let makespan = timed.then(|| Schedule::nominal(mission, &plan).makespan);
                 if let Some(m) = makespan.filter(|&m| !mission.requirements.meets_deadline(m)) {
                     ledger.late = Some(ledger.late.map_or(m, |l| l.min(m)));

@@ -96,7 +96,7 @@ impl RoutingProblem {
         let objective = mission.requirements.objective;
         // An agent whose work is limited is alone in its group (the limit is each agent's own); with
         // times, agents alike move at one speed and take as long per task.
-        let timed = objective == Objective::Makespan || mission.requirements.deadline.is_some();
+        let timed = objective == Objective::Makespan || mission.requirements.nominal_deadline().is_some();
         type Kind = (String, Option<String>, Option<u64>, Vec<Option<(u64, u32, u64, u64)>>);
         let mut by_kind: BTreeMap<Kind, Vec<String>> = BTreeMap::new();
         for a in &mission.agents {
@@ -235,7 +235,7 @@ impl RoutingProblem {
                 leave,
                 makespan: objective == Objective::Makespan,
                 // No plan that meets the deadline has a relaxed time above it in units (rounded down).
-                deadline: mission.requirements.deadline.map(|d| clock.cost(d)),
+                deadline: mission.requirements.nominal_deadline().map(|d| clock.cost(d)),
                 hint: None,
             },
             nodes,
