@@ -316,6 +316,23 @@ fn a_worst_case_deadline_keeps_only_bounds_that_meet_it_and_their_exact_front() 
         let x = (s.probability_of_success, s.expected_cost);
         assert!(front.iter().any(|f| dominated(&x, f) || ((f.0 - x.0).abs() < 1e-9 && (f.1 - x.1).abs() < 1e-9)));
     }
+    // By the nominal makespan only a second attempt on the tasks with slack fits, short of P = 0.97
+    // (0.9604 at best), which the largest bounds reach: exit 5 naming the deadline.
+    spec.constraints.worst_case_deadline = Some(12.0);
+    spec.constraints.mission_probability_of_success = 0.97;
+    std::fs::write(input.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();
+    let tight = dir.path().join("tight");
+    let o = orchestrate(&[
+        "synthesize",
+        "--run",
+        input.to_str().unwrap(),
+        "--out",
+        tight.to_str().unwrap(),
+        "--checker",
+        "native",
+    ]);
+    assert_eq!(o.status.code(), Some(orchestrate::error::exit::NO_FEASIBLE), "{}", stderr(&o));
+    assert!(stderr(&o).contains("past the worst-case deadline 12, which binds"), "{}", stderr(&o));
     // Below the plan's nominal makespan (12), no bounds meet it: the plan is refused, saying so.
     spec.constraints.worst_case_deadline = Some(11.0);
     std::fs::write(input.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();

@@ -179,10 +179,20 @@ impl Artifacts {
         let p_succ = self.mission.requirements.mission_probability_of_success;
         let best = self.set.solutions.iter().map(|s| s.probability_of_success).fold(0.0, f64::max);
         let largest = crate::checker::native::largest_probability(&self.model);
+        let most = self.model.max_attempts();
+        let late = self.model.worst_case.as_ref().filter(|w| !w.meets(&most));
         let why = if largest < p_succ {
             format!(
                 "the plan's largest bounds give P = {largest:.9} by the closed form, so no bounds reach it (a plan \
                  that can is what --planner-mode psucc plans)"
+            )
+        } else if let Some(w) = late {
+            use crate::template::number;
+            format!(
+                "the largest bounds give P = {largest:.9} by the closed form but finish at {} in the worst case, past \
+                 the worst-case deadline {}, which binds: the best of the bounds that meet it found is P = {best:.9}",
+                number(w.makespan(&most)),
+                number(w.deadline)
             )
         } else {
             format!(
