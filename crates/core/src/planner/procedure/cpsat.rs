@@ -51,6 +51,11 @@ const ROUTING_WORK: f64 = 20.0;
 /// the same plans with 5 as with 20; 50 x 10 5x5: 30 against 28, in 13 s against 35).
 const MAKESPAN_WORK: f64 = 5.0;
 
+/// How many deadlines the makespan objective tries its cost routings under, and the deterministic
+/// seconds each solve gets.
+const SQUEEZES: usize = 2;
+const SQUEEZE_WORK: f64 = 2.0;
+
 /// The enumeration for the proof stops after this long without an anytime budget: past it a proof is
 /// out of reach and the plan's gap is stated instead.
 const PROOF_TIME: Duration = Duration::from_secs(5);
@@ -446,9 +451,11 @@ impl Procedure<'_> {
         Ok(())
     }
 
-    /// For the makespan: the routings of least travel and of least cost, realised in time. Where the
-    /// agents queue, the makespan's own routings may finish later than these; they only add plans
-    /// (their objective is not the makespan's, so they bound nothing and are not tried routings).
+    /// For the makespan: the routings of least travel and of least cost, realised in time, then those
+    /// of least cost under deadlines between the soonest plan so far and the bound (bisected, at most
+    /// [`SQUEEZES`]): where the agents queue, the makespan's own routings may finish later than these.
+    /// They only add plans (their objective is not the makespan's, so they bound nothing and are not
+    /// tried routings).
     fn realise_others(
         &mut self,
         ledger: &mut Ledger,
@@ -456,19 +463,60 @@ impl Procedure<'_> {
         relaxation: &RoutingProblem,
         mode: PlannerMode,
     ) -> Result<()> {
-        let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
         for objective in [Objective::Travel, Objective::Cost] {
+            self.realise_other(ledger, graph, relaxation, mode, objective, None)?;
+        }
+        let clock = relaxation.scaling;
+        // A deadline that no realised plan met (at first the bound): the next is halfway between it
+        // and the best.
+        let Some(first) = ledger.best_units() else { return Ok(()) };
+        let mut missed = clock.distance(ledger.lower_bound().min(first));
+        let step = least_step(self.mission);
+        for _ in 0..SQUEEZES {
+            let Some(best) = ledger.best_units().map(|u| clock.distance(u)) else { break };
+            let deadline = (best + missed) / 2.0;
+            if best - deadline < step / 2.0 || self.deadline.passed() {
+                break;
+            }
+            if !self.realise_other(ledger, graph, relaxation, mode, Objective::Cost, Some(deadline))? {
+                missed = deadline;
+            }
+        }
+        Ok(())
+    }
+
+    /// The routing of `objective` (under `deadline`), realised in time and by its least travel: whether
+    /// a plan sooner than the best so far came of it.
+    fn realise_other(
+        &mut self,
+        ledger: &mut Ledger,
+        graph: &Graph,
+        relaxation: &RoutingProblem,
+        mode: PlannerMode,
+        objective: Objective,
+        deadline: Option<f64>,
+    ) -> Result<bool> {
+        let down = (mode == PlannerMode::Psucc).then(|| RoutingProblem::units(Rounding::Down));
+        let mut sooner = false;
+        {
             let mut other = self.mission.clone();
             other.requirements.objective = objective;
+            if deadline.is_some() {
+                other.requirements.deadline = deadline;
+            }
             let mut problem = RoutingProblem::new(&other, graph, down)?;
-            problem.request.work = relaxation.request.work;
+            // A squeeze gets less work: it only looks for a sooner plan.
+            problem.request.work = match deadline {
+                Some(_) => relaxation.request.work.map(|w| w.min(SQUEEZE_WORK)),
+                None => relaxation.request.work,
+            };
             let routes = match self.route(&problem, down.map_or(Constraint::CostOnly, Constraint::RiskUnits)) {
                 Ok((routes, _)) => routes,
-                Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => continue,
+                Err(Error::Unsolvable { .. } | Error::Timeout { .. }) => return Ok(false),
                 Err(e) => return Err(e),
             };
             if self.mission.over_work(routes.tasks()).is_some() || !self.reaches(&routes) {
-                continue;
+                return Ok(false);
             }
             // The plan that objective's run makes of them (its least travel), and the one in time.
             let moving = routes.routes.iter().filter(|r| !r.stops.is_empty()).count();
@@ -484,11 +532,12 @@ impl Procedure<'_> {
                     if ledger.best_units().is_none_or(|b| units < b) {
                         replayed(mission, &plan)?;
                         ledger.best = Some((plan, units, relaxation.clone()));
+                        sooner = true;
                     }
                 }
             }
         }
-        Ok(())
+        Ok(sooner)
     }
 
     /// The ledger's bound and the enumeration's reach, into what the procedure records.
@@ -565,6 +614,16 @@ impl Procedure<'_> {
 
 /// No plan's nominal makespan is shorter: each task needs some agent that may do it to get there and
 /// do it, and the tasks' least times shared out among every agent.
+/// The shortest time a move or an attempt takes (1 where nothing is shorter): closer deadlines than
+/// half of it tell no plans apart.
+fn least_step(mission: &Mission) -> f64 {
+    let moves =
+        mission.agents.iter().flat_map(|a| mission.paths.iter().map(move |p| a.speed.map_or(1.0, |s| p.distance / s)));
+    let attempts = mission.agents.iter().flat_map(|a| mission.tasks.iter().map(|t| mission.attempt_time(&a.id, &t.id)));
+    let least = moves.chain(attempts).filter(|&t| t > 0.0).fold(f64::INFINITY, f64::min);
+    if least.is_finite() { least } else { 1.0 }
+}
+
 pub(crate) fn least_makespan(mission: &Mission) -> f64 {
     let starts: Vec<(&str, Vec<f64>)> = mission
         .agents
