@@ -146,15 +146,7 @@ fn adapt_reads_events_live_and_answers_each_as_it_arrives() {
     let dir = tempfile::tempdir().unwrap();
     let input = run_folder(dir.path(), "vineyard", &example3());
     let run = dir.path().join("run");
-    let o = orchestrate(&[
-        "synthesize",
-        "--run",
-        input.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
+    let o = synthesize_native(&input, &run);
     assert_eq!(o.status.code(), Some(exit::SUCCESS), "{}", stderr(&o));
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_orchestrate"))
         .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])

@@ -270,10 +270,11 @@ fn a_worst_case_deadline_keeps_only_bounds_that_meet_it_and_their_exact_front() 
     let mission = orchestrate::mission::Mission::from_spec("vineyard", &spec).unwrap();
     let plan = example3();
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("input");
-    std::fs::create_dir_all(&input).unwrap();
-    std::fs::write(input.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();
-    std::fs::write(input.join("plan.json"), serde_json::to_string(&plan).unwrap()).unwrap();
+    let input = input_folder(
+        &dir.path().join("input"),
+        &serde_json::to_string(&spec).unwrap(),
+        &serde_json::to_string(&plan).unwrap(),
+    );
     let pairs: Vec<(String, String)> = plan.tasks().map(|(a, t)| (a.to_string(), t.to_string())).collect();
     let mut kept: Vec<(f64, f64)> = Vec::new();
     for code in 0..1u32 << pairs.len() {
@@ -322,15 +323,7 @@ fn a_worst_case_deadline_keeps_only_bounds_that_meet_it_and_their_exact_front() 
     spec.constraints.mission_probability_of_success = 0.97;
     std::fs::write(input.join("spec.json"), serde_json::to_string(&spec).unwrap()).unwrap();
     let tight = dir.path().join("tight");
-    let o = orchestrate(&[
-        "synthesize",
-        "--run",
-        input.to_str().unwrap(),
-        "--out",
-        tight.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
+    let o = synthesize_native(&input, &tight);
     assert_eq!(o.status.code(), Some(orchestrate::error::exit::NO_FEASIBLE), "{}", stderr(&o));
     assert!(stderr(&o).contains("past the worst-case deadline 12, which binds"), "{}", stderr(&o));
     // Below the plan's nominal makespan (12), no bounds meet it: the plan is refused, saying so.

@@ -97,11 +97,29 @@ pub fn closed_form(mission: &Mission, plan: &Plan, bounds: &BTreeMap<String, BTr
 
 /// A folder that `synthesize` accepts as an earlier run: the named spec and a plan.
 pub fn run_folder(dir: &Path, spec_name: &str, plan: &Plan) -> PathBuf {
-    let input = dir.join(format!("{spec_name}-input"));
-    std::fs::create_dir_all(&input).unwrap();
-    std::fs::copy(spec(spec_name), input.join("spec.json")).unwrap();
-    std::fs::write(input.join("plan.json"), serde_json::to_string(plan).unwrap()).unwrap();
-    input
+    let text = std::fs::read_to_string(spec(spec_name)).unwrap();
+    input_folder(&dir.join(format!("{spec_name}-input")), &text, &serde_json::to_string(plan).unwrap())
+}
+
+/// The folder `input` holding a spec and a plan as given, for `synthesize --run`.
+pub fn input_folder(input: &Path, spec: &str, plan: &str) -> PathBuf {
+    std::fs::create_dir_all(input).unwrap();
+    std::fs::write(input.join("spec.json"), spec).unwrap();
+    std::fs::write(input.join("plan.json"), plan).unwrap();
+    input.to_path_buf()
+}
+
+/// `orchestrate synthesize --run input --out out --checker native`.
+pub fn synthesize_native(input: &Path, out: &Path) -> Output {
+    orchestrate(&[
+        "synthesize",
+        "--run",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--checker",
+        "native",
+    ])
 }
 
 /// (reported (P, E), closed-form (P, E)) of each solution.
@@ -138,15 +156,7 @@ pub fn assert_close(pairs: &[Checked]) {
 pub fn native_vineyard_run(dir: &Path) -> PathBuf {
     let input = run_folder(dir, "vineyard", &example3());
     let out = dir.join("run");
-    let o = orchestrate(&[
-        "synthesize",
-        "--run",
-        input.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
+    let o = synthesize_native(&input, &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     out
 }

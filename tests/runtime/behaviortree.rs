@@ -281,20 +281,9 @@ fn a_location_that_holds_two_is_entered_once_one_of_its_agents_has_left() {
         {"index": 2, "agent": "b", "kind": "move", "from": "l1", "to": "l2"},
         {"index": 3, "agent": "c", "kind": "move", "from": "l4", "to": "l1"},
         {"index": 4, "agent": "b", "kind": "do", "task": "t2", "location": "l2"}]});
-    let input = dir.path().join("input");
-    std::fs::create_dir_all(&input).unwrap();
-    std::fs::write(input.join("spec.json"), spec.to_string()).unwrap();
-    std::fs::write(input.join("plan.json"), plan.to_string()).unwrap();
+    let input = input_folder(&dir.path().join("input"), &spec.to_string(), &plan.to_string());
     let run = dir.path().join("run");
-    let o = orchestrate(&[
-        "synthesize",
-        "--run",
-        input.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-        "--checker",
-        "native",
-    ]);
+    let o = synthesize_native(&input, &run);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (path, xml) = export(&run, &[]);
     assert!(

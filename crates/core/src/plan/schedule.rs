@@ -211,25 +211,31 @@ mod tests {
         assert_eq!(s.makespan, 3.0);
     }
 
+    /// a and b start on l1 (of capacity `l1`), a's task there taking 5; c enters l1 from l4 after both
+    /// moved out of it in plan order.
+    fn shared_start(l1: u32) -> (Mission, Plan) {
+        mission_and_plan(
+            [l1, 2, 1, 1],
+            &[("a", "l1"), ("b", "l1"), ("c", "l4")],
+            &[("t1", "l1"), ("t2", "l2")],
+            5.0,
+            &[
+                ("a", "do", "t1", "l1"),
+                ("a", "move", "l1", "l2"),
+                ("b", "move", "l1", "l2"),
+                ("c", "move", "l4", "l1"),
+                ("b", "do", "t2", "l2"),
+            ],
+        )
+    }
+
     #[test]
     fn an_agent_enters_a_shared_start_once_every_agent_on_it_has_left() {
         // a and b start on l1; a's task there takes 5, so a leaves at 5-6 though its move comes before
         // b's in the plan (b leaves at 0-1; l2 holds both). c then enters l1 after both have left (6),
         // not when the last to leave in plan order has (1); with room for two on l1, after one (1).
         let run = |l1: u32| {
-            let (m, plan) = mission_and_plan(
-                [l1, 2, 1, 1],
-                &[("a", "l1"), ("b", "l1"), ("c", "l4")],
-                &[("t1", "l1"), ("t2", "l2")],
-                5.0,
-                &[
-                    ("a", "do", "t1", "l1"),
-                    ("a", "move", "l1", "l2"),
-                    ("b", "move", "l1", "l2"),
-                    ("c", "move", "l4", "l1"),
-                    ("b", "do", "t2", "l2"),
-                ],
-            );
+            let (m, plan) = shared_start(l1);
             Schedule::nominal(&m, &plan).actions.iter().map(ScheduledAction::start).collect::<Vec<f64>>()
         };
         assert_eq!(run(1), vec![0.0, 5.0, 0.0, 6.0, 1.0]);
@@ -239,19 +245,7 @@ mod tests {
     #[test]
     fn rooms_name_the_moves_out_that_the_schedule_waits_for() {
         let rooms = |l1: u32| {
-            let (m, plan) = mission_and_plan(
-                [l1, 2, 1, 1],
-                &[("a", "l1"), ("b", "l1"), ("c", "l4")],
-                &[("t1", "l1"), ("t2", "l2")],
-                5.0,
-                &[
-                    ("a", "do", "t1", "l1"),
-                    ("a", "move", "l1", "l2"),
-                    ("b", "move", "l1", "l2"),
-                    ("c", "move", "l4", "l1"),
-                    ("b", "do", "t2", "l2"),
-                ],
-            );
+            let (m, plan) = shared_start(l1);
             plan.rooms(&m)
         };
         use super::super::Room;
