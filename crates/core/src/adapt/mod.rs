@@ -513,8 +513,10 @@ impl Adaptation {
         // On the mission's clock; a member past the worst-case deadline is no choice.
         let worst_case = |k: usize| self.start + now.makespan(&self.set[members[k]].max_attempts).worst_case;
         let requirements = &self.mission.requirements;
-        let in_time: Vec<usize> =
-            (0..members.len()).filter(|&k| requirements.meets_worst_case_deadline(worst_case(k))).collect();
+        let in_time: Vec<usize> = match requirements.worst_case_deadline {
+            None => (0..members.len()).collect(),
+            Some(_) => (0..members.len()).filter(|&k| requirements.meets_worst_case_deadline(worst_case(k))).collect(),
+        };
         if in_time.iter().any(|&k| members[k] == self.deployed && values[k].feasible(p_succ)) {
             return Ok((DecisionKind::None, None, None));
         }
