@@ -102,6 +102,20 @@ fn rq2_scenario_gives_none_a1_none_a2_a3_and_keeps_every_plan_feasible() {
     // Every decision has them, the worst case never before the nominal.
     let first = log.decisions[0].makespan.unwrap();
     assert!(first.nominal <= first.worst_case && log.decisions.iter().all(|d| d.makespan.is_some()));
+    // And says why: what triggered it, for A1 how many plans each step left (never more than the one
+    // before), the rule, the bounds it changed, and the cost spent so far (growing).
+    let why: Vec<&orchestrate::record::Explanation> = log.decisions.iter().map(|d| d.why.as_ref().unwrap()).collect();
+    assert!(why[0].trigger.starts_with("the deployed plan's P from now") && why[0].bounds.is_empty());
+    assert!(
+        why[1].survivors.windows(2).all(|w| w[1].left <= w[0].left) && why[1].rule.as_deref() == Some("--prefer cost")
+    );
+    assert!(!why[1].bounds.is_empty() && why[1].bounds.iter().all(|b| b.from != b.to));
+    assert!(
+        why[3].trigger.contains("are stale")
+            && why[4].trigger.starts_with("gamma 0.9: worker2 may no longer be allocated t3l9")
+    );
+    assert!(why[4].bounds.iter().any(|b| b.agent == "worker2" && b.task == "t3l9" && b.to.is_none()));
+    assert!(why.windows(2).all(|w| w[1].spent >= w[0].spent) && why[4].spent > 0.0);
     eprintln!("{}", serde_json::to_string_pretty(&log).unwrap());
 }
 

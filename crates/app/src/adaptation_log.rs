@@ -89,6 +89,7 @@ mod tests {
                 max_attempts: BTreeMap::from([("r <1>".into(), BTreeMap::from([("t".into(), 3)]))]),
             },
             makespan: None,
+            why: None,
         }
     }
 

@@ -137,6 +137,26 @@ impl<'a> Snapshot<'a> {
         })
     }
 
+    /// What the plan has cost so far: the moves started (each ends, even for A3, which plans from where
+    /// they end) and the attempts made at tasks (failed ones, and the successful one of a task done).
+    pub fn spent(&self) -> f64 {
+        self.plan
+            .actions
+            .iter()
+            .zip(&self.phases)
+            .zip(self.failures)
+            .map(|((a, phase), &failed)| match &a.step {
+                Step::Move { from, to } if *phase != Phase::Pending => self.mission.distance(from, to).unwrap_or(0.0),
+                Step::Move { .. } => 0.0,
+                Step::Do { task, .. } => {
+                    let cost = self.mission.capability(&a.agent, task).map_or(0.0, |c| c.cost);
+                    let made = failed + u32::from(*phase == Phase::Done);
+                    cost * f64::from(made)
+                }
+            })
+            .sum()
+    }
+
     /// The plan's makespans given what has happened, on its clock: each task done with the attempts it
     /// took, each task not done at once (nominal) or with every attempt `totals` allows it in all
     /// (worst case; never fewer than it has already used).

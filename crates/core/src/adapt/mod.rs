@@ -26,10 +26,11 @@ use crate::pipeline::Artifacts;
 use crate::plan::schedule::Makespan;
 use crate::plan::{Plan, Step};
 use crate::planner::{Engine, PlannerConfig};
-use crate::record::{Origin, ParetoReport, ReportedSolution, attempts_of, to_json};
+use crate::record::{Explanation, Origin, ParetoReport, ReportedSolution, Survivors, attempts_of, to_json};
 use crate::search::SearchConfig;
 use crate::search::Solution;
 use crate::stages::Stage;
+use crate::template::number;
 use execution::{Phase, Snapshot, unallocatable};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -115,6 +116,8 @@ pub struct Adaptation {
     log: AdaptationLog,
     /// The deployed plan's file in the run folder: plan.json, then an A3's; none when not kept.
     plan_file: Option<String>,
+    /// What the plans before this one cost (moves and attempts made), up to the A3s that ended them.
+    spent_before: f64,
 }
 
 /// A decision, the error of a stage that failed after the change set was recorded (the caller's exit
@@ -176,6 +179,7 @@ impl Adaptation {
             mission,
             plan,
             start: 0.0,
+            spent_before: 0.0,
             failures,
             set,
             deployed,
@@ -353,13 +357,21 @@ impl Adaptation {
         *self = next;
         // From here on the knowledge has changed, so every outcome, a failure included, is a decision.
         let mut stages = Vec::new();
-        let outcome = self.decide(time, values, &mut stages, engines).and_then(|(decision, reason, replanned)| {
-            let measured = match decision {
-                DecisionKind::NoPlan => None,
-                _ => self.deployed_measure(time)?,
-            };
-            Ok((decision, reason, measured, replanned))
-        });
+        let before = self.deployed().max_attempts.clone();
+        // Tasks done by the time, in the plan before the decision (an A3's plan has none of them).
+        let done_before: Vec<String> = {
+            let now = self.snapshot(time);
+            self.mission.tasks.iter().filter(|t| now.is_done(&t.id)).map(|t| t.id.clone()).collect()
+        };
+        let mut why = Explanation::default();
+        let outcome =
+            self.decide(time, values, &mut stages, &mut why, engines).and_then(|(decision, reason, replanned)| {
+                let measured = match decision {
+                    DecisionKind::NoPlan => None,
+                    _ => self.deployed_measure(time)?,
+                };
+                Ok((decision, reason, measured, replanned))
+            });
         let (decision, reason, measured, replanned, failure) = match outcome {
             Ok((decision, reason, measured, replanned)) => (decision, reason, measured, replanned, None),
             Err(e) => (DecisionKind::NoPlan, None, None, None, Some(e)),
@@ -378,6 +390,15 @@ impl Adaptation {
             makespan: measured.as_ref().map(|_| {
                 let m = self.snapshot(time).makespan(&self.deployed().max_attempts);
                 Makespan { nominal: self.start + m.nominal, worst_case: self.start + m.worst_case }
+            }),
+            why: Some(Explanation {
+                // The bounds of tasks done no longer matter (a re-synthesised set leaves them out).
+                bounds: Explanation::changes(&before, &self.deployed().max_attempts)
+                    .into_iter()
+                    .filter(|b| !(self.snapshot(time).is_done(&b.task) || done_before.contains(&b.task)))
+                    .collect(),
+                spent: self.spent_before + self.snapshot(time).spent(),
+                ..why
             }),
         };
         self.log.decisions.push(decision.clone());
@@ -477,23 +498,30 @@ impl Adaptation {
         }
     }
 
-    /// Lines 9-18 of Algorithm 1 on the updated knowledge.
+    /// Lines 9-18 of Algorithm 1 on the updated knowledge; `why` gets the trigger and, for A1, how the
+    /// choice went.
     fn decide(
         &mut self,
         time: f64,
         values: Values,
         stages: &mut Vec<Stage>,
+        why: &mut Explanation,
         engines: &mut dyn Engines,
     ) -> Result<Decided> {
+        let gamma = self.mission.requirements.min_assignment_probability;
         let misallocated = self
             .snapshot(time)
             .undone_tasks()
             .find(|(_, a, t)| !self.mission.can_allocate(a, t))
             .map(|(_, agent, task)| format!("{agent} may no longer be allocated {task}"));
-        if let Some(why) = misallocated {
-            return self.replan(time, stages, why, engines);
+        if let Some(reason) = misallocated {
+            why.trigger = format!("gamma {}: {reason}, a task of the deployed plan still to do", number(gamma));
+            return self.replan(time, stages, reason, engines);
         }
         if values == Values::Stale {
+            why.trigger = "a PSuccess of a task of the deployed plan still to do changed: the set's verified values \
+                           are stale"
+                .into();
             if self.resynthesise(time, stages, engines)? {
                 return Ok((DecisionKind::A2, None, None));
             }
@@ -517,9 +545,37 @@ impl Adaptation {
             None => (0..members.len()).collect(),
             Some(_) => (0..members.len()).filter(|&k| requirements.meets_worst_case_deadline(worst_case(k))).collect(),
         };
-        if in_time.iter().any(|&k| members[k] == self.deployed && values[k].feasible(p_succ)) {
+        let deployed = members.iter().position(|&i| i == self.deployed);
+        why.trigger = match deployed {
+            None => "the deployed plan is no longer consistent with the progress (a task has failed more often \
+                     than its bound allows)"
+                .into(),
+            Some(k) => {
+                let p = values[k].probability_of_success;
+                let (verb, late) = match (values[k].feasible(p_succ), in_time.contains(&k)) {
+                    (true, true) => ("still reaches", String::new()),
+                    (false, _) => ("fell below", String::new()),
+                    (true, false) => ("still reaches", ", but it may finish past the worst-case deadline".into()),
+                };
+                format!("the deployed plan's P from now {p:.6} {verb} p_succ {}{late}", number(p_succ))
+            }
+        };
+        if deployed.is_some_and(|k| in_time.contains(&k) && values[k].feasible(p_succ)) {
             return Ok((DecisionKind::None, None, None));
         }
+        why.survivors = vec![
+            Survivors { step: "plans in the set".into(), left: self.set.len() },
+            Survivors { step: "consistent with the progress".into(), left: members.len() },
+            Survivors {
+                step: "reaching p_succ from now".into(),
+                left: values.iter().filter(|v| v.feasible(p_succ)).count(),
+            },
+        ];
+        if requirements.worst_case_deadline.is_some() {
+            let left = in_time.iter().filter(|&&k| values[k].feasible(p_succ)).count();
+            why.survivors.push(Survivors { step: "done by the worst-case deadline".into(), left });
+        }
+        why.rule = Some(format!("--prefer {}", self.config.search.preference));
         let candidates: Vec<Solution> = in_time.iter().map(|&k| values[k].clone()).collect();
         let chosen =
             self.config.search.preference.select(&candidates, p_succ, &|j| worst_case(in_time[j])).map(|j| in_time[j]);
@@ -678,6 +734,7 @@ impl Adaptation {
             let why = format!("no solution of the new plan reaches P >= {p_succ}");
             return Ok((DecisionKind::NoPlan, Some(why), Some(Replanned { folder, artifacts })));
         };
+        self.spent_before += self.snapshot(time).spent();
         self.failures = vec![0; artifacts.plan.actions.len()];
         self.mission = mission;
         self.plan = artifacts.plan.clone();

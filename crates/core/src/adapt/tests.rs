@@ -300,6 +300,17 @@ fn a_plan_past_the_worst_case_deadline_is_left_for_one_in_time() {
     assert_eq!(d.decision, DecisionKind::A1);
     assert!(matches!(bounds(&a), (1, 1) | (2, 1)), "{:?}", bounds(&a));
     assert!(d.makespan.unwrap().worst_case <= 3.0, "{d:?}");
+    // Why: the deployed plan would still reach 0.6 ((1 - 0.1^3)(1 - 0.3^3) = 0.972027) but not in
+    // time; of the 4 plans all are consistent at 1 and reach 0.6 ((1, 1) at 0.63), 2 are done by 3.
+    let why = d.why.unwrap();
+    assert!(
+        why.trigger.contains("P from now 0.972027 still reaches p_succ 0.6, but it may finish past the worst-case"),
+        "{why:?}"
+    );
+    let left: Vec<usize> = why.survivors.iter().map(|s| s.left).collect();
+    assert_eq!(left, [4, 4, 4, 2], "{why:?}");
+    assert_eq!(why.rule.as_deref(), Some("--prefer cost"));
+    assert_eq!(why.bounds.len(), 2, "{why:?}");
     // A failure of x at 2 (its second attempt under (2, 1)) or any later leaves no plan in time.
     let mut late = Adaptation::new(
         {
@@ -332,6 +343,8 @@ fn the_makespan_from_now_counts_the_attempts_failed_and_those_a_plan_allows() {
     assert_eq!(now.makespan(&solution(3, 3).max_attempts), Makespan { nominal: 3.0, worst_case: 4.0 });
     // A bound below the attempts already made counts as those made and the one under way.
     assert_eq!(now.makespan(&solution(1, 1).max_attempts), Makespan { nominal: 3.0, worst_case: 3.0 });
+    // Spent by 2: both moves (1 each), x's failed attempt (2) and y done (1); x's second is under way.
+    assert_eq!(now.spent(), 5.0);
 }
 
 #[test]

@@ -86,6 +86,85 @@ pub struct Decision {
     /// from now succeeds) and worst case (every attempt its bounds allow); absent after "no plan".
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub makespan: Option<crate::plan::schedule::Makespan>,
+    /// Why: what the change did to the deployed plan, how the choice went, and what it changed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub why: Option<Explanation>,
+}
+
+/// A decision in words. `probability_of_success` and `expected_cost` of a decision are those of the
+/// rest of the mission, from the decision's time on; `spent` is what the mission has cost so far.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Explanation {
+    /// What the change did to the deployed plan (its P from now against p_succ, a task gamma now
+    /// forbids to its agent, values made stale by a changed PSuccess).
+    pub trigger: String,
+    /// How many plans of the set were left after each step of A1's choice, in order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub survivors: Vec<Survivors>,
+    /// The rule that chose among them (`--prefer`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rule: Option<String>,
+    /// Each bound of attempts the decision changed, in total attempts (absent: the task is not the
+    /// agent's in that plan).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bounds: Vec<BoundChange>,
+    /// The cost of the moves made and the attempts made so far.
+    pub spent: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Survivors {
+    pub step: String,
+    pub left: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BoundChange {
+    pub agent: String,
+    pub task: String,
+    pub from: Option<u32>,
+    pub to: Option<u32>,
+}
+
+impl Explanation {
+    /// One line of words.
+    pub fn line(&self) -> String {
+        let mut parts = vec![self.trigger.clone()];
+        if !self.survivors.is_empty() {
+            let steps: Vec<String> = self.survivors.iter().map(|s| format!("{} {}", s.left, s.step)).collect();
+            parts.push(steps.join(", "));
+        }
+        parts.extend(self.rule.clone());
+        if !self.bounds.is_empty() {
+            let show = |n: Option<u32>| n.map_or("-".to_string(), |n| n.to_string());
+            let changes: Vec<String> = self
+                .bounds
+                .iter()
+                .map(|b| format!("{}.{} {} -> {}", b.agent, b.task, show(b.from), show(b.to)))
+                .collect();
+            parts.push(format!("bounds {}", changes.join(", ")));
+        }
+        parts.push(format!("spent so far {}", crate::template::number(self.spent)));
+        parts.join("; ")
+    }
+
+    /// The bounds that differ between two deployments, agent by agent and task by task.
+    pub fn changes(
+        old: &BTreeMap<String, BTreeMap<String, u32>>,
+        new: &BTreeMap<String, BTreeMap<String, u32>>,
+    ) -> Vec<BoundChange> {
+        let mut keys: Vec<(&String, &String)> =
+            old.iter().chain(new).flat_map(|(a, tasks)| tasks.keys().map(move |t| (a, t))).collect();
+        keys.sort();
+        keys.dedup();
+        keys.into_iter()
+            .filter_map(|(a, t)| {
+                let (from, to) =
+                    (old.get(a).and_then(|m| m.get(t)).copied(), new.get(a).and_then(|m| m.get(t)).copied());
+                (from != to).then(|| BoundChange { agent: a.clone(), task: t.clone(), from, to })
+            })
+            .collect()
+    }
 }
 
 /// A deployed plan: its file in the run folder (none when it was not kept in a file) and each task's
@@ -148,6 +227,11 @@ impl AdaptationLog {
                 );
             } else if let Some(why) = &d.reason {
                 let _ = writeln!(out, "at {}: {}: no plan: {why}", d.time, d.change_names());
+            }
+        }
+        for d in &self.decisions {
+            if let Some(why) = &d.why {
+                let _ = writeln!(out, "why at {} ({}): {}", d.time, d.decision, why.line());
             }
         }
         out

@@ -12,7 +12,9 @@ pub mod run;
 pub mod simulation;
 pub mod time;
 
-pub use adaptation::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Event, StageError};
+pub use adaptation::{
+    AdaptationLog, BoundChange, Change, Decision, DecisionKind, Deployed, Event, Explanation, StageError, Survivors,
+};
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
 pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of};
 pub use run::{Origin, Quality, RunConfig, RunRecord, StageRecord};
