@@ -26,6 +26,23 @@ if [ "${1:-}" = "--adapt" ]; then
     ./target/release/orchestrate adapt --run "$work/run" --events "$work/events.json" >/dev/null 2>&1
     echo "| $n | $(python3 -c "print(f'{$(date +%s.%N) - $start:.2f}')") |"
   done
+  # The RQ2 events, five sessions: each decision's latency (adaptation.json), median and range; the
+  # planner worker starts with the session, so A3's is its S0-S4 alone.
+  echo
+  echo "| RQ2 decision | latency ms, median (min-max) of 5 |"
+  echo "|---|---:|"
+  for i in 1 2 3 4 5; do
+    rm -f "$work/run/adaptation.json"
+    ./target/release/orchestrate adapt --run "$work/run" --events specs/vineyard-rq2-events.json >/dev/null 2>&1
+    cp "$work/run/adaptation.json" "$work/rq2-$i.json"
+  done
+  python3 - "$work" <<'PY'
+import json, statistics, sys
+logs = [json.load(open(f"{sys.argv[1]}/rq2-{i}.json"))["decisions"] for i in range(1, 6)]
+for k, d in enumerate(logs[0]):
+    ms = sorted(log[k]["latency_ms"] for log in logs)
+    print(f"| {d['time']:g} {d['decision']} | {statistics.median(ms):.1f} ({ms[0]:.1f}-{ms[-1]:.1f}) |")
+PY
   exit 0
 fi
 if [ "${1:-}" = "--fleet" ]; then

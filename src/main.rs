@@ -655,15 +655,13 @@ fn adapt_command(
         Some(sets)
     };
     let mut monitor = Monitor::open(&run, config)?;
+    // The planner worker loads with the session, before any event is decided, so that an A3 costs
+    // its solve, not the worker's start.
+    if let Some(engine) = monitor.replan_engine() {
+        session.start_planner(engine)?;
+    }
     let status = match file {
-        None => {
-            // Events come when they come: the planner worker loads while the first ones are awaited,
-            // so that an A3 costs its solve.
-            if let Some(engine) = monitor.replan_engine() {
-                session.start_planner(engine)?;
-            }
-            monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session)
-        }
+        None => monitor.follow(std::io::stdin().lock(), std::io::stdout(), std::io::stderr(), session),
         Some(events) => monitor.replay(events, session),
     };
     // The report and the table show the decisions kept, also when the session ends in an error.
