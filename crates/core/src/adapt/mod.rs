@@ -455,6 +455,18 @@ impl Adaptation {
                 }
                 fraction(*value, true)
             }
+            Change::AgentTypeProbability { agent, task_type, value } => {
+                let Some(a) = self.mission.agent(agent) else {
+                    return Err(Error::invalid(format!("{place}.agent"), format!("unknown agent \"{agent}\"")));
+                };
+                if !a.capabilities.iter().any(|c| &c.task_type == task_type) {
+                    return Err(Error::invalid(
+                        format!("{place}.task_type"),
+                        format!("{agent} has no capability for the task type \"{task_type}\""),
+                    ));
+                }
+                fraction(*value, true)
+            }
         }
     }
 
@@ -493,6 +505,28 @@ impl Adaptation {
                     probability_of_success: *value,
                 });
                 let planned = self.snapshot(event.time).undone_tasks().any(|(_, a, t)| a == agent && t == task);
+                if planned { Values::Stale } else { Values::Current }
+            }
+            Change::AgentTypeProbability { agent, task_type, value } => {
+                // The capability itself changes, for the instances planned and those an A3 may give it;
+                // the instances' own overrides of the type give way to it.
+                let m = &mut self.mission;
+                let of_type = |t: &str| m.task(t).is_some_and(|t| &t.task_type == task_type);
+                let dropped: Vec<usize> = (0..m.overrides.len())
+                    .filter(|&i| &m.overrides[i].agent == agent && of_type(&m.overrides[i].task))
+                    .collect();
+                for i in dropped.into_iter().rev() {
+                    m.overrides.remove(i);
+                }
+                let a = m.agents.iter_mut().find(|a| &a.id == agent).expect("checked");
+                for c in a.capabilities.iter_mut().filter(|c| &c.task_type == task_type) {
+                    c.probability_of_success = *value;
+                }
+                let m = &self.mission;
+                let planned = self
+                    .snapshot(event.time)
+                    .undone_tasks()
+                    .any(|(_, a, t)| a == agent && m.task(t).is_some_and(|t| &t.task_type == task_type));
                 if planned { Values::Stale } else { Values::Current }
             }
         }

@@ -259,6 +259,28 @@ fn c4_without_a_feasible_resynthesis_falls_to_a3() {
 }
 
 #[test]
+fn a_type_level_c4_changes_the_agents_capability_for_every_task_of_the_type() {
+    let mut session = no_planner();
+    let mut a = adaptation(3, false);
+    // c's sprayer (type t2) degrades to 0.6: y's values are stale, A2 re-synthesises them with 0.6.
+    let change = Change::AgentTypeProbability { agent: "c".into(), task_type: "t2".into(), value: 0.6 };
+    let d = a.apply(&event(0, change), &mut session).unwrap();
+    assert_eq!(d.decision, DecisionKind::A2);
+    let (x, y) = bounds(&a);
+    let (px, py) = (task(0.9, 2.0, x as i32).0, task(0.6, 1.0, y as i32).0);
+    assert!((d.probability_of_success.unwrap() - px * py).abs() < 1e-12, "{d:?}");
+    assert_eq!(a.mission().capability("c", "y").unwrap().probability_of_success, 0.6);
+    // Below gamma for the type: every task of it is c's no longer, which A3 must re-plan.
+    let change = Change::AgentTypeProbability { agent: "c".into(), task_type: "t2".into(), value: 0.3 };
+    let d = a.apply(&event(0, change), &mut session).unwrap();
+    assert!(d.reason.unwrap().starts_with("c may no longer be allocated y"));
+    // A type the agent has no capability for is refused, naming the place.
+    let change = Change::AgentTypeProbability { agent: "c".into(), task_type: "t1".into(), value: 0.5 };
+    let e = a.apply(&event(0, change), &mut session).unwrap_err().to_string();
+    assert!(e.contains("task_type: c has no capability for the task type \"t1\""), "{e}");
+}
+
+#[test]
 fn c4_below_gamma_needs_a3() {
     let mut session = no_planner();
     let mut a = adaptation(0, false);

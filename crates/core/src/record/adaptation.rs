@@ -45,6 +45,8 @@ pub enum Change {
     AssignmentThreshold { value: f64 },
     /// C4: a new PSuccess of one agent for one task instance.
     AgentProbability { agent: String, task: String, value: f64 },
+    /// C4 for every task of a type: a new PSuccess of one agent for the type (a sprayer that degrades).
+    AgentTypeProbability { agent: String, task_type: String, value: f64 },
 }
 
 impl Change {
@@ -54,6 +56,7 @@ impl Change {
             Change::MissionProbability { .. } => "mission_probability",
             Change::AssignmentThreshold { .. } => "assignment_threshold",
             Change::AgentProbability { .. } => "agent_probability",
+            Change::AgentTypeProbability { .. } => "agent_type_probability",
         }
     }
 }
