@@ -432,3 +432,51 @@ fn an_a3_after_a_run_with_the_cost_objective_plans_for_cost() {
     assert_eq!(by("deliver1"), "nurse", "{}", plan.to_text());
     assert!(["deliver2", "deliver3", "deliver4"].iter().all(|t| by(t) == "courier"), "{}", plan.to_text());
 }
+
+#[test]
+fn a_lost_agent_is_replanned_around_and_one_nobody_can_stand_in_for_leaves_the_plan_unsafe() {
+    let mut session = Session::default();
+    // r1 stops at 4 (its first move under way) with its sprays to do: r2 (alike) can do them, from
+    // l1; the new plan gives r1 nothing, keeps worker2's progress, replays without r1 and never
+    // enters where r1 stopped.
+    let mut adaptation = open(AdaptConfig::default());
+    let lost = Event { time: 4.0, change: Change::AgentLost { agent: "r1".into() } };
+    let d = adaptation.apply(&lost, &mut session).unwrap();
+    assert_eq!(d.decision, DecisionKind::A3, "{d:?}");
+    assert!(!d.unsafe_plan && d.why.as_ref().unwrap().trigger.starts_with("r1 was lost at 4 with"), "{d:?}");
+    assert_feasible(&adaptation, &d);
+    let (derived, plan) = (adaptation.mission(), adaptation.plan());
+    assert!(derived.agent("r1").is_none() && plan.actions.iter().all(|a| a.agent != "r1"));
+    assert!(plan.tasks().any(|(agent, _)| agent == "r2"), "r2 takes over r1's sprays");
+    // The location r1 stopped on is closed: the plan replays on a roadmap without it.
+    assert_eq!(derived.locations.len(), mission("vineyard").locations.len() - 1);
+    // Events about r1 are refused from now on.
+    let e = adaptation.apply(&failure(5, "r1", "t2l5"), &mut session).unwrap_err().to_string();
+    assert!(e.contains("r1 was lost at 4"), "{e}");
+
+    // Without r2 nobody else may spray: no plan, saying so, and the old plan, which still gives r1
+    // its sprays, is marked unsafe.
+    let dir = tempfile::tempdir().unwrap();
+    let mut spec = mission("vineyard").to_spec();
+    spec.agents.retain(|a| a.id != "r2");
+    let input = input_folder(
+        &dir.path().join("input"),
+        &serde_json::to_string(&spec).unwrap(),
+        &serde_json::to_string(&example3()).unwrap(),
+    );
+    let out = dir.path().join("run");
+    let config = SearchConfig { checker: orchestrate::checker::CheckerKind::Native, ..SearchConfig::default() };
+    pipeline::synthesize(&input, &out, &config, &mut session).unwrap();
+    let mut alone = orchestrate::monitor::knowledge(&out, AdaptConfig::default()).unwrap();
+    let d = alone.apply(&lost, &mut session).unwrap();
+    assert_eq!(d.decision, DecisionKind::NoPlan, "{d:?}");
+    assert!(d.unsafe_plan, "{d:?}");
+    let reason = d.reason.unwrap();
+    assert!(reason.starts_with("no agent able to reach") && reason.contains("can do t2"), "{reason}");
+    assert!(d.why.unwrap().trigger.starts_with("r1 was lost at 4"));
+    // Lost on the location of its task under way, nobody can reach the task there.
+    let mut at_task = open(AdaptConfig::default());
+    let d =
+        at_task.apply(&Event { time: 5.0, change: Change::AgentLost { agent: "r1".into() } }, &mut session).unwrap();
+    assert!(d.unsafe_plan && d.reason.unwrap().ends_with("t2l5 is at l5, where the lost r1 stands"));
+}

@@ -90,6 +90,7 @@ mod tests {
             },
             makespan: None,
             why: None,
+            unsafe_plan: false,
         }
     }
 

@@ -118,6 +118,8 @@ pub struct Adaptation {
     plan_file: Option<String>,
     /// What the plans before this one cost (moves and attempts made), up to the A3s that ended them.
     spent_before: f64,
+    /// The agents lost, each with its time.
+    lost: Vec<(String, f64)>,
 }
 
 /// A decision, the error of a stage that failed after the change set was recorded (the caller's exit
@@ -180,6 +182,7 @@ impl Adaptation {
             plan,
             start: 0.0,
             spent_before: 0.0,
+            lost: Vec::new(),
             failures,
             set,
             deployed,
@@ -391,6 +394,7 @@ impl Adaptation {
                 let m = self.snapshot(time).makespan(&self.deployed().max_attempts);
                 Makespan { nominal: self.start + m.nominal, worst_case: self.start + m.worst_case }
             }),
+            unsafe_plan: self.stranded(time).is_some(),
             why: Some(Explanation {
                 // The bounds of tasks done no longer matter (a re-synthesised set leaves them out).
                 bounds: Explanation::changes(&before, &self.deployed().max_attempts)
@@ -419,7 +423,23 @@ impl Adaptation {
             ));
         }
         let fraction = |value: f64, zero_allowed: bool| check_fraction(format!("{place}.value"), value, zero_allowed);
+        let named = match &event.change {
+            Change::TaskFailure { agent, .. }
+            | Change::AgentProbability { agent, .. }
+            | Change::AgentTypeProbability { agent, .. }
+            | Change::AgentLost { agent } => Some(agent),
+            Change::MissionProbability { .. } | Change::AssignmentThreshold { .. } => None,
+        };
+        if let Some((agent, at)) = named.and_then(|a| self.lost.iter().find(|(l, _)| l == a)) {
+            return Err(Error::invalid(format!("{place}.agent"), format!("{agent} was lost at {at}")));
+        }
         match &event.change {
+            Change::AgentLost { agent } => {
+                if self.mission.agent(agent).is_none() {
+                    return Err(Error::invalid(format!("{place}.agent"), format!("unknown agent \"{agent}\"")));
+                }
+                Ok(())
+            }
             Change::TaskFailure { agent, task } => {
                 self.check_names(place, agent, task)?;
                 let now = self.snapshot(event.time);
@@ -493,6 +513,10 @@ impl Adaptation {
                 self.mission.requirements.mission_probability_of_success = *value;
                 Values::Current
             }
+            Change::AgentLost { agent } => {
+                self.lost.push((agent.clone(), event.time));
+                Values::Current
+            }
             Change::AssignmentThreshold { value } => {
                 self.mission.requirements.min_assignment_probability = *value;
                 Values::Current
@@ -542,6 +566,11 @@ impl Adaptation {
         why: &mut Explanation,
         engines: &mut dyn Engines,
     ) -> Result<Decided> {
+        if let Some((agent, at, left)) = self.stranded(time) {
+            let reason = format!("{agent} was lost at {at} with {left} actions of the deployed plan still to do");
+            why.trigger = reason.clone();
+            return self.replan(time, stages, reason, engines);
+        }
         let gamma = self.mission.requirements.min_assignment_probability;
         let misallocated = self
             .snapshot(time)
@@ -719,7 +748,10 @@ impl Adaptation {
             return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled")), None));
         }
         stages.push(Stage::S0);
-        let mut mission = self.snapshot(time).derived_mission();
+        let mut mission = match self.without_lost(self.snapshot(time).derived_mission()) {
+            Ok(mission) => mission,
+            Err(reason) => return Ok((DecisionKind::NoPlan, Some(format!("{why}; {reason}")), None)),
+        };
         // The deadlines count from the mission's start; the new plan starts one unit after the time.
         let r = &mut mission.requirements;
         for d in [r.deadline.as_mut(), r.worst_case_deadline.as_mut()].into_iter().flatten() {
@@ -777,6 +809,61 @@ impl Adaptation {
         self.set = artifacts.report.solutions.clone();
         self.deployed = k;
         Ok((DecisionKind::A3, None, Some(Replanned { folder, artifacts })))
+    }
+
+    /// A lost agent with actions of the deployed plan still to do: (agent, when lost, how many).
+    fn stranded(&self, time: f64) -> Option<(&str, f64, usize)> {
+        let now = self.snapshot(time);
+        self.lost.iter().find_map(|(agent, at)| {
+            let left = (0..self.plan.actions.len())
+                .filter(|&i| self.plan.actions[i].agent == *agent && now.phases[i] != Phase::Done)
+                .count();
+            (left > 0).then_some((agent.as_str(), *at, left))
+        })
+    }
+
+    /// The derived mission without the lost agents: each gone, and the location it stands on closed
+    /// with its paths (nobody may enter it). Why not, where a task is left there or another agent
+    /// shares it.
+    fn without_lost(&self, mission: Mission) -> std::result::Result<Mission, String> {
+        if self.lost.is_empty() {
+            return Ok(mission);
+        }
+        let mut closed: Vec<String> = Vec::new();
+        for (agent, lost_at) in &self.lost {
+            // Where it stopped: where its move under way then ends.
+            let here = self.snapshot(*lost_at).positions(true)[agent.as_str()].to_string();
+            let here = here.as_str();
+            if let Some(t) = mission.tasks.iter().find(|t| t.location == here) {
+                return Err(format!("{} is at {here}, where the lost {agent} stands", t.id));
+            }
+            if let Some(other) = mission.agents.iter().find(|a| a.location == here && &a.id != agent) {
+                let other = &other.id;
+                return Err(format!(
+                    "the lost {agent} stands on {here} with {other}: re-planning around an agent lost on a \
+                     location another shares is not supported"
+                ));
+            }
+            closed.push(here.to_string());
+        }
+        let closed: Vec<&str> = closed.iter().map(String::as_str).collect();
+        let keep: Vec<usize> =
+            (0..mission.locations.len()).filter(|&i| !closed.contains(&mission.locations[i].as_str())).collect();
+        Ok(Mission::new(
+            mission.name.clone(),
+            keep.iter().map(|&i| mission.locations[i].clone()).collect(),
+            keep.iter().map(|&i| mission.capacities[i]).collect(),
+            mission
+                .paths
+                .iter()
+                .filter(|p| !closed.contains(&p.from.as_str()) && !closed.contains(&p.to.as_str()))
+                .cloned()
+                .collect(),
+            mission.tasks.clone(),
+            mission.agents.iter().filter(|a| !self.lost.iter().any(|(l, _)| l == &a.id)).cloned().collect(),
+            mission.requirements,
+            mission.overrides.clone(),
+        ))
     }
 
     /// P and E of the deployed plan for the rest of the mission (none if it is not consistent).

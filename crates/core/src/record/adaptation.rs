@@ -47,6 +47,8 @@ pub enum Change {
     AgentProbability { agent: String, task: String, value: f64 },
     /// C4 for every task of a type: a new PSuccess of one agent for the type (a sprayer that degrades).
     AgentTypeProbability { agent: String, task_type: String, value: f64 },
+    /// An agent stops for good where it stands (where its move under way ends), blocking that location.
+    AgentLost { agent: String },
 }
 
 impl Change {
@@ -57,6 +59,7 @@ impl Change {
             Change::AssignmentThreshold { .. } => "assignment_threshold",
             Change::AgentProbability { .. } => "agent_probability",
             Change::AgentTypeProbability { .. } => "agent_type_probability",
+            Change::AgentLost { .. } => "agent_lost",
         }
     }
 }
@@ -92,6 +95,10 @@ pub struct Decision {
     /// Why: what the change did to the deployed plan, how the choice went, and what it changed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub why: Option<Explanation>,
+    /// The plan still deployed after the decision gives actions to a lost agent: it cannot be run as
+    /// it stands (after a "no plan", until a re-plan succeeds).
+    #[serde(default, rename = "unsafe", skip_serializing_if = "std::ops::Not::not")]
+    pub unsafe_plan: bool,
 }
 
 /// A decision in words. `probability_of_success` and `expected_cost` of a decision are those of the
@@ -231,6 +238,9 @@ impl AdaptationLog {
             } else if let Some(why) = &d.reason {
                 let _ = writeln!(out, "at {}: {}: no plan: {why}", d.time, d.change_names());
             }
+        }
+        for d in self.decisions.iter().filter(|d| d.unsafe_plan) {
+            let _ = writeln!(out, "at {}: UNSAFE: the plan deployed gives actions to a lost agent", d.time);
         }
         for d in &self.decisions {
             if let Some(why) = &d.why {
