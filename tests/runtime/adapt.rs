@@ -378,8 +378,10 @@ fn a_bad_event_in_a_file_keeps_the_decisions_before_it_names_it_and_exits_2() {
         assert_near!(d.expected_cost.unwrap(), e.expected_cost.unwrap(), 1e-9);
     }
     assert_whole_plan_values(&log.decisions[0]);
-    // The table shows the decisions kept: a header and two rows.
-    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 3);
+    // The table shows the decisions kept: a header and two rows, then why each was made.
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(out.lines().count(), 5, "{out}");
+    assert_eq!(out.lines().filter(|l| l.starts_with("why at ")).count(), 2, "{out}");
     // In an array, an event that is not one is refused the same way.
     let array = dir.path().join("events.json");
     std::fs::write(&array, format!(r#"[{}, {{"time": 1, "change": "weather"}}]"#, same_p_succ(0))).unwrap();
