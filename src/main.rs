@@ -187,6 +187,10 @@ struct AdaptArgs {
     /// A3's planner.
     #[command(flatten)]
     planner: PlannerArgs,
+    /// Where no plan keeps p_succ, deploy a degraded one instead of none, flagged: without the
+    /// fewest tasks marked `optional` that let p_succ be kept, else the highest P at hand.
+    #[arg(long)]
+    degrade: bool,
     /// Print adaptation.json on stdout (file mode).
     #[arg(long)]
     json: bool,
@@ -635,11 +639,11 @@ fn baseline_command(
 
 /// `orchestrate adapt`: run-time adaptation.
 fn adapt_command(
-    AdaptArgs { run, events, deploy, prefer, checker, planner, json }: AdaptArgs,
+    AdaptArgs { run, events, deploy, prefer, checker, planner, degrade, json }: AdaptArgs,
     session: &mut Session,
 ) -> Result<()> {
     let planner = planner.config()?;
-    let mut config = AdaptConfig { deploy, planner, ..AdaptConfig::default() };
+    let mut config = AdaptConfig { deploy, planner, degrade, ..AdaptConfig::default() };
     config.search.checker = checker;
     config.search.preference = prefer;
     let live = events == "-";

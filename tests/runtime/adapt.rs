@@ -482,3 +482,74 @@ fn a_lost_agent_is_replanned_around_and_one_nobody_can_stand_in_for_leaves_the_p
         at_task.apply(&Event { time: 5.0, change: Change::AgentLost { agent: "r1".into() } }, &mut session).unwrap();
     assert!(d.unsafe_plan && d.reason.unwrap().ends_with("t2l5 is at l5, where the lost r1 stands"));
 }
+
+/// The best P any allocation reaches, by brute force over the spec's capabilities: each task by the
+/// agent (PSuccess >= gamma) whose largest bound gives it the most, 1 - (1 - p)^R.
+fn best_any_allocation(m: &orchestrate::mission::Mission) -> f64 {
+    let gamma = m.requirements.min_assignment_probability;
+    m.tasks
+        .iter()
+        .map(|t| {
+            m.agents
+                .iter()
+                .flat_map(|a| &a.capabilities)
+                .filter(|c| c.task_type == t.task_type && c.probability_of_success >= gamma)
+                .map(|c| 1.0 - (1.0 - c.probability_of_success).powi(c.max_attempts as i32))
+                .fold(0.0, f64::max)
+        })
+        .product()
+}
+
+#[test]
+fn degrade_deploys_the_best_p_any_allocation_reaches_flagged_where_p_succ_is_out_of_reach() {
+    let mut session = Session::default();
+    let p1 = Event { time: 0.0, change: Change::MissionProbability { value: 1.0 } };
+    let mut adaptation = open(AdaptConfig { degrade: true, ..AdaptConfig::default() });
+    let d = adaptation.apply(&p1, &mut session).unwrap();
+    assert_eq!(d.decision, DecisionKind::A3, "{d:?}");
+    let degraded = d.degraded.clone().unwrap();
+    assert!(degraded.below_p_succ && degraded.dropped.is_empty(), "{d:?}");
+    // The plan replays; its P is the closed form's at its bounds, and the best of any allocation.
+    adaptation.plan().replay(adaptation.mission()).unwrap();
+    assert_closed_form(&adaptation, &d);
+    assert_near!(d.probability_of_success.unwrap(), best_any_allocation(&mission("vineyard")), 1e-9);
+    assert_eq!(adaptation.mission().requirements.mission_probability_of_success, 1.0, "p_succ stays in force");
+}
+
+#[test]
+fn degrade_drops_the_tasks_only_a_lost_agent_could_do_where_they_are_optional() {
+    let mut session = Session::default();
+    // Without r2 nobody but r1 sprays; the sprays may wait. Lost at 4, r1's sprays are dropped and
+    // the rest re-planned, keeping p_succ.
+    let dir = tempfile::tempdir().unwrap();
+    let mut spec = mission("vineyard").to_spec();
+    spec.agents.retain(|a| a.id != "r2");
+    let mut sprays = Vec::new();
+    for x in spec.tasks.iter_mut().filter(|t| t.id == "t2").flat_map(|t| &mut t.instances) {
+        x.optional = true;
+        sprays.push(x.id.clone());
+    }
+    let input = input_folder(
+        &dir.path().join("input"),
+        &serde_json::to_string(&spec).unwrap(),
+        &serde_json::to_string(&example3()).unwrap(),
+    );
+    let out = dir.path().join("run");
+    let config = SearchConfig { checker: orchestrate::checker::CheckerKind::Native, ..SearchConfig::default() };
+    pipeline::synthesize(&input, &out, &config, &mut session).unwrap();
+    let lost = Event { time: 4.0, change: Change::AgentLost { agent: "r1".into() } };
+    let mut refused = orchestrate::monitor::knowledge(&out, AdaptConfig::default()).unwrap();
+    assert_eq!(refused.apply(&lost, &mut session).unwrap().decision, DecisionKind::NoPlan);
+    let mut adaptation =
+        orchestrate::monitor::knowledge(&out, AdaptConfig { degrade: true, ..AdaptConfig::default() }).unwrap();
+    let d = adaptation.apply(&lost, &mut session).unwrap();
+    assert_eq!(d.decision, DecisionKind::A3, "{d:?}");
+    let mut dropped = d.degraded.clone().unwrap().dropped;
+    dropped.sort();
+    sprays.sort();
+    assert_eq!(dropped, sprays);
+    assert!(!d.unsafe_plan);
+    assert_feasible(&adaptation, &d);
+    assert_closed_form(&adaptation, &d);
+    assert!(adaptation.plan().actions.iter().all(|a| a.agent != "r1"));
+}

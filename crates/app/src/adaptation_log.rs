@@ -91,6 +91,7 @@ mod tests {
             makespan: None,
             why: None,
             unsafe_plan: false,
+            degraded: None,
         }
     }
 

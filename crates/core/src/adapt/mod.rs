@@ -13,7 +13,7 @@ mod execution;
 #[cfg(test)]
 mod tests;
 
-pub use crate::record::{AdaptationLog, Change, Decision, DecisionKind, Deployed, Event, StageError};
+pub use crate::record::{AdaptationLog, Change, Decision, DecisionKind, Degraded, Deployed, Event, StageError};
 pub use execution::timeline;
 
 use crate::checker::CheckerKind;
@@ -48,6 +48,8 @@ pub struct AdaptConfig {
     /// A3's files are kept by the caller, in a folder `a3-t<time>` beside pareto.json, whose plan the
     /// log then names as the one deployed (else they are not kept, and the log names none).
     pub keep_replans: bool,
+    /// `--degrade`: where no plan keeps p_succ, deploy a degraded one by consent ([`Degraded`]).
+    pub degrade: bool,
 }
 
 impl Default for AdaptConfig {
@@ -58,6 +60,7 @@ impl Default for AdaptConfig {
             replan: true,
             deploy: None,
             keep_replans: false,
+            degrade: false,
         }
     }
 }
@@ -88,6 +91,18 @@ pub struct AgentState {
 
 /// A decision's kind, its reason where it is "no plan", and an A3's files.
 type Decided = (DecisionKind, Option<String>, Option<Replanned>);
+
+/// What an A3 plans beyond the derived mission's own: without some tasks, or for a lower p_succ
+/// (both only for a degraded plan).
+#[derive(Debug, Default)]
+struct Scope {
+    dropped: Vec<String>,
+    p_succ: Option<f64>,
+}
+
+/// At most this many re-plans that drop optional tasks for one degraded decision (each bounded by
+/// the planner's timeout).
+const DROPPING_REPLANS: usize = 3;
 
 /// What a change did to the verified values of the set: stale ones need A2's re-synthesis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -367,17 +382,26 @@ impl Adaptation {
             self.mission.tasks.iter().filter(|t| now.is_done(&t.id)).map(|t| t.id.clone()).collect()
         };
         let mut why = Explanation::default();
-        let outcome =
-            self.decide(time, values, &mut stages, &mut why, engines).and_then(|(decision, reason, replanned)| {
+        let outcome = self
+            .decide(time, values, &mut stages, &mut why, engines)
+            .and_then(|decided| match decided {
+                (DecisionKind::NoPlan, Some(reason), replanned) if self.config.degrade => {
+                    self.degrade(time, &mut stages, reason, replanned, engines)
+                }
+                decided => Ok((decided, None)),
+            })
+            .and_then(|((decision, reason, replanned), degraded)| {
                 let measured = match decision {
                     DecisionKind::NoPlan => None,
                     _ => self.deployed_measure(time)?,
                 };
-                Ok((decision, reason, measured, replanned))
+                Ok((decision, reason, measured, replanned, degraded))
             });
-        let (decision, reason, measured, replanned, failure) = match outcome {
-            Ok((decision, reason, measured, replanned)) => (decision, reason, measured, replanned, None),
-            Err(e) => (DecisionKind::NoPlan, None, None, None, Some(e)),
+        let (decision, reason, measured, replanned, degraded, failure) = match outcome {
+            Ok((decision, reason, measured, replanned, degraded)) => {
+                (decision, reason, measured, replanned, degraded, None)
+            }
+            Err(e) => (DecisionKind::NoPlan, None, None, None, None, Some(e)),
         };
         let decision = Decision {
             time,
@@ -395,6 +419,7 @@ impl Adaptation {
                 Makespan { nominal: self.start + m.nominal, worst_case: self.start + m.worst_case }
             }),
             unsafe_plan: self.stranded(time).is_some(),
+            degraded,
             why: Some(Explanation {
                 // The bounds of tasks done no longer matter (a re-synthesised set leaves them out).
                 bounds: Explanation::changes(&before, &self.deployed().max_attempts)
@@ -569,7 +594,7 @@ impl Adaptation {
         if let Some((agent, at, left)) = self.stranded(time) {
             let reason = format!("{agent} was lost at {at} with {left} actions of the deployed plan still to do");
             why.trigger = reason.clone();
-            return self.replan(time, stages, reason, engines);
+            return self.replan(time, stages, reason, &Scope::default(), engines);
         }
         let gamma = self.mission.requirements.min_assignment_probability;
         let misallocated = self
@@ -579,7 +604,7 @@ impl Adaptation {
             .map(|(_, agent, task)| format!("{agent} may no longer be allocated {task}"));
         if let Some(reason) = misallocated {
             why.trigger = format!("gamma {}: {reason}, a task of the deployed plan still to do", number(gamma));
-            return self.replan(time, stages, reason, engines);
+            return self.replan(time, stages, reason, &Scope::default(), engines);
         }
         if values == Values::Stale {
             why.trigger = "a PSuccess of a task of the deployed plan still to do changed: the set's verified values \
@@ -588,7 +613,7 @@ impl Adaptation {
             if self.resynthesise(time, stages, engines)? {
                 return Ok((DecisionKind::A2, None, None));
             }
-            return self.replan(time, stages, "A2 found no feasible solution".into(), engines);
+            return self.replan(time, stages, "A2 found no feasible solution".into(), &Scope::default(), engines);
         }
         let p_succ = self.mission.requirements.mission_probability_of_success;
         let now = self.snapshot(time);
@@ -657,7 +682,7 @@ impl Adaptation {
                     ),
                     None => "no plan of the set is consistent with the progress and feasible".into(),
                 };
-                self.replan(time, stages, why, engines)
+                self.replan(time, stages, why, &Scope::default(), engines)
             }
         }
     }
@@ -735,25 +760,30 @@ impl Adaptation {
         ))
     }
 
-    /// A3: S0-S4 for the derived mission, by the pipeline of a run; "no plan" when it has no plan or
-    /// no feasible solution.
+    /// A3: S0-S4 for the derived mission (in the scope given), by the pipeline of a run; "no plan"
+    /// when it has no plan or no feasible solution.
     fn replan(
         &mut self,
         time: f64,
         stages: &mut Vec<Stage>,
         why: String,
+        scope: &Scope,
         engines: &mut dyn Engines,
     ) -> Result<Decided> {
         if !self.config.replan {
             return Ok((DecisionKind::NoPlan, Some(format!("{why}; re-planning (A3) is disabled")), None));
         }
         stages.push(Stage::S0);
-        let mut mission = match self.without_lost(self.snapshot(time).derived_mission()) {
+        let derived = self.snapshot(time).derived_mission().without_tasks(&scope.dropped);
+        let mut mission = match self.without_lost(derived) {
             Ok(mission) => mission,
             Err(reason) => return Ok((DecisionKind::NoPlan, Some(format!("{why}; {reason}")), None)),
         };
-        // The deadlines count from the mission's start; the new plan starts one unit after the time.
         let r = &mut mission.requirements;
+        if let Some(p) = scope.p_succ {
+            r.mission_probability_of_success = p;
+        }
+        // The deadlines count from the mission's start; the new plan starts one unit after the time.
         for d in [r.deadline.as_mut(), r.worst_case_deadline.as_mut()].into_iter().flatten() {
             *d -= time + 1.0;
             if *d < 0.0 {
@@ -800,15 +830,148 @@ impl Adaptation {
             let why = format!("no solution of the new plan reaches P >= {p_succ}");
             return Ok((DecisionKind::NoPlan, Some(why), Some(Replanned { folder, artifacts })));
         };
+        Ok(self.adopt(time, Replanned { folder, artifacts }, k))
+    }
+
+    /// Deploys solution `k` of an A3's plan from one unit after the time. The mission keeps the
+    /// p_succ in force (a degraded re-plan was made for a lower one).
+    fn adopt(&mut self, time: f64, replanned: Replanned, k: usize) -> Decided {
+        let artifacts = &replanned.artifacts;
+        let p_succ = self.mission.requirements.mission_probability_of_success;
         self.spent_before += self.snapshot(time).spent();
         self.failures = vec![0; artifacts.plan.actions.len()];
-        self.mission = mission;
+        self.mission = artifacts.mission.clone();
+        self.mission.requirements.mission_probability_of_success = p_succ;
         self.plan = artifacts.plan.clone();
-        self.plan_file = self.config.keep_replans.then(|| format!("{folder}/plan.json"));
+        self.plan_file = self.config.keep_replans.then(|| format!("{}/plan.json", replanned.folder));
         self.start = time + 1.0;
         self.set = artifacts.report.solutions.clone();
         self.deployed = k;
-        Ok((DecisionKind::A3, None, Some(Replanned { folder, artifacts })))
+        (DecisionKind::A3, None, Some(replanned))
+    }
+
+    /// `--degrade`, where a decision found no plan. First the fewest optional tasks left whose
+    /// dropping lets an allocation reach p_succ, re-planned by A3 without them. Else the highest P
+    /// at hand, below p_succ: an A3 for the best P any allocation of the rest can reach (the closed
+    /// form's), then the re-plan that reached no p_succ, then the deployed plan at its largest
+    /// bounds, whichever is highest. Nothing at hand (a task nobody may do): still no plan.
+    fn degrade(
+        &mut self,
+        time: f64,
+        stages: &mut Vec<Stage>,
+        reason: String,
+        replanned: Option<Replanned>,
+        engines: &mut dyn Engines,
+    ) -> Result<(Decided, Option<Degraded>)> {
+        let p_succ = self.mission.requirements.mission_probability_of_success;
+        let degraded = |dropped: Vec<String>, below_p_succ| Some(Degraded { dropped, below_p_succ, p_succ });
+        let (droppable, best) = self.droppable(time);
+        for dropped in droppable.into_iter().take(DROPPING_REPLANS) {
+            let scope = Scope { dropped, p_succ: None };
+            if let decided @ (DecisionKind::A3, ..) = self.replan(time, stages, reason.clone(), &scope, engines)? {
+                return Ok((decided, degraded(scope.dropped, false)));
+            }
+        }
+        // A3 at the best reachable P (a hair below it, for rounding), unless the failed A3 reached it.
+        let mut offers: Vec<Replanned> = replanned.into_iter().collect();
+        let short = |r: &Replanned| r.artifacts.report.solutions.iter().all(|s| s.probability_of_success < best * 0.999_999);
+        if best > 0.0 && offers.iter().all(short) {
+            let scope = Scope { dropped: Vec::new(), p_succ: Some(best * (1.0 - 1e-9)) };
+            match self.replan(time, stages, reason.clone(), &scope, engines)? {
+                (DecisionKind::A3, _, Some(made)) => {
+                    // Adopted for the lower p_succ; its P is the best reachable.
+                    return Ok(((DecisionKind::A3, None, Some(made)), degraded(Vec::new(), true)));
+                }
+                (_, _, made) => offers.extend(made),
+            }
+        }
+        let replan_best = offers.into_iter().next().and_then(|r| {
+            let solutions = &r.artifacts.report.solutions;
+            let k = (0..solutions.len()).max_by(|&i, &j| {
+                solutions[i].probability_of_success.total_cmp(&solutions[j].probability_of_success)
+            })?;
+            Some((solutions[k].probability_of_success, r, k))
+        });
+        let own = self.largest_bounds(time)?;
+        match (own, replan_best) {
+            (Some(own), Some((p, r, k))) if p > own.probability_of_success => {
+                Ok((self.adopt(time, r, k), degraded(Vec::new(), true)))
+            }
+            (Some(own), replan) => {
+                let kind = self.deploy_member(own, stages);
+                Ok(((kind, None, replan.map(|(_, r, _)| r)), degraded(Vec::new(), true)))
+            }
+            (None, Some((_, r, k))) => Ok((self.adopt(time, r, k), degraded(Vec::new(), true))),
+            (None, None) => {
+                let why = format!("{reason}; --degrade: no plan at hand to offer");
+                Ok(((DecisionKind::NoPlan, Some(why), None), None))
+            }
+        }
+    }
+
+    /// Sets of optional tasks left to drop, fewest first, each letting the closed form's best
+    /// allocation of the rest (the lost agents aside) reach p_succ: dropping the k least likely of
+    /// them is the best drop of k. And that best P with every task kept.
+    fn droppable(&self, time: f64) -> (Vec<Vec<String>>, f64) {
+        let derived = self.snapshot(time).derived_mission();
+        let reach = crate::mission::Reach::new(&derived);
+        let factor = |t: &crate::mission::Task| {
+            derived
+                .agents
+                .iter()
+                .filter(|a| !self.lost.iter().any(|(l, _)| *l == a.id) && reach.may_do(&a.id, &t.id))
+                .map(|a| crate::mission::psucc::best_factor(&derived, &a.id, &t.id))
+                .fold(0.0, f64::max)
+        };
+        let required: f64 = derived.tasks.iter().filter(|t| !t.optional).map(factor).product();
+        let mut optional: Vec<(f64, &str)> =
+            derived.tasks.iter().filter(|t| t.optional).map(|t| (factor(t), t.id.as_str())).collect();
+        optional.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let p_succ = self.mission.requirements.mission_probability_of_success;
+        let all: f64 = required * optional.iter().map(|(f, _)| f).product::<f64>();
+        let sets = (1..=optional.len())
+            .filter(|&k| required * optional[k..].iter().map(|(f, _)| f).product::<f64>() >= p_succ)
+            .map(|k| optional[..k].iter().map(|(_, t)| t.to_string()).collect())
+            .collect();
+        (sets, all)
+    }
+
+    /// The deployed plan's rest at its largest bounds (its best P), where it may still run: no lost
+    /// agent in it, every allocation still allowed, some chance left.
+    fn largest_bounds(&self, time: f64) -> Result<Option<ReportedSolution>> {
+        let now = self.snapshot(time);
+        if self.stranded(time).is_some() || now.undone_tasks().any(|(_, a, t)| !self.mission.can_allocate(a, t)) {
+            return Ok(None);
+        }
+        let rest = now.remaining()?;
+        let vector: Vec<u32> = rest.model.genes.iter().map(|g| g.max_attempts).collect();
+        if vector.contains(&0) {
+            return Ok(None);
+        }
+        let Some(value) = rest.evaluate(std::slice::from_ref(&vector))?.pop() else { return Ok(None) };
+        let totals = rest.totals(&crate::record::attempts_by_agent(&rest.model, &vector));
+        let m = now.makespan(&totals);
+        Ok(Some(ReportedSolution {
+            probability_of_success: value.probability_of_success,
+            expected_cost: value.expected_cost,
+            feasible: false,
+            merged: None,
+            max_attempts: totals,
+            makespan: Some(Makespan { nominal: self.start + m.nominal, worst_case: self.start + m.worst_case }),
+        }))
+    }
+
+    /// Deploys bounds of the plan deployed: the set's member with them (A1), else them added to the
+    /// set (A2: the rest's model checked at them).
+    fn deploy_member(&mut self, solution: ReportedSolution, stages: &mut Vec<Stage>) -> DecisionKind {
+        if let Some(k) = self.set.iter().position(|s| s.max_attempts == solution.max_attempts) {
+            self.deployed = k;
+            return DecisionKind::A1;
+        }
+        stages.extend([Stage::S3, Stage::S4]);
+        self.set.push(solution);
+        self.deployed = self.set.len() - 1;
+        DecisionKind::A2
     }
 
     /// A lost agent with actions of the deployed plan still to do: (agent, when lost, how many).

@@ -694,3 +694,53 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
     assert_eq!(d.time, 2.0);
     assert_eq!(a.log().decisions.len(), 2);
 }
+
+// --degrade: a plan by consent where none keeps p_succ.
+
+fn degrading(deployed: usize, replan: bool) -> Adaptation {
+    let mut a = adaptation(deployed, replan);
+    a.config.degrade = true;
+    a
+}
+
+#[test]
+fn degrade_deploys_the_plans_largest_bounds_below_p_succ_flagged_and_nothing_without_consent() {
+    let mut session = no_planner();
+    let p99 = event(0, Change::MissionProbability { value: 0.99 });
+    let mut refused = adaptation(0, false);
+    assert_eq!(refused.apply(&p99, &mut session).unwrap().decision, DecisionKind::NoPlan);
+    assert_eq!(bounds(&refused), (1, 1), "without consent the plan stays");
+    // No plan of the set reaches .99; the best the deployed plan can do is (3, 3), a member.
+    let mut a = degrading(0, false);
+    let d = a.apply(&p99, &mut session).unwrap();
+    assert_eq!((d.decision, bounds(&a)), (DecisionKind::A1, (3, 3)));
+    assert_close(d.probability_of_success, task(0.9, 2.0, 3).0 * task(0.7, 1.0, 3).0);
+    assert_eq!(d.degraded, Some(Degraded { dropped: Vec::new(), below_p_succ: true, p_succ: 0.99 }));
+    assert!(a.log().table().contains("at 0: DEGRADED: P from now below p_succ 0.99"), "{}", a.log().table());
+    // Not in the set, the largest bounds are checked and added to it (A2).
+    let mut a = degrading(0, false);
+    a.set.pop();
+    let d = a.apply(&p99, &mut session).unwrap();
+    assert_eq!((d.decision, d.stages.clone(), bounds(&a)), (DecisionKind::A2, vec![Stage::S3, Stage::S4], (3, 3)));
+    assert_close(d.probability_of_success, task(0.9, 2.0, 3).0 * task(0.7, 1.0, 3).0);
+    // Both tasks and the two moves of 1 still to make.
+    assert_close(d.expected_cost, task(0.9, 2.0, 3).1 + task(0.7, 1.0, 3).1 + 2.0);
+}
+
+#[test]
+fn degrade_drops_the_fewest_optional_tasks_that_let_a_replan_keep_p_succ() {
+    // y is optional; .9985 is past any allocation of both (.999^2), not of x alone (.999).
+    let spec = SPEC.replace(r#"{"id": "y", "location": "l2"}"#, r#"{"id": "y", "location": "l2", "optional": true}"#);
+    let mission = Mission::parse("tiny", &spec).unwrap();
+    assert!(mission.task("y").unwrap().optional);
+    let only_x = plan_of("scripted", vec![("a", work("x", "l1"))]);
+    let mut session = crate::testing::engines(ScriptedPlanner::answering([Ok(only_x.clone())]));
+    let config = AdaptConfig { degrade: true, ..adaptation(0, true).config };
+    let mut a = Adaptation::new(mission, plan(), set(), 0, config).unwrap();
+    let d = a.apply(&event(0, Change::MissionProbability { value: 0.9985 }), &mut session).unwrap();
+    assert_eq!(d.decision, DecisionKind::A3, "{d:?}");
+    assert_eq!(d.degraded, Some(Degraded { dropped: vec!["y".into()], below_p_succ: false, p_succ: 0.9985 }));
+    assert_eq!((a.plan(), a.mission().task("y")), (&only_x, None));
+    assert_close(d.probability_of_success, task(0.9, 2.0, 3).0);
+    assert!(a.log().table().contains("DEGRADED: y dropped (optional) to keep p_succ 0.9985"));
+}

@@ -104,6 +104,10 @@ pub struct TaskInstanceSpec {
     pub id: String,
     /// Where it is done (a location id).
     pub location: String,
+    /// A task that can wait: `adapt --degrade` may drop it, fewest first, where p_succ cannot be
+    /// reached with every task (default false).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
 }
 
 /// A human worker or a robot.
@@ -256,6 +260,9 @@ pub struct Task {
     pub id: String,
     pub task_type: String,
     pub location: String,
+    /// May be dropped by a degraded adaptation ([`TaskInstanceSpec::optional`]).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -371,6 +378,21 @@ impl Mission {
         self.index.tasks.get(id).map(|&i| &self.tasks[i])
     }
 
+    /// The mission without some of its tasks (and their probability overrides).
+    pub fn without_tasks(&self, dropped: &[String]) -> Mission {
+        let kept = |task: &str| !dropped.iter().any(|d| d == task);
+        Mission::new(
+            self.name.clone(),
+            self.locations.clone(),
+            self.capacities.clone(),
+            self.paths.clone(),
+            self.tasks.iter().filter(|t| kept(&t.id)).cloned().collect(),
+            self.agents.clone(),
+            self.requirements,
+            self.overrides.iter().filter(|o| kept(&o.task)).cloned().collect(),
+        )
+    }
+
     /// The place of a location in `locations`.
     pub fn location(&self, id: &str) -> Option<usize> {
         self.index.locations.get(id).copied()
@@ -465,7 +487,7 @@ impl Mission {
             types
                 .entry(&t.task_type)
                 .or_default()
-                .push(TaskInstanceSpec { id: t.id.clone(), location: t.location.clone() });
+                .push(TaskInstanceSpec { id: t.id.clone(), location: t.location.clone(), optional: t.optional });
         }
         Spec {
             locations: self
@@ -750,7 +772,12 @@ fn validate(name: &str, spec: &Spec) -> Result<Mission> {
     for (i, t) in spec.tasks.iter().enumerate() {
         for (j, x) in t.instances.iter().enumerate() {
             known_location(format!("tasks[{i}].instances[{j}].location"), &x.location)?;
-            tasks.push(Task { id: x.id.clone(), task_type: t.id.clone(), location: x.location.clone() });
+            tasks.push(Task {
+                id: x.id.clone(),
+                task_type: t.id.clone(),
+                location: x.location.clone(),
+                optional: x.optional,
+            });
         }
     }
     if tasks.is_empty() {

@@ -99,6 +99,32 @@ pub struct Decision {
     /// it stands (after a "no plan", until a re-plan succeeds).
     #[serde(default, rename = "unsafe", skip_serializing_if = "std::ops::Not::not")]
     pub unsafe_plan: bool,
+    /// A plan deployed by consent (`--degrade`) where none kept p_succ with every task.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub degraded: Option<Degraded>,
+}
+
+/// What a degraded plan gives up: the optional tasks it drops, or p_succ itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Degraded {
+    /// The optional tasks dropped from the mission (the fewest that let a re-plan keep p_succ).
+    pub dropped: Vec<String>,
+    /// The plan's P from now is below p_succ: the highest P at hand was deployed instead of none.
+    pub below_p_succ: bool,
+    /// The p_succ in force at the decision.
+    pub p_succ: f64,
+}
+
+impl Degraded {
+    /// The decision's line in the table.
+    pub fn line(&self) -> String {
+        let p_succ = crate::template::number(self.p_succ);
+        if self.below_p_succ {
+            format!("DEGRADED: P from now below p_succ {p_succ}, the highest P at hand, deployed by consent (--degrade)")
+        } else {
+            format!("DEGRADED: {} dropped (optional) to keep p_succ {p_succ}, by consent (--degrade)", self.dropped.join(", "))
+        }
+    }
 }
 
 /// A decision in words. `probability_of_success` and `expected_cost` of a decision are those of the
@@ -241,6 +267,11 @@ impl AdaptationLog {
         }
         for d in self.decisions.iter().filter(|d| d.unsafe_plan) {
             let _ = writeln!(out, "at {}: UNSAFE: the plan deployed gives actions to a lost agent", d.time);
+        }
+        for d in &self.decisions {
+            if let Some(degraded) = &d.degraded {
+                let _ = writeln!(out, "at {}: {}", d.time, degraded.line());
+            }
         }
         for d in &self.decisions {
             if let Some(why) = &d.why {

@@ -13,7 +13,8 @@ pub mod simulation;
 pub mod time;
 
 pub use adaptation::{
-    AdaptationLog, BoundChange, Change, Decision, DecisionKind, Deployed, Event, Explanation, StageError, Survivors,
+    AdaptationLog, BoundChange, Change, Decision, DecisionKind, Degraded, Deployed, Event, Explanation, StageError,
+    Survivors,
 };
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
 pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of};
