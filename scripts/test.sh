@@ -28,8 +28,14 @@ setsid timeout 1800 bash scripts/docker-ci.sh >"$docker_log" 2>&1 &
 docker_pid=$!
 trap 'kill -- -"$docker_pid" 2>/dev/null && tail -n 20 "$docker_log" >&2; rm -f "$docker_log"' EXIT
 # Every test of every crate, the heavy ones too (#[ignore = "heavy: ..."], which a plain `cargo test`
-# leaves out).
-cargo test --release --workspace -- --include-ignored
+# leaves out). cargo-nextest, where the machine has it, runs the tests of all binaries side by side
+# (cargo test runs one binary after another, each waiting on its slowest test); the crates have no
+# doctests, which nextest would not run.
+if cargo nextest --version >/dev/null 2>&1; then
+    cargo nextest run --release --workspace --run-ignored all --no-fail-fast
+else
+    cargo test --release --workspace -- --include-ignored
+fi
 bash scripts/reproduce.sh --quick
 docker_rc=0
 wait "$docker_pid" || docker_rc=$?

@@ -230,10 +230,10 @@ fn a_memory_budget_changes_nothing_of_a_model_within_it() {
 }
 
 #[test]
-#[ignore = "heavy: Storm explores the vineyard's full MDP until 512 MiB are spent (about 20 s)"]
+#[ignore = "heavy: Storm explores the vineyard's full MDP until 256 MiB are spent (about 10 s)"]
 fn storm_past_its_memory_budget_is_out_of_memory_not_an_error() {
     // No state cap below 10^8: only the budget stops the build.
-    let result = solve("vineyard", &BaselineConfig { memory_limit: Some(1 << 29), ..config(100_000_000) });
+    let result = solve("vineyard", &BaselineConfig { memory_limit: Some(1 << 28), ..config(100_000_000) });
     assert_eq!(result.status, BaselineStatus::OutOfMemory);
     assert_eq!((result.states, result.points.len()), (None, 0));
     assert_eq!(serde_json::to_value(&result).unwrap()["status"], "out of memory");

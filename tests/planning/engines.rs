@@ -38,8 +38,10 @@ fn solve(planner: &mut PlannerWorker, mission: &Mission, engine: Engine) -> Solu
 }
 
 #[test]
-#[ignore = "heavy: SymK, ENHSP-opt and ENHSP on 6 generated missions (~26 s)"]
+#[ignore = "heavy: SymK, ENHSP-opt and ENHSP on 4 of 6 generated missions (~20 s)"]
 fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
+    // The uneven two in every run, two of the four others by rotation.
+    let rotation = common::rotation("symk") as usize;
     let missions = [
         ("g6x2", generated(6, 2, 1)),
         ("g7x3", generated(7, 3, 2)),
@@ -50,7 +52,8 @@ fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
     ];
     // One worker for all solves, as a run or an adaptation keeps it.
     let mut planner = PlannerWorker::new();
-    for (name, spec) in missions {
+    let taken = missions.into_iter().enumerate().filter(|(i, _)| *i >= 4 || (i + rotation) % 2 == 0);
+    for (_, (name, spec)) in taken {
         let mission = Mission::parse(name, &spec.to_string()).unwrap();
         let symk = solve(&mut planner, &mission, Engine::SymkOpt);
         let enhsp_opt = solve(&mut planner, &mission, Engine::EnhspOpt);

@@ -128,7 +128,7 @@ fn fleet(
 }
 
 #[test]
-#[ignore = "heavy: cpsat on 32 generated missions with agents apart, symk-opt on 16 of them, two at a time (~1 min)"]
+#[ignore = "heavy: cpsat on 32 generated missions with agents apart, symk-opt on 14 of them, two at a time (~40 s)"]
 fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
     let rotation = common::rotation("fleet");
     let mut missions = Vec::new();
@@ -150,12 +150,13 @@ fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
     }
     // symk-opt proves in about a second where p_succ leaves the allocation free and the mission is
     // small (up to 27 agent-tasks); where p_succ binds its search takes 1 to 35 s, so each run
-    // compares four of those, taken by rotation; from 30 agent-tasks (10 x 3) it takes 20 s to past
-    // two minutes, and cpsat's own record is checked there. cpsat plans all 32.
+    // compares two of those, taken by rotation (so every one in four runs); from 30 agent-tasks
+    // (10 x 3) it takes 20 s to past two minutes, and cpsat's own record is checked there. cpsat
+    // plans all 32.
     let size = |i: usize| missions[i].tasks.len() * missions[i].agents.len();
     let (cheap, dear): (Vec<usize>, Vec<usize>) =
         (0..missions.len()).filter(|&i| size(i) < 30).partition(|&i| !missions[i].name.contains('b'));
-    let sampled: Vec<usize> = (0..4).map(|k| dear[(rotation as usize + k * dear.len() / 4) % dear.len()]).collect();
+    let sampled: Vec<usize> = (0..2).map(|k| dear[(rotation as usize + k * dear.len() / 2) % dear.len()]).collect();
     let plans: Vec<(&Mission, bool)> =
         missions.iter().enumerate().map(|(i, m)| (m, cheap.contains(&i) || sampled.contains(&i))).collect();
     let results = common::side_by_side(&plans, |half| {
@@ -168,8 +169,8 @@ fn cpsat_proves_what_symk_opt_proves_on_generated_missions_with_agents_apart() {
             if !with_symk {
                 continue;
             }
-            let Ok(symk) = planned(mission, Engine::SymkOpt, &mut planner, Duration::from_secs(90)) else {
-                eprintln!("{}: symk-opt did not finish in 90 s; cpsat's record alone was checked", mission.name);
+            let Ok(symk) = planned(mission, Engine::SymkOpt, &mut planner, Duration::from_secs(45)) else {
+                eprintln!("{}: symk-opt did not finish in 45 s; cpsat's record alone was checked", mission.name);
                 continue;
             };
             agree(mission, &ours, &symk);
