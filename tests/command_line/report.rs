@@ -196,6 +196,87 @@ fn report_is_one_self_contained_page_with_both_charts() {
     assert!(!svg.replace("http://www.w3.org/2000/svg", "").contains("://"));
 }
 
+/// The solution of a front whose bounds a decision deployed.
+fn solution_of(front: &Path, decision: &Value) -> Option<usize> {
+    let front: Value = serde_json::from_str(&std::fs::read_to_string(front).unwrap()).unwrap();
+    front["solutions"].as_array().unwrap().iter().position(|s| s["max_attempts"] == decision["deployed"]["max_attempts"])
+}
+
+fn adapted(run: &Path, events: &[Value]) -> (String, String, Vec<Value>) {
+    let file = run.join("events.json");
+    std::fs::write(&file, serde_json::to_string(events).unwrap()).unwrap();
+    let o = crate::common::orchestrate(&["adapt", "--run", run.to_str().unwrap(), "--events", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", crate::common::stderr(&o));
+    let read = |name: &str| std::fs::read_to_string(run.join(name)).unwrap();
+    let log: Value = serde_json::from_str(&read("adaptation.json")).unwrap();
+    (read("report.html"), read("pareto.svg"), log["decisions"].as_array().unwrap().clone())
+}
+
+#[test]
+fn after_adapt_the_page_shows_the_plan_deployed_last_and_what_ran_before_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = crate::common::native_vineyard_run(dir.path());
+    let rq2: Vec<Value> =
+        serde_json::from_str(&std::fs::read_to_string(crate::common::spec("vineyard-rq2-events")).unwrap()).unwrap();
+    let plan: Plan = serde_json::from_str(&std::fs::read_to_string(run.join("plan.json")).unwrap()).unwrap();
+    let first = serde_json::from_str::<Value>(&std::fs::read_to_string(run.join("pareto.json")).unwrap()).unwrap()
+        ["deployed"]
+        .clone();
+
+    // The first failure makes an A1: its choice is squared on the run's front, beside the first ring.
+    let (html, svg, decisions) = adapted(&run, &rq2[..1]);
+    assert_eq!(decisions[0]["decision"], "A1");
+    let k = solution_of(&run.join("pareto.json"), &decisions[0]).expect("A1 deploys a solution of the set");
+    assert_ne!(json!(k), first);
+    assert!(svg.contains(&format!("<g id=\"deployed-last\" data-index=\"{k}\">")), "{svg}");
+    assert!(svg.contains(&format!("<g id=\"deployed\" data-index=\"{first}\">")));
+    assert!(html.contains(&format!("Deployed last, by the decision at 1 (A1): plan.json, solution #{k} of the run&#x27;s front")), "{html}");
+    // No re-plan: the run's plan, its failed attempt of t1l4 drawn beside the others' first ones.
+    let tasks = plan.actions.iter().filter(|a| matches!(a.step, Step::Do { .. })).count();
+    assert_eq!(count(&html, "class=\"attempt task\""), tasks + 1);
+    assert_eq!(count(&html, "class=\"replan\""), 0);
+
+    // All of RQ2: the A3 at 10 deploys its re-plan, squared on that re-plan's own front.
+    let (html, svg, decisions) = adapted(&run, &rq2);
+    let last = decisions.last().unwrap();
+    assert_eq!((last["time"].clone(), last["decision"].clone()), (json!(10), json!("A3")));
+    let j = solution_of(&run.join("a3-t10/pareto.json"), last).expect("A3 deploys a solution of its front");
+    assert!(!svg.contains("deployed-last"), "the run's front holds no plan deployed last");
+    assert_eq!(count(&html, &format!("<g id=\"deployed-last\" data-index=\"{j}\">")), 1);
+    assert!(html.contains("id=\"replan-front\"") && html.contains("(A3): a3-t10&#x2f;plan.json"));
+    // What ran until 10: each task once, done before or in the re-plan; every agent resumes where its
+    // last move took it; the failed attempts of t1l4 are there.
+    let executed = last["executed"].as_array().unwrap();
+    let replan: Plan = serde_json::from_str(&std::fs::read_to_string(run.join("a3-t10/plan.json")).unwrap()).unwrap();
+    let derived: Value = serde_json::from_str(&std::fs::read_to_string(run.join("a3-t10/spec.json")).unwrap()).unwrap();
+    let done: Vec<&str> = executed
+        .iter()
+        .filter(|e| e["kind"] == "do" && e.get("abandoned").is_none())
+        .map(|e| e["task"].as_str().unwrap())
+        .collect();
+    let mut every: Vec<String> = done.iter().map(|t| t.to_string()).chain(replan.tasks().map(|(_, t)| t.to_string())).collect();
+    every.sort();
+    let mut planned: Vec<String> = plan.tasks().map(|(_, t)| t.to_string()).collect();
+    planned.sort();
+    assert_eq!(every, planned, "each task once, before the re-plan or in it");
+    for agent in derived["agents"].as_array().unwrap() {
+        let id = agent["id"].as_str().unwrap();
+        let moved = executed.iter().filter(|e| e["agent"] == id && e["kind"] == "move").last();
+        if let Some(m) = moved {
+            assert_eq!(m["to"], agent["initial_location"], "{id}");
+        }
+    }
+    assert!(executed.iter().all(|e| e["attempts"].as_array().unwrap().iter().all(|t| t.as_f64().unwrap() <= 10.0)));
+    let t1l4 = executed.iter().find(|e| e["task"] == "t1l4").unwrap();
+    assert_eq!(t1l4["attempts"].as_array().unwrap().len(), 3, "two failures and the success");
+    // The timeline: what ran faded, the re-plan's actions after the line at 10.
+    assert_eq!(count(&html, "<g class=\"replan\" data-time=\"10\">"), 1);
+    let faded = count(&html, " executed\" opacity=") + count(&html, " abandoned\" opacity=");
+    assert_eq!(faded, executed.len());
+    let drawn = count(&html, "<g class=\"action move\" data-index") + count(&html, "<g class=\"action task\" data-index");
+    assert_eq!(drawn, replan.actions.len());
+}
+
 #[test]
 fn schedule_json_when_present_gives_the_attempts() {
     let dir = output_folder();
@@ -206,6 +287,8 @@ fn schedule_json_when_present_gives_the_attempts() {
     let mission = orchestrate::mission::Mission::parse("spec", &spec).unwrap();
     let schedule = orchestrate::plan::schedule::Schedule::new(&mission, &plan(), &attempts);
     std::fs::write(dir.path().join("schedule.json"), serde_json::to_string(&schedule).unwrap()).unwrap();
+    // Without an adaptation log, which would draw what it reports instead.
+    std::fs::remove_file(dir.path().join("adaptation.json")).unwrap();
     write_report(dir.path()).unwrap();
     let html = std::fs::read_to_string(dir.path().join("report.html")).unwrap();
     // Ten attempts made; t1 used beyond its bound of 2 leaves it no slot, t3 keeps one.

@@ -92,6 +92,7 @@ mod tests {
             why: None,
             unsafe_plan: false,
             degraded: None,
+            executed: Vec::new(),
         }
     }
 

@@ -43,6 +43,9 @@ struct Page {
     /// run.json's other top-level entries (config, versions, quality, ...), as key-value lists.
     details: Vec<(String, Vec<(String, String)>)>,
     adaptation: Option<Table>,
+    /// After adaptation: the plan deployed last, and the front of the re-plan it came from.
+    last: Option<super::adapted::Last>,
+    replan_front_svg: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -70,7 +73,11 @@ pub fn write_report(dir: &Path) -> Result<()> {
     let schedule_path = dir.join("schedule.json");
     let schedule = if schedule_path.exists() { Some(crate::files::read_json(&schedule_path)?) } else { None };
     let adaptation_path = dir.join("adaptation.json");
-    let adaptation = if adaptation_path.exists() { Some(crate::files::read_json(&adaptation_path)?) } else { None };
+    let adaptation = if adaptation_path.exists() {
+        Some(super::adapted::read(dir, crate::files::read_json(&adaptation_path)?)?)
+    } else {
+        None
+    };
     for (name, text) in render(&mission, &full, &plan, &run, schedule, adaptation.as_ref())? {
         crate::files::write_new(&dir.join(name), text)?;
     }
@@ -85,10 +92,12 @@ pub fn render(
     plan: &Plan,
     run: &RunRecord,
     schedule: Option<Schedule>,
-    adaptation: Option<&AdaptationLog>,
+    adaptation: Option<&super::adapted::Adapted>,
 ) -> Result<[(String, String); 2]> {
+    let view = adaptation.map(|a| super::adapted::view((mission, plan, full), a)).transpose()?.flatten();
+    let last = view.as_ref().and_then(|v| v.on_run_front);
     // The page numbers every plan as pareto.json does (what `export --solution N` takes), thinned or not.
-    let (report, numbers) = displayed(full);
+    let (report, numbers) = displayed(full, last);
     let (schedule, schedule_source) = match schedule {
         Some(s) => (s, "schedule.json"),
         None => (Schedule::nominal(mission, plan), "the nominal schedule (every task succeeds at its first attempt)"),
@@ -101,10 +110,13 @@ pub fn render(
         })
         .transpose()?;
     let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
-    let pareto_svg = svg::pareto_svg(&report, &numbers)?;
+    let pareto_svg = svg::pareto_svg(&report, &numbers, last.and_then(|l| numbers.iter().position(|&n| n == l)))?;
     let in_plan = plan.agents();
     let idle: Vec<&str> = mission.agents.iter().map(|a| a.id.as_str()).filter(|a| !in_plan.contains(a)).collect();
-    let timeline_svg = svg::gantt_svg(mission, plan, &idle, &schedule, bounds.as_deref())?;
+    let (timeline_svg, schedule_source, last, replan_front_svg) = match view {
+        Some(v) => (v.timeline, "what ran and the failures reported (adaptation.json)", Some(v.last), v.replan_front),
+        None => (svg::gantt_svg(mission, plan, &idle, &schedule, bounds.as_deref())?, schedule_source, None, None),
+    };
 
     let agents = bound_columns(&report);
     let page = Page {
@@ -133,7 +145,9 @@ pub fn render(
         agents,
         stages: stage_table(run),
         details: run_details(run),
-        adaptation: adaptation.map(adaptation_table),
+        adaptation: adaptation.map(|a| adaptation_table(&a.log)),
+        last,
+        replan_front_svg,
     };
     let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
     Ok([("pareto.svg".to_string(), pareto_svg), ("report.html".to_string(), html)])
@@ -143,17 +157,15 @@ pub fn render(
 /// page unreadable and tens of megabytes large. pareto.json always keeps them all.
 const SHOWN: usize = 500;
 
-/// The report with at most SHOWN solutions, evenly spaced along the front, the deployed one always kept
-/// (its index remapped).
-fn displayed(full: &ParetoReport) -> (ParetoReport, Vec<usize>) {
+/// The report with at most SHOWN solutions, evenly spaced along the front, the deployed one and
+/// `also` always kept (the deployed index remapped), and the index in pareto.json of each.
+pub(super) fn displayed(full: &ParetoReport, also: Option<usize>) -> (ParetoReport, Vec<usize>) {
     let n = full.solutions.len();
     if n <= SHOWN {
         return (full.clone(), (0..n).collect());
     }
     let mut keep: Vec<usize> = (0..SHOWN).map(|k| k * (n - 1) / (SHOWN - 1)).collect();
-    if let Some(d) = full.deployed {
-        keep.push(d);
-    }
+    keep.extend(full.deployed.iter().chain(&also));
     keep.sort_unstable();
     keep.dedup();
     let mut report = full.clone();
@@ -339,12 +351,13 @@ mod tests {
             deployed: Some(1703),
             solutions: (0..1704).map(solution).collect(),
         };
-        let (shown, numbers) = displayed(&full);
+        let (shown, numbers) = displayed(&full, Some(7));
         assert!(shown.solutions.len() <= SHOWN + 1 && shown.solutions.len() == numbers.len());
         for (s, &n) in shown.solutions.iter().zip(&numbers) {
             assert_eq!(s, &full.solutions[n]);
         }
         assert_eq!(numbers[shown.deployed.unwrap()], 1703);
+        assert!(numbers.contains(&7), "the plan deployed last is kept");
         let rows = bound_rows(&shown, &numbers, &[]);
         assert!(rows.iter().zip(&numbers).all(|(r, n)| r.cells[0] == n.to_string()));
     }

@@ -1,6 +1,7 @@
 //! What a person reads of a run: the stdout summary, the comparison of two fronts, the SVG figures
 //! and the HTML report (the records they show are the core's `record`).
 
+pub mod adapted;
 pub mod compare;
 pub mod html;
 pub mod svg;

@@ -13,6 +13,7 @@ use crate::record::ParetoReport;
 const FEASIBLE: &str = "#2a9d8f";
 const INFEASIBLE: &str = "#e76f51";
 const DEPLOYED: &str = "#1d3557";
+const LAST: &str = "#c2255c";
 const MOVE: &str = "#8d99ae";
 const TASK: &str = "#457b9d";
 const GRID: &str = "#e3e6ea";
@@ -69,8 +70,9 @@ fn padded(lo: f64, hi: f64, pad: f64, limits: (f64, f64)) -> (f64, f64) {
 
 /// The Pareto front: expected cost against P[success], feasible and infeasible points, the p_succ line
 /// over the shaded feasible region, and the deployed plan ringed.
-/// The front's plot; point i is labelled `numbers[i]`, its place in pareto.json.
-pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
+/// The front's plot; point i is labelled `numbers[i]`, its place in pareto.json. `last`, after
+/// adaptation, is the point deployed last (squared, beside the ring of the one deployed first).
+pub fn pareto_svg(report: &ParetoReport, numbers: &[usize], last: Option<usize>) -> Result<String> {
     let p_succ = report.mission_probability_of_success;
     let points = &report.solutions;
     if let Some(i) = points.iter().position(|s| !s.probability_of_success.is_finite() || !s.expected_cost.is_finite()) {
@@ -79,8 +81,10 @@ pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
     if !p_succ.is_finite() {
         return Err(Error::invalid("pareto.json mission_probability_of_success", "not a finite number"));
     }
-    if let Some(d) = report.deployed.filter(|d| *d >= points.len()) {
-        return Err(Error::invalid("pareto.json deployed", format!("index {d} of {} solutions", points.len())));
+    for (what, d) in [("pareto.json deployed", report.deployed), ("the plan deployed last", last)] {
+        if let Some(d) = d.filter(|d| *d >= points.len()) {
+            return Err(Error::invalid(what, format!("index {d} of {} solutions", points.len())));
+        }
     }
     let (w, h) = (720.0, 440.0);
     let (left, right, top, bottom) = (84.0, 24.0, 64.0, 56.0);
@@ -106,18 +110,9 @@ pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
         "<text id=\"pareto-title\" x=\"{left}\" y=\"24\" font-size=\"16\" font-weight=\"bold\">Pareto front: {}</text>\n",
         escape(&report.spec)
     );
-    legend(
-        &mut out,
-        left,
-        46.0,
-        &[
+    let mut entries = vec![
             ("legend-feasible", format!("<circle r=\"5\" fill=\"{FEASIBLE}\"/>"), "feasible"),
             ("legend-infeasible", format!("<circle r=\"5\" fill=\"{INFEASIBLE}\"/>"), "infeasible"),
-            (
-                "legend-deployed",
-                format!("<circle r=\"9\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>"),
-                "deployed",
-            ),
             (
                 "legend-region",
                 format!(
@@ -125,8 +120,26 @@ pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
                 ),
                 "P ≥ p_succ",
             ),
-        ],
-    );
+        ];
+    // A front shown for the plan deployed last rings no first one.
+    if report.deployed.is_some() {
+        entries.insert(
+            2,
+            (
+                "legend-deployed",
+                format!("<circle r=\"9\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>"),
+                if last.is_some() { "deployed first" } else { "deployed" },
+            ),
+        );
+    }
+    if last.is_some() {
+        entries.push((
+            "legend-deployed-last",
+            format!("<rect x=\"-8\" y=\"-8\" width=\"16\" height=\"16\" fill=\"none\" stroke=\"{LAST}\" stroke-width=\"2\"/>"),
+            "deployed last",
+        ));
+    }
+    legend(&mut out, left, 46.0, &entries);
 
     let py = y.at(p_succ);
     out += &format!(
@@ -180,18 +193,32 @@ pub fn pareto_svg(report: &ParetoReport, numbers: &[usize]) -> Result<String> {
         );
     }
     out += "</g>\n";
+    // The label goes to the point's left when the right edge is near; the last one's above the point.
+    let at = |d: usize| (x.at(points[d].expected_cost), y.at(points[d].probability_of_success));
+    let side = |cx: f64| if cx > w - right - 110.0 { (cx - 14.0, "end") } else { (cx + 14.0, "start") };
     if let Some(d) = report.deployed {
-        let (cx, cy) = (x.at(points[d].expected_cost), y.at(points[d].probability_of_success));
-        // The label goes to the point's left when the right edge is near.
-        let (lx, anchor) = if cx > w - right - 110.0 { (cx - 14.0, "end") } else { (cx + 14.0, "start") };
+        let ((cx, cy), (lx, anchor)) = (at(d), side(at(d).0));
         let d = numbers[d];
+        let name = if last.is_some() { "deployed first" } else { "deployed" };
         out += &format!(
             "<g id=\"deployed\" data-index=\"{d}\"><circle cx=\"{}\" cy=\"{}\" r=\"10\" fill=\"none\" stroke=\"{DEPLOYED}\" stroke-width=\"2\"/>\
-             <text x=\"{}\" y=\"{}\" text-anchor=\"{anchor}\" fill=\"{DEPLOYED}\" font-weight=\"bold\">deployed #{d}</text></g>\n",
+             <text x=\"{}\" y=\"{}\" text-anchor=\"{anchor}\" fill=\"{DEPLOYED}\" font-weight=\"bold\">{name} #{d}</text></g>\n",
             f(cx),
             f(cy),
             f(lx),
             f(cy + 18.0)
+        );
+    }
+    if let Some(d) = last {
+        let ((cx, cy), (lx, anchor)) = (at(d), side(at(d).0));
+        let d = numbers[d];
+        out += &format!(
+            "<g id=\"deployed-last\" data-index=\"{d}\"><rect x=\"{}\" y=\"{}\" width=\"24\" height=\"24\" fill=\"none\" stroke=\"{LAST}\" stroke-width=\"2\"/>\
+             <text x=\"{}\" y=\"{}\" text-anchor=\"{anchor}\" fill=\"{LAST}\" font-weight=\"bold\">deployed last #{d}</text></g>\n",
+            f(cx - 12.0),
+            f(cy - 12.0),
+            f(lx),
+            f(cy - 16.0)
         );
     }
     out += "</svg>\n";
@@ -452,8 +479,69 @@ pub fn gantt_svg(
             &laid_out
         }
     };
-    let agents: Vec<&str> = plan.agents().into_iter().chain(idle.iter().copied()).collect();
-    let layout = Timeline::new(plan, shown, agents.len());
+    let title = timeline_title(plan.actions.len(), shown.makespan, attempts_by_action);
+    let ran = vec![Ran::Planned; plan.actions.len()];
+    let drawn = Drawn { plan, shown, made: &made, ran: &ran, replans: &[] };
+    Ok(draw_timeline(&drawn, idle, &title, attempts_by_action.is_some()))
+}
+
+/// The timeline after adaptation: the actions each A3 found started (`executed`, faded, those
+/// abandoned outlined), a line at each re-plan, then `plan`, deployed last, from `start` on the
+/// mission's clock, with the failures reported on it and the retry slots its `bounds` allow.
+pub fn adapted_gantt_svg(
+    mission: &crate::mission::Mission,
+    executed: &[crate::record::Executed],
+    replans: &[f64],
+    (plan, start): (&Plan, f64),
+    failures: &[u32],
+    bounds: &[u32],
+    idle: &[&str],
+) -> Result<String> {
+    if bounds.len() != plan.actions.len() || failures.len() != plan.actions.len() {
+        return Err(Error::invalid(
+            "attempt bounds",
+            format!("{} bounds and {} failures for a plan of {} actions", bounds.len(), failures.len(), plan.actions.len()),
+        ));
+    }
+    let made: Vec<usize> = failures.iter().map(|&f| f as usize + 1).collect();
+    let slots: Vec<u32> = bounds.iter().zip(&made).map(|(&b, &m)| b.min(SLOTS_DRAWN).max(m as u32)).collect();
+    let own = Schedule::new(mission, plan, &slots);
+    let before = executed.iter().map(|e| (e.agent.clone(), e.step.clone(), e.attempts.clone(), e.duration));
+    let after = plan.actions.iter().zip(&own.actions).map(|(a, s)| {
+        (a.agent.clone(), a.step.clone(), s.attempts.iter().map(|t| start + t).collect::<Vec<_>>(), s.duration)
+    });
+    let (mut actions, mut scheduled) = (Vec::new(), Vec::new());
+    for (index, (agent, step, attempts, duration)) in before.chain(after).enumerate() {
+        actions.push(crate::plan::Action { index, agent: agent.clone(), step });
+        scheduled.push(crate::plan::schedule::ScheduledAction { index, agent, attempts, duration });
+    }
+    let makespan = scheduled.iter().map(|a| a.end()).fold(0.0, f64::max);
+    let shown = Schedule { schema_version: Default::default(), actions: scheduled, makespan };
+    let whole = Plan { planner: plan.planner.clone(), actions };
+    let ran: Vec<Ran> = executed
+        .iter()
+        .map(|e| if e.abandoned { Ran::Abandoned } else { Ran::Executed })
+        .chain(std::iter::repeat_n(Ran::Planned, plan.actions.len()))
+        .collect();
+    let made: Vec<usize> = executed.iter().map(|e| e.attempts.len()).chain(made).collect();
+    let title =
+        format!("Timeline after adaptation: makespan {} with every retry slot used", crate::template::number(makespan));
+    let drawn = Drawn { plan: &whole, shown: &shown, made: &made, ran: &ran, replans };
+    Ok(draw_timeline(&drawn, idle, &title, true))
+}
+
+/// Whether an action drawn ran before a re-plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ran {
+    Planned,
+    Executed,
+    /// Its attempt was under way at the re-plan and given up.
+    Abandoned,
+}
+
+fn draw_timeline(drawn: &Drawn, idle: &[&str], title: &str, slots: bool) -> String {
+    let agents: Vec<&str> = drawn.plan.agents().into_iter().chain(idle.iter().copied()).collect();
+    let layout = Timeline::new(drawn.plan, drawn.shown, agents.len());
     let mut out = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" \
          font-family=\"sans-serif\" font-size=\"11\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"timeline-title\">\n",
@@ -463,21 +551,34 @@ pub fn gantt_svg(
         f(layout.h)
     );
     out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(layout.w), f(layout.h));
-    timeline_heading(&mut out, plan, shown, attempts_by_action);
+    timeline_heading(&mut out, title, slots);
     layout.axis(&mut out, agents.len());
-    let drawn = Drawn { plan, shown, made: &made };
     for (r, agent) in agents.iter().enumerate() {
-        layout.row(&mut out, r, agent, idle.contains(agent), &drawn);
+        layout.row(&mut out, r, agent, idle.contains(agent), drawn);
+    }
+    for &t in drawn.replans {
+        let x = f(layout.t(t));
+        out += &format!(
+            "<g class=\"replan\" data-time=\"{t}\"><line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{LAST}\" stroke-width=\"1.5\" stroke-dasharray=\"5 3\"/>\
+             <text x=\"{x}\" y=\"{}\" text-anchor=\"middle\" fill=\"{LAST}\">re-plan at {}</text></g>\n",
+            f(layout.top - 4.0),
+            f(layout.top + agents.len() as f64 * layout.row),
+            f(layout.top - 8.0),
+            crate::template::number(t)
+        );
     }
     out += "</svg>\n";
-    Ok(out)
+    out
 }
 
-/// What the timeline draws: the plan, its schedule as shown, and the attempts each action made.
+/// What the timeline draws: the plan, its schedule as shown, the attempts each action made, which
+/// of them ran before a re-plan, and the re-plans' times.
 struct Drawn<'a> {
     plan: &'a Plan,
     shown: &'a Schedule,
     made: &'a [usize],
+    ran: &'a [Ran],
+    replans: &'a [f64],
 }
 
 /// The timeline's geometry: the width of a time unit, the margins, a row's and a bar's height, the
@@ -536,7 +637,7 @@ impl Timeline {
 
     /// One agent's row: its name, and each of its actions as a box per attempt (made) or retry slot.
     fn row(&self, out: &mut String, r: usize, agent: &str, idle: bool, drawn: &Drawn) {
-        let Drawn { plan, shown, made } = drawn;
+        let Drawn { plan, shown, made, ran, .. } = drawn;
         let (row, w) = (self.row, self.w);
         let y0 = self.top + r as f64 * row;
         let stripe = if r.is_multiple_of(2) { "#f6f7f9" } else { "#fff" };
@@ -562,12 +663,15 @@ impl Timeline {
             let label = action_label(&action.step);
             let slots = &shown.actions[i].attempts;
             let width = (shown.actions[i].duration * self.unit).max(3.0);
+            let (class, note) = match ran[i] {
+                Ran::Planned => ("", format!("attempts {} of {}", made[i], slots.len())),
+                Ran::Executed => (" executed\" opacity=\"0.5", "ran before a re-plan".to_string()),
+                Ran::Abandoned => (" abandoned\" opacity=\"0.35", "abandoned at a re-plan".to_string()),
+            };
             *out += &format!(
-                "<g class=\"action {kind}\" data-index=\"{i}\"><title>{}: {} (attempts {} of {})</title>",
+                "<g class=\"action {kind}{class}\" data-index=\"{i}\"><title>{}: {} ({note})</title>",
                 escape(agent),
                 escape(&label),
-                made[i],
-                slots.len()
             );
             for (k, &start) in slots.iter().enumerate() {
                 self.attempt(
@@ -636,28 +740,23 @@ impl Timeline {
     }
 }
 
-/// The timeline's title (the makespan shown, with every retry slot where bounds are drawn) and legend.
-fn timeline_heading(out: &mut String, plan: &Plan, shown: &Schedule, attempts_by_action: Option<&[u32]>) {
-    let title = match attempts_by_action {
+/// The title of a plan's timeline: the makespan shown, with every retry slot where bounds are drawn.
+fn timeline_title(actions: usize, makespan: f64, attempts_by_action: Option<&[u32]>) -> String {
+    let makespan = crate::template::number(makespan);
+    match attempts_by_action {
         Some(bounds) if bounds.iter().any(|&b| b > SLOTS_DRAWN) => format!(
-            "Timeline: {} actions, makespan {} with every retry slot used (at most {SLOTS_DRAWN} drawn per action)",
-            plan.actions.len(),
-            crate::template::number(shown.makespan)
+            "Timeline: {actions} actions, makespan {makespan} with every retry slot used (at most {SLOTS_DRAWN} drawn per action)"
         ),
-        Some(_) => {
-            format!(
-                "Timeline: {} actions, makespan {} with every retry slot used",
-                plan.actions.len(),
-                crate::template::number(shown.makespan)
-            )
-        }
-        None => {
-            format!("Timeline: {} actions, makespan {}", plan.actions.len(), crate::template::number(shown.makespan))
-        }
-    };
+        Some(_) => format!("Timeline: {actions} actions, makespan {makespan} with every retry slot used"),
+        None => format!("Timeline: {actions} actions, makespan {makespan}"),
+    }
+}
+
+/// The timeline's title and legend (with the retry slots where bounds are drawn).
+fn timeline_heading(out: &mut String, title: &str, slots: bool) {
     *out += &format!(
         "<text id=\"timeline-title\" x=\"10\" y=\"22\" font-size=\"14\" font-weight=\"bold\">{}</text>\n",
-        escape(&title)
+        escape(title)
     );
     let mut entries = vec![
         ("legend-move", format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{MOVE}\"/>"), "move"),
@@ -667,7 +766,7 @@ fn timeline_heading(out: &mut String, plan: &Plan, shown: &Schedule, attempts_by
             "task attempt",
         ),
     ];
-    if attempts_by_action.is_some() {
+    if slots {
         entries.push((
             "legend-slot",
             format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{TASK}\" fill-opacity=\"0.25\" stroke=\"{TASK}\" stroke-dasharray=\"3 2\"/>"),
@@ -707,7 +806,7 @@ mod tests {
 
     #[test]
     fn points_carry_the_numbers_of_pareto_json_and_idle_agents_get_a_row() {
-        let svg = pareto_svg(&report(&[(1.0, 2.0), (0.9, 1.0)], Some(1)), &[7, 1203]).unwrap();
+        let svg = pareto_svg(&report(&[(1.0, 2.0), (0.9, 1.0)], Some(1)), &[7, 1203], None).unwrap();
         assert!(
             svg.contains("deployed #1203") && svg.contains("<title>#7: ") && svg.contains("<title>#1203: "),
             "{svg}"
@@ -725,7 +824,7 @@ mod tests {
         let unbounded = regex::Regex::new(r"\bNaN\b|\binf\b").unwrap();
         for (points, deployed) in [(vec![], None), (vec![(1.0, 5.0)], Some(0)), (vec![(1.0, 0.0), (1.0, 0.0)], Some(1))]
         {
-            let svg = pareto_svg(&report(&points, deployed), &(0..points.len()).collect::<Vec<_>>()).unwrap();
+            let svg = pareto_svg(&report(&points, deployed), &(0..points.len()).collect::<Vec<_>>(), None).unwrap();
             assert!(!unbounded.is_match(&svg), "{svg}");
             assert_eq!(svg.matches("class=\"point ").count(), points.len());
         }
@@ -761,9 +860,9 @@ mod tests {
 
     #[test]
     fn bad_input_is_named() {
-        let e = pareto_svg(&report(&[(0.5, f64::NAN)], None), &[0]).unwrap_err().to_string();
+        let e = pareto_svg(&report(&[(0.5, f64::NAN)], None), &[0], None).unwrap_err().to_string();
         assert_eq!(e, "pareto.json solutions[0]: non-finite objective value");
-        let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3)), &[0]).unwrap_err().to_string();
+        let e = pareto_svg(&report(&[(0.5, 1.0)], Some(3)), &[0], None).unwrap_err().to_string();
         assert_eq!(e, "pareto.json deployed: index 3 of 1 solutions");
         let plan = orchestrate_core::testing::example3();
         let vineyard = orchestrate_core::testing::spec("vineyard");

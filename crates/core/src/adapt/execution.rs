@@ -58,6 +58,22 @@ impl<'a> Snapshot<'a> {
         Snapshot { mission, plan, failures, schedule, phases }
     }
 
+    /// The actions started by the time, for a plan that started at `start` on the mission's clock:
+    /// a move under way ends, a task attempt under way is abandoned.
+    pub fn executed(&self, start: f64) -> Vec<crate::record::Executed> {
+        let actions = self.plan.actions.iter().zip(&self.schedule.actions).zip(&self.phases);
+        actions
+            .filter(|(_, phase)| **phase != Phase::Pending)
+            .map(|((a, s), phase)| crate::record::Executed {
+                agent: a.agent.clone(),
+                step: a.step.clone(),
+                attempts: s.attempts.iter().map(|t| start + t).collect(),
+                duration: s.duration,
+                abandoned: *phase == Phase::Current && matches!(a.step, Step::Do { .. }),
+            })
+            .collect()
+    }
+
     /// The plan action in which `agent` does `task`.
     pub fn task_action(&self, agent: &str, task: &str) -> Option<usize> {
         self.plan

@@ -135,6 +135,8 @@ pub struct Adaptation {
     spent_before: f64,
     /// The agents lost, each with its time.
     lost: Vec<(String, f64)>,
+    /// What ran of the plan an A3 has just replaced, for its decision.
+    replaced: Vec<crate::record::Executed>,
 }
 
 /// A decision, the error of a stage that failed after the change set was recorded (the caller's exit
@@ -198,6 +200,7 @@ impl Adaptation {
             start: 0.0,
             spent_before: 0.0,
             lost: Vec::new(),
+            replaced: Vec::new(),
             failures,
             set,
             deployed,
@@ -420,6 +423,7 @@ impl Adaptation {
             }),
             unsafe_plan: self.stranded(time).is_some(),
             degraded,
+            executed: std::mem::take(&mut self.replaced),
             why: Some(Explanation {
                 // The bounds of tasks done no longer matter (a re-synthesised set leaves them out).
                 bounds: Explanation::changes(&before, &self.deployed().max_attempts)
@@ -839,6 +843,7 @@ impl Adaptation {
         let artifacts = &replanned.artifacts;
         let p_succ = self.mission.requirements.mission_probability_of_success;
         self.spent_before += self.snapshot(time).spent();
+        self.replaced = self.snapshot(time).executed(self.start);
         self.failures = vec![0; artifacts.plan.actions.len()];
         self.mission = artifacts.mission.clone();
         self.mission.requirements.mission_probability_of_success = p_succ;

@@ -102,6 +102,26 @@ pub struct Decision {
     /// A plan deployed by consent (`--degrade`) where none kept p_succ with every task.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub degraded: Option<Degraded>,
+    /// After an A3: the actions of the plan it replaced that had started by then (the report draws
+    /// what was executed before the new plan).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub executed: Vec<Executed>,
+}
+
+/// An action of a replaced plan as far as it ran, on the mission's clock.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Executed {
+    pub agent: String,
+    #[serde(flatten)]
+    pub step: crate::plan::Step,
+    /// Start time of each attempt made (a move has one).
+    #[serde(serialize_with = "super::time::whole_list")]
+    pub attempts: Vec<f64>,
+    #[serde(serialize_with = "super::time::whole")]
+    pub duration: f64,
+    /// A task attempt under way at the re-plan: abandoned, the task left to the new plan.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub abandoned: bool,
 }
 
 /// What a degraded plan gives up: the optional tasks it drops, or p_succ itself.
@@ -211,7 +231,16 @@ pub struct Deployed {
     pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
 }
 
+/// The mark of a decision whose plan gives actions to a lost agent.
+const UNSAFE: &str = "UNSAFE: the plan deployed gives actions to a lost agent";
+
 impl Decision {
+    /// The decision's UNSAFE and DEGRADED marks, as the table words them.
+    pub fn marks(&self) -> Vec<String> {
+        let unsafe_mark = self.unsafe_plan.then(|| UNSAFE.to_string());
+        unsafe_mark.into_iter().chain(self.degraded.as_ref().map(Degraded::line)).collect()
+    }
+
     /// The names of the set's changes, as the table shows them ("task_failure+agent_probability").
     pub fn change_names(&self) -> String {
         self.changes.iter().map(Change::name).collect::<Vec<_>>().join("+")
@@ -266,7 +295,7 @@ impl AdaptationLog {
             }
         }
         for d in self.decisions.iter().filter(|d| d.unsafe_plan) {
-            let _ = writeln!(out, "at {}: UNSAFE: the plan deployed gives actions to a lost agent", d.time);
+            let _ = writeln!(out, "at {}: {UNSAFE}", d.time);
         }
         for d in &self.decisions {
             if let Some(degraded) = &d.degraded {

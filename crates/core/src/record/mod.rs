@@ -13,7 +13,8 @@ pub mod simulation;
 pub mod time;
 
 pub use adaptation::{
-    AdaptationLog, BoundChange, Change, Decision, DecisionKind, Degraded, Deployed, Event, Explanation, StageError,
+    AdaptationLog, BoundChange, Change, Decision, DecisionKind, Degraded, Deployed, Event, Executed, Explanation,
+    StageError,
     Survivors,
 };
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
