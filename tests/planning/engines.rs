@@ -95,10 +95,10 @@ fn binding(tasks: usize, agents: usize, seed: u64) -> Mission {
 }
 
 #[test]
-#[ignore = "heavy: CP-SAT and SymK on 14 missions, two at a time (~1 min)"]
+#[ignore = "heavy: CP-SAT and SymK on 9 missions, two at a time (~40 s)"]
 fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where_occupancy_binds() {
-    // Each family (size, grid, agents together or apart) in every run, one of its two distance
-    // ranges by rotation.
+    // A quarter of the 20 generated (ten families of size, grid, agents together or apart, each in
+    // two distance ranges) in every run, by rotation, so that four runs take all.
     let rotation = common::rotation("engines");
     let mut missions: Vec<Mission> = Vec::new();
     let mut n = 0;
@@ -116,7 +116,7 @@ fn cpsat_proves_the_least_travel_symk_opt_proves_on_generated_missions_and_where
     ] {
         for max_distance in [1, 3] {
             n += 1;
-            if (n + rotation).is_multiple_of(2) {
+            if !(n + rotation).is_multiple_of(4) {
                 continue;
             }
             let g = Generation {

@@ -182,11 +182,13 @@ fn value_by_hand(mission: &Mission, plan: &orchestrate::plan::Plan) -> f64 {
 }
 
 #[test]
-#[ignore = "heavy: CP-SAT on the ward and on 14 generated missions (zero distances, a shared start), symk-opt on the allocations that could beat it (~30 s)"]
+#[ignore = "heavy: CP-SAT on the ward and on 8 of 14 generated missions (zero distances, a shared start), symk-opt on the allocations that could beat it (~20 s)"]
 fn the_cost_objective_plans_the_least_travel_plus_expected_cost_that_a_brute_force_finds() {
     let mut planner = PlannerWorker::new();
     let mut missions = vec![common::mission("ward"), ward_with_limits(3.2, None).unwrap()];
-    for seed in 1..=14u64 {
+    // The zero distances (13) and the shared start (14) in every run, half of the others by rotation.
+    let rotation = common::rotation("objective");
+    for seed in (1..=14u64).filter(|s| *s >= 13 || (s + rotation).is_multiple_of(2)) {
         let g = orchestrate::generate::Generation {
             tasks: 5 + (seed % 3) as usize,
             agents: 2 + (seed % 2) as usize,
