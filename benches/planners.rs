@@ -18,6 +18,9 @@ use std::collections::HashSet;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+#[path = "../tests/common/fleet.rs"]
+mod fleet;
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -180,8 +183,39 @@ fn fleet() {
     println!();
 }
 
+/// Decentralised adaptation on the 30 x 6 fleet: 20 adaptive executions (seeds 0-19), each failure
+/// decided with `--decentralised`; the latency of the decisions the agents made alone and of the
+/// mission's, median, 95th percentile and largest.
+fn decentralised(dir: &Path) {
+    let run = fleet::likely_fleet_run(dir);
+    let mut session = Session::default();
+    let config = AdaptConfig { decentralised: true, ..AdaptConfig::default() };
+    let knowledge = orchestrate::monitor::knowledge(&run, config).unwrap();
+    let (mut local, mut mission) = (Vec::new(), Vec::new());
+    for seed in 0..20 {
+        orchestrate::simulate::observed(&knowledge, seed, &mut session, &mut |_, d| {
+            let into = if d.decided_by.is_some() { &mut local } else { &mut mission };
+            into.push(d.latency_ms);
+        })
+        .unwrap();
+    }
+    println!("| 30 x 6 fleet, 20 failure streams | decisions | median ms | 95th percentile ms | largest ms |");
+    println!("|---|---:|---:|---:|---:|");
+    for (label, mut ms) in [("by an agent alone", local), ("by the mission", mission)] {
+        ms.sort_by(f64::total_cmp);
+        let at = |q: f64| ms.get(((ms.len() as f64 - 1.0) * q).round() as usize).copied().unwrap_or(f64::NAN);
+        println!("| {label} | {} | {:.3} | {:.3} | {:.3} |", ms.len(), at(0.5), at(0.95), at(1.0));
+    }
+    println!();
+}
+
 fn main() {
     let dir = tempfile::tempdir().unwrap();
+    if std::env::args().any(|a| a == "--decentralised") {
+        println!("## Decentralised adaptation\n");
+        decentralised(dir.path());
+        return;
+    }
     println!("## S2 at fleet scale\n");
     fleet();
     if std::env::args().any(|a| a == "--fleet") {

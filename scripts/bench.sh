@@ -3,7 +3,8 @@
 # end-to-end times, the exact front on generated 10-13-task missions (benches/table.rs), then the
 # planners per engine and A3's latency (benches/planners.rs). `--quick` prints the first table's quick
 # part only; `--planners` the planners' table only; `--adapt` the time of long adaptation sessions only;
-# `--fleet` the fleet missions end to end (S2's plan, its gap and proof, S4, the epsilon front).
+# `--fleet` the fleet missions end to end (S2's plan, its gap and proof, S4, the epsilon front);
+# `--decentralised` the latency of decentralised decisions on a 30 x 6 fleet.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >&2
@@ -126,6 +127,10 @@ PY
 40 8 6x6 --apart
 30 6 4x4 --apart
 MISSIONS
+  exit 0
+fi
+if [ "${1:-}" = "--decentralised" ]; then
+  cargo bench --quiet --bench planners -- --decentralised 2>/dev/null
   exit 0
 fi
 if [ "${1:-}" != "--planners" ]; then

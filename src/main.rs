@@ -191,6 +191,10 @@ struct AdaptArgs {
     /// fewest tasks marked `optional` that let p_succ be kept, else the highest P at hand.
     #[arg(long)]
     degrade: bool,
+    /// Each agent holds a share of p_succ and decides alone on changes to its own tasks (failures,
+    /// PSuccess), from its own front; the mission decides where it cannot keep its share.
+    #[arg(long)]
+    decentralised: bool,
     /// Print adaptation.json on stdout (file mode).
     #[arg(long)]
     json: bool,
@@ -209,6 +213,9 @@ struct SimulateArgs {
     /// Feed each failure to the adaptation loop (C1) and report both executions.
     #[arg(long)]
     adaptive: bool,
+    /// With --adaptive: the agents decide within their shares of p_succ (`adapt --decentralised`).
+    #[arg(long, requires = "adaptive")]
+    decentralised: bool,
     #[arg(long)]
     json: bool,
 }
@@ -639,11 +646,11 @@ fn baseline_command(
 
 /// `orchestrate adapt`: run-time adaptation.
 fn adapt_command(
-    AdaptArgs { run, events, deploy, prefer, checker, planner, degrade, json }: AdaptArgs,
+    AdaptArgs { run, events, deploy, prefer, checker, planner, degrade, decentralised, json }: AdaptArgs,
     session: &mut Session,
 ) -> Result<()> {
     let planner = planner.config()?;
-    let mut config = AdaptConfig { deploy, planner, degrade, ..AdaptConfig::default() };
+    let mut config = AdaptConfig { deploy, planner, degrade, decentralised, ..AdaptConfig::default() };
     config.search.checker = checker;
     config.search.preference = prefer;
     let live = events == "-";
@@ -680,10 +687,11 @@ fn adapt_command(
 
 /// `orchestrate simulate`: Monte Carlo executions.
 fn simulate_command(
-    SimulateArgs { run, runs, seed, confidence, adaptive, json }: SimulateArgs,
+    SimulateArgs { run, runs, seed, confidence, adaptive, decentralised, json }: SimulateArgs,
     session: &mut Session,
 ) -> Result<()> {
-    let adaptation = orchestrate::monitor::knowledge(&run, AdaptConfig { replan: false, ..AdaptConfig::default() })?;
+    let adaptation =
+        orchestrate::monitor::knowledge(&run, AdaptConfig { replan: false, decentralised, ..AdaptConfig::default() })?;
     let report = simulate(&adaptation, &SimulationConfig { runs, seed, confidence, adaptive }, session)?;
     if json {
         say!("{}", to_json(&report)?);

@@ -2,6 +2,8 @@
 //! closed form.
 #![allow(dead_code)]
 
+pub mod fleet;
+
 use orchestrate::assert_near;
 use orchestrate::mission::Mission;
 use orchestrate::plan::{Plan, Step};

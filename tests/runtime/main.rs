@@ -6,4 +6,5 @@ mod common;
 
 mod adapt;
 mod behaviortree;
+mod decentralised;
 mod simulate;

@@ -93,6 +93,7 @@ mod tests {
             unsafe_plan: false,
             degraded: None,
             executed: Vec::new(),
+            decided_by: None,
         }
     }
 

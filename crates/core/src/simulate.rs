@@ -105,7 +105,7 @@ pub fn simulate(
         // Running sums, not the runs: memory stays the same for any number of runs.
         let mut sums = Sums::default();
         for _ in 0..config.runs {
-            sums.add(&run_once(knowledge, adaptive, &mut rng, engines)?);
+            sums.add(&run_once(knowledge, adaptive, &mut rng, engines, &mut |_, _| ())?);
         }
         Ok((sums.summary(z), sums))
     };
@@ -145,11 +145,25 @@ struct RunOutcome {
     duration: Option<f64>,
 }
 
+/// One adaptive execution of the deployed plan, its attempts drawn from `seed`: each failure goes
+/// to the adaptation loop, and `observe` sees each decision with the knowledge after it (a test
+/// checks every decision of a stream this way). Whether the mission succeeded.
+pub fn observed(
+    knowledge: &Adaptation,
+    seed: u64,
+    engines: &mut dyn Engines,
+    observe: &mut dyn FnMut(&Adaptation, &crate::adapt::Decision),
+) -> Result<bool> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    Ok(run_once(knowledge, true, &mut rng, engines, observe)?.success)
+}
+
 fn run_once(
     knowledge: &Adaptation,
     adaptive: bool,
     rng: &mut ChaCha8Rng,
     engines: &mut dyn Engines,
+    observe: &mut dyn FnMut(&Adaptation, &crate::adapt::Decision),
 ) -> Result<RunOutcome> {
     let (mission, plan) = (knowledge.mission(), knowledge.plan());
     let agents = plan.agents();
@@ -203,6 +217,7 @@ fn run_once(
                 crate::adapt::Applied { failure: Some(failure), .. } => return Err(failure),
                 applied => applied.decision,
             };
+            observe(a, &decision);
             if matches!(decision.decision, DecisionKind::A1 | DecisionKind::A2 | DecisionKind::A3) {
                 adaptations += 1;
             }

@@ -10,6 +10,7 @@
 //! are written once, in docs/adaptation.md; `tests.rs` pins each.
 
 mod execution;
+mod local;
 #[cfg(test)]
 mod tests;
 
@@ -50,6 +51,9 @@ pub struct AdaptConfig {
     pub keep_replans: bool,
     /// `--degrade`: where no plan keeps p_succ, deploy a degraded one by consent ([`Degraded`]).
     pub degrade: bool,
+    /// `--decentralised`: a change to one agent's own tasks is that agent's to decide, within its
+    /// share of p_succ (see `local`).
+    pub decentralised: bool,
 }
 
 impl Default for AdaptConfig {
@@ -61,6 +65,7 @@ impl Default for AdaptConfig {
             deploy: None,
             keep_replans: false,
             degrade: false,
+            decentralised: false,
         }
     }
 }
@@ -137,6 +142,9 @@ pub struct Adaptation {
     lost: Vec<(String, f64)>,
     /// What ran of the plan an A3 has just replaced, for its decision.
     replaced: Vec<crate::record::Executed>,
+    /// `--decentralised`: each agent's share of p_succ, handed out at each mission decision (none
+    /// where the deployed plan does not reach p_succ).
+    shares: std::collections::BTreeMap<String, f64>,
 }
 
 /// A decision, the error of a stage that failed after the change set was recorded (the caller's exit
@@ -193,7 +201,7 @@ impl Adaptation {
             ));
         }
         let failures = vec![0; plan.actions.len()];
-        Ok(Adaptation {
+        let mut adaptation = Adaptation {
             config,
             mission,
             plan,
@@ -201,6 +209,7 @@ impl Adaptation {
             spent_before: 0.0,
             lost: Vec::new(),
             replaced: Vec::new(),
+            shares: Default::default(),
             failures,
             set,
             deployed,
@@ -208,7 +217,9 @@ impl Adaptation {
             received: 0,
             log: AdaptationLog::default(),
             plan_file: Some("plan.json".to_string()),
-        })
+        };
+        adaptation.share_out(0.0)?;
+        Ok(adaptation)
     }
 
     /// The engine an A3 would plan with, if A3 may run.
@@ -385,8 +396,21 @@ impl Adaptation {
             self.mission.tasks.iter().filter(|t| now.is_done(&t.id)).map(|t| t.id.clone()).collect()
         };
         let mut why = Explanation::default();
+        let mut decided_by = None;
         let outcome = self
-            .decide(time, values, &mut stages, &mut why, engines)
+            .decide_locally(time, set, &mut why, engines.clock())
+            .and_then(|local| match local {
+                local::Local::Decided(kind, agent) => {
+                    decided_by = Some(agent);
+                    Ok((kind, None, None))
+                }
+                local::Local::Escalated(reason) => {
+                    let decided = self.decide(time, values, &mut stages, &mut why, engines);
+                    why.trigger = format!("{reason}: escalated to the mission, {}", why.trigger);
+                    decided
+                }
+                local::Local::Mission => self.decide(time, values, &mut stages, &mut why, engines),
+            })
             .and_then(|decided| match decided {
                 (DecisionKind::NoPlan, Some(reason), replanned) if self.config.degrade => {
                     self.degrade(time, &mut stages, reason, replanned, engines)
@@ -406,6 +430,11 @@ impl Adaptation {
             }
             Err(e) => (DecisionKind::NoPlan, None, None, None, None, Some(e)),
         };
+        // A mission decision hands out the shares anew (a model that cannot be built leaves none,
+        // so that every later change goes to the mission).
+        if decided_by.is_none() && self.share_out(time).is_err() {
+            self.shares.clear();
+        }
         let decision = Decision {
             time,
             changes: set.iter().map(|e| e.change.clone()).collect(),
@@ -424,6 +453,7 @@ impl Adaptation {
             unsafe_plan: self.stranded(time).is_some(),
             degraded,
             executed: std::mem::take(&mut self.replaced),
+            decided_by,
             why: Some(Explanation {
                 // The bounds of tasks done no longer matter (a re-synthesised set leaves them out).
                 bounds: Explanation::changes(&before, &self.deployed().max_attempts)

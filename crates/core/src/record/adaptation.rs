@@ -106,6 +106,10 @@ pub struct Decision {
     /// what was executed before the new plan).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub executed: Vec<Executed>,
+    /// `--decentralised`: the agent that decided alone, within its share of p_succ (absent where the
+    /// mission decided, an escalation included).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub decided_by: Option<String>,
 }
 
 /// An action of a replaced plan as far as it ran, on the mission's clock.
@@ -275,10 +279,12 @@ impl AdaptationLog {
     /// The log as a text table, one row per decision, then the reason or error of each "no plan".
     pub fn table(&self) -> String {
         let [time, change, decision, stages, p, e, latency] = Self::COLUMNS;
-        let mut out = format!("{time:>5}  {change:<22} {decision:<8} {stages:<22} {p:>12} {e:>12} {latency:>10}\n");
+        // Wider where an agent decided alone ("none by worker2").
+        let w = self.decisions.iter().map(|d| d.cells()[2].len()).fold(8, usize::max);
+        let mut out = format!("{time:>5}  {change:<22} {decision:<w$} {stages:<22} {p:>12} {e:>12} {latency:>10}\n");
         for d in &self.decisions {
             let [time, change, decision, stages, p, e, latency] = d.cells();
-            let _ = writeln!(out, "{time:>5}  {change:<22} {decision:<8} {stages:<22} {p:>12} {e:>12} {latency:>10}");
+            let _ = writeln!(out, "{time:>5}  {change:<22} {decision:<w$} {stages:<22} {p:>12} {e:>12} {latency:>10}");
         }
         for d in &self.decisions {
             if let Some(e) = &d.error {
@@ -304,7 +310,7 @@ impl AdaptationLog {
         }
         for d in &self.decisions {
             if let Some(why) = &d.why {
-                let _ = writeln!(out, "why at {} ({}): {}", d.time, d.decision, why.line());
+                let _ = writeln!(out, "why at {} ({}): {}", d.time, d.cells()[2], why.line());
             }
         }
         out
@@ -318,7 +324,10 @@ impl Decision {
         [
             self.time.to_string(),
             self.change_names(),
-            self.decision.to_string(),
+            match &self.decided_by {
+                Some(agent) => format!("{} by {agent}", self.decision),
+                None => self.decision.to_string(),
+            },
             self.stages.iter().map(Stage::to_string).collect::<Vec<_>>().join(","),
             value(self.probability_of_success, 9),
             value(self.expected_cost, 6),

@@ -355,6 +355,47 @@ fn thin<T>(entries: Vec<Entry<T>>, delta: f64, rest: f64, floor: f64) -> Vec<Ent
     kept
 }
 
+/// No E of an agent's chain exceeds its distances plus, per task, its costliest useful bound.
+fn most_cost(agent: &AgentModel, bounds: &[Vec<Bound>]) -> f64 {
+    agent
+        .steps
+        .iter()
+        .zip(bounds)
+        .map(|(step, bounds)| match &step.kind {
+            StepKind::Move { distance, .. } => *distance,
+            StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
+        })
+        .sum()
+}
+
+/// The exact front of agent `k`'s chain alone (its own P and E), unless it exceeds `budget`: each
+/// point's `attempts` are the bounds of the agent's genes, in order. With the per-agent composition
+/// the mission's P is the product of these, so an agent that keeps its share of p_succ can choose
+/// from here without the others.
+pub fn agent_pareto_front(
+    model: &RetryModel,
+    k: usize,
+    budget: FrontBudget,
+    clock: &SharedClock,
+) -> std::result::Result<Vec<Solution>, Exceeded> {
+    let meter = Meter { budget, timer: Timer::start(clock) };
+    let agent = &model.agents[k];
+    let bounds: Vec<Vec<Bound>> =
+        agent.steps.iter().map(|step| bound_measures(model, &step.kind, &meter)).collect::<std::result::Result<_, _>>()?;
+    let (own, choices) = agent_front(agent, &bounds, 0, most_cost(agent, &bounds), &meter, None)?;
+    // Exact ties are merged; what the slack kept beside its dominators goes here.
+    Ok(prune(own, (0.0, 0.0))
+        .into_iter()
+        .map(|x| {
+            let mut attempts = vec![0; agent.genes.len()];
+            for (gene, n) in choices.walk(x.witness) {
+                attempts[gene - agent.genes.start] = n;
+            }
+            Solution { attempts, probability_of_success: x.p, expected_cost: x.e }
+        })
+        .collect())
+}
+
 /// The exact Pareto front of the model's attempt vectors under the per-agent composition, unless it
 /// exceeds `budget`.
 pub fn pareto_front(
@@ -413,17 +454,7 @@ fn fronts(
         .iter()
         .map(|a| a.steps.iter().map(|step| bound_measures(model, &step.kind, &meter)).collect())
         .collect::<std::result::Result<_, _>>()?;
-    // No E exceeds all distances plus, per task, its costliest useful bound.
-    let e_max: f64 = model
-        .agents
-        .iter()
-        .zip(&bounds)
-        .flat_map(|(a, b)| a.steps.iter().zip(b))
-        .map(|(step, bounds)| match &step.kind {
-            StepKind::Move { distance, .. } => *distance,
-            StepKind::Task { .. } => bounds.iter().map(|b| b.measure.1).fold(0.0, f64::max),
-        })
-        .sum();
+    let e_max: f64 = model.agents.iter().zip(&bounds).map(|(a, b)| most_cost(a, b)).sum();
     // Each agent's largest P, for the thinning's floor.
     let largest: Vec<f64> =
         model.agents.iter().map(|a| agent_measure(a, &model.max_attempts()[a.genes.clone()]).0).collect();
