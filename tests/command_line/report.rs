@@ -199,7 +199,11 @@ fn report_is_one_self_contained_page_with_both_charts() {
 /// The solution of a front whose bounds a decision deployed.
 fn solution_of(front: &Path, decision: &Value) -> Option<usize> {
     let front: Value = serde_json::from_str(&std::fs::read_to_string(front).unwrap()).unwrap();
-    front["solutions"].as_array().unwrap().iter().position(|s| s["max_attempts"] == decision["deployed"]["max_attempts"])
+    front["solutions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .position(|s| s["max_attempts"] == decision["deployed"]["max_attempts"])
 }
 
 fn adapted(run: &Path, events: &[Value]) -> (String, String, Vec<Value>) {
@@ -219,9 +223,9 @@ fn after_adapt_the_page_shows_the_plan_deployed_last_and_what_ran_before_it() {
     let rq2: Vec<Value> =
         serde_json::from_str(&std::fs::read_to_string(crate::common::spec("vineyard-rq2-events")).unwrap()).unwrap();
     let plan: Plan = serde_json::from_str(&std::fs::read_to_string(run.join("plan.json")).unwrap()).unwrap();
-    let first = serde_json::from_str::<Value>(&std::fs::read_to_string(run.join("pareto.json")).unwrap()).unwrap()
-        ["deployed"]
-        .clone();
+    let first =
+        serde_json::from_str::<Value>(&std::fs::read_to_string(run.join("pareto.json")).unwrap()).unwrap()["deployed"]
+            .clone();
 
     // The first failure makes an A1: its choice is squared on the run's front, beside the first ring.
     let (html, svg, decisions) = adapted(&run, &rq2[..1]);
@@ -230,7 +234,12 @@ fn after_adapt_the_page_shows_the_plan_deployed_last_and_what_ran_before_it() {
     assert_ne!(json!(k), first);
     assert!(svg.contains(&format!("<g id=\"deployed-last\" data-index=\"{k}\">")), "{svg}");
     assert!(svg.contains(&format!("<g id=\"deployed\" data-index=\"{first}\">")));
-    assert!(html.contains(&format!("Deployed last, by the decision at 1 (A1): plan.json, solution #{k} of the run&#x27;s front")), "{html}");
+    assert!(
+        html.contains(&format!(
+            "Deployed last, by the decision at 1 (A1): plan.json, solution #{k} of the run&#x27;s front"
+        )),
+        "{html}"
+    );
     // No re-plan: the run's plan, its failed attempt of t1l4 drawn beside the others' first ones.
     let tasks = plan.actions.iter().filter(|a| matches!(a.step, Step::Do { .. })).count();
     assert_eq!(count(&html, "class=\"attempt task\""), tasks + 1);
@@ -254,7 +263,8 @@ fn after_adapt_the_page_shows_the_plan_deployed_last_and_what_ran_before_it() {
         .filter(|e| e["kind"] == "do" && e.get("abandoned").is_none())
         .map(|e| e["task"].as_str().unwrap())
         .collect();
-    let mut every: Vec<String> = done.iter().map(|t| t.to_string()).chain(replan.tasks().map(|(_, t)| t.to_string())).collect();
+    let mut every: Vec<String> =
+        done.iter().map(|t| t.to_string()).chain(replan.tasks().map(|(_, t)| t.to_string())).collect();
     every.sort();
     let mut planned: Vec<String> = plan.tasks().map(|(_, t)| t.to_string()).collect();
     planned.sort();
@@ -273,7 +283,8 @@ fn after_adapt_the_page_shows_the_plan_deployed_last_and_what_ran_before_it() {
     assert_eq!(count(&html, "<g class=\"replan\" data-time=\"10\">"), 1);
     let faded = count(&html, " executed\" opacity=") + count(&html, " abandoned\" opacity=");
     assert_eq!(faded, executed.len());
-    let drawn = count(&html, "<g class=\"action move\" data-index") + count(&html, "<g class=\"action task\" data-index");
+    let drawn =
+        count(&html, "<g class=\"action move\" data-index") + count(&html, "<g class=\"action task\" data-index");
     assert_eq!(drawn, replan.actions.len());
 }
 

@@ -127,7 +127,11 @@ pub fn generate(g: &Generation) -> Result<Spec> {
         let t = types[rng.random_range(0..types.len())];
         let location = &locations[rng.random_range(0..locations.len())].id;
         let slot = t[1..].parse::<usize>().expect("t1..t3") - 1;
-        instances[slot].push(TaskInstanceSpec { id: format!("{t}{location}n{i}"), location: location.clone(), optional: false });
+        instances[slot].push(TaskInstanceSpec {
+            id: format!("{t}{location}n{i}"),
+            location: location.clone(),
+            optional: false,
+        });
     }
     let tasks = instances
         .into_iter()

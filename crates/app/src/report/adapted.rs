@@ -59,7 +59,9 @@ pub fn read(dir: &Path, log: AdaptationLog) -> Result<Adapted> {
             let folder = file
                 .strip_suffix("/plan.json")
                 .filter(|f| f.starts_with("a3-t") && !f.contains(['/', '\\']) && !f.contains(".."))
-                .ok_or_else(|| Error::invalid("adaptation.json deployed.plan", format!("{file} is not an A3's plan")))?;
+                .ok_or_else(|| {
+                    Error::invalid("adaptation.json deployed.plan", format!("{file} is not an A3's plan"))
+                })?;
             let at = dir.join(folder);
             let report = crate::files::read_report(&at.join("pareto.json"))?;
             let mission = Mission::parse(&report.spec, &crate::files::read_record(&at.join("spec.json"))?)?;
@@ -98,7 +100,9 @@ pub fn view(run: (&Mission, &Plan, &ParetoReport), adapted: &Adapted) -> Result<
         .iter()
         .map(|a| match &a.step {
             Step::Move { .. } => 1,
-            Step::Do { task, .. } => last.deployed.max_attempts.get(&a.agent).and_then(|m| m.get(task)).copied().unwrap_or(1),
+            Step::Do { task, .. } => {
+                last.deployed.max_attempts.get(&a.agent).and_then(|m| m.get(task)).copied().unwrap_or(1)
+            }
         })
         .collect();
     let executed: Vec<_> = decisions.iter().flat_map(|d| d.executed.iter().cloned()).collect();

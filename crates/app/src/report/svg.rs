@@ -111,16 +111,14 @@ pub fn pareto_svg(report: &ParetoReport, numbers: &[usize], last: Option<usize>)
         escape(&report.spec)
     );
     let mut entries = vec![
-            ("legend-feasible", format!("<circle r=\"5\" fill=\"{FEASIBLE}\"/>"), "feasible"),
-            ("legend-infeasible", format!("<circle r=\"5\" fill=\"{INFEASIBLE}\"/>"), "infeasible"),
-            (
-                "legend-region",
-                format!(
-                    "<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{FEASIBLE}\" fill-opacity=\"0.15\"/>"
-                ),
-                "P ≥ p_succ",
-            ),
-        ];
+        ("legend-feasible", format!("<circle r=\"5\" fill=\"{FEASIBLE}\"/>"), "feasible"),
+        ("legend-infeasible", format!("<circle r=\"5\" fill=\"{INFEASIBLE}\"/>"), "infeasible"),
+        (
+            "legend-region",
+            format!("<rect x=\"-6\" y=\"-6\" width=\"12\" height=\"12\" fill=\"{FEASIBLE}\" fill-opacity=\"0.15\"/>"),
+            "P ≥ p_succ",
+        ),
+    ];
     // A front shown for the plan deployed last rings no first one.
     if report.deployed.is_some() {
         entries.insert(
@@ -500,7 +498,12 @@ pub fn adapted_gantt_svg(
     if bounds.len() != plan.actions.len() || failures.len() != plan.actions.len() {
         return Err(Error::invalid(
             "attempt bounds",
-            format!("{} bounds and {} failures for a plan of {} actions", bounds.len(), failures.len(), plan.actions.len()),
+            format!(
+                "{} bounds and {} failures for a plan of {} actions",
+                bounds.len(),
+                failures.len(),
+                plan.actions.len()
+            ),
         ));
     }
     let made: Vec<usize> = failures.iter().map(|&f| f as usize + 1).collect();

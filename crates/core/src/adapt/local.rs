@@ -89,18 +89,25 @@ impl Adaptation {
         let model = &rest.model.agents[k];
         let genes = model.genes.clone();
         // The deployed bounds from now (a task failed past its bound has none left).
-        let mut vector: Vec<u32> =
-            attempts_of(&rest.model, self.deployed())?.iter().zip(&rest.used).map(|(n, u)| n.saturating_sub(*u)).collect();
+        let mut vector: Vec<u32> = attempts_of(&rest.model, self.deployed())?
+            .iter()
+            .zip(&rest.used)
+            .map(|(n, u)| n.saturating_sub(*u))
+            .collect();
         let requirements = &self.mission.requirements;
         let start = self.start;
-        let in_time = |v: &[u32]| {
-            let totals = rest.totals(&crate::record::attempts_by_agent(&rest.model, v));
-            (requirements.meets_worst_case_deadline(start + now.makespan(&totals).worst_case), totals)
-        };
+        let totals = |v: &[u32]| rest.totals(&crate::record::attempts_by_agent(&rest.model, v));
+        let worst = |v: &[u32]| start + now.makespan(&totals(v)).worst_case;
+        // A schedule per candidate only where a worst-case deadline asks for it.
+        let in_time =
+            |v: &[u32]| requirements.worst_case_deadline.is_none() || requirements.meets_worst_case_deadline(worst(v));
         let kept = vector[genes.clone()].iter().all(|&n| n >= 1);
         let p = if kept { agent_measure(model, &vector[genes.clone()]).0 } else { 0.0 };
-        let share_text = format!("{agent}'s share {share:.6} of p_succ {}", crate::template::number(requirements.mission_probability_of_success));
-        if kept && p >= share && in_time(&vector).0 {
+        let share_text = format!(
+            "{agent}'s share {share:.6} of p_succ {}",
+            crate::template::number(requirements.mission_probability_of_success)
+        );
+        if kept && p >= share && in_time(&vector) {
             why.trigger = format!("{agent}'s P from now {p:.6} keeps {share_text}");
             return Ok(Local::Decided(DecisionKind::None, agent));
         }
@@ -110,7 +117,9 @@ impl Adaptation {
         };
         let front = match agent_pareto_front(&rest.model, k, LOCAL_BUDGET, clock) {
             Ok(front) => front,
-            Err(e) => return Ok(Local::Escalated(format!("{}; {agent}'s own front exceeds its budget ({e})", why.trigger))),
+            Err(e) => {
+                return Ok(Local::Escalated(format!("{}; {agent}'s own front exceeds its budget ({e})", why.trigger)));
+            }
         };
         let best = front.iter().map(|s| s.probability_of_success).fold(0.0, f64::max);
         let candidates: Vec<(Vec<u32>, crate::search::Solution)> = front
@@ -118,14 +127,14 @@ impl Adaptation {
             .filter(|s| s.probability_of_success >= share)
             .filter_map(|s| {
                 vector[genes.clone()].copy_from_slice(&s.attempts);
-                in_time(&vector).0.then(|| (vector.clone(), s))
+                in_time(&vector).then(|| (vector.clone(), s))
             })
             .collect();
-        why.survivors = vec![Survivors { step: format!("bounds of {agent}'s front keeping its share"), left: candidates.len() }];
+        why.survivors =
+            vec![Survivors { step: format!("bounds of {agent}'s front keeping its share"), left: candidates.len() }];
         why.rule = Some(format!("--prefer {}", self.config.search.preference));
         let own: Vec<crate::search::Solution> = candidates.iter().map(|(_, s)| s.clone()).collect();
-        let worst = |j: usize| start + now.makespan(&in_time(&candidates[j].0).1).worst_case;
-        let Some(j) = self.config.search.preference.select(&own, share, &worst) else {
+        let Some(j) = self.config.search.preference.select(&own, share, &|j| worst(&candidates[j].0)) else {
             let reason = match best {
                 0.0 => "one of its tasks has no attempt left".to_string(),
                 _ => format!("no bounds of its own front keep it (its best P from now {best:.6})"),
@@ -137,10 +146,13 @@ impl Adaptation {
         let Some(mission) = rest.evaluate(std::slice::from_ref(chosen))?.pop() else { return Ok(Local::Mission) };
         if !mission.feasible(requirements.mission_probability_of_success) {
             let p = mission.probability_of_success;
-            return Ok(Local::Escalated(format!("{}; with its new bounds the mission's P from now {p:.6} falls below p_succ", why.trigger)));
+            return Ok(Local::Escalated(format!(
+                "{}; with its new bounds the mission's P from now {p:.6} falls below p_succ",
+                why.trigger
+            )));
         }
         let mut max_attempts = self.deployed().max_attempts.clone();
-        let totals = in_time(chosen).1;
+        let totals = totals(chosen);
         for gene in &rest.model.genes[genes] {
             if let Some(n) = totals.get(&gene.agent).and_then(|m| m.get(&gene.task)) {
                 max_attempts.entry(gene.agent.clone()).or_default().insert(gene.task.clone(), *n);

@@ -909,7 +909,8 @@ impl Adaptation {
         }
         // A3 at the best reachable P (a hair below it, for rounding), unless the failed A3 reached it.
         let mut offers: Vec<Replanned> = replanned.into_iter().collect();
-        let short = |r: &Replanned| r.artifacts.report.solutions.iter().all(|s| s.probability_of_success < best * 0.999_999);
+        let short =
+            |r: &Replanned| r.artifacts.report.solutions.iter().all(|s| s.probability_of_success < best * 0.999_999);
         if best > 0.0 && offers.iter().all(short) {
             let scope = Scope { dropped: Vec::new(), p_succ: Some(best * (1.0 - 1e-9)) };
             match self.replan(time, stages, reason.clone(), &scope, engines)? {
@@ -922,9 +923,8 @@ impl Adaptation {
         }
         let replan_best = offers.into_iter().next().and_then(|r| {
             let solutions = &r.artifacts.report.solutions;
-            let k = (0..solutions.len()).max_by(|&i, &j| {
-                solutions[i].probability_of_success.total_cmp(&solutions[j].probability_of_success)
-            })?;
+            let k = (0..solutions.len())
+                .max_by(|&i, &j| solutions[i].probability_of_success.total_cmp(&solutions[j].probability_of_success))?;
             Some((solutions[k].probability_of_success, r, k))
         });
         let own = self.largest_bounds(time)?;

@@ -484,10 +484,11 @@ impl Mission {
             }
         }
         for t in &self.tasks {
-            types
-                .entry(&t.task_type)
-                .or_default()
-                .push(TaskInstanceSpec { id: t.id.clone(), location: t.location.clone(), optional: t.optional });
+            types.entry(&t.task_type).or_default().push(TaskInstanceSpec {
+                id: t.id.clone(),
+                location: t.location.clone(),
+                optional: t.optional,
+            });
         }
         Spec {
             locations: self

@@ -108,9 +108,17 @@ mod tests {
         // t1 (workers only) and t2 (robots only) on l9: a worker and a robot must each enter it.
         let mut spec = mission("vineyard").to_spec();
         let t2 = spec.tasks.iter_mut().find(|t| t.id == "t2").unwrap();
-        t2.instances.push(crate::mission::TaskInstanceSpec { id: "t2l9".into(), location: "l9".into(), optional: false });
+        t2.instances.push(crate::mission::TaskInstanceSpec {
+            id: "t2l9".into(),
+            location: "l9".into(),
+            optional: false,
+        });
         let t1 = spec.tasks.iter_mut().find(|t| t.id == "t1").unwrap();
-        t1.instances.push(crate::mission::TaskInstanceSpec { id: "t1l9".into(), location: "l9".into(), optional: false });
+        t1.instances.push(crate::mission::TaskInstanceSpec {
+            id: "t1l9".into(),
+            location: "l9".into(),
+            optional: false,
+        });
         let m = Mission::from_spec("v", &spec).unwrap();
         let before = travel_lower_bound(&mission("vineyard"), &Graph::new(&mission("vineyard")));
         assert_eq!(travel_lower_bound(&m, &Graph::new(&m)), before + 1.0);

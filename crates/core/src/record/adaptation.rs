@@ -144,9 +144,14 @@ impl Degraded {
     pub fn line(&self) -> String {
         let p_succ = crate::template::number(self.p_succ);
         if self.below_p_succ {
-            format!("DEGRADED: P from now below p_succ {p_succ}, the highest P at hand, deployed by consent (--degrade)")
+            format!(
+                "DEGRADED: P from now below p_succ {p_succ}, the highest P at hand, deployed by consent (--degrade)"
+            )
         } else {
-            format!("DEGRADED: {} dropped (optional) to keep p_succ {p_succ}, by consent (--degrade)", self.dropped.join(", "))
+            format!(
+                "DEGRADED: {} dropped (optional) to keep p_succ {p_succ}, by consent (--degrade)",
+                self.dropped.join(", ")
+            )
         }
     }
 }

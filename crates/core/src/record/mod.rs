@@ -14,8 +14,7 @@ pub mod time;
 
 pub use adaptation::{
     AdaptationLog, BoundChange, Change, Decision, DecisionKind, Degraded, Deployed, Event, Executed, Explanation,
-    StageError,
-    Survivors,
+    StageError, Survivors,
 };
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
 pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of};

@@ -380,8 +380,11 @@ pub fn agent_pareto_front(
 ) -> std::result::Result<Vec<Solution>, Exceeded> {
     let meter = Meter { budget, timer: Timer::start(clock) };
     let agent = &model.agents[k];
-    let bounds: Vec<Vec<Bound>> =
-        agent.steps.iter().map(|step| bound_measures(model, &step.kind, &meter)).collect::<std::result::Result<_, _>>()?;
+    let bounds: Vec<Vec<Bound>> = agent
+        .steps
+        .iter()
+        .map(|step| bound_measures(model, &step.kind, &meter))
+        .collect::<std::result::Result<_, _>>()?;
     let (own, choices) = agent_front(agent, &bounds, 0, most_cost(agent, &bounds), &meter, None)?;
     // Exact ties are merged; what the slack kept beside its dominators goes here.
     Ok(prune(own, (0.0, 0.0))
