@@ -71,6 +71,8 @@ enum Command {
     Export(ExportArgs),
     /// The paper's evaluation (RQ1-RQ3) beside ours, with CLAIMS.md and the results' provenance.
     Reproduce(ReproduceArgs),
+    /// Edit a mission in the browser: serves one page on 127.0.0.1 and prints its URL.
+    Edit(EditArgs),
     /// Print the mission spec's format as a JSON Schema (docs/spec.schema.json).
     Schema,
 }
@@ -240,6 +242,12 @@ struct ExportArgs {
 enum ExportFormat {
     /// BehaviorTree.CPP v4 XML (Nav2, Groot2).
     Behaviortree,
+}
+
+#[derive(Args)]
+struct EditArgs {
+    /// The spec file (NAME.json; a new one where none is there).
+    spec: PathBuf,
 }
 
 #[derive(Args)]
@@ -549,6 +557,7 @@ fn execute(cli: Cli) -> Result<()> {
         Command::Generate(args) => generate_command(args),
         Command::Export(args) => export_command(args),
         Command::Reproduce(args) => reproduce_command(args),
+        Command::Edit(args) => edit_command(args),
         Command::Schema => {
             say!("{}", to_json(&orchestrate::mission::unknown::schema())?);
             Ok(())
@@ -699,6 +708,20 @@ fn simulate_command(
         say!("{}", report.summary(confidence));
     }
     Ok(())
+}
+
+/// `orchestrate edit`: the editor's URL on stdout, then it serves until the process is stopped.
+fn edit_command(EditArgs { spec }: EditArgs) -> Result<()> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| orchestrate::Error::io(std::path::Path::new("orchestrate edit"), e))?;
+    runtime.block_on(async {
+        let bound = orchestrate_editor::bind(&spec).await?;
+        sayln!("{}", bound.url);
+        let _ = writeln!(std::io::stderr(), "editing {}; Ctrl-C ends the editor", spec.display());
+        bound.serve().await
+    })
 }
 
 /// `orchestrate report`: report.html again.

@@ -6,6 +6,7 @@
 mod common;
 
 mod contract;
+mod editor;
 mod fuzz_ids;
 mod hostile;
 mod pipeline;

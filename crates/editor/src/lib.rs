@@ -1,0 +1,345 @@
+//! `orchestrate edit`: one page on the loopback interface that edits a mission spec, checks it by S0
+//! as the CLI does, saves it by the rules of orchestrate's outputs and runs it (S0-S4).
+//!
+//! Secure by default: the server binds 127.0.0.1 on a free port; every request carries the random
+//! token of the printed URL (`?token=`, or the `x-orchestrate-token` header), names this server in
+//! its Host, and comes from no other origin; bodies are bounded; the only files it reads or writes are
+//! spec files in the spec's folder, named without a path; one run at a time.
+
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::http::{HeaderMap, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use orchestrate::error::{Error, Result};
+use orchestrate::mission::Mission;
+use serde::{Deserialize, Serialize};
+use std::net::{Ipv4Addr, SocketAddr};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+const PAGE: &str = include_str!("../../../templates/editor/editor.html");
+const SCRIPT: &str = include_str!("../../../templates/editor/editor.js");
+const STYLE: &str = include_str!("../../../templates/editor/editor.css");
+
+/// The largest request body: a spec is read up to orchestrate's input limit, far below this.
+const MAX_BODY: usize = 4 << 20;
+
+/// The editor of one spec file.
+pub struct Editor {
+    /// The spec's folder: the only one whose files the editor touches.
+    folder: PathBuf,
+    /// The spec's file name in it.
+    file: String,
+    token: String,
+    /// The Host values that name this server, and the origins its page has.
+    hosts: [String; 2],
+    origins: [String; 2],
+    run: Mutex<RunState>,
+}
+
+/// What the page polls while a run goes on: its progress lines, then its outcome.
+#[derive(Default, Clone, Serialize)]
+struct RunState {
+    running: bool,
+    lines: Vec<String>,
+    /// The run's summary (the CLI's table), front, report and plan, once done.
+    result: Option<serde_json::Value>,
+    /// The run's error, as the CLI prints it, with its exit code.
+    error: Option<(i32, String)>,
+}
+
+/// A server bound and ready: its URL (with the token), and the future that serves until dropped.
+pub struct Bound {
+    pub url: String,
+    pub address: SocketAddr,
+    listener: tokio::net::TcpListener,
+    app: Router,
+}
+
+impl Bound {
+    pub async fn serve(self) -> Result<()> {
+        axum::serve(self.listener, self.app).await.map_err(|e| Error::io(Path::new("orchestrate edit"), e))
+    }
+}
+
+/// Binds the editor of `spec` (a new file where none is there) to 127.0.0.1 on a free port.
+pub async fn bind(spec: &Path) -> Result<Bound> {
+    let name = spec.file_name().and_then(|n| n.to_str()).filter(|n| plain_name(n).is_some());
+    let file = name.ok_or_else(|| Error::invalid(spec.display().to_string(), "is not a spec file name (NAME.json)"))?;
+    let folder = match spec.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let folder = folder.canonicalize().map_err(|e| Error::io(&folder, e))?;
+    let listener = tokio::net::TcpListener::bind((Ipv4Addr::LOCALHOST, 0))
+        .await
+        .map_err(|e| Error::io(Path::new("127.0.0.1"), e))?;
+    let address = listener.local_addr().map_err(|e| Error::io(Path::new("127.0.0.1"), e))?;
+    let port = address.port();
+    let token = format!("{:032x}", rand::random::<u128>());
+    let editor = Arc::new(Editor {
+        folder,
+        file: file.to_string(),
+        token: token.clone(),
+        hosts: [format!("127.0.0.1:{port}"), format!("localhost:{port}")],
+        origins: [format!("http://127.0.0.1:{port}"), format!("http://localhost:{port}")],
+        run: Mutex::default(),
+    });
+    let app = Router::new()
+        .route("/", get(page))
+        .route("/editor.js", get(|| async { ([(header::CONTENT_TYPE, "text/javascript")], SCRIPT) }))
+        .route("/editor.css", get(|| async { ([(header::CONTENT_TYPE, "text/css")], STYLE) }))
+        .route("/api/spec", get(read_spec))
+        .route("/api/check", post(check))
+        .route("/api/save", post(save))
+        .route("/api/run", post(start_run).get(poll_run))
+        .layer(middleware::from_fn_with_state(editor.clone(), guard))
+        .layer(DefaultBodyLimit::max(MAX_BODY))
+        .with_state(editor);
+    Ok(Bound { url: format!("http://127.0.0.1:{port}/?token={token}"), address, listener, app })
+}
+
+/// A bare file name NAME.json, no path: the only names the editor reads or writes.
+fn plain_name(name: &str) -> Option<&str> {
+    let ok = name.ends_with(".json")
+        && name.len() > 5
+        && !name.starts_with('.')
+        && name.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+    ok.then_some(name)
+}
+
+/// Refuses a request without the token, naming another host, or sent from another origin (a page
+/// elsewhere, or DNS rebinding to this port).
+async fn guard(State(editor): State<Arc<Editor>>, request: Request, next: Next) -> Response {
+    let headers = request.headers();
+    let text = |name: header::HeaderName| headers.get(name).and_then(|v| v.to_str().ok());
+    if !text(header::HOST).is_some_and(|h| editor.hosts.iter().any(|x| x == h)) {
+        return refused("the Host does not name this server");
+    }
+    if text(header::ORIGIN).is_some_and(|o| !editor.origins.iter().any(|x| x == o)) {
+        return refused("the request comes from another origin");
+    }
+    if headers.get("sec-fetch-site").is_some_and(|s| s == "cross-site") {
+        return refused("the request comes from another site");
+    }
+    let query = request.uri().query().unwrap_or("");
+    let given = query
+        .split('&')
+        .find_map(|kv| kv.strip_prefix("token="))
+        .or_else(|| headers.get("x-orchestrate-token").and_then(|v| v.to_str().ok()));
+    if !given.is_some_and(|t| same(t.as_bytes(), editor.token.as_bytes())) {
+        return refused("no valid token: open the URL orchestrate edit printed");
+    }
+    next.run(request).await
+}
+
+/// Equal, in time independent of where they differ.
+fn same(a: &[u8], b: &[u8]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u8, |d, (x, y)| d | (x ^ y)) == 0
+}
+
+fn refused(why: &str) -> Response {
+    (StatusCode::FORBIDDEN, why.to_string()).into_response()
+}
+
+/// The page, its script and style named with the token (every request carries it).
+async fn page(State(editor): State<Arc<Editor>>) -> Response {
+    let headers = [
+        (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+        // Nothing but this server: no CDN, no inline script, no frame around it.
+        (
+            header::CONTENT_SECURITY_POLICY,
+            "default-src 'none'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data:; \
+             connect-src 'self'; frame-ancestors 'none'",
+        ),
+    ];
+    (headers, PAGE.replace("{{token}}", &editor.token)).into_response()
+}
+
+/// An error as the page shows it: its place (a spec path such as `agents[1].tasks[0].cost`) where it
+/// has one, the CLI's message, and its exit code.
+#[derive(Serialize)]
+struct Problem {
+    place: Option<String>,
+    message: String,
+    exit_code: i32,
+}
+
+impl From<&Error> for Problem {
+    fn from(e: &Error) -> Problem {
+        let place = match e {
+            Error::Invalid { place, .. } => Some(place.clone()),
+            _ => None,
+        };
+        Problem { place, message: e.to_string(), exit_code: e.exit_code() }
+    }
+}
+
+fn problem(status: StatusCode, e: &Error) -> Response {
+    (status, axum::Json(Problem::from(e))).into_response()
+}
+
+impl Editor {
+    fn path(&self, name: &str) -> Result<PathBuf> {
+        let name = plain_name(name)
+            .ok_or_else(|| Error::invalid("file", format!("{name} is not a spec file name in the spec's folder")))?;
+        Ok(self.folder.join(name))
+    }
+
+    fn mission_name(&self) -> String {
+        self.file.trim_end_matches(".json").to_string()
+    }
+}
+
+#[derive(Serialize)]
+struct SpecText {
+    file: String,
+    /// None for a new file.
+    text: Option<String>,
+}
+
+async fn read_spec(State(editor): State<Arc<Editor>>) -> Response {
+    let path = match editor.path(&editor.file) {
+        Ok(p) => p,
+        Err(e) => return problem(StatusCode::BAD_REQUEST, &e),
+    };
+    let text = match std::fs::symlink_metadata(&path) {
+        Err(_) => None,
+        Ok(_) => match orchestrate::files::read_record(&path) {
+            Ok(t) => Some(t),
+            Err(e) => return problem(StatusCode::UNPROCESSABLE_ENTITY, &e),
+        },
+    };
+    axum::Json(SpecText { file: editor.file.clone(), text }).into_response()
+}
+
+/// What S0 says of a spec's text: its first error, and the fields it does not know.
+#[derive(Serialize)]
+struct Checked {
+    error: Option<Problem>,
+    warnings: Vec<String>,
+}
+
+fn s0(name: &str, text: &str) -> std::result::Result<(Mission, Vec<String>), Error> {
+    let (mission, unknown) = Mission::read(name, text)?;
+    Ok((mission, unknown.iter().map(ToString::to_string).collect()))
+}
+
+async fn check(State(editor): State<Arc<Editor>>, text: String) -> Response {
+    let checked = match s0(&editor.mission_name(), &text) {
+        Ok((_, warnings)) => Checked { error: None, warnings },
+        Err(e) => Checked { error: Some(Problem::from(&e)), warnings: Vec::new() },
+    };
+    axum::Json(checked).into_response()
+}
+
+#[derive(Deserialize)]
+struct SaveRequest {
+    /// Another spec file of the folder to save as (default: the one edited).
+    file: Option<String>,
+    text: String,
+    /// Replace a file there that is not a spec.
+    #[serde(default)]
+    replace: bool,
+}
+
+async fn save(State(editor): State<Arc<Editor>>, axum::Json(request): axum::Json<SaveRequest>) -> Response {
+    match saved(&editor, &request) {
+        Ok(file) => axum::Json(serde_json::json!({ "saved": file })).into_response(),
+        Err((status, e)) => problem(status, &e),
+    }
+}
+
+/// Writes a spec that S0 accepts, atomically and never through a link, over nothing but a spec
+/// unless `replace`.
+fn saved(editor: &Editor, request: &SaveRequest) -> std::result::Result<String, (StatusCode, Error)> {
+    let file = request.file.clone().unwrap_or_else(|| editor.file.clone());
+    let path = editor.path(&file).map_err(|e| (StatusCode::BAD_REQUEST, e))?;
+    s0(&editor.mission_name(), &request.text).map_err(|e| (StatusCode::UNPROCESSABLE_ENTITY, e))?;
+    if let Ok(meta) = std::fs::symlink_metadata(&path) {
+        let a_spec =
+            meta.is_file() && orchestrate::files::read_record(&path).is_ok_and(|t| Mission::read("spec", &t).is_ok());
+        if meta.is_dir() || (!a_spec && !request.replace) {
+            let why = "holds something that is not a mission spec; save it under another name, or replace it";
+            return Err((StatusCode::CONFLICT, Error::invalid(file, why)));
+        }
+    }
+    orchestrate::files::write_new(&path, &request.text).map_err(|e| (StatusCode::INTERNAL_SERVER_ERROR, e))?;
+    Ok(file)
+}
+
+#[derive(Deserialize)]
+struct RunRequest {
+    text: String,
+}
+
+/// Saves the spec, then runs it (S0-S4, the CLI's defaults) into `out/<stem>` beside it, in a thread
+/// of its own; the page polls GET /api/run. One run at a time.
+async fn start_run(State(editor): State<Arc<Editor>>, axum::Json(request): axum::Json<RunRequest>) -> Response {
+    {
+        let mut state = editor.run.lock().unwrap_or_else(|e| e.into_inner());
+        if state.running {
+            return (StatusCode::CONFLICT, "a run is going on").into_response();
+        }
+        *state = RunState { running: true, ..RunState::default() };
+    }
+    let save = SaveRequest { file: None, text: request.text, replace: false };
+    let spec = match saved(&editor, &save) {
+        Ok(file) => editor.folder.join(file),
+        Err((status, e)) => {
+            editor.run.lock().unwrap_or_else(|e| e.into_inner()).running = false;
+            return problem(status, &e);
+        }
+    };
+    let worker = editor.clone();
+    std::thread::spawn(move || {
+        let outcome = run(&worker, &spec);
+        let mut state = worker.run.lock().unwrap_or_else(|e| e.into_inner());
+        state.running = false;
+        match outcome {
+            Ok(result) => state.result = Some(result),
+            Err(e) => state.error = Some((e.exit_code(), e.to_string())),
+        }
+    });
+    (StatusCode::ACCEPTED, axum::Json(serde_json::json!({ "started": true }))).into_response()
+}
+
+fn run(editor: &Arc<Editor>, spec: &Path) -> Result<serde_json::Value> {
+    use orchestrate::progress::{Event, Progress};
+    let lines = editor.clone();
+    let progress = Progress::to(move |event| {
+        let line = match event {
+            Event::Stage { stage, doing } => format!("[{stage}] {doing}"),
+            Event::Detail(text) | Event::Warning(text) | Event::Step(text) => text.clone(),
+            Event::Evaluations { done, total } => format!("evaluations {done} / {total}"),
+            Event::Working { what, seconds } => format!("{what}: {seconds} s"),
+        };
+        let mut state = lines.run.lock().unwrap_or_else(|e| e.into_inner());
+        // An evaluation count replaces the one before it.
+        if line.starts_with("evaluations") && state.lines.last().is_some_and(|l| l.starts_with("evaluations")) {
+            state.lines.pop();
+        }
+        state.lines.push(line);
+    });
+    let mut session = orchestrate::session::Session::new(progress);
+    let out = editor.folder.join("out").join(editor.mission_name());
+    let target = orchestrate::output::Target { out, force: false };
+    let config = orchestrate::planner::PlannerConfig::default();
+    let search = orchestrate::search::SearchConfig::default();
+    let outcome = orchestrate::pipeline::run(spec, target, &config, &search, &mut session)?;
+    let read = |name: &str| orchestrate::files::read_record(&outcome.out.join(name));
+    Ok(serde_json::json!({
+        "summary": orchestrate::report::summary_table(&outcome.report),
+        "pareto": outcome.report,
+        "plan": serde_json::from_str::<serde_json::Value>(&read("plan.json")?).unwrap_or_default(),
+        "pareto_svg": read("pareto.svg")?,
+        "out": outcome.out.strip_prefix(&editor.folder).unwrap_or(&outcome.out).display().to_string(),
+    }))
+}
+
+async fn poll_run(State(editor): State<Arc<Editor>>, _: HeaderMap) -> Response {
+    let state = editor.run.lock().unwrap_or_else(|e| e.into_inner()).clone();
+    axum::Json(state).into_response()
+}
