@@ -6,12 +6,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/setup.sh
-# The report test renders report.html in headless Chromium; install it where apt can (CI runs as root).
-# Without chromium that test fails (ORCHESTRATE_SKIP_BROWSER=1 makes it skip, saying so): CI does not
-# set it, so a CI machine that cannot get chromium fails instead of passing a check it did not make.
-if ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
-    echo "test: installing chromium for the report test" >&2
-    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 ||
+# The report test renders report.html in headless Chromium, the editor's drives it with chromedriver;
+# install them where apt can (CI runs as root). Without them those tests fail (ORCHESTRATE_SKIP_BROWSER=1
+# makes them skip, saying so): CI does not set it, so a CI machine that cannot get chromium fails
+# instead of passing a check it did not make.
+if ! { command -v chromium && command -v chromedriver; } >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 && [ "$(id -u)" = 0 ]; then
+    echo "test: installing chromium and chromium-driver for the browser tests" >&2
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver) >/dev/null 2>&1 ||
         echo "test: chromium could not be installed; the browser test will fail (ORCHESTRATE_SKIP_BROWSER=1 skips it)" >&2
 fi
 # The core has no effects: clippy refuses the standard library's by name (crates/core/clippy.toml).

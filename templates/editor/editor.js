@@ -174,7 +174,9 @@ function renderTables() {
         ]),
       ),
     );
-    const kinds = element("select", { "data-place": place(["agents", i, "type"]) }, ["human", "robot"].map((k) => element("option", { value: k, text: k })));
+    // `type` is informative: human and robot, and whatever the spec says (the vineyard's "worker").
+    const named = [...new Set([a.type, "human", "robot"].filter(Boolean))];
+    const kinds = element("select", { "data-place": place(["agents", i, "type"]) }, named.map((k) => element("option", { value: k, text: k })));
     kinds.value = a.type || "robot";
     kinds.addEventListener("change", () => {
       a.type = kinds.value;
@@ -334,10 +336,38 @@ async function run() {
     $("summary").textContent = state.result.summary;
     // The server's own SVG, its text escaped where it was drawn.
     $("front").innerHTML = state.result.pareto_svg;
+    for (const point of document.querySelectorAll("#front .point")) {
+      point.style.cursor = "pointer";
+      point.addEventListener("click", () => pick(Number(point.dataset.index)));
+    }
     routes = routesOf(state.result.plan);
     renderMap();
   };
   poll();
+}
+
+// A plan of the front: its bounds, its timeline, and its behaviour tree to download.
+async function pick(n) {
+  const r = await api(`/api/solution?n=${n}`);
+  const body = await r.json();
+  if (!r.ok) {
+    show(body);
+    return;
+  }
+  const s = body.solution;
+  const bounds = Object.entries(s.max_attempts)
+    .filter(([, tasks]) => Object.keys(tasks).length)
+    .map(([agent, tasks]) => `${agent}: ${Object.entries(tasks).map(([t, k]) => `${t}=${k}`).join(" ")}`);
+  const link = element("a", { id: "behaviortree", href: `/api/behaviortree?n=${n}&token=${token}`, download: `behaviortree-${n}.xml`, text: `behaviour tree of plan #${n}` });
+  const box = $("solution");
+  box.replaceChildren(
+    element("h3", { text: `Plan #${n}: P[success] ${s.probability_of_success.toFixed(9)}, E[cost] ${s.expected_cost.toFixed(6)}${s.feasible ? "" : " (infeasible)"}` }),
+    element("pre", { class: "bounds", text: bounds.join("\n") }),
+    link,
+  );
+  const timeline = element("div", { class: "timeline" });
+  timeline.innerHTML = body.timeline;
+  box.append(timeline);
 }
 
 // Each agent's stops in plan order: its start, then where each of its moves ends.

@@ -8,10 +8,10 @@ use std::net::TcpStream;
 use std::process::{Child, Stdio};
 
 /// An editor on a copy of the vineyard in a folder of its own: the process, its port and token.
-struct Served {
+pub struct Served {
     child: Child,
-    port: u16,
-    token: String,
+    pub port: u16,
+    pub token: String,
     dir: tempfile::TempDir,
 }
 
@@ -22,7 +22,7 @@ impl Drop for Served {
     }
 }
 
-fn served() -> Served {
+pub fn served() -> Served {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(spec("vineyard"), dir.path().join("vineyard.json")).unwrap();
     let mut child = bin()
@@ -39,7 +39,7 @@ fn served() -> Served {
 }
 
 /// One HTTP/1.1 request with these headers (Host and the token are the caller's): status and body.
-fn send(port: u16, method: &str, path: &str, headers: &[(&str, &str)], body: &str) -> (u16, String) {
+pub fn send(port: u16, method: &str, path: &str, headers: &[(&str, &str)], body: &str) -> (u16, String) {
     let mut stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
     let mut request = format!("{method} {path} HTTP/1.1\r\nConnection: close\r\nContent-Length: {}\r\n", body.len());
     for (k, v) in headers {
@@ -48,21 +48,54 @@ fn send(port: u16, method: &str, path: &str, headers: &[(&str, &str)], body: &st
     request += "\r\n";
     stream.write_all(request.as_bytes()).unwrap();
     stream.write_all(body.as_bytes()).unwrap();
-    let mut reply = Vec::new();
-    let _ = stream.read_to_end(&mut reply);
-    let reply = String::from_utf8_lossy(&reply).to_string();
-    let status = reply.split(' ').nth(1).and_then(|s| s.parse().ok()).unwrap_or(0);
-    let body = reply.split_once("\r\n\r\n").map(|(_, b)| b.to_string()).unwrap_or_default();
-    (status, body)
+    // The reply's head, then its body by its length (a server may keep the connection open), by
+    // chunks, or to the end.
+    let mut reader = BufReader::new(stream);
+    let mut head = Vec::new();
+    loop {
+        let mut line = String::new();
+        if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
+            break;
+        }
+        head.push(line.trim_end().to_string());
+    }
+    let status = head.first().and_then(|l| l.split(' ').nth(1)).and_then(|s| s.parse().ok()).unwrap_or(0);
+    let header = |name: &str| {
+        head.iter().find_map(|l| l.split_once(':').filter(|(k, _)| k.eq_ignore_ascii_case(name)).map(|(_, v)| v.trim().to_string()))
+    };
+    let mut body = Vec::new();
+    if let Some(n) = header("content-length").and_then(|n| n.parse::<usize>().ok()) {
+        body.resize(n, 0);
+        reader.read_exact(&mut body).unwrap();
+    } else if header("transfer-encoding").is_some_and(|t| t.eq_ignore_ascii_case("chunked")) {
+        loop {
+            let mut size = String::new();
+            reader.read_line(&mut size).unwrap();
+            let n = usize::from_str_radix(size.trim(), 16).unwrap_or(0);
+            let mut chunk = vec![0; n + 2];
+            reader.read_exact(&mut chunk).unwrap();
+            if n == 0 {
+                break;
+            }
+            body.extend_from_slice(&chunk[..n]);
+        }
+    } else {
+        let _ = reader.read_to_end(&mut body);
+    }
+    (status, String::from_utf8_lossy(&body).to_string())
 }
 
 impl Served {
+    pub fn dir(&self) -> &std::path::Path {
+        self.dir.path()
+    }
+
     fn host(&self) -> String {
         format!("127.0.0.1:{}", self.port)
     }
 
     /// A request as the page sends it: this server's Host, its token.
-    fn api(&self, method: &str, path: &str, body: &str) -> (u16, String) {
+    pub fn api(&self, method: &str, path: &str, body: &str) -> (u16, String) {
         let host = self.host();
         let headers =
             [("Host", host.as_str()), ("x-orchestrate-token", &self.token), ("Content-Type", "application/json")];
@@ -70,7 +103,7 @@ impl Served {
     }
 }
 
-fn json(body: &str) -> serde_json::Value {
+pub fn json(body: &str) -> serde_json::Value {
     serde_json::from_str(body).unwrap_or_else(|e| panic!("{e}: {body}"))
 }
 

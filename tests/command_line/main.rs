@@ -7,6 +7,7 @@ mod common;
 
 mod contract;
 mod editor;
+mod editor_browser;
 mod fuzz_ids;
 mod hostile;
 mod pipeline;

@@ -11,7 +11,7 @@ use orchestrate::search::SearchKind;
 use regex::Regex;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -308,10 +308,6 @@ fn schedule_json_when_present_gives_the_attempts() {
     assert!(html.contains("the attempts of schedule.json"));
 }
 
-fn on_path(names: &[&str]) -> Option<PathBuf> {
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path).flat_map(|d| names.iter().map(move |n| d.join(n))).find(|p| p.is_file())
-}
 
 /// Loads `page` in headless chromium with every host name unresolvable (so nothing can leave the
 /// machine) and a network log; returns the dumped DOM and the http(s) URLs requested on behalf of the
@@ -364,7 +360,7 @@ fn load_in_chromium(chromium: &Path, work: &Path, name: &str, page: &Path) -> (S
 
 #[test]
 fn chromium_renders_the_report_without_network_requests() {
-    let Some(chromium) = on_path(&["chromium", "chromium-browser"]) else {
+    let Some(chromium) = crate::common::on_path(&["chromium", "chromium-browser"]) else {
         // A missing browser is a failure, not a pass that checked nothing; a machine without one may say
         // so explicitly.
         if std::env::var("ORCHESTRATE_SKIP_BROWSER").is_ok_and(|v| v == "1") {

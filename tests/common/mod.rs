@@ -195,3 +195,9 @@ pub fn next_choice(choice: &mut [usize], sizes: impl Fn(usize) -> usize) -> bool
     }
     false
 }
+
+/// The first of these programs on PATH.
+pub fn on_path(names: &[&str]) -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path).flat_map(|d| names.iter().map(move |n| d.join(n))).find(|p| p.is_file())
+}

@@ -48,6 +48,9 @@ struct RunState {
     result: Option<serde_json::Value>,
     /// The run's error, as the CLI prints it, with its exit code.
     error: Option<(i32, String)>,
+    /// The last run's folder, which the solution views read.
+    #[serde(skip)]
+    out: Option<PathBuf>,
 }
 
 /// A server bound and ready: its URL (with the token), and the future that serves until dropped.
@@ -95,6 +98,8 @@ pub async fn bind(spec: &Path) -> Result<Bound> {
         .route("/api/check", post(check))
         .route("/api/save", post(save))
         .route("/api/run", post(start_run).get(poll_run))
+        .route("/api/solution", get(solution))
+        .route("/api/behaviortree", get(behaviour_tree))
         .layer(middleware::from_fn_with_state(editor.clone(), guard))
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(editor);
@@ -283,7 +288,7 @@ async fn start_run(State(editor): State<Arc<Editor>>, axum::Json(request): axum:
         if state.running {
             return (StatusCode::CONFLICT, "a run is going on").into_response();
         }
-        *state = RunState { running: true, ..RunState::default() };
+        *state = RunState { running: true, out: state.out.take(), ..RunState::default() };
     }
     let save = SaveRequest { file: None, text: request.text, replace: false };
     let spec = match saved(&editor, &save) {
@@ -299,14 +304,17 @@ async fn start_run(State(editor): State<Arc<Editor>>, axum::Json(request): axum:
         let mut state = worker.run.lock().unwrap_or_else(|e| e.into_inner());
         state.running = false;
         match outcome {
-            Ok(result) => state.result = Some(result),
+            Ok((out, result)) => {
+                state.out = Some(out);
+                state.result = Some(result);
+            }
             Err(e) => state.error = Some((e.exit_code(), e.to_string())),
         }
     });
     (StatusCode::ACCEPTED, axum::Json(serde_json::json!({ "started": true }))).into_response()
 }
 
-fn run(editor: &Arc<Editor>, spec: &Path) -> Result<serde_json::Value> {
+fn run(editor: &Arc<Editor>, spec: &Path) -> Result<(PathBuf, serde_json::Value)> {
     use orchestrate::progress::{Event, Progress};
     let lines = editor.clone();
     let progress = Progress::to(move |event| {
@@ -330,13 +338,58 @@ fn run(editor: &Arc<Editor>, spec: &Path) -> Result<serde_json::Value> {
     let search = orchestrate::search::SearchConfig::default();
     let outcome = orchestrate::pipeline::run(spec, target, &config, &search, &mut session)?;
     let read = |name: &str| orchestrate::files::read_record(&outcome.out.join(name));
-    Ok(serde_json::json!({
+    let result = serde_json::json!({
         "summary": orchestrate::report::summary_table(&outcome.report),
         "pareto": outcome.report,
         "plan": serde_json::from_str::<serde_json::Value>(&read("plan.json")?).unwrap_or_default(),
         "pareto_svg": read("pareto.svg")?,
         "out": outcome.out.strip_prefix(&editor.folder).unwrap_or(&outcome.out).display().to_string(),
-    }))
+    });
+    Ok((outcome.out, result))
+}
+
+#[derive(Deserialize)]
+struct Pick {
+    n: usize,
+}
+
+impl Editor {
+    /// The last run's folder, once a run has made one.
+    fn last_run(&self) -> std::result::Result<PathBuf, Error> {
+        let state = self.run.lock().unwrap_or_else(|e| e.into_inner());
+        state.out.clone().ok_or_else(|| Error::invalid("solution", "no run has finished yet"))
+    }
+}
+
+/// A solution of the last run: its bounds, P and E, and its timeline.
+async fn solution(State(editor): State<Arc<Editor>>, axum::extract::Query(pick): axum::extract::Query<Pick>) -> Response {
+    let shown = editor.last_run().and_then(|out| {
+        let report = orchestrate::files::read_report(&out.join("pareto.json"))?;
+        let timeline = orchestrate::report::html::solution_timeline(&out, pick.n)?;
+        Ok(serde_json::json!({ "solution": report.solutions[pick.n], "timeline": timeline }))
+    });
+    match shown {
+        Ok(json) => axum::Json(json).into_response(),
+        Err(e) => problem(StatusCode::BAD_REQUEST, &e),
+    }
+}
+
+/// The behaviour tree of a solution of the last run, as `orchestrate export --solution N` writes it.
+async fn behaviour_tree(
+    State(editor): State<Arc<Editor>>,
+    axum::extract::Query(pick): axum::extract::Query<Pick>,
+) -> Response {
+    let tree = editor.last_run().and_then(|out| {
+        orchestrate::export::behaviour_tree(&orchestrate::export::deployment(&out, Some(pick.n))?)
+    });
+    match tree {
+        Ok(xml) => {
+            let name = format!("attachment; filename=\"behaviortree-{}.xml\"", pick.n);
+            ([(header::CONTENT_TYPE, "application/xml".to_string()), (header::CONTENT_DISPOSITION, name)], xml)
+                .into_response()
+        }
+        Err(e) => problem(StatusCode::BAD_REQUEST, &e),
+    }
 }
 
 async fn poll_run(State(editor): State<Arc<Editor>>, _: HeaderMap) -> Response {

@@ -111,8 +111,7 @@ pub fn render(
         .transpose()?;
     let bounds = deployed.map(|s| action_bounds(plan, s)).transpose()?;
     let pareto_svg = svg::pareto_svg(&report, &numbers, last.and_then(|l| numbers.iter().position(|&n| n == l)))?;
-    let in_plan = plan.agents();
-    let idle: Vec<&str> = mission.agents.iter().map(|a| a.id.as_str()).filter(|a| !in_plan.contains(a)).collect();
+    let idle = idle(mission, plan);
     let (timeline_svg, schedule_source, last, replan_front_svg) = match view {
         Some(v) => (v.timeline, "what ran and the failures reported (adaptation.json)", Some(v.last), v.replan_front),
         None => (svg::gantt_svg(mission, plan, &idle, &schedule, bounds.as_deref())?, schedule_source, None, None),
@@ -151,6 +150,27 @@ pub fn render(
     };
     let html = crate::template::render("report.html.j2", TEMPLATE, crate::template::value(&page))?;
     Ok([("pareto.svg".to_string(), pareto_svg), ("report.html".to_string(), html)])
+}
+
+/// The mission's agents the plan gives nothing to do.
+fn idle<'a>(mission: &'a crate::mission::Mission, plan: &Plan) -> Vec<&'a str> {
+    let in_plan = plan.agents();
+    mission.agents.iter().map(|a| a.id.as_str()).filter(|a| !in_plan.contains(a)).collect()
+}
+
+/// The timeline of solution `n` of a run folder: its plan, nominal, with the retry slots its bounds
+/// allow (what the report draws for the deployed one).
+pub fn solution_timeline(dir: &Path, n: usize) -> Result<String> {
+    let full = crate::files::read_report(&dir.join("pareto.json"))?;
+    let plan: Plan = crate::files::read_json(&dir.join("plan.json"))?;
+    let mission = crate::mission::Mission::parse(&full.spec, &crate::files::read_record(&dir.join("spec.json"))?)?;
+    plan.replay(&mission)?;
+    let solution = full
+        .solutions
+        .get(n)
+        .ok_or_else(|| Error::invalid("solution", format!("{n} is not one of the {} solutions", full.solutions.len())))?;
+    let bounds = action_bounds(&plan, solution)?;
+    svg::gantt_svg(&mission, &plan, &idle(&mission, &plan), &Schedule::nominal(&mission, &plan), Some(&bounds))
 }
 
 /// The most solutions a page plots and lists; an exact front can hold 10^5 points, which would make the
