@@ -342,8 +342,41 @@ async function run() {
     }
     routes = routesOf(state.result.plan);
     renderMap();
+    eventForm();
   };
   poll();
+}
+
+// The adaptation events so far, and the form that adds one.
+const events = [];
+const CHANGES = { task_failure: ["agent", "task"], agent_lost: ["agent"], mission_probability: ["value"], agent_probability: ["agent", "task", "value"] };
+
+function eventForm() {
+  const tasks = spec.tasks.flatMap((t) => ids(t.instances));
+  const time = element("input", { id: "event-time", value: events.length ? String(events[events.length - 1].time) : "1" });
+  const kind = element("select", { id: "event-change" }, Object.keys(CHANGES).map((k) => element("option", { value: k, text: k })));
+  const agent = element("select", { id: "event-agent" }, ids(spec.agents).map((a) => element("option", { value: a, text: a })));
+  const task = element("select", { id: "event-task" }, tasks.map((t) => element("option", { value: t, text: t })));
+  const value = element("input", { id: "event-value", value: "0.9" });
+  const add = element("button", { id: "add-event", type: "button", text: "Add event" });
+  add.addEventListener("click", () => {
+    const event = { time: Number(time.value), change: kind.value };
+    for (const k of CHANGES[kind.value]) event[k] = k === "value" ? Number(value.value) : { agent, task }[k].value;
+    events.push(event);
+    $("events").replaceChildren(...events.map((e) => element("li", { text: JSON.stringify(e) })));
+  });
+  $("event-form").replaceChildren(element("label", { text: "time " }), time, kind, agent, task, value, add);
+}
+
+async function adapt() {
+  const r = await api("/api/adapt", { events });
+  if (!r.ok) {
+    show(r.status === 409 ? { message: await r.text() } : await r.json());
+    return;
+  }
+  const body = await r.json();
+  $("decisions").textContent = body.table;
+  show(body.error);
 }
 
 // A plan of the front: its bounds, its timeline, and its behaviour tree to download.
@@ -401,6 +434,7 @@ async function load() {
   for (const k of ["locations", "paths", "tasks", "agents"]) spec[k] ||= [];
   $("save").addEventListener("click", save);
   $("run").addEventListener("click", run);
+  $("adapt").addEventListener("click", adapt);
   $("distances").addEventListener("click", () => {
     distances();
     changed(true);

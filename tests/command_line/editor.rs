@@ -61,7 +61,9 @@ pub fn send(port: u16, method: &str, path: &str, headers: &[(&str, &str)], body:
     }
     let status = head.first().and_then(|l| l.split(' ').nth(1)).and_then(|s| s.parse().ok()).unwrap_or(0);
     let header = |name: &str| {
-        head.iter().find_map(|l| l.split_once(':').filter(|(k, _)| k.eq_ignore_ascii_case(name)).map(|(_, v)| v.trim().to_string()))
+        head.iter().find_map(|l| {
+            l.split_once(':').filter(|(k, _)| k.eq_ignore_ascii_case(name)).map(|(_, v)| v.trim().to_string())
+        })
     };
     let mut body = Vec::new();
     if let Some(n) = header("content-length").and_then(|n| n.parse::<usize>().ok()) {
@@ -234,4 +236,51 @@ fn a_name_that_is_no_spec_file_is_refused_before_anything_is_served() {
     let o = orchestrate(&["edit", dir.path().join("notes.txt").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("is not a spec file name"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_run_from_the_page_then_its_events_decide_as_the_cli_decides_them() {
+    let s = served();
+    let text = std::fs::read_to_string(s.dir().join("vineyard.json")).unwrap();
+    let (status, body) = s.api("POST", "/api/run", &serde_json::json!({ "text": text }).to_string());
+    assert_eq!(status, 202, "{body}");
+    let started = std::time::Instant::now();
+    let state = loop {
+        let state = json(&s.api("GET", "/api/run", "").1);
+        if state["running"] == false {
+            break state;
+        }
+        assert!(started.elapsed() < std::time::Duration::from_secs(120), "the run did not end");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    };
+    assert!(state["error"].is_null(), "{state}");
+    assert!(state["lines"].as_array().unwrap().iter().any(|l| l.as_str().unwrap().starts_with("[S4]")), "{state}");
+    let out = s.dir().join("out/vineyard");
+    let pareto = json(&std::fs::read_to_string(out.join("pareto.json")).unwrap());
+    assert_eq!(state["result"]["pareto"], pareto);
+    // A plan's view: its bounds are pareto.json's.
+    let (status, view) = s.api("GET", "/api/solution?n=1", "");
+    assert_eq!(status, 200);
+    assert_eq!(json(&view)["solution"], pareto["solutions"][1]);
+    assert_eq!(s.api("GET", "/api/solution?n=100000", "").0, 400);
+
+    let events = serde_json::json!([
+        {"time": 0, "change": "mission_probability", "value": 0.97},
+        {"time": 1, "change": "mission_probability", "value": 0.8}
+    ]);
+    let (status, body) = s.api("POST", "/api/adapt", &serde_json::json!({ "events": events }).to_string());
+    assert_eq!(status, 200, "{body}");
+    let page = json(&body);
+    let file = s.dir().join("events.json");
+    std::fs::write(&file, events.to_string()).unwrap();
+    let o = orchestrate(&["adapt", "--run", out.to_str().unwrap(), "--events", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cli = json(&std::fs::read_to_string(out.join("adaptation.json")).unwrap());
+    let decided = |d: &serde_json::Value| {
+        (d["decision"].clone(), d["probability_of_success"].clone(), d["why"]["trigger"].clone())
+    };
+    let ours: Vec<_> = page["decisions"].as_array().unwrap().iter().map(decided).collect();
+    let theirs: Vec<_> = cli["decisions"].as_array().unwrap().iter().map(decided).collect();
+    assert_eq!(ours.len(), 2);
+    assert_eq!(ours, theirs);
 }

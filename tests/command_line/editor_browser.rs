@@ -102,7 +102,10 @@ impl Browser {
     }
 
     fn text(&self, css: &str) -> String {
-        self.script(&format!("return document.querySelector({css:?})?.textContent ?? null")).as_str().unwrap_or("").into()
+        self.script(&format!("return document.querySelector({css:?})?.textContent ?? null"))
+            .as_str()
+            .unwrap_or("")
+            .into()
     }
 
     /// Waits up to two minutes for `ready` to give a value.
@@ -149,7 +152,9 @@ fn browser_programs() -> Option<(PathBuf, PathBuf)> {
 #[test]
 fn in_chromium_a_user_edits_the_vineyard_sees_the_error_at_its_field_runs_picks_a_plan_and_saves() {
     let Some((chromium, driver)) = browser_programs() else {
-        eprintln!("SKIPPED: chromium or chromedriver is missing and ORCHESTRATE_SKIP_BROWSER=1: the editor was not opened");
+        eprintln!(
+            "SKIPPED: chromium or chromedriver is missing and ORCHESTRATE_SKIP_BROWSER=1: the editor was not opened"
+        );
         return;
     };
     let s = served();
@@ -187,7 +192,10 @@ fn in_chromium_a_user_edits_the_vineyard_sees_the_error_at_its_field_runs_picks_
     assert_eq!(o.status.code(), Some(2));
     let cli = stderr(&o);
     assert!(cli.contains(&format!("agents[1].tasks[0].probability_of_success: {shown}")), "{shown} vs {cli}");
-    assert!(browser.script(&format!("return document.querySelector({field:?}).classList.contains('invalid')")) == json!(true));
+    assert!(
+        browser.script(&format!("return document.querySelector({field:?}).classList.contains('invalid')"))
+            == json!(true)
+    );
     assert!(cli.contains(&browser.text("#problem")));
     if shots {
         browser.screenshot(&root().join("docs/editor-error.png"));
@@ -216,7 +224,8 @@ fn in_chromium_a_user_edits_the_vineyard_sees_the_error_at_its_field_runs_picks_
     assert!(browser.text("#solution h3").starts_with(&format!("Plan #{n}: P[success]")));
     browser.click("#behaviortree");
     let file = downloads.path().join(format!("behaviortree-{n}.xml"));
-    let tree = browser.until("the download", || std::fs::read_to_string(&file).ok().filter(|t| t.ends_with("</root>\n")));
+    let tree =
+        browser.until("the download", || std::fs::read_to_string(&file).ok().filter(|t| t.ends_with("</root>\n")));
     let (_, exported) = s.api("GET", &format!("/api/behaviortree?n={n}"), "");
     assert_eq!(tree, exported);
     assert!(tree.contains("<root BTCPP_format=\"4\""), "{tree}");
@@ -230,9 +239,16 @@ fn in_chromium_a_user_edits_the_vineyard_sees_the_error_at_its_field_runs_picks_
     // The same values (the page writes 1.0 as 1, as JSON does).
     let saved = json(&std::fs::read_to_string(s.dir().join("vineyard.json")).unwrap());
     assert_eq!(as_floats(saved), as_floats(expected));
-    let o = orchestrate(&["run", "--spec", s.dir().join("vineyard.json").to_str().unwrap(), "--out", s.dir().join("cli").to_str().unwrap()]);
+    let o = orchestrate(&[
+        "run",
+        "--spec",
+        s.dir().join("vineyard.json").to_str().unwrap(),
+        "--out",
+        s.dir().join("cli").to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let front = |dir: &str| json(&std::fs::read_to_string(s.dir().join(dir).join("pareto.json")).unwrap())["solutions"].clone();
+    let front =
+        |dir: &str| json(&std::fs::read_to_string(s.dir().join(dir).join("pareto.json")).unwrap())["solutions"].clone();
     assert_eq!(front("cli"), front("out/vineyard"));
     let table = String::from_utf8_lossy(&o.stdout).to_string();
     assert!(table.starts_with(&browser.text("#summary")), "{table}");

@@ -308,7 +308,6 @@ fn schedule_json_when_present_gives_the_attempts() {
     assert!(html.contains("the attempts of schedule.json"));
 }
 
-
 /// Loads `page` in headless chromium with every host name unresolvable (so nothing can leave the
 /// machine) and a network log; returns the dumped DOM and the http(s) URLs requested on behalf of the
 /// page. Chromium's own background requests are told apart by their network isolation key: a request

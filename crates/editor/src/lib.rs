@@ -100,6 +100,7 @@ pub async fn bind(spec: &Path) -> Result<Bound> {
         .route("/api/run", post(start_run).get(poll_run))
         .route("/api/solution", get(solution))
         .route("/api/behaviortree", get(behaviour_tree))
+        .route("/api/adapt", post(adapt))
         .layer(middleware::from_fn_with_state(editor.clone(), guard))
         .layer(DefaultBodyLimit::max(MAX_BODY))
         .with_state(editor);
@@ -362,7 +363,10 @@ impl Editor {
 }
 
 /// A solution of the last run: its bounds, P and E, and its timeline.
-async fn solution(State(editor): State<Arc<Editor>>, axum::extract::Query(pick): axum::extract::Query<Pick>) -> Response {
+async fn solution(
+    State(editor): State<Arc<Editor>>,
+    axum::extract::Query(pick): axum::extract::Query<Pick>,
+) -> Response {
     let shown = editor.last_run().and_then(|out| {
         let report = orchestrate::files::read_report(&out.join("pareto.json"))?;
         let timeline = orchestrate::report::html::solution_timeline(&out, pick.n)?;
@@ -374,14 +378,63 @@ async fn solution(State(editor): State<Arc<Editor>>, axum::extract::Query(pick):
     }
 }
 
+#[derive(Deserialize)]
+struct AdaptRequest {
+    /// The events so far, as `adapt --events` reads them; the session is replayed from the run's
+    /// deployed plan each time.
+    events: Vec<serde_json::Value>,
+}
+
+/// Algorithm 1 on the last run, as `orchestrate adapt --run out/<name> --events` decides it: the
+/// decisions with their reasons (adaptation.json's and the table's), the run's report rendered anew.
+async fn adapt(State(editor): State<Arc<Editor>>, axum::Json(request): axum::Json<AdaptRequest>) -> Response {
+    let out = match editor.last_run() {
+        Ok(out) => out,
+        Err(e) => return problem(StatusCode::BAD_REQUEST, &e),
+    };
+    {
+        let mut state = editor.run.lock().unwrap_or_else(|e| e.into_inner());
+        if state.running {
+            return (StatusCode::CONFLICT, "a run is going on").into_response();
+        }
+        state.running = true;
+    }
+    let worker = editor.clone();
+    let decided = tokio::task::spawn_blocking(move || {
+        let decided = adapted(&out, &request.events);
+        worker.run.lock().unwrap_or_else(|e| e.into_inner()).running = false;
+        decided
+    })
+    .await;
+    match decided {
+        Ok(Ok(json)) => axum::Json(json).into_response(),
+        Ok(Err(e)) => problem(StatusCode::UNPROCESSABLE_ENTITY, &e),
+        Err(e) => (StatusCode::INTERNAL_SERVER_ERROR, e.to_string()).into_response(),
+    }
+}
+
+fn adapted(out: &Path, events: &[serde_json::Value]) -> Result<serde_json::Value> {
+    let text = serde_json::to_string(events).map_err(|e| Error::invalid("events", e.to_string()))?;
+    let sets = orchestrate::adapt::read_events(&text)?;
+    let mut monitor = orchestrate::monitor::Monitor::open(out, orchestrate::adapt::AdaptConfig::default())?;
+    let mut session = orchestrate::session::Session::default();
+    let status = monitor.replay(sets, &mut session);
+    orchestrate::report::html::write_report(out)?;
+    Ok(serde_json::json!({
+        "table": monitor.log().table(),
+        "decisions": monitor.log().decisions,
+        "error": status.err().map(|e| Problem::from(&e)),
+    }))
+}
+
 /// The behaviour tree of a solution of the last run, as `orchestrate export --solution N` writes it.
 async fn behaviour_tree(
     State(editor): State<Arc<Editor>>,
     axum::extract::Query(pick): axum::extract::Query<Pick>,
 ) -> Response {
-    let tree = editor.last_run().and_then(|out| {
-        orchestrate::export::behaviour_tree(&orchestrate::export::deployment(&out, Some(pick.n))?)
-    });
+    let tree = editor
+        .last_run()
+        .and_then(|out| orchestrate::export::behaviour_tree(&orchestrate::export::deployment(&out, Some(pick.n))?));
     match tree {
         Ok(xml) => {
             let name = format!("attachment; filename=\"behaviortree-{}.xml\"", pick.n);

@@ -165,10 +165,9 @@ pub fn solution_timeline(dir: &Path, n: usize) -> Result<String> {
     let plan: Plan = crate::files::read_json(&dir.join("plan.json"))?;
     let mission = crate::mission::Mission::parse(&full.spec, &crate::files::read_record(&dir.join("spec.json"))?)?;
     plan.replay(&mission)?;
-    let solution = full
-        .solutions
-        .get(n)
-        .ok_or_else(|| Error::invalid("solution", format!("{n} is not one of the {} solutions", full.solutions.len())))?;
+    let solution = full.solutions.get(n).ok_or_else(|| {
+        Error::invalid("solution", format!("{n} is not one of the {} solutions", full.solutions.len()))
+    })?;
     let bounds = action_bounds(&plan, solution)?;
     svg::gantt_svg(&mission, &plan, &idle(&mission, &plan), &Schedule::nominal(&mission, &plan), Some(&bounds))
 }
