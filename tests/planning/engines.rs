@@ -52,7 +52,7 @@ fn symk_finds_the_least_travel_enhsp_opt_proves_and_every_plan_replays() {
     ];
     // One worker for all solves, as a run or an adaptation keeps it.
     let mut planner = PlannerWorker::new();
-    let taken = missions.into_iter().enumerate().filter(|(i, _)| *i >= 4 || (i + rotation) % 2 == 0);
+    let taken = missions.into_iter().enumerate().filter(|(i, _)| *i >= 4 || (i + rotation).is_multiple_of(2));
     for (_, (name, spec)) in taken {
         let mission = Mission::parse(name, &spec.to_string()).unwrap();
         let symk = solve(&mut planner, &mission, Engine::SymkOpt);
