@@ -461,14 +461,7 @@ fn a_lost_agent_is_replanned_around_and_one_nobody_can_stand_in_for_leaves_the_p
     let dir = tempfile::tempdir().unwrap();
     let mut spec = mission("vineyard").to_spec();
     spec.agents.retain(|a| a.id != "r2");
-    let input = input_folder(
-        &dir.path().join("input"),
-        &serde_json::to_string(&spec).unwrap(),
-        &serde_json::to_string(&example3()).unwrap(),
-    );
-    let out = dir.path().join("run");
-    let config = SearchConfig { checker: orchestrate::checker::CheckerKind::Native, ..SearchConfig::default() };
-    pipeline::synthesize(&input, &out, &config, &mut session).unwrap();
+    let out = example3_run(&spec, dir.path(), &mut session);
     let mut alone = orchestrate::monitor::knowledge(&out, AdaptConfig::default()).unwrap();
     let d = alone.apply(&lost, &mut session).unwrap();
     assert_eq!(d.decision, DecisionKind::NoPlan, "{d:?}");
@@ -481,6 +474,16 @@ fn a_lost_agent_is_replanned_around_and_one_nobody_can_stand_in_for_leaves_the_p
     let d =
         at_task.apply(&Event { time: 5.0, change: Change::AgentLost { agent: "r1".into() } }, &mut session).unwrap();
     assert!(d.unsafe_plan && d.reason.unwrap().ends_with("t2l5 is at l5, where the lost r1 stands"));
+}
+
+/// A run folder of `spec` with the Example 3 plan, synthesised with the native checker.
+fn example3_run(spec: &orchestrate::mission::Spec, dir: &Path, session: &mut Session) -> PathBuf {
+    let spec = serde_json::to_string(spec).unwrap();
+    let input = input_folder(&dir.join("input"), &spec, &serde_json::to_string(&example3()).unwrap());
+    let out = dir.join("run");
+    let config = SearchConfig { checker: orchestrate::checker::CheckerKind::Native, ..SearchConfig::default() };
+    pipeline::synthesize(&input, &out, &config, session).unwrap();
+    out
 }
 
 /// The best P any allocation reaches, by brute force over the spec's capabilities: each task by the
@@ -529,14 +532,7 @@ fn degrade_drops_the_tasks_only_a_lost_agent_could_do_where_they_are_optional() 
         x.optional = true;
         sprays.push(x.id.clone());
     }
-    let input = input_folder(
-        &dir.path().join("input"),
-        &serde_json::to_string(&spec).unwrap(),
-        &serde_json::to_string(&example3()).unwrap(),
-    );
-    let out = dir.path().join("run");
-    let config = SearchConfig { checker: orchestrate::checker::CheckerKind::Native, ..SearchConfig::default() };
-    pipeline::synthesize(&input, &out, &config, &mut session).unwrap();
+    let out = example3_run(&spec, dir.path(), &mut session);
     let lost = Event { time: 4.0, change: Change::AgentLost { agent: "r1".into() } };
     let mut refused = orchestrate::monitor::knowledge(&out, AdaptConfig::default()).unwrap();
     assert_eq!(refused.apply(&lost, &mut session).unwrap().decision, DecisionKind::NoPlan);
