@@ -435,6 +435,7 @@ async function load() {
   $("save").addEventListener("click", save);
   $("run").addEventListener("click", run);
   $("adapt").addEventListener("click", adapt);
+  $("cancel").addEventListener("click", () => api("/api/cancel", {}));
   $("distances").addEventListener("click", () => {
     distances();
     changed(true);

@@ -284,3 +284,58 @@ fn a_run_from_the_page_then_its_events_decide_as_the_cli_decides_them() {
     assert_eq!(ours.len(), 2);
     assert_eq!(ours, theirs);
 }
+
+/// The pids of the processes whose tree token (ORCHESTRATE_TREE) starts with `prefix`.
+fn tree_members(prefix: &str) -> Vec<u32> {
+    let needle = format!("ORCHESTRATE_TREE={prefix}");
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .flatten()
+        .filter_map(|e| {
+            let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+            let environ = std::fs::read(e.path().join("environ")).ok()?;
+            let stat = std::fs::read_to_string(e.path().join("stat")).ok()?;
+            let zombie = stat.rsplit_once(')').is_some_and(|(_, rest)| rest.trim_start().starts_with('Z'));
+            (!zombie && environ.split(|&b| b == 0).any(|v| v.starts_with(needle.as_bytes()))).then_some(pid)
+        })
+        .collect()
+}
+
+#[test]
+fn a_cancelled_run_ends_every_process_it_started_and_leaves_no_output() {
+    let s = served();
+    let text = std::fs::read_to_string(s.dir().join("vineyard.json")).unwrap();
+    assert_eq!(s.api("POST", "/api/cancel", "{}").0, 409, "nothing to cancel yet");
+    assert_eq!(s.api("POST", "/api/run", &serde_json::json!({ "text": text }).to_string()).0, 202);
+    // The run's CLI is in the editor's tree; once it plans, its own tree holds the planner's driver.
+    let editor_tree = format!("{}.", s.child.id());
+    let started = std::time::Instant::now();
+    let cli = loop {
+        let state = json(&s.api("GET", "/api/run", "").1);
+        let members = tree_members(&editor_tree);
+        if state["lines"].as_array().unwrap().iter().any(|l| l.as_str().unwrap().starts_with("[S2]"))
+            && !members.is_empty()
+        {
+            break members[0];
+        }
+        assert!(state["running"] == true, "the run ended before S2: {state}");
+        assert!(started.elapsed() < std::time::Duration::from_secs(60));
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let cli_tree = format!("{cli}.");
+    assert_eq!(s.api("POST", "/api/run", &serde_json::json!({ "text": text }).to_string()).0, 409, "one run at a time");
+    assert_eq!(s.api("POST", "/api/cancel", "{}").0, 200);
+    let state = loop {
+        let state = json(&s.api("GET", "/api/run", "").1);
+        if state["running"] == false {
+            break state;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert_eq!(state["error"], serde_json::json!([143, "the run was cancelled"]), "{state}");
+    assert!(tree_members(&editor_tree).is_empty() && tree_members(&cli_tree).is_empty(), "processes left");
+    assert!(!s.dir().join("out/vineyard/pareto.json").exists(), "no output of the cancelled run");
+    let left: Vec<String> = std::fs::read_dir(s.dir().join("out"))
+        .map_or(Vec::new(), |d| d.flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect());
+    assert!(left.iter().all(|n| !n.contains("partial")), "{left:?}");
+}

@@ -37,6 +37,8 @@ pub struct Editor {
     hosts: [String; 2],
     origins: [String; 2],
     run: Mutex<RunState>,
+    /// Stops the run going on.
+    cancel: Mutex<Option<tokio::sync::oneshot::Sender<()>>>,
 }
 
 /// What the page polls while a run goes on: its progress lines, then its outcome.
@@ -47,7 +49,7 @@ struct RunState {
     /// The run's summary (the CLI's table), front, report and plan, once done.
     result: Option<serde_json::Value>,
     /// The run's error, as the CLI prints it, with its exit code.
-    error: Option<(i32, String)>,
+    error: Option<Failed>,
     /// The last run's folder, which the solution views read.
     #[serde(skip)]
     out: Option<PathBuf>,
@@ -89,6 +91,7 @@ pub async fn bind(spec: &Path) -> Result<Bound> {
         hosts: [format!("127.0.0.1:{port}"), format!("localhost:{port}")],
         origins: [format!("http://127.0.0.1:{port}"), format!("http://localhost:{port}")],
         run: Mutex::default(),
+        cancel: Mutex::default(),
     });
     let app = Router::new()
         .route("/", get(page))
@@ -98,6 +101,7 @@ pub async fn bind(spec: &Path) -> Result<Bound> {
         .route("/api/check", post(check))
         .route("/api/save", post(save))
         .route("/api/run", post(start_run).get(poll_run))
+        .route("/api/cancel", post(cancel))
         .route("/api/solution", get(solution))
         .route("/api/behaviortree", get(behaviour_tree))
         .route("/api/adapt", post(adapt))
@@ -299,9 +303,11 @@ async fn start_run(State(editor): State<Arc<Editor>>, axum::Json(request): axum:
             return problem(status, &e);
         }
     };
+    let (cancel, cancelled) = tokio::sync::oneshot::channel();
+    *editor.cancel.lock().unwrap_or_else(|e| e.into_inner()) = Some(cancel);
     let worker = editor.clone();
-    std::thread::spawn(move || {
-        let outcome = run(&worker, &spec);
+    tokio::spawn(async move {
+        let outcome = run(&worker, &spec, cancelled).await;
         let mut state = worker.run.lock().unwrap_or_else(|e| e.into_inner());
         state.running = false;
         match outcome {
@@ -309,44 +315,101 @@ async fn start_run(State(editor): State<Arc<Editor>>, axum::Json(request): axum:
                 state.out = Some(out);
                 state.result = Some(result);
             }
-            Err(e) => state.error = Some((e.exit_code(), e.to_string())),
+            Err(e) => state.error = Some(e),
         }
     });
     (StatusCode::ACCEPTED, axum::Json(serde_json::json!({ "started": true }))).into_response()
 }
 
-fn run(editor: &Arc<Editor>, spec: &Path) -> Result<(PathBuf, serde_json::Value)> {
-    use orchestrate::progress::{Event, Progress};
-    let lines = editor.clone();
-    let progress = Progress::to(move |event| {
-        let line = match event {
-            Event::Stage { stage, doing } => format!("[{stage}] {doing}"),
-            Event::Detail(text) | Event::Warning(text) | Event::Step(text) => text.clone(),
-            Event::Evaluations { done, total } => format!("evaluations {done} / {total}"),
-            Event::Working { what, seconds } => format!("{what}: {seconds} s"),
-        };
-        let mut state = lines.run.lock().unwrap_or_else(|e| e.into_inner());
-        // An evaluation count replaces the one before it.
-        if line.starts_with("evaluations") && state.lines.last().is_some_and(|l| l.starts_with("evaluations")) {
-            state.lines.pop();
-        }
-        state.lines.push(line);
-    });
-    let mut session = orchestrate::session::Session::new(progress);
+/// How a run failed: the exit code, and what it said (the CLI's message, or why it was stopped).
+type Failed = (i32, String);
+
+fn failed(e: Error) -> Failed {
+    (e.exit_code(), e.to_string())
+}
+
+/// The longest a run from the page may take before it is stopped as a cancel stops it.
+const RUN_LIMIT: std::time::Duration = std::time::Duration::from_secs(3600);
+
+/// `orchestrate run` on the spec, as a user runs it, in a process tree of its own: its progress lines
+/// (stderr) go to the page. A cancel, or the limit, sends it SIGTERM, so that it ends its own
+/// processes and removes its partial output as on a terminal's Ctrl-C, then ends what is left of the
+/// tree.
+async fn run(
+    editor: &Arc<Editor>,
+    spec: &Path,
+    cancelled: tokio::sync::oneshot::Receiver<()>,
+) -> std::result::Result<(PathBuf, serde_json::Value), Failed> {
+    use tokio::io::AsyncBufReadExt;
     let out = editor.folder.join("out").join(editor.mission_name());
-    let target = orchestrate::output::Target { out, force: false };
-    let config = orchestrate::planner::PlannerConfig::default();
-    let search = orchestrate::search::SearchConfig::default();
-    let outcome = orchestrate::pipeline::run(spec, target, &config, &search, &mut session)?;
-    let read = |name: &str| orchestrate::files::read_record(&outcome.out.join(name));
+    let program = std::env::current_exe().map_err(|e| failed(Error::io(Path::new("orchestrate"), e)))?;
+    let tree = orchestrate::workers::process::Tree::new();
+    let mut child = tree
+        .command(&program)
+        .arg("run")
+        .arg("--spec")
+        .arg(spec)
+        .arg("--out")
+        .arg(&out)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .map_err(|e| failed(Error::io(&program, e)))?;
+    let stderr = child.stderr.take().expect("piped");
+    let lines = editor.clone();
+    let reader = tokio::spawn(async move {
+        let mut stderr = tokio::io::BufReader::new(stderr).lines();
+        while let Ok(Some(line)) = stderr.next_line().await {
+            lines.run.lock().unwrap_or_else(|e| e.into_inner()).lines.push(line);
+        }
+    });
+    let stop = tokio::select! {
+        status = child.wait() => Ok(status.map_err(|e| failed(Error::io(&program, e)))?),
+        _ = cancelled => Err("cancelled"),
+        _ = tokio::time::sleep(RUN_LIMIT) => Err("stopped at the editor's limit of an hour"),
+    };
+    let status = match stop {
+        Ok(status) => status,
+        Err(why) => {
+            if let Some(pid) = child.id() {
+                // SAFETY: kill(2) on the child this task started and has not reaped.
+                unsafe {
+                    libc::kill(pid as libc::pid_t, libc::SIGTERM);
+                }
+            }
+            let ended = tokio::time::timeout(std::time::Duration::from_secs(10), child.wait()).await;
+            tree.kill();
+            let _ = reader.await;
+            let code = ended.ok().and_then(|s| s.ok()).and_then(|s| s.code()).unwrap_or(143);
+            return Err((code, format!("the run was {why}")));
+        }
+    };
+    let _ = reader.await;
+    if !status.success() {
+        let said = editor.run.lock().unwrap_or_else(|e| e.into_inner()).lines.clone();
+        let message = said.iter().rev().find(|l| !l.starts_with('[')).cloned().unwrap_or_default();
+        return Err((status.code().unwrap_or(1), message));
+    }
+    let report = orchestrate::files::read_report(&out.join("pareto.json")).map_err(failed)?;
+    let read = |name: &str| orchestrate::files::read_record(&out.join(name)).map_err(failed);
     let result = serde_json::json!({
-        "summary": orchestrate::report::summary_table(&outcome.report),
-        "pareto": outcome.report,
+        "summary": orchestrate::report::summary_table(&report),
+        "pareto": report,
         "plan": serde_json::from_str::<serde_json::Value>(&read("plan.json")?).unwrap_or_default(),
         "pareto_svg": read("pareto.svg")?,
-        "out": outcome.out.strip_prefix(&editor.folder).unwrap_or(&outcome.out).display().to_string(),
+        "out": out.strip_prefix(&editor.folder).unwrap_or(&out).display().to_string(),
     });
-    Ok((outcome.out, result))
+    Ok((out, result))
+}
+
+/// Stops the run going on (see `run`).
+async fn cancel(State(editor): State<Arc<Editor>>) -> Response {
+    let cancel = editor.cancel.lock().unwrap_or_else(|e| e.into_inner()).take();
+    match cancel.map(|c| c.send(())) {
+        Some(Ok(())) => axum::Json(serde_json::json!({ "cancelling": true })).into_response(),
+        _ => (StatusCode::CONFLICT, "no run is going on").into_response(),
+    }
 }
 
 #[derive(Deserialize)]
