@@ -320,31 +320,37 @@ async function run() {
   $("result").hidden = false;
   $("status").textContent = "running";
   routes = null;
-  const poll = async () => {
-    const state = await (await api("/api/run")).json();
-    $("progress").textContent = state.lines.join("\n");
-    if (state.running) {
-      setTimeout(poll, 400);
-      return;
-    }
-    if (state.error) {
-      $("status").textContent = `run failed (exit ${state.error[0]})`;
-      show({ message: state.error[1] });
-      return;
-    }
-    $("status").textContent = `done: ${state.result.out}`;
-    $("summary").textContent = state.result.summary;
-    // The server's own SVG, its text escaped where it was drawn.
-    $("front").innerHTML = state.result.pareto_svg;
-    for (const point of document.querySelectorAll("#front .point")) {
-      point.style.cursor = "pointer";
-      point.addEventListener("click", () => pick(Number(point.dataset.index)));
-    }
-    routes = routesOf(state.result.plan);
-    renderMap();
-    eventForm();
-  };
-  poll();
+  // The run's progress streamed (server-sent events): each line, then the state at its end.
+  const lines = [];
+  const source = new EventSource(`/api/run/events?token=${token}`);
+  source.addEventListener("line", (e) => {
+    lines.push(e.data);
+    $("progress").textContent = lines.join("\n");
+  });
+  source.addEventListener("done", (e) => {
+    source.close();
+    finished(JSON.parse(e.data));
+  });
+}
+
+// The run's end: its error, or its summary, front and routes.
+function finished(state) {
+  if (state.error) {
+    $("status").textContent = `run failed (exit ${state.error[0]})`;
+    show({ message: state.error[1] });
+    return;
+  }
+  $("status").textContent = `done: ${state.result.out}`;
+  $("summary").textContent = state.result.summary;
+  // The server's own SVG, its text escaped where it was drawn.
+  $("front").innerHTML = state.result.pareto_svg;
+  for (const point of document.querySelectorAll("#front .point")) {
+    point.style.cursor = "pointer";
+    point.addEventListener("click", () => pick(Number(point.dataset.index)));
+  }
+  routes = routesOf(state.result.plan);
+  renderMap();
+  eventForm();
 }
 
 // The adaptation events so far, and the form that adds one.

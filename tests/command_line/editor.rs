@@ -244,17 +244,16 @@ fn a_run_from_the_page_then_its_events_decide_as_the_cli_decides_them() {
     let text = std::fs::read_to_string(s.dir().join("vineyard.json")).unwrap();
     let (status, body) = s.api("POST", "/api/run", &serde_json::json!({ "text": text }).to_string());
     assert_eq!(status, 202, "{body}");
-    let started = std::time::Instant::now();
-    let state = loop {
-        let state = json(&s.api("GET", "/api/run", "").1);
-        if state["running"] == false {
-            break state;
-        }
-        assert!(started.elapsed() < std::time::Duration::from_secs(120), "the run did not end");
-        std::thread::sleep(std::time::Duration::from_millis(100));
-    };
+    // The progress streamed: a line event per stage, then the end with the state GET /api/run gives.
+    let (status, stream) = s.api("GET", "/api/run/events", "");
+    assert_eq!(status, 200);
+    for stage in ["S0", "S1", "S2", "S3", "S4"] {
+        assert!(stream.contains(&format!("event: line\ndata: [{stage}]")), "{stream}");
+    }
+    let done = stream.split("event: done\ndata: ").nth(1).expect("a done event").lines().next().unwrap();
+    let state = json(done);
+    assert_eq!(state, json(&s.api("GET", "/api/run", "").1));
     assert!(state["error"].is_null(), "{state}");
-    assert!(state["lines"].as_array().unwrap().iter().any(|l| l.as_str().unwrap().starts_with("[S4]")), "{state}");
     let out = s.dir().join("out/vineyard");
     let pareto = json(&std::fs::read_to_string(out.join("pareto.json")).unwrap());
     assert_eq!(state["result"]["pareto"], pareto);

@@ -102,6 +102,7 @@ pub async fn bind(spec: &Path) -> Result<Bound> {
         .route("/api/save", post(save))
         .route("/api/run", post(start_run).get(poll_run))
         .route("/api/cancel", post(cancel))
+        .route("/api/run/events", get(run_events))
         .route("/api/solution", get(solution))
         .route("/api/behaviortree", get(behaviour_tree))
         .route("/api/adapt", post(adapt))
@@ -506,6 +507,31 @@ async fn behaviour_tree(
         }
         Err(e) => problem(StatusCode::BAD_REQUEST, &e),
     }
+}
+
+/// The run's progress as server-sent events: each new line (`line`), then its end (`done`, the
+/// state as GET /api/run gives it). Looked at every 100 ms; a page that connects late gets every line.
+async fn run_events(State(editor): State<Arc<Editor>>) -> Response {
+    use axum::response::sse::{Event, KeepAlive, Sse};
+    let stream = futures::stream::unfold((editor, 0usize, false), |(editor, sent, ended)| async move {
+        if ended {
+            return None;
+        }
+        loop {
+            let state = editor.run.lock().unwrap_or_else(|e| e.into_inner()).clone();
+            if let Some(line) = state.lines.get(sent) {
+                // One line of the CLI's stderr is one event's data, which may hold no line break.
+                let event = Event::default().event("line").data(line.replace(['\n', '\r'], " "));
+                return Some((Ok::<_, std::convert::Infallible>(event), (editor, sent + 1, false)));
+            }
+            if !state.running {
+                let event = Event::default().event("done").json_data(&state).unwrap_or_default();
+                return Some((Ok(event), (editor, sent, true)));
+            }
+            tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        }
+    });
+    Sse::new(stream).keep_alive(KeepAlive::default()).into_response()
 }
 
 async fn poll_run(State(editor): State<Arc<Editor>>, _: HeaderMap) -> Response {
