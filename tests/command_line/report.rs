@@ -271,7 +271,7 @@ fn after_adapt_the_page_shows_the_plan_deployed_last_and_what_ran_before_it() {
     assert_eq!(every, planned, "each task once, before the re-plan or in it");
     for agent in derived["agents"].as_array().unwrap() {
         let id = agent["id"].as_str().unwrap();
-        let moved = executed.iter().filter(|e| e["agent"] == id && e["kind"] == "move").last();
+        let moved = executed.iter().rev().find(|e| e["agent"] == id && e["kind"] == "move");
         if let Some(m) = moved {
             assert_eq!(m["to"], agent["initial_location"], "{id}");
         }
