@@ -243,9 +243,15 @@ function renderMap() {
     g.append(svg("circle", { cx: x, cy: y, r: 9, fill: "#fff", stroke: "#1d3557", "stroke-width": 2 }));
     g.append(svg("text", { x: x + 12, y: y + 4, "font-weight": "bold" }, l.id));
     (here[l.id] || []).forEach((t, k) => g.append(svg("text", { class: "instance", x: x + 12, y: y + 18 + 12 * k, "font-size": 10, fill: "#457b9d" }, t)));
+    // Drag to move; with Shift, drag to another location to draw a path to it.
     g.addEventListener("pointerdown", (e) => {
-      dragging = { index: i, scale: s };
-      map.setPointerCapture(e.pointerId);
+      if (e.shiftKey) linking = { from: l.id, scale: s };
+      else dragging = { index: i, scale: s };
+      try {
+        map.setPointerCapture(e.pointerId);
+      } catch {
+        // A pointer the page did not see go down (a synthetic event) cannot be captured.
+      }
     });
     map.append(g);
   });
@@ -256,8 +262,45 @@ function renderMap() {
   });
 }
 
+let linking = null;
+
+// A new location id: l1, l2, ... the first not taken.
+function freshId() {
+  const taken = new Set(ids(spec.locations));
+  let k = spec.locations.length + 1;
+  while (taken.has(`l${k}`)) k += 1;
+  return `l${k}`;
+}
+
 function attachDrag() {
   const map = $("map");
+  const at = (e) => {
+    const box = map.getBoundingClientRect();
+    return [e.clientX - box.left, e.clientY - box.top];
+  };
+  // A double click on the map's ground adds a location there.
+  map.addEventListener("dblclick", (e) => {
+    if (e.target !== map) return;
+    const c = scale().back(...at(e));
+    spec.locations.push({ id: freshId(), coordinates: { x: Math.round(c.x * 10) / 10, y: Math.round(c.y * 10) / 10 } });
+    changed(true);
+  });
+  map.addEventListener("pointerup", (e) => {
+    if (!linking) return;
+    const [px, py] = at(e);
+    const to = spec.locations.find((l) => {
+      const [x, y] = linking.scale.at(l.coordinates);
+      return Math.hypot(x - px, y - py) <= 12;
+    });
+    const from = linking.from;
+    linking = null;
+    if (!to || to.id === from) return;
+    const exists = spec.paths.some((p) => [p.start_location, p.end_location].sort().join() === [from, to.id].sort().join());
+    if (exists) return;
+    const [a, b] = [spec.locations.find((l) => l.id === from).coordinates, to.coordinates];
+    spec.paths.push({ start_location: from, end_location: to.id, distance: Math.round(Math.hypot(a.x - b.x, a.y - b.y) * 100) / 100 });
+    changed(true);
+  });
   map.addEventListener("pointermove", (e) => {
     if (!dragging) return;
     const box = map.getBoundingClientRect();
@@ -283,7 +326,26 @@ function changed(structure) {
 
 const text = () => JSON.stringify(spec, null, 2) + "\n";
 
+// Undo: the spec as it stood at each pause in the editing (the check's moments), newest last.
+const history = [];
+
+function remember() {
+  const now = text();
+  if (history[history.length - 1] !== now) history.push(now);
+  if (history.length > 200) history.shift();
+}
+
+function undo() {
+  if (history.length < 2) return;
+  history.pop();
+  spec = JSON.parse(history[history.length - 1]);
+  renderTables();
+  renderMap();
+  check();
+}
+
 async function check() {
+  remember();
   const r = await (await api("/api/check", text())).json();
   show(r.error);
   return !r.error;
@@ -442,6 +504,14 @@ async function load() {
   $("run").addEventListener("click", run);
   $("adapt").addEventListener("click", adapt);
   $("cancel").addEventListener("click", () => api("/api/cancel", {}));
+  $("undo").addEventListener("click", undo);
+  // Ctrl+Z outside a field (a field keeps its own undo of what is typed in it).
+  document.addEventListener("keydown", (e) => {
+    if ((e.ctrlKey || e.metaKey) && e.key === "z" && !(e.target instanceof HTMLInputElement)) {
+      e.preventDefault();
+      undo();
+    }
+  });
   $("distances").addEventListener("click", () => {
     distances();
     changed(true);

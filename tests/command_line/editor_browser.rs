@@ -174,6 +174,37 @@ fn in_chromium_a_user_edits_the_vineyard_sees_the_error_at_its_field_runs_picks_
         at.contains("t1l4").then_some(())
     });
 
+    // A double click on the ground adds l10 there; Shift-dragging from it to l9 draws a path of the
+    // straight distance; Undo takes back one, then the other (each a pause of the editing).
+    let steps = || browser.script("return history.length").as_u64().unwrap();
+    // The spec as loaded, then with t1l4 moved.
+    let h0 = browser.until("the move remembered", || Some(steps()).filter(|&h| h == 2));
+    browser.script(
+        "const m = document.getElementById('map'); const b = m.getBoundingClientRect(); \
+         m.dispatchEvent(new MouseEvent('dblclick', {clientX: b.left + 620, clientY: b.top + 40, bubbles: true}));",
+    );
+    browser.find("#map .location[data-id=\"l10\"]");
+    browser.until("the new location remembered", || (steps() == h0 + 1).then_some(()));
+    browser.script(
+        "const c = (id) => document.querySelector(`#map .location[data-id=\"${id}\"] circle`).getBoundingClientRect(); \
+         const [a, b] = [c('l10'), c('l9')]; \
+         const at = (r) => ({clientX: r.x + r.width / 2, clientY: r.y + r.height / 2, pointerId: 7, bubbles: true}); \
+         document.querySelector('#map .location[data-id=\"l10\"]').dispatchEvent(new PointerEvent('pointerdown', {...at(a), shiftKey: true})); \
+         document.getElementById('map').dispatchEvent(new PointerEvent('pointerup', at(b)));",
+    );
+    browser.until("the new path remembered", || (steps() == h0 + 2).then_some(()));
+    let path =
+        browser.script("return spec.paths.find(p => p.start_location === 'l10' && p.end_location === 'l9') ?? null");
+    let l10 = browser.script("return spec.locations.find(l => l.id === 'l10').coordinates");
+    let expected_distance =
+        ((l10["x"].as_f64().unwrap() - 3.0).hypot(l10["y"].as_f64().unwrap() - 3.0) * 100.0).round() / 100.0;
+    assert_eq!(path["distance"].as_f64(), Some(expected_distance), "{path} from {l10}");
+    browser.click("#undo");
+    browser.until("the path undone", || (browser.script("return spec.paths.length") == json!(12)).then_some(()));
+    assert_eq!(browser.script("return spec.locations.length"), json!(10));
+    browser.click("#undo");
+    browser.until("the location undone", || (browser.script("return spec.locations.length") == json!(9)).then_some(()));
+
     // A probability of 1.3: the field is marked, with S0's message, the one the CLI prints.
     let mut expected: Value = json(&std::fs::read_to_string(spec("vineyard")).unwrap());
     expected["tasks"][0]["instances"][0]["location"] = json!("l5");
