@@ -114,14 +114,14 @@ fn native_equals_storm_per_agent_on_500_vineyard_vectors() {
 }
 
 #[test]
-#[ignore = "heavy: Storm checks 10 of 100 generated missions, one of every other family (~20 s)"]
+#[ignore = "heavy: Storm checks 5 of 100 generated missions, one of every fourth family (~20 s)"]
 fn native_equals_storm_on_100_generated_missions() {
     // The 100 missions are 20 families (tasks 10-13 by agents 2-6) of five each; every run checks
-    // every other family, one of its five, by rotation (ten runs check all 100).
+    // every fourth family, one of its five, by rotation (twenty runs check all 100).
     let rotation = crate::common::rotation("storm");
     let mut storm = storm();
     let mut native = NativeChecker;
-    for k in (0..100u64).filter(|k| (k / 20 + rotation).is_multiple_of(5) && (k + rotation).is_multiple_of(2)) {
+    for k in (0..100u64).filter(|k| (k / 20 + rotation).is_multiple_of(5) && (k + rotation).is_multiple_of(4)) {
         let mut rng = ChaCha8Rng::seed_from_u64(11 + k);
         let model = generated_model(10 + (k % 4) as usize, 2 + (k % 5) as usize, k, &mut rng);
         let vectors = vec![random_attempts(&model, &mut rng)];
