@@ -8,7 +8,7 @@
 
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, Request, State};
-use axum::http::{HeaderMap, StatusCode, header};
+use axum::http::{StatusCode, header};
 use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
@@ -534,7 +534,7 @@ async fn run_events(State(editor): State<Arc<Editor>>) -> Response {
     Sse::new(stream).keep_alive(KeepAlive::default()).into_response()
 }
 
-async fn poll_run(State(editor): State<Arc<Editor>>, _: HeaderMap) -> Response {
+async fn poll_run(State(editor): State<Arc<Editor>>) -> Response {
     let state = editor.run.lock().unwrap_or_else(|e| e.into_inner()).clone();
     axum::Json(state).into_response()
 }
