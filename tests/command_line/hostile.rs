@@ -440,3 +440,51 @@ fn a_results_folder_below_a_file_is_refused_before_any_work() {
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
 }
+
+/// A long mission's records, taken to extremes the reader still accepts (one task allowed and
+/// taking 500,000 attempts of 6 units, so a makespan past 3,000,000): `report` draws within fixed
+/// bounds, in little memory, and the page says what it left out.
+#[test]
+fn report_of_a_huge_schedule_stays_small_and_says_what_it_left_out() {
+    const ATTEMPTS: u32 = 500_000;
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let plan: orchestrate::plan::Plan = orchestrate::files::read_json(&run.join("plan.json")).unwrap();
+    let (i, agent, task) = (plan.actions.iter().enumerate())
+        .find_map(|(i, a)| match &a.step {
+            orchestrate::plan::Step::Do { task, .. } => Some((i, a.agent.clone(), task.clone())),
+            orchestrate::plan::Step::Move { .. } => None,
+        })
+        .unwrap();
+    // The spec lets the plan's first task take that many attempts, each 6 units long...
+    let mut spec: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("spec.json")).unwrap()).unwrap();
+    let of_task = |t: &serde_json::Value| t["instances"].as_array().unwrap().iter().any(|x| x["id"] == *task);
+    let kind = spec["tasks"].as_array().unwrap().iter().find(|t| of_task(t)).unwrap()["id"].clone();
+    let agents = spec["agents"].as_array_mut().unwrap();
+    let capabilities = agents.iter_mut().find(|a| a["id"] == *agent).unwrap()["tasks"].as_array_mut().unwrap();
+    let capability = capabilities.iter_mut().find(|c| c["type"] == kind).unwrap();
+    capability["number_of_retries"] = serde_json::json!(ATTEMPTS);
+    capability["duration"] = serde_json::json!(6);
+    std::fs::write(run.join("spec.json"), spec.to_string()).unwrap();
+    // ...and schedule.json says it took them all, at the times the plan's schedule gives.
+    let mission = orchestrate::files::read_mission(&run.join("spec.json")).unwrap();
+    let mut attempts = vec![1; plan.actions.len()];
+    attempts[i] = ATTEMPTS;
+    let schedule = orchestrate::plan::schedule::Schedule::new(&mission, &plan, &attempts);
+    assert!(schedule.makespan >= 3e6, "{}", schedule.makespan);
+    std::fs::write(run.join("schedule.json"), serde_json::to_string(&schedule).unwrap()).unwrap();
+
+    let command = format!("ulimit -v 2000000; exec '{}' report '{}'", env!("CARGO_BIN_EXE_orchestrate"), run.display());
+    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(run.join("report.html")).unwrap();
+    assert!(html.len() < 2 << 20, "report.html is {} bytes, over 2 MiB", html.len());
+    let left_out =
+        regex::Regex::new(&format!(r"{agent} {task} \(action {i}\): attempts \d+–{ATTEMPTS} of this action not drawn"))
+            .unwrap();
+    assert!(left_out.is_match(&html), "the page does not say which attempts it left out");
+    // The time axis has a round step: some twenty ticks, not one per unit.
+    let ticks = html.matches("class=\"tick\"").count();
+    assert!((2..=21).contains(&ticks), "{ticks} ticks on the time axis");
+}

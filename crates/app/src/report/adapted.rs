@@ -7,7 +7,7 @@ use crate::mission::Mission;
 use crate::plan::{Plan, Step};
 use crate::record::{AdaptationLog, Change, Decision, ParetoReport, ReportedSolution};
 use serde::Serialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
 /// A run's adaptation log, and the re-plan whose plan it deployed last, if an A3's.
@@ -158,15 +158,19 @@ pub fn view(run: (&Mission, &Plan, &ParetoReport), adapted: &Adapted) -> Result<
 
 /// Failed attempts reported on each action of `plan` by the decisions since it was deployed.
 fn failures(plan: &Plan, decisions: &[Decision]) -> Vec<u32> {
-    let mut failures = vec![0; plan.actions.len()];
+    // Each (agent, task)'s first action, looked up: a log can report any number of failures.
+    let mut action: HashMap<(&str, &str), usize> = HashMap::new();
+    for (i, a) in plan.actions.iter().enumerate() {
+        if let Step::Do { task, .. } = &a.step {
+            action.entry((a.agent.as_str(), task.as_str())).or_insert(i);
+        }
+    }
+    let mut failures = vec![0u32; plan.actions.len()];
     for change in decisions.iter().flat_map(|d| &d.changes) {
         if let Change::TaskFailure { agent, task } = change
-            && let Some(i) = plan
-                .actions
-                .iter()
-                .position(|a| a.agent == *agent && matches!(&a.step, Step::Do { task: t, .. } if t == task))
+            && let Some(&i) = action.get(&(agent.as_str(), task.as_str()))
         {
-            failures[i] += 1;
+            failures[i] = failures[i].saturating_add(1);
         }
     }
     failures

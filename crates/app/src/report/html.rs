@@ -39,6 +39,8 @@ struct Page {
     /// Agents over their tasks: the two header rows of the bounds table.
     agents: Vec<(String, Vec<String>)>,
     bounds: Vec<Row>,
+    /// The words for the tasks whose bounds have no column, if any.
+    bounds_left_out: Option<String>,
     stages: Table,
     /// run.json's other top-level entries (config, versions, quality, ...), as key-value lists.
     details: Vec<(String, Vec<(String, String)>)>,
@@ -52,6 +54,8 @@ struct Page {
 struct Table {
     columns: Vec<String>,
     rows: Vec<Row>,
+    /// The words for the rows left out, if any.
+    left_out: Option<String>,
 }
 
 #[derive(Serialize)]
@@ -117,7 +121,7 @@ pub fn render(
         None => (svg::gantt_svg(mission, plan, &idle, &schedule, bounds.as_deref())?, schedule_source, None, None),
     };
 
-    let agents = bound_columns(&report);
+    let (agents, bounds_left_out) = first_tasks(bound_columns(&report));
     let page = Page {
         spec: report.spec.clone(),
         p_succ: crate::template::number(report.mission_probability_of_success),
@@ -142,6 +146,7 @@ pub fn render(
         timeline_svg,
         bounds: bound_rows(&report, &numbers, &agents),
         agents,
+        bounds_left_out,
         stages: stage_table(run),
         details: run_details(run),
         adaptation: adaptation.map(|a| adaptation_table(&a.log)),
@@ -226,6 +231,45 @@ fn bound_columns(report: &ParetoReport) -> Vec<(String, Vec<String>)> {
         .collect()
 }
 
+/// The most task columns the bounds table has: a front's bounds can name any number of tasks.
+const TASK_COLUMNS_SHOWN: usize = 200;
+
+/// The columns of the first TASK_COLUMNS_SHOWN tasks, in order, and the words for the others.
+fn first_tasks(columns: Vec<(String, Vec<String>)>) -> (Vec<(String, Vec<String>)>, Option<String>) {
+    let all: usize = columns.iter().map(|(_, tasks)| tasks.len()).sum();
+    let mut room = TASK_COLUMNS_SHOWN;
+    let kept = columns
+        .into_iter()
+        .map_while(|(agent, mut tasks)| {
+            (room > 0).then(|| {
+                tasks.truncate(room);
+                room -= tasks.len();
+                (agent, tasks)
+            })
+        })
+        .collect();
+    (kept, showing(all.min(TASK_COLUMNS_SHOWN), all, "tasks' bounds", "pareto.json"))
+}
+
+/// The most rows a table lists, and entries a section of run.json: a record can hold any number.
+const ROWS_SHOWN: usize = 1000;
+
+/// The most characters a table cell shows of a record's text.
+const CELL_CHARS: usize = 300;
+
+/// The words for a list shown as its first `shown` of `all` items; none when it is shown whole.
+fn showing(shown: usize, all: usize, what: &str, file: &str) -> Option<String> {
+    (shown < all).then(|| format!("Showing the first {shown} of {all} {what}; {file} has them all."))
+}
+
+/// A record's text as a table cell: cut after CELL_CHARS characters, saying so.
+fn cell(text: String) -> String {
+    match text.char_indices().nth(CELL_CHARS) {
+        Some((at, _)) => format!("{}… (cut: {} characters in all)", &text[..at], text.chars().count()),
+        None => text,
+    }
+}
+
 fn bound_rows(report: &ParetoReport, numbers: &[usize], agents: &[(String, Vec<String>)]) -> Vec<Row> {
     report
         .solutions
@@ -291,15 +335,20 @@ fn stage_table(run: &RunRecord) -> Table {
             Row { class: "", cells }
         })
         .collect();
-    Table { columns: columns.map(String::from).to_vec(), rows }
+    Table { columns: columns.map(String::from).to_vec(), rows, left_out: None }
 }
 
 /// run.json's entries other than the stages: the run's own, then config, versions and quality, each
-/// as a list of keys and values.
+/// as a list of keys and values (at most ROWS_SHOWN, then the words for the rest).
 fn run_details(run: &RunRecord) -> Vec<(String, Vec<(String, String)>)> {
     let entries = |value: serde_json::Value| match value {
-        Value::Object(map) => map.iter().map(|(k, v)| (k.clone(), text(v))).collect(),
-        other => vec![(String::new(), text(&other))],
+        Value::Object(map) => {
+            let mut entries: Vec<_> =
+                map.iter().take(ROWS_SHOWN).map(|(k, v)| (cell(k.clone()), cell(text(v)))).collect();
+            entries.extend(showing(entries.len(), map.len(), "entries", "run.json").map(|s| ("…".to_string(), s)));
+            entries
+        }
+        other => vec![(String::new(), cell(text(&other)))],
     };
     let section = |name: &str, value: serde_json::Result<Value>| (name.to_string(), entries(value.unwrap_or_default()));
     vec![
@@ -310,9 +359,13 @@ fn run_details(run: &RunRecord) -> Vec<(String, Vec<(String, String)>)> {
     ]
 }
 
+/// The log's first ROWS_SHOWN decisions, a row each, and the words for the others.
 fn adaptation_table(adaptation: &AdaptationLog) -> Table {
-    let rows = adaptation.decisions.iter().map(|d| Row { class: "", cells: d.cells().to_vec() }).collect();
-    Table { columns: AdaptationLog::COLUMNS.map(String::from).to_vec(), rows }
+    let decisions = &adaptation.decisions;
+    let shown = &decisions[..decisions.len().min(ROWS_SHOWN)];
+    let rows = shown.iter().map(|d| Row { class: "", cells: d.cells().map(cell).to_vec() }).collect();
+    let left_out = showing(shown.len(), decisions.len(), "decisions", "adaptation.json");
+    Table { columns: AdaptationLog::COLUMNS.map(String::from).to_vec(), rows, left_out }
 }
 
 /// A JSON value as table text: strings bare, lists comma-separated, numbers short, objects as JSON.
@@ -348,6 +401,27 @@ mod tests {
         assert_eq!(text(&serde_json::json!(["S3", "S4"])), "S3, S4");
         assert_eq!(text(&serde_json::json!({"a": 1})), "{\"a\":1}");
         assert_eq!(text(&Value::Null), "");
+    }
+
+    #[test]
+    fn long_tables_columns_and_cells_are_cut_saying_so() {
+        let decision = serde_json::json!({"time": 3, "changes": [], "decision": "A2", "stages": [],
+            "probability_of_success": null, "expected_cost": null, "latency_ms": 1.0,
+            "deployed": {"plan": "plan.json", "max_attempts": {}}});
+        let log = serde_json::json!({"schema_version": crate::record::SCHEMA_VERSION,
+            "decisions": vec![decision; ROWS_SHOWN + 5]});
+        let table = adaptation_table(&serde_json::from_value(log).unwrap());
+        assert_eq!(table.rows.len(), ROWS_SHOWN);
+        let words =
+            format!("Showing the first {ROWS_SHOWN} of {} decisions; adaptation.json has them all.", ROWS_SHOWN + 5);
+        assert_eq!(table.left_out, Some(words));
+        let agent = |a: usize| (format!("a{a}"), (0..150).map(|t| format!("t{t}")).collect::<Vec<_>>());
+        let (kept, words) = first_tasks((0..3).map(agent).collect());
+        assert_eq!(kept.iter().map(|(_, tasks)| tasks.len()).collect::<Vec<_>>(), [150, TASK_COLUMNS_SHOWN - 150]);
+        assert!(words.unwrap().starts_with(&format!("Showing the first {TASK_COLUMNS_SHOWN} of 450 tasks' bounds")));
+        let long = "é".repeat(CELL_CHARS + 10);
+        assert_eq!(cell(long), format!("{}… (cut: {} characters in all)", "é".repeat(CELL_CHARS), CELL_CHARS + 10));
+        assert_eq!(cell("short".into()), "short");
     }
 
     #[test]

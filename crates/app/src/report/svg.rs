@@ -49,16 +49,27 @@ impl Scale {
     }
 }
 
-/// About `count` round tick values (steps of 1, 2 or 5 times a power of ten) within [lo, hi], and the
-/// decimals their labels need.
+/// The most decimals a tick label shows: past a float's precision they would only show noise.
+const MOST_DECIMALS: usize = 15;
+
+/// About `count`, and at most `count + 1`, round tick values (steps of 1, 2 or 5 times a power of ten)
+/// within [lo, hi], and the decimals their labels need; none where the span is empty, too small for a
+/// float to step through, or too wide for one to hold.
 fn ticks(lo: f64, hi: f64, count: usize) -> (Vec<f64>, usize) {
     let raw = (hi - lo) / count as f64;
+    if !(raw.is_normal() && raw > 0.0) {
+        return (Vec::new(), 0);
+    }
     let power = 10f64.powf(raw.log10().floor());
     let step = [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * power).find(|s| *s >= raw).unwrap_or(10.0 * power);
-    let decimals = (-step.log10().floor()).max(0.0) as usize;
+    if !step.is_finite() {
+        return (Vec::new(), 0);
+    }
+    let decimals = ((-step.log10().floor()).max(0.0) as usize).min(MOST_DECIMALS);
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
-    ((first..=last).map(|k| k as f64 * step).collect(), decimals)
+    // Far from 0 the divisions round, and the casts saturate: the count, not the span, bounds the ticks.
+    ((first..=last).take(count + 1).map(|k| k as f64 * step).collect(), decimals)
 }
 
 /// The data interval [lo, hi] widened by `pad` of its span on each side (by a little around a single
@@ -242,6 +253,9 @@ fn legend(out: &mut String, x: f64, y: f64, entries: &[(&str, String, &str)]) {
     }
 }
 
+/// The most decades a log axis labels one by one (f64 spans some 630).
+const LOG_TICKS: usize = 20;
+
 /// One axis of a chart: a linear scale over the values, or over their base-10 logarithms.
 struct Axis<'a> {
     scale: Scale,
@@ -254,13 +268,15 @@ impl Axis<'_> {
         self.scale.at(if self.log { v.log10() } else { v })
     }
 
-    /// Tick values and their labels: round values, or the powers of ten on a log axis.
+    /// Tick values and their labels: round values, or the powers of ten on a log axis (every so many
+    /// where there are more than LOG_TICKS decades).
     fn ticks(&self) -> Vec<(f64, String)> {
         if self.log {
             let (lo, hi) = (self.scale.lo.ceil() as i32, self.scale.hi.floor() as i32);
             let label =
                 |k: i32| if (0..=4).contains(&k) { format!("{}", 10u32.pow(k as u32)) } else { format!("1e{k}") };
-            return (lo..=hi).map(|k| (10f64.powi(k), label(k))).collect();
+            let every = (hi.saturating_sub(lo).max(0) as usize).div_ceil(LOG_TICKS).max(1);
+            return (lo..=hi).step_by(every).map(|k| (10f64.powi(k), label(k))).collect();
         }
         let (values, decimals) = ticks(self.scale.lo, self.scale.hi, 6);
         values.into_iter().map(|v| (v, format!("{v:.decimals$}"))).collect()
@@ -544,7 +560,9 @@ enum Ran {
 
 fn draw_timeline(drawn: &Drawn, idle: &[&str], title: &str, slots: bool) -> String {
     let agents: Vec<&str> = drawn.plan.agents().into_iter().chain(idle.iter().copied()).collect();
-    let layout = Timeline::new(drawn.plan, drawn.shown, agents.len());
+    let cut = Cut::new(drawn, &agents);
+    let rows = cut.agents.len();
+    let layout = Timeline::new(drawn.plan, drawn.shown, rows, cut.left_out.len());
     let mut out = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"timeline\" width=\"{}\" height=\"{}\" viewBox=\"0 0 {} {}\" \
          font-family=\"sans-serif\" font-size=\"11\" fill=\"{INK}\" role=\"img\" aria-labelledby=\"timeline-title\">\n",
@@ -555,23 +573,91 @@ fn draw_timeline(drawn: &Drawn, idle: &[&str], title: &str, slots: bool) -> Stri
     );
     out += &format!("<rect width=\"{}\" height=\"{}\" fill=\"#fff\"/>\n", f(layout.w), f(layout.h));
     timeline_heading(&mut out, title, slots);
-    layout.axis(&mut out, agents.len());
-    for (r, agent) in agents.iter().enumerate() {
-        layout.row(&mut out, r, agent, idle.contains(agent), drawn);
+    layout.axis(&mut out, rows);
+    for (r, agent) in cut.agents.iter().enumerate() {
+        layout.row(&mut out, r, agent, idle.contains(agent), drawn, &cut.boxes);
     }
-    for &t in drawn.replans {
+    for &t in drawn.replans.iter().take(REPLANS_DRAWN) {
         let x = f(layout.t(t));
         out += &format!(
             "<g class=\"replan\" data-time=\"{t}\"><line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"{LAST}\" stroke-width=\"1.5\" stroke-dasharray=\"5 3\"/>\
              <text x=\"{x}\" y=\"{}\" text-anchor=\"middle\" fill=\"{LAST}\">re-plan at {}</text></g>\n",
             f(layout.top - 4.0),
-            f(layout.top + agents.len() as f64 * layout.row),
+            f(layout.top + rows as f64 * layout.row),
             f(layout.top - 8.0),
             crate::template::number(t)
         );
     }
+    layout.left_out(&mut out, rows, &cut.left_out);
     out += "</svg>\n";
     out
+}
+
+/// The most agents' rows a timeline draws: a record can name any number of agents.
+const AGENTS_DRAWN: usize = 100;
+/// The most boxes (attempts and retry slots) drawn of one action: a record can claim any number of attempts.
+const ATTEMPTS_DRAWN: usize = 200;
+/// The most boxes a timeline draws, handed out to the actions in plan order, so that its size does
+/// not grow with the records (a box is some 200 bytes).
+const BOXES_DRAWN: usize = 10_000;
+/// The most re-plan lines a timeline draws.
+const REPLANS_DRAWN: usize = 100;
+
+/// What of a timeline is drawn: the agents given a row, the boxes each action gets (none: left out),
+/// and a sentence for each thing left out.
+struct Cut<'a> {
+    agents: Vec<&'a str>,
+    boxes: Vec<usize>,
+    left_out: Vec<String>,
+}
+
+impl<'a> Cut<'a> {
+    /// The cut of `drawn` with a row for each of `agents` that fits. An action cut short costs
+    /// ATTEMPTS_DRAWN of the boxes, so at most BOXES_DRAWN / ATTEMPTS_DRAWN + 1 sentences name one.
+    fn new(drawn: &Drawn, agents: &[&'a str]) -> Cut<'a> {
+        let rows = &agents[..agents.len().min(AGENTS_DRAWN)];
+        let mut left_out = Vec::new();
+        if rows.len() < agents.len() {
+            left_out.push(format!(
+                "agents {}–{} of {} and their actions not drawn (at most {AGENTS_DRAWN} rows)",
+                rows.len() + 1,
+                agents.len(),
+                agents.len()
+            ));
+        }
+        let (mut budget, mut unboxed) = (BOXES_DRAWN, 0);
+        let mut boxes = vec![0; drawn.plan.actions.len()];
+        for (i, (action, shown)) in drawn.plan.actions.iter().zip(&drawn.shown.actions).enumerate() {
+            if !rows.contains(&action.agent.as_str()) {
+                continue;
+            }
+            let all = shown.attempts.len();
+            boxes[i] = all.min(ATTEMPTS_DRAWN).min(budget);
+            budget -= boxes[i];
+            match boxes[i] {
+                0 => unboxed += 1,
+                n if n < all => left_out.push(format!(
+                    "{} {} (action {i}): attempts {}–{all} of this action not drawn",
+                    action.agent,
+                    action_label(&action.step),
+                    n + 1
+                )),
+                _ => {}
+            }
+        }
+        if unboxed > 0 {
+            left_out.push(format!("{unboxed} actions not drawn: a timeline draws at most {BOXES_DRAWN} boxes"));
+        }
+        if drawn.replans.len() > REPLANS_DRAWN {
+            left_out.push(format!(
+                "re-plans {}–{} of {} not drawn",
+                REPLANS_DRAWN + 1,
+                drawn.replans.len(),
+                drawn.replans.len()
+            ));
+        }
+        Cut { agents: rows.to_vec(), boxes, left_out }
+    }
 }
 
 /// What the timeline draws: the plan, its schedule as shown, the attempts each action made, which
@@ -597,11 +683,17 @@ struct Timeline {
     h: f64,
 }
 
+/// The height of a line of the words below the axis.
+const NOTE_LINE: f64 = 16.0;
+/// Up to this span the time axis has a tick per unit, as the paper's figures do.
+const UNIT_TICKS: f64 = 40.0;
+
 /// The widest timeline drawn, in pixels: a long mission is drawn to scale within it.
 const WIDEST: f64 = 20_000.0;
 
 impl Timeline {
-    fn new(plan: &Plan, shown: &Schedule, agents: usize) -> Timeline {
+    /// The geometry for `agents` rows and `notes` lines of words below the axis.
+    fn new(plan: &Plan, shown: &Schedule, agents: usize, notes: usize) -> Timeline {
         let longest = plan.actions.iter().map(|a| action_label(&a.step).chars().count()).max().unwrap_or(1);
         // One unit fits the longest label where it can; very long ids are squeezed into the box instead.
         let label_width = (longest as f64 * 6.5 + 12.0).clamp(40.0, 80.0);
@@ -610,10 +702,13 @@ impl Timeline {
         // The shortest action gets a label's width where the page allows it (the paper's one unit each).
         let shortest = shown.actions.iter().map(|a| a.duration).filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
         let unit = (label_width / shortest.min(1.0)).min(WIDEST / span);
-        let ticks =
-            if span <= 40.0 { ((0..=span.ceil() as u32).map(f64::from).collect(), 0) } else { ticks(0.0, span, 20) };
+        let ticks = if span <= UNIT_TICKS {
+            ((0..=span.ceil() as u32).map(f64::from).collect(), 0)
+        } else {
+            ticks(0.0, span, 20)
+        };
         let w = left + span * unit + 24.0;
-        let h = top + agents as f64 * row + 44.0;
+        let h = top + agents as f64 * row + 44.0 + notes as f64 * NOTE_LINE;
         Timeline { unit, left, top, row, bar, ticks, w, h }
     }
 
@@ -638,8 +733,27 @@ impl Timeline {
         *out += &format!("<text x=\"{}\" y=\"{}\">time (units)</text>\n</g>\n", f(self.left), f(axis_y + 36.0));
     }
 
-    /// One agent's row: its name, and each of its actions as a box per attempt (made) or retry slot.
-    fn row(&self, out: &mut String, r: usize, agent: &str, idle: bool, drawn: &Drawn) {
+    /// The sentences saying what was left out, a line each below the axis; nothing when all is drawn.
+    fn left_out(&self, out: &mut String, agents: usize, lines: &[String]) {
+        if lines.is_empty() {
+            return;
+        }
+        let axis_y = self.top + agents as f64 * self.row;
+        *out += "<g id=\"timeline-left-out\">\n";
+        for (k, line) in lines.iter().enumerate() {
+            *out += &format!(
+                "<text class=\"left-out\" x=\"{}\" y=\"{}\" fill=\"{LAST}\">{}</text>\n",
+                f(self.left),
+                f(axis_y + 36.0 + NOTE_LINE * (k + 1) as f64),
+                escape(line)
+            );
+        }
+        *out += "</g>\n";
+    }
+
+    /// One agent's row: its name, and each of its actions as a box per attempt (made) or retry slot,
+    /// as many as `boxes` gives it (none: the action is left out).
+    fn row(&self, out: &mut String, r: usize, agent: &str, idle: bool, drawn: &Drawn, boxes: &[usize]) {
         let Drawn { plan, shown, made, ran, .. } = drawn;
         let (row, w) = (self.row, self.w);
         let y0 = self.top + r as f64 * row;
@@ -658,7 +772,7 @@ impl Timeline {
                 f(y0 + row / 2.0 + 4.0)
             );
         }
-        for (i, action) in plan.actions.iter().enumerate().filter(|(_, a)| a.agent == agent) {
+        for (i, action) in plan.actions.iter().enumerate().filter(|(i, a)| boxes[*i] > 0 && a.agent == agent) {
             let (kind, colour) = match action.step {
                 Step::Move { .. } => ("move", MOVE),
                 Step::Do { .. } => ("task", TASK),
@@ -676,7 +790,7 @@ impl Timeline {
                 escape(agent),
                 escape(&label),
             );
-            for (k, &start) in slots.iter().enumerate() {
+            for (k, &start) in slots.iter().enumerate().take(boxes[i]) {
                 self.attempt(
                     out,
                     (kind, colour),
@@ -859,6 +973,66 @@ mod tests {
         assert_eq!(svg.matches("<polyline").count(), 4);
         assert!(svg.contains("id=\"rq3-panel-1-legend-1\"") && !svg.contains("legend-2"));
         assert!(!regex::Regex::new(r"\bNaN\b|\binf\b").unwrap().is_match(&svg));
+    }
+
+    #[test]
+    fn an_axis_has_a_bounded_number_of_round_ticks_whatever_its_span() {
+        for (lo, hi) in [(0.0, 1e9), (0.0, 1e-12), (3.0, 3.0 + 1e-9)] {
+            let (values, decimals) = ticks(lo, hi, 20);
+            assert!((5..=21).contains(&values.len()), "{lo}..{hi}: {values:?}");
+            assert!(values.iter().all(|v| (lo..=hi).contains(v)), "{lo}..{hi}: {values:?}");
+            assert!(decimals <= MOST_DECIMALS);
+        }
+        // Far from 0, too small for a float to step through, or too wide to hold: few ticks or none.
+        for (lo, hi) in [(1e300, 1e300 * (1.0 + 1e-15)), (0.0, 5e-324), (-f64::MAX, f64::MAX), (1.0, 1.0)] {
+            let (values, decimals) = ticks(lo, hi, 20);
+            assert!(values.len() <= 21 && values.iter().all(|v| v.is_finite()), "{lo}..{hi}: {values:?}");
+            assert!(decimals <= MOST_DECIMALS);
+        }
+        // A log axis over every decade a float has labels some of them.
+        let panel = Panel {
+            title: "wide".into(),
+            x_title: "x".into(),
+            y_title: "y".into(),
+            x_log: false,
+            y_log: true,
+            series: vec![Series { name: "s".into(), points: vec![(0.0, 1e-300), (1.0, 1e300)], line: false }],
+        };
+        let svg = chart_svg("wide", "wide", &[panel], 1);
+        assert!((2..=LOG_TICKS + 1).contains(&svg.matches("class=\"tick y\"").count()), "{svg}");
+    }
+
+    #[test]
+    fn a_timeline_draws_a_bounded_part_of_huge_records_and_names_the_rest() {
+        use crate::plan::Action;
+        use crate::plan::schedule::ScheduledAction;
+        // 60 actions of 300 attempts for one agent, then one action for each of 150 more.
+        let agents = (0..60).map(|_| ("a".to_string(), 300)).chain((0..150).map(|k| (format!("b{k}"), 1)));
+        let (mut actions, mut scheduled) = (Vec::new(), Vec::new());
+        for (index, (agent, n)) in agents.enumerate() {
+            let step = Step::Do { task: format!("t{index}"), location: "l".into() };
+            actions.push(Action { index, agent: agent.clone(), step });
+            let attempts = (0..n).map(f64::from).collect();
+            scheduled.push(ScheduledAction { index, agent, attempts, duration: 1.0 });
+        }
+        let shown = Schedule { schema_version: Default::default(), actions: scheduled, makespan: 300.0 };
+        let plan = Plan { planner: "p".into(), actions };
+        let (made, ran) = (vec![300; 210], vec![Ran::Planned; 210]);
+        let replans: Vec<f64> = (0..150).map(f64::from).collect();
+        let drawn = Drawn { plan: &plan, shown: &shown, made: &made, ran: &ran, replans: &replans };
+        let svg = draw_timeline(&drawn, &[], "t", false);
+        assert_eq!(svg.matches("class=\"agent-row\"").count(), AGENTS_DRAWN);
+        assert_eq!(svg.matches("data-attempt=").count(), BOXES_DRAWN);
+        assert_eq!(svg.matches("class=\"replan\"").count(), REPLANS_DRAWN);
+        for words in [
+            "agents 101–151 of 151 and their actions not drawn",
+            "a t0 (action 0): attempts 201–300 of this action not drawn",
+            "a t49 (action 49): attempts 201–300 of this action not drawn",
+            "109 actions not drawn: a timeline draws at most 10000 boxes",
+            "re-plans 101–150 of 150 not drawn",
+        ] {
+            assert!(svg.contains(words), "{words}");
+        }
     }
 
     #[test]
