@@ -38,10 +38,10 @@ def _kill_tree():
             pass
 
 
-def end_tree_with_parent(folder=None, lines=None):
+def end_tree_with_parent(folders=(), lines=None):
     """End this driver's whole tree when orchestrate goes (its end of our stdin closes, however it died),
-    and remove `folder` (the drivers' own, which orchestrate can no longer remove). With a queue as
-    `lines`, the lines read on the way (a worker's requests) are put on it."""
+    and remove `folders` (the drivers' own and the tree's TMPDIR, which orchestrate can no longer
+    remove). With a queue as `lines`, the lines read on the way (a worker's requests) are put on it."""
     import shutil
     import threading
 
@@ -68,7 +68,7 @@ def end_tree_with_parent(folder=None, lines=None):
         # orchestrate that closed our stdin still needs it, and removes it itself at exit.
         for _ in range(50):
             if os.getppid() != parent:
-                if folder:
+                for folder in folders:
                     shutil.rmtree(folder, ignore_errors=True)
                 break
             time.sleep(0.02)

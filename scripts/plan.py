@@ -35,7 +35,10 @@ from driver_io import end_tree_with_parent, protect_stdout  # noqa: E402  (a fil
 
 _OUT = protect_stdout()
 _REQUESTS = queue.Queue()
-end_tree_with_parent(os.path.dirname(os.path.abspath(__file__)), _REQUESTS)
+# The tree's TMPDIR (holding this worker's folder) is orchestrate's own only by its name: never a user's.
+_TREE_TMP = os.environ.get("TMPDIR", "")
+_TREE_FOLDERS = [_TREE_TMP] if os.path.basename(_TREE_TMP.rstrip("/")).startswith("orchestrate-tree-") else []
+end_tree_with_parent([os.path.dirname(os.path.abspath(__file__))] + _TREE_FOLDERS, _REQUESTS)
 
 # The package of each engine orchestrate may ask for, pinned by name (never discovered by problem kind).
 ENGINES = {"symk-opt": "up_symk", "enhsp-opt": "up_enhsp", "enhsp": "up_enhsp", "cpsat": "ortools"}

@@ -282,7 +282,15 @@ fn a_live_session_killed_after_a_decision_leaves_that_decision_in_adaptation_jso
     use std::io::{BufRead, BufReader, Write};
     use std::os::unix::process::ExitStatusExt;
     let (_dir, run) = run_copy();
-    let mut child = live(&run, &[]);
+    // Its temporary folders in one of the test's own, to see that none outlives it.
+    let temp = tempfile::tempdir().unwrap();
+    let mut child = adapt(&run, &["--events", "-"])
+        .env("TMPDIR", temp.path())
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
     let mut stdin = child.stdin.take().unwrap();
     writeln!(stdin, "{}", same_p_succ(0)).unwrap();
     let mut line = String::new();
@@ -298,6 +306,13 @@ fn a_live_session_killed_after_a_decision_leaves_that_decision_in_adaptation_jso
     assert_whole_plan_values(&printed);
     let names: Vec<_> = std::fs::read_dir(&run).unwrap().map(|e| e.unwrap().file_name()).collect();
     assert!(!names.iter().any(|n| n.to_string_lossy().contains("partial")), "{names:?}");
+    // The planner worker, orphaned, ends its tree and removes its folders (the tree's, its own).
+    let start = std::time::Instant::now();
+    while std::fs::read_dir(temp.path()).unwrap().next().is_some() && start.elapsed().as_secs() < 10 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let left: Vec<_> = std::fs::read_dir(temp.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.is_empty(), "{left:?}");
 }
 
 #[test]
