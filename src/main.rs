@@ -233,9 +233,13 @@ struct ExportArgs {
     /// pareto.json's deployed one].
     #[arg(long)]
     solution: Option<usize>,
-    /// The file to write, `-` for stdout [default: <run>/behaviortree.xml].
+    /// The file to write, `-` for stdout [default: <run>/behaviortree.xml]; a file there is replaced
+    /// only if `export` wrote it.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace the --out file even if orchestrate did not write it (never a file the export reads).
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -745,23 +749,31 @@ fn compare_command(CompareArgs { a, b, json }: CompareArgs) -> Result<()> {
 }
 
 /// `orchestrate export`: the deployed plan as a behaviour tree.
-fn export_command(ExportArgs { run, format, solution, out }: ExportArgs) -> Result<()> {
+fn export_command(ExportArgs { run, format, solution, out, force }: ExportArgs) -> Result<()> {
+    use orchestrate::files::{FileTarget, Owner};
+    if out.is_none() {
+        orchestrate::output::check_ours(&run, "export writes behaviortree.xml")?;
+    }
     let deployment = orchestrate::export::deployment(&run, solution)?;
+    let (out, owner) = match out {
+        Some(out) => {
+            (out, Owner::User { force, written_by: orchestrate::export::written_by, what: "orchestrate export" })
+        }
+        None => (run.join("behaviortree.xml"), Owner::Folder),
+    };
+    let stdout = out.as_os_str() == "-";
+    let target = FileTarget { path: &out, owner, inputs: &deployment.inputs };
+    if !stdout {
+        target.check()?;
+    }
     let text = match format {
         ExportFormat::Behaviortree => orchestrate::export::behaviour_tree(&deployment)?,
     };
-    let out = match out {
-        Some(out) => out,
-        None => {
-            orchestrate::output::check_ours(&run, "export writes behaviortree.xml")?;
-            run.join("behaviortree.xml")
-        }
-    };
-    if out.as_os_str() == "-" {
+    if stdout {
         say!("{text}");
         return Ok(());
     }
-    orchestrate::files::write_new(&out, text)?;
+    target.write(text)?;
     sayln!("{}", out.display());
     Ok(())
 }
@@ -789,7 +801,7 @@ fn main() {
         if matches!(&e, orchestrate::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe) {
             std::process::exit(orchestrate::error::exit::SUCCESS);
         }
-        if orchestrate::workers::process::stopping() {
+        if orchestrate::workers::process::stopping_for(&e) {
             // The signal's clean-up is under way and exits with the signal's code.
             loop {
                 std::thread::park();

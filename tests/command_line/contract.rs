@@ -29,7 +29,7 @@ fn an_invalid_spec_exits_2_names_the_place_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(exit::INVALID));
     assert_eq!(
         stderr(&o).lines().last().unwrap(),
-        "error: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]"
+        format!("error: {spec}: agents[1].tasks[0].probability_of_success: 1.3 is not in [0, 1]")
     );
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "no temporary folder left behind");

@@ -6,7 +6,7 @@
 use crate::common::*;
 use orchestrate::error::exit;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 #[test]
@@ -184,6 +184,7 @@ fn the_live_mode_reports_lines_that_are_not_utf8_or_too_long_and_reads_on() {
     assert!(err.contains("error: events[1]: the line is not UTF-8 text (byte 0xFF at offset 31)"), "{err}");
     assert!(err.contains("error: events[2]: the line is longer than 1048576 bytes"), "{err}");
     assert!(err.contains("--events -: 2 of 4 events refused"), "{err}");
+    assert!(err.contains("; the other 2 were applied"), "{err}");
 }
 
 #[test]
@@ -439,6 +440,492 @@ fn a_results_folder_below_a_file_is_refused_before_any_work() {
         stderr(&o)
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "mine");
+}
+
+// Round 4: one rule for every file target, one strict reader for every record, one lock against every
+// writer of a run folder, whole logs for every reader, bounded limits' exits and the umask's modes.
+
+/// `export` on `run` with `args`, its output.
+fn export(run: &Path, args: &[&str]) -> std::process::Output {
+    bin().args(["export", "--run", run.to_str().unwrap()]).args(args).output().unwrap()
+}
+
+#[test]
+fn export_writes_only_a_new_file_its_own_or_with_force_and_never_a_device_fifo_socket_or_input() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let path = |name: &str| dir.path().join(name);
+    let c = |p: &Path| std::ffi::CString::new(p.to_str().unwrap()).unwrap();
+    // SAFETY: mkfifo and mknod on paths of our own temporary folder.
+    assert_eq!(unsafe { libc::mkfifo(c(&path("fifo")).as_ptr(), 0o600) }, 0);
+    let device = unsafe { libc::mknod(c(&path("null")).as_ptr(), libc::S_IFCHR | 0o600, libc::makedev(1, 3)) } == 0;
+    let _socket = std::os::unix::net::UnixListener::bind(path("socket")).unwrap();
+    std::fs::write(path("notes.txt"), "mine").unwrap();
+    std::fs::hard_link(run.join("plan.json"), path("plan-link.json")).unwrap();
+    std::fs::create_dir(path("folder")).unwrap();
+    let pareto = std::fs::read(run.join("pareto.json")).unwrap();
+    let refused: [(PathBuf, bool, &str); 7] = [
+        (path("fifo"), true, "is a FIFO, not a file"),
+        (path("null"), true, "is a device, not a file"),
+        (path("socket"), true, "is a socket, not a file"),
+        (path("folder"), true, "is a folder, not a file"),
+        (run.join("pareto.json"), true, "which this command reads"),
+        (path("plan-link.json"), true, "which this command reads"),
+        (path("notes.txt"), false, "holds a file that orchestrate export did not write"),
+    ];
+    for (target, force, says) in refused.iter().filter(|(t, _, _)| device || !t.ends_with("null")) {
+        let mut args = vec!["--out", target.to_str().unwrap()];
+        if *force {
+            args.push("--force");
+        }
+        let o = export(&run, &args);
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{target:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(&format!("error: {}: ", target.display())), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
+    assert!(std::fs::symlink_metadata(path("fifo")).unwrap().file_type().is_fifo());
+    assert!(!device || std::fs::symlink_metadata(path("null")).unwrap().file_type().is_char_device());
+    assert!(std::fs::symlink_metadata(path("socket")).unwrap().file_type().is_socket());
+    assert_eq!(std::fs::read(run.join("pareto.json")).unwrap(), pareto);
+    assert_eq!(std::fs::read_to_string(path("notes.txt")).unwrap(), "mine");
+    // A new path, then its own tree again; a user's file only with --force.
+    let tree = path("tree.xml");
+    for _ in 0..2 {
+        assert!(export(&run, &["--out", tree.to_str().unwrap()]).status.success());
+    }
+    let o = export(&run, &["--out", path("notes.txt").to_str().unwrap(), "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(path("notes.txt")).unwrap().contains("<root BTCPP_format=\"4\""));
+    // A FIFO at the run folder's own name is refused too; the other outputs of the folder likewise.
+    std::fs::remove_file(run.join("report.html")).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c(&run.join("report.html")).as_ptr(), 0o600) }, 0);
+    let o = bin().args(["report", run.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains("report.html: is a FIFO, not a file"), "{}", stderr(&o));
+}
+
+/// A live `adapt` session on `run` that has taken its lock, reading events from its stdin.
+fn live_session(run: &Path) -> std::process::Child {
+    let child = bin()
+        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let lock = run.join(".orchestrate-adapt.lock/pid");
+    let start = std::time::Instant::now();
+    while !lock.exists() && start.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(lock.exists(), "the session took its lock");
+    child
+}
+
+#[test]
+fn no_writer_replaces_a_run_folder_that_a_live_adapt_session_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let mut session = live_session(&run);
+    let log = std::fs::read(run.join("adaptation.json")).unwrap();
+    let m1 = spec("m1");
+    let spec = run.join("spec.json");
+    let inside = run.join("a3-t1");
+    let writers: [Vec<&str>; 3] = [
+        vec!["run", "--spec", m1.to_str().unwrap(), "--out", run.to_str().unwrap(), "--force"],
+        vec![
+            "synthesize",
+            "--run",
+            run.to_str().unwrap(),
+            "--out",
+            inside.to_str().unwrap(),
+            "--checker",
+            "native",
+        ],
+        vec!["baseline", "--spec", spec.to_str().unwrap(), "--out", inside.to_str().unwrap()],
+    ];
+    for args in &writers {
+        let o = bin().args(args).output().unwrap();
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("an adapt session (process {}) is using", session.id())),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+    assert_eq!(std::fs::read(run.join("adaptation.json")).unwrap(), log, "the session's log is kept");
+    drop(session.stdin.take());
+    assert!(session.wait().unwrap().success());
+    let o = bin().args(&writers[0]).output().unwrap();
+    assert!(o.status.success(), "once the session has ended: {}", stderr(&o));
+}
+
+#[test]
+fn every_record_is_read_as_strictly_as_a_spec_by_every_command_that_reads_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let events = root().join("specs/vineyard-rq2-events.json");
+    let o =
+        bin().args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(run.join(name)).unwrap()).unwrap()
+    };
+    let (pareto, log, schedule) = (json("pareto.json"), json("adaptation.json"), json("schedule.json"));
+    let a3 = log["decisions"].as_array().unwrap().iter().rposition(|d| d["decision"] == "A3").unwrap();
+    let first_bound = |v: &serde_json::Value| {
+        let (agent, tasks) = v.as_object().unwrap().iter().find(|(_, t)| !t.as_object().unwrap().is_empty()).unwrap();
+        format!("{agent}/{}", tasks.as_object().unwrap().keys().next().unwrap())
+    };
+    let bound = first_bound(&pareto["solutions"][0]["max_attempts"]);
+    let deployed_bound = first_bound(&log["decisions"][a3]["deployed"]["max_attempts"]);
+    let cases: Vec<(&str, String, serde_json::Value, String)> = vec![
+        (
+            "pareto.json",
+            format!("/solutions/0/max_attempts/{bound}"),
+            99.into(),
+            format!(
+                "solutions[0].max_attempts.{}: 99 is not a number of attempts the spec allows",
+                bound.replace('/', ".")
+            ),
+        ),
+        (
+            "adaptation.json",
+            format!("/decisions/{a3}/deployed/max_attempts/{deployed_bound}"),
+            0.into(),
+            format!("decisions[{a3}].deployed.max_attempts.{}: 0 is not a number", deployed_bound.replace('/', ".")),
+        ),
+        (
+            "adaptation.json",
+            format!("/decisions/{a3}/deployed/plan"),
+            "/etc/plan.json".into(),
+            format!("decisions[{a3}].deployed.plan: \"/etc/plan.json\" is not a plan of the run folder"),
+        ),
+        (
+            "adaptation.json",
+            format!("/decisions/{a3}/deployed/plan"),
+            "../run/plan.json".into(),
+            format!("decisions[{a3}].deployed.plan: \"../run/plan.json\" is not a plan of the run folder"),
+        ),
+        (
+            "schedule.json",
+            "/actions/1/attempts/0".into(),
+            7.5.into(),
+            "actions[1].attempts[0]: 7.5 is not the time the plan's schedule gives".into(),
+        ),
+        (
+            "schedule.json",
+            "/actions/1/attempts".into(),
+            serde_json::json!([]),
+            "actions[1].attempts: 0 attempts".into(),
+        ),
+        (
+            "pareto.json",
+            "/schema_version".into(),
+            "1".into(),
+            "pareto.json: schema_version: schema_version \"1\": this orchestrate reads".into(),
+        ),
+        (
+            "adaptation.json",
+            "/schema_version".into(),
+            serde_json::Value::Null,
+            "adaptation.json: schema_version: schema_version null".into(),
+        ),
+        (
+            "schedule.json",
+            "/schema_version".into(),
+            1.0.into(),
+            "schedule.json: schema_version: schema_version 1.0".into(),
+        ),
+        ("pareto.json", "/schema_version".into(), 99_999_999_999u64.into(), "schema_version 99999999999".into()),
+    ];
+    let originals = [("pareto.json", &pareto), ("adaptation.json", &log), ("schedule.json", &schedule)];
+    for (file, pointer, value, says) in cases {
+        let original = originals.iter().find(|(f, _)| *f == file).unwrap().1;
+        let mut tampered = original.clone();
+        *tampered.pointer_mut(&pointer).unwrap_or_else(|| panic!("{pointer}")) = value;
+        std::fs::write(run.join(file), serde_json::to_string_pretty(&tampered).unwrap()).unwrap();
+        for command in
+            [vec!["export", "--run", run.to_str().unwrap(), "--out", "-"], vec!["report", run.to_str().unwrap()]]
+        {
+            let o = bin().args(&command).output().unwrap();
+            assert_eq!(o.status.code(), Some(exit::INVALID), "{file} {pointer} {command:?}: {}", stderr(&o));
+            assert!(stderr(&o).contains(&says), "{file} {pointer}: {}", stderr(&o));
+            assert!(stderr(&o).contains(file) && !stderr(&o).contains("u32"), "{}", stderr(&o));
+        }
+        std::fs::write(run.join(file), serde_json::to_string_pretty(original).unwrap()).unwrap();
+    }
+    // Malformed JSON names its file, a spec's and a run folder's alike.
+    let spec = run.join("spec.json");
+    let text = std::fs::read_to_string(&spec).unwrap();
+    std::fs::write(&spec, &text[..text.len() / 2]).unwrap();
+    let o = bin().args(["report", run.to_str().unwrap()]).output().unwrap();
+    assert!(stderr(&o).contains(&format!("error: {}: line ", spec.display())), "{}", stderr(&o));
+    let o = bin()
+        .args(["run", "--spec", spec.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID));
+    assert!(
+        stderr(&o).contains(&format!("error: {}: line ", spec.display())) && stderr(&o).contains("malformed JSON"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn adapt_checks_every_record_before_its_first_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let record = std::fs::read_to_string(run.join("run.json")).unwrap();
+    std::fs::write(run.join("run.json"), &record[..record.len() / 2]).unwrap();
+    let before = names(&run);
+    let events = root().join("specs/vineyard-rq2-events.json");
+    let o =
+        bin().args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("{}: line ", run.join("run.json").display())), "{}", stderr(&o));
+    assert_eq!(names(&run), before, "no adaptation.json, no A3 folder, no report written");
+    assert!(o.stdout.is_empty(), "no decision made");
+}
+
+#[test]
+fn export_after_a_session_that_deployed_another_solution_exports_that_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let pareto: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("pareto.json")).unwrap()).unwrap();
+    let other = (0..pareto["solutions"].as_array().unwrap().len())
+        .find(|&i| Some(i as u64) != pareto["deployed"].as_u64())
+        .unwrap();
+    let o = bin()
+        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-", "--deploy", &other.to_string()])
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = export(&run, &["--out", "-"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let tree = String::from_utf8_lossy(&o.stdout);
+    assert!(tree.contains(&format!("solution {other} of pareto.json, deployed when adaptation started")), "{tree}");
+    let direct = export(&run, &["--out", "-", "--solution", &other.to_string()]);
+    let body = |t: &str| t.split_once("<root").unwrap().1.to_string();
+    assert_eq!(body(&tree), body(&String::from_utf8_lossy(&direct.stdout)), "the same bounds as solution {other}");
+}
+
+#[test]
+fn a_reader_never_sees_a_torn_adaptation_log_during_a_long_live_session() {
+    use std::io::Read;
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let mut session = live_session(&run);
+    let mut stdin = session.stdin.take().unwrap();
+    let path = run.join("adaptation.json");
+    let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let reader = {
+        let (path, done) = (path.clone(), done.clone());
+        std::thread::spawn(move || {
+            let mut reads = 0;
+            while !done.load(std::sync::atomic::Ordering::SeqCst) {
+                // To the end, then once more, under a shared lock as documented: never torn.
+                let Ok(mut file) = std::fs::File::open(&path) else { continue };
+                use std::os::fd::AsRawFd;
+                // SAFETY: flock on a file this thread holds open.
+                assert_eq!(unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_SH) }, 0);
+                let mut text = String::new();
+                file.read_to_string(&mut text).unwrap();
+                std::thread::sleep(std::time::Duration::from_micros(200));
+                file.read_to_string(&mut text).unwrap();
+                drop(file);
+                let parsed: Result<serde_json::Value, _> = serde_json::from_str(&text);
+                assert!(parsed.is_ok(), "read {reads}: a torn log: {parsed:?}");
+                reads += 1;
+            }
+            reads
+        })
+    };
+    for time in 0..200 {
+        let p = if time % 2 == 0 { 0.8 } else { 0.85 };
+        writeln!(stdin, r#"{{"time": {time}, "change": "mission_probability", "value": {p}}}"#).unwrap();
+        // orchestrate's own readers, meanwhile.
+        if time % 20 == 0 {
+            let o = export(&run, &["--out", "-"]);
+            assert!(o.status.success(), "export during the session: {}", stderr(&o));
+        }
+    }
+    drop(stdin);
+    let o = session.wait_with_output().unwrap();
+    done.store(true, std::sync::atomic::Ordering::SeqCst);
+    let reads = reader.join().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 200);
+    assert!(reads > 20, "{reads} reads");
+}
+
+#[test]
+fn ids_that_xml_or_a_blackboard_would_misread_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m1")).unwrap()).unwrap();
+    for bad in ["r\u{FFFE}", "r\u{FFFF}", "\u{FDD0}"] {
+        v["agents"][0]["id"] = bad.into();
+        let path = dir.path().join("bad.json");
+        std::fs::write(&path, v.to_string()).unwrap();
+        let o = bin()
+            .args(["run", "--spec", path.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("agents[0].id: ") && stderr(&o).contains("holds the Unicode noncharacter U+"),
+            "{}",
+            stderr(&o)
+        );
+    }
+    // An id in braces plans and verifies, but the tree would read it as a blackboard key: refused.
+    let text = std::fs::read_to_string(spec("m1")).unwrap();
+    let original: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let id = original["agents"][0]["id"].as_str().unwrap().to_string();
+    let braced = text.replace(&format!("\"{id}\""), "\"{r}\"");
+    assert_ne!(braced, text);
+    let path = dir.path().join("braced.json");
+    std::fs::write(&path, braced).unwrap();
+    let out = dir.path().join("braced");
+    let o = bin()
+        .args(["run", "--spec", path.to_str().unwrap(), "--out", out.to_str().unwrap(), "--checker", "native"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = export(&out, &[]);
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the agent id \"{r}\": BehaviorTree.CPP reads a port value in braces"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.join("behaviortree.xml").exists());
+}
+
+#[test]
+fn a_json_lines_file_is_read_whichever_line_is_an_array() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let set = r#"[{"time": 1, "change": "mission_probability", "value": 0.8}, {"time": 1, "change": "assignment_threshold", "value": 0.5}]"#;
+    let one = r#"{"time": 3, "change": "mission_probability", "value": 0.85}"#;
+    let table = |lines: &str| {
+        let events = dir.path().join("events.jsonl");
+        std::fs::write(&events, lines).unwrap();
+        let o = bin()
+            .args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap(), "--json"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{lines}: {}", stderr(&o));
+        let log: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        log["decisions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| (d["time"].clone(), d["decision"].clone()))
+            .collect::<Vec<_>>()
+    };
+    let first = table(&format!("{set}\n{one}\n"));
+    assert_eq!(first.len(), 2, "{first:?}");
+    let later = r#"{"time": 0, "change": "mission_probability", "value": 0.85}"#;
+    assert_eq!(table(&format!("{later}\n{set}\n")).len(), 2);
+}
+
+#[test]
+fn the_live_summary_counts_the_events_refused_and_applied() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    let bad_set = r#"[{"time": 2, "change": "mission_probability", "value": 0.8}, {"time": 2, "change": "mission_probability", "value": 7}, {"time": 2, "change": "assignment_threshold", "value": 0.5}]"#;
+    let good = r#"{"time": 1, "change": "mission_probability", "value": 0.8}"#;
+    for (input, says) in [
+        (
+            format!("{good}\n{bad_set}\n"),
+            "3 of 4 events refused (first: events[2].value: 7 is not in (0, 1]); the other one was applied",
+        ),
+        (
+            format!("{bad_set}\n"),
+            "3 of 3 events refused (first: events[1].value: 7 is not in (0, 1]); none was applied",
+        ),
+    ] {
+        let mut child = bin()
+            .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_file_size_limit_ends_export_and_report_with_153_and_no_temporary_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = native_vineyard_run(dir.path());
+    for _ in 0..3 {
+        for command in [format!("export --run '{}'", run.display()), format!("report '{}'", run.display())] {
+            let line = format!("ulimit -f 4; exec '{}' {command}", env!("CARGO_BIN_EXE_orchestrate"));
+            let o = Command::new("bash").args(["-c", &line]).output().unwrap();
+            assert_eq!(o.status.code(), Some(exit::SIGNALLED + libc::SIGXFSZ), "{command}: {}", stderr(&o));
+            let left: Vec<String> = names(&run)
+                .into_iter()
+                .filter(|n| n.starts_with(".orchestrate-") && n != ".orchestrate-output")
+                .collect();
+            assert!(left.is_empty(), "{command}: {left:?}");
+        }
+    }
+}
+
+#[test]
+fn files_and_folders_are_written_with_the_umasks_modes() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let spec_out = dir.path().join("g.json");
+    let events = dir.path().join("events.json");
+    std::fs::write(&events, r#"[{"time": 1, "change": "mission_probability", "value": 0.5}]"#).unwrap();
+    let line = format!(
+        "umask 022; b='{}'; $b run --spec '{}' --out '{out}' --checker native >/dev/null && $b export --run '{out}' >/dev/null \
+         && $b report '{out}' >/dev/null && $b adapt --run '{out}' --events '{}' >/dev/null && $b generate --tasks 3 --agents 2 --out '{}'",
+        env!("CARGO_BIN_EXE_orchestrate"),
+        spec("m1").display(),
+        events.display(),
+        spec_out.display(),
+        out = out.display(),
+    );
+    let o = Command::new("bash").args(["-c", &line]).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&out), 0o755);
+    assert_eq!(mode(&spec_out), 0o644);
+    for name in ["report.html", "pareto.svg", "behaviortree.xml", "adaptation.json", "pareto.json", "plan.json"] {
+        assert_eq!(mode(&out.join(name)), 0o644, "{name}");
+    }
+}
+
+#[test]
+fn an_address_space_limit_that_starves_openblas_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let command = format!(
+        "ulimit -v 200000; exec '{}' run --spec '{}' --out '{}' --checker native",
+        env!("CARGO_BIN_EXE_orchestrate"),
+        spec("m1").display(),
+        out.display()
+    );
+    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("error: ulimit -v: the address-space limit of 200000 KiB is too small for "),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// A long mission's records, taken to extremes the reader still accepts (one task allowed and

@@ -1,5 +1,8 @@
 //! adaptation.json on disk: written whole and atomically, then grown one decision at a time in
-//! place, so that a reader finds a complete log at every moment.
+//! place, each append under an exclusive `flock` of the file, so that a reader holding a shared one
+//! (orchestrate's readers, `flock -s adaptation.json cat adaptation.json`) finds a complete log at
+//! every moment. (Written whole and renamed after each decision, a session of 10,000 events took
+//! 85 s instead of 0.8 s: a decision would cost the log's size, not its own.)
 
 use crate::error::{Error, Result};
 use crate::files;
@@ -10,7 +13,7 @@ use std::path::Path;
 /// is atomic, so a reader, or a kill at any moment, finds the previous complete log or this one.
 /// (No fsync: the promise is about the process being killed, not about power loss.)
 pub fn save(log: &AdaptationLog, path: &Path) -> Result<()> {
-    files::write_new(path, to_json(log)?)
+    files::FileTarget { path, owner: files::Owner::Folder, inputs: &[] }.write(to_json(log)?)
 }
 
 /// The log as a session grows it (see [`LogFile`]).
@@ -54,7 +57,8 @@ impl LogFile {
             let (back, lead) = if self.decisions == 0 { ("]\n}\n", "\n") } else { ("\n  ]\n}\n", ",\n") };
             let bytes = format!("{lead}{}\n  ]\n}}\n", indented.join("\n"));
             let at = self.len - back.len() as u64;
-            if let Err(e) = self.file.write_all_at(bytes.as_bytes(), at) {
+            let written = files::FileLock::Exclusive.hold(&self.file, || self.file.write_all_at(bytes.as_bytes(), at));
+            if let Err(e) = written {
                 save(log, &self.path).map_err(|_| Error::io(&self.path, e))?;
                 *self = LogFile::open(&self.path, log.decisions.len())?;
                 return Ok(());

@@ -15,9 +15,9 @@
 
 use crate::error::{Error, Result};
 use crate::plan::{Plan, Step};
-use crate::record::AdaptationLog;
+use crate::run_folder::{Reading, RunFolder};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A deployed plan: the plan, its total bounds of attempts, and where they come from.
 #[derive(Debug, Clone)]
@@ -30,69 +30,73 @@ pub struct Deployment {
     pub source: String,
     pub probability_of_success: Option<f64>,
     pub expected_cost: Option<f64>,
+    /// The files read to make it, which the export must not write over.
+    pub inputs: Vec<PathBuf>,
 }
 
-/// The plan of a run folder to export: `solution` of pareto.json; else the plan deployed last, the one
-/// of adaptation.json's last decision where the run was adapted, else pareto.json's deployed one.
+/// The plan of a run folder to export: `solution` of pareto.json; else the plan deployed last: the one
+/// of adaptation.json's last decision where the run was adapted, the one its session started with
+/// (`adapt --deploy`) where it has no decision yet, else pareto.json's deployed one. Every record is
+/// read by [`RunFolder`], as strictly as a spec.
 pub fn deployment(run: &Path, solution: Option<usize>) -> Result<Deployment> {
-    let report = crate::files::read_report(&run.join("pareto.json"))?;
+    let reading = if solution.is_some() { Reading::Run } else { Reading::WithAdaptation };
+    let folder = RunFolder::read(run, reading)?;
     let adaptation = run.join("adaptation.json");
-    let log = match solution {
-        None if adaptation.exists() => Some(crate::files::read_json::<AdaptationLog>(&adaptation)?),
-        _ => None,
-    };
-    if let Some(last) = log.as_ref().and_then(|l| l.decisions.last()) {
+    let log = folder.adaptation.as_ref();
+    if let Some(last) = log.and_then(|l| l.decisions.last()) {
         let file = last.deployed.plan.as_deref().ok_or_else(|| {
             Error::invalid(
                 adaptation.display().to_string(),
                 format!("the plan deployed at time {} was not kept in a file", last.time),
             )
         })?;
-        let (mission, plan) = replayed(run, file)?;
+        let planned = folder.planned(file).expect("the reader read every plan the log names");
         return Ok(Deployment {
-            mission,
-            plan,
+            mission: planned.mission.clone(),
+            plan: planned.plan.clone(),
             max_attempts: last.deployed.max_attempts.clone(),
             source: format!("the plan deployed after the decision at time {} of adaptation.json ({file})", last.time),
             probability_of_success: last.probability_of_success,
             expected_cost: last.expected_cost,
+            inputs: folder.inputs.clone(),
         });
     }
-    let index = match solution {
-        Some(i) if i < report.solutions.len() => i,
-        Some(i) => {
+    let report = &folder.run.report;
+    let (index, source) = match (solution, log.and_then(|l| l.start.as_ref())) {
+        (Some(i), _) if i < report.solutions.len() => (i, format!("solution {i} of pareto.json")),
+        (Some(i), _) => {
             return Err(Error::invalid(
                 "solution",
                 format!("{i} is not the index of one of the {} solutions of pareto.json", report.solutions.len()),
             ));
         }
-        None => report.deployed.ok_or_else(|| {
-            Error::NoFeasible(format!("{}: the run deployed no plan (no solution is feasible)", run.display()))
-        })?,
+        (None, Some(start)) => (
+            start.solution,
+            format!("solution {} of pareto.json, deployed when adaptation started (adaptation.json)", start.solution),
+        ),
+        (None, None) => {
+            let deployed = report.deployed.ok_or_else(|| {
+                Error::NoFeasible(format!("{}: the run deployed no plan (no solution is feasible)", run.display()))
+            })?;
+            (deployed, format!("solution {deployed} of pareto.json"))
+        }
     };
     let chosen = &report.solutions[index];
-    let (mission, plan) = replayed(run, "plan.json")?;
     Ok(Deployment {
-        mission,
-        plan,
+        mission: folder.run.mission.clone(),
+        plan: folder.run.plan.clone(),
         max_attempts: chosen.max_attempts.clone(),
-        source: format!("solution {index} of pareto.json"),
+        source,
         probability_of_success: Some(chosen.probability_of_success),
         expected_cost: Some(chosen.expected_cost),
+        inputs: folder.inputs.clone(),
     })
 }
 
-/// The plan of `file` (in the run folder), replayed against the mission beside it (its folder's
-/// spec.json: the run's, or an A3's derived mission) before anything is exported of it.
-fn replayed(run: &Path, file: &str) -> Result<(crate::mission::Mission, Plan)> {
-    let path = run.join(file);
-    let plan: Plan = crate::files::read_json(&path)?;
-    let spec = path.with_file_name("spec.json");
-    let mission = crate::mission::Mission::parse(file, &crate::files::read_record(&spec)?)?;
-    plan.replay(&mission).map_err(|e| {
-        Error::invalid(path.display().to_string(), format!("does not replay against {}: {e}", spec.display()))
-    })?;
-    Ok((mission, plan))
+/// Whether a file's first bytes are those of a behaviour tree `export` wrote (its header comment).
+pub fn written_by(bytes: &[u8]) -> bool {
+    let header = b"<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- Written by orchestrate ";
+    bytes.starts_with(header)
 }
 
 /// One node of an agent's sequence, as the template reads it.
@@ -133,9 +137,34 @@ struct AgentTree<'a> {
     steps: Vec<Node<'a>>,
 }
 
+/// Refuses an id that BehaviorTree.CPP would read as a blackboard key where the tree names it in a
+/// port (`{r}`: a value in braces, spaces aside, is a key, and the format has no escape for it).
+fn check_port_values(plan: &Plan) -> Result<()> {
+    let key = |id: &str| {
+        let id = id.trim();
+        id.len() >= 3 && id.starts_with('{') && id.ends_with('}')
+    };
+    let ids = plan.actions.iter().flat_map(|a| {
+        let (what, ids): (&str, Vec<&str>) = match &a.step {
+            Step::Move { from, to } => ("location", vec![from, to]),
+            Step::Do { task, location } => ("task or location", vec![task, location]),
+        };
+        std::iter::once(("agent", a.agent.as_str())).chain(ids.into_iter().map(move |id| (what, id)))
+    });
+    match ids.into_iter().find(|(_, id)| key(id)) {
+        Some((what, id)) => Err(Error::invalid(
+            format!("the {what} id {id:?}"),
+            "BehaviorTree.CPP reads a port value in braces as a blackboard key, and its format has no escape \
+             for it; rename it in the spec to export the plan",
+        )),
+        None => Ok(()),
+    }
+}
+
 /// The BehaviorTree.CPP v4 XML of a deployment (see the module's comment).
 pub fn behaviour_tree(deployment: &Deployment) -> Result<String> {
     let plan = &deployment.plan;
+    check_port_values(plan)?;
     let mut agents: Vec<AgentTree> =
         plan.agents().into_iter().map(|id| AgentTree { id, tree: format!("agent: {id}"), steps: Vec::new() }).collect();
     let rooms = plan.rooms(&deployment.mission);

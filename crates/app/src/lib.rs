@@ -17,5 +17,6 @@ pub mod monitor;
 pub mod output;
 pub mod pipeline;
 pub mod report;
+pub mod run_folder;
 pub mod session;
 pub mod tradeoff;

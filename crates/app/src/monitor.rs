@@ -11,7 +11,7 @@ use crate::adapt::{AdaptConfig, Adaptation, AdaptationLog, Applied, Event};
 use crate::adaptation_log::LogFile;
 use crate::engines::Engines;
 use crate::error::{Error, Result};
-use crate::plan::Plan;
+use crate::run_folder::{Reading, RunFolder};
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
@@ -27,29 +27,24 @@ pub struct Monitor {
     failure: Option<Error>,
 }
 
-/// The knowledge a run folder holds (its spec.json, plan.json and pareto.json), for `config`.
+/// The knowledge a run folder holds (its spec, plan and front, read with the rest of its records by
+/// [`RunFolder`] before anything is written), for `config`.
 pub fn knowledge(run_dir: &Path, config: AdaptConfig) -> Result<Adaptation> {
-    let report = crate::files::read_report(&run_dir.join("pareto.json"))?;
-    let spec = crate::files::read_record(&run_dir.join("spec.json"))?;
-    let mut mission = crate::mission::Mission::parse(&report.spec, &spec)?;
-    // A3 plans for what the run's S2 planned for, where `run --objective` chose other than the spec.
+    knowledge_of(RunFolder::read(run_dir, Reading::Run)?, config)
+}
+
+fn knowledge_of(folder: RunFolder, config: AdaptConfig) -> Result<Adaptation> {
+    let RunFolder { dir, run, record, .. } = folder;
+    let mut mission = run.mission;
+    // A3 plans for what the run's S2 planned for, where `run --objective` chose other than the spec
+    // (synthesize's run.json has no S2).
+    let planned = record.stages.get(&crate::stages::Stage::S2).and_then(|s| s.planner.as_ref()).map(|p| p.objective);
     if config.planner.objective.is_none()
-        && let Some(objective) = planned_objective(&run_dir.join("run.json"))?
+        && let Some(objective) = planned
     {
         mission.requirements.objective = objective;
     }
-    let plan: Plan = crate::files::read_json(&run_dir.join("plan.json"))?;
-    Adaptation::of_run(mission, plan, report, config, &run_dir.display().to_string())
-}
-
-/// The objective of run.json's S2 record; none where S2 did not run (synthesize) or there is no
-/// run.json. A run.json that does not read is an error, not the spec's objective in silence.
-fn planned_objective(run: &Path) -> Result<Option<crate::mission::Objective>> {
-    if !run.exists() {
-        return Ok(None);
-    }
-    let record: crate::record::RunRecord = crate::files::read_json(run)?;
-    Ok(record.stages.get(&crate::stages::Stage::S2).and_then(|s| s.planner.as_ref()).map(|p| p.objective))
+    Adaptation::of_run(mission, run.plan, run.report, config, &dir.display().to_string())
 }
 
 impl Monitor {
@@ -57,9 +52,12 @@ impl Monitor {
     /// it (`a3-t<time>`).
     pub fn open(run_dir: &Path, config: AdaptConfig) -> Result<Monitor> {
         crate::output::check_ours(run_dir, "adapt writes adaptation.json")?;
-        let lock = crate::output::FolderLock::take(run_dir, ".orchestrate-adapt.lock", "another adapt session")?;
+        let lock = crate::output::FolderLock::take(run_dir, crate::output::ADAPT_LOCK, "another adapt session")?;
         let config = AdaptConfig { keep_replans: true, ..config };
-        let mut monitor = Monitor::new(knowledge(run_dir, config)?, run_dir.join("adaptation.json"))?;
+        let folder = RunFolder::read(run_dir, Reading::Run)?;
+        // What the session writes last (the report) is checked before its first write too.
+        crate::report::html::check_targets(run_dir, &folder.inputs)?;
+        let mut monitor = Monitor::new(knowledge_of(folder, config)?, run_dir.join("adaptation.json"))?;
         monitor._lock = Some(lock);
         Ok(monitor)
     }
@@ -100,9 +98,11 @@ impl Monitor {
         mut errors: impl Write,
         engines: &mut dyn Engines,
     ) -> Result<()> {
+        // Refused events, counted as the events their lines held (a line's array is one set).
         let (mut refused, mut first_refused) = (0, None);
         let mut first = true;
         while let Some(line) = next_line(&mut input, MAX_LINE)? {
+            let before = self.adaptation.received();
             let line = match line {
                 Ok(text) if first => text.strip_prefix('\u{feff}').map(str::to_string).unwrap_or(text),
                 Ok(text) => text,
@@ -126,17 +126,22 @@ impl Monitor {
                 Err(e) => {
                     // A closed stderr loses the message, not the session.
                     let _ = writeln!(errors, "error: {e}");
-                    refused += 1;
+                    refused += (self.adaptation.received() - before).max(1);
                     first_refused.get_or_insert(e);
                 }
             }
         }
         if let Some(first) = first_refused {
-            let received = self.adaptation.received();
+            let received = self.adaptation.received().max(refused);
+            let applied = match received - refused {
+                0 => "none was applied".to_string(),
+                1 => "the other one was applied".to_string(),
+                n => format!("the other {n} were applied"),
+            };
             return Err(Error::setting(
                 crate::error::Setting::Events,
                 Some("-"),
-                format!("{refused} of {received} events refused (first: {first}); the others were applied"),
+                format!("{refused} of {received} events refused (first: {first}); {applied}"),
             ));
         }
         self.failure.take().map_or(Ok(()), Err)
@@ -218,7 +223,7 @@ mod tests {
         let path = dir.path().join("adaptation.json");
         std::fs::write(&path, "an earlier session's log").unwrap();
         let mut m = Monitor::new(adaptation(1, false), path.clone()).unwrap();
-        assert_eq!(saved(&path), AdaptationLog::default());
+        assert!(saved(&path).decisions.is_empty() && saved(&path).start.is_some());
         let input = [
             r#"{"time": 1, "change": "task_failure", "agent": "a", "task": "x"}"#,
             r#"{"time": 2, "change": "mission_probability", "value": 1.7}"#,
@@ -231,7 +236,7 @@ mod tests {
         assert_eq!(e.exit_code(), 2);
         assert_eq!(
             e.to_string(),
-            "events -: 1 of 3 events refused (first: events[1].value: 1.7 is not in (0, 1]); the others were applied"
+            "events -: 1 of 3 events refused (first: events[1].value: 1.7 is not in (0, 1]); the other 2 were applied"
         );
         assert_eq!(String::from_utf8(errors).unwrap(), "error: events[1].value: 1.7 is not in (0, 1]\n");
         let printed: Vec<Decision> =
@@ -341,7 +346,7 @@ mod tests {
             "tiny_NSGAII_Set",
         ];
         assert_eq!(names, run_folder);
-        let plan: Plan = crate::files::read_json(&folder.join("plan.json")).unwrap();
+        let plan: crate::plan::Plan = crate::files::read_json(&folder.join("plan.json")).unwrap();
         assert_eq!(plan, replanned);
         assert_eq!(saved(&path).decisions[0].deployed.plan.as_deref(), Some("a3-t0/plan.json"));
     }

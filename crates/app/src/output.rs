@@ -122,6 +122,8 @@ impl OutputDir {
     /// target is at every moment either the old folder or the new one.
     pub fn commit(mut self) -> Result<PathBuf> {
         let temp = self.temp.take().expect("an uncommitted folder");
+        // A session may have started on the folder while this one was written.
+        check_not_in_use(&self.target)?;
         if self.inside {
             commit_inside(temp, &self.target)?;
             return Ok(self.target.clone());
@@ -295,6 +297,36 @@ pub fn check_ours(dir: &Path, writes: &str) -> Result<()> {
     ))
 }
 
+/// The lock an `adapt` session holds on its run folder (see [`FolderLock`]).
+pub const ADAPT_LOCK: &str = ".orchestrate-adapt.lock";
+
+/// The live `adapt` session that holds `dir`, a folder above it or one right below it (an A3's folder
+/// adapted on its own): the folder a writer would replace is in use, `--force` or not.
+fn live_session(dir: &Path) -> Option<(PathBuf, i32)> {
+    let resolved = resolve(dir);
+    let below = std::fs::read_dir(&resolved).into_iter().flatten().flatten().map(|e| e.path());
+    // This process's own session writes its A3's folders inside the folder it holds.
+    let held = |folder: &Path| match recorded_process(&folder.join(ADAPT_LOCK).join("pid")) {
+        Some((pid, true)) if pid != std::process::id() as i32 => Some((folder.to_path_buf(), pid)),
+        _ => None,
+    };
+    resolved.ancestors().find_map(held).or_else(|| below.filter(|p| p.is_dir()).find_map(|p| held(&p)))
+}
+
+/// Refuses to replace a folder that a live `adapt` session holds (see [`live_session`]).
+fn check_not_in_use(target: &Path) -> Result<()> {
+    match live_session(target) {
+        Some((folder, pid)) => Err(Error::invalid(
+            target.display().to_string(),
+            format!(
+                "an adapt session (process {pid}) is using {}; wait for it to end, or write elsewhere",
+                folder.display()
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// A lock on a folder for one process at a time: a folder `name` inside it holding the owner's pid,
 /// taken over when that process is gone, removed when dropped (and on a signal).
 pub struct FolderLock {
@@ -460,6 +492,7 @@ fn check_target(target: &Path, force: bool, inputs: &[&Path]) -> Result<()> {
             return refuse(format!("holds {}, which this run reads; choose another folder", input.display()));
         }
     }
+    check_not_in_use(target)?;
     if is_mount_point(target) {
         if owned_entries(target).is_none() {
             return refuse(format!(

@@ -115,10 +115,6 @@ pub enum Error {
     #[error("{path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
 
-    /// One of our JSON files (run.json, pareto.json, ...) that does not read back.
-    #[error("{place}: {source}")]
-    Json { place: String, source: serde_json::Error },
-
     #[error("cannot write JSON: {0}")]
     Serialize(#[from] serde_json::Error),
 
@@ -156,6 +152,16 @@ impl Error {
         }
     }
 
+    /// The same error, its place within the file `file` (a spec's field, a record's line).
+    pub fn in_file(self, file: &str) -> Self {
+        match self {
+            Error::Invalid { place, message } if !place.starts_with(file) => {
+                Error::Invalid { place: format!("{file}: {place}"), message }
+            }
+            other => other,
+        }
+    }
+
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io { path: path.into(), source }
     }
@@ -177,7 +183,6 @@ impl Error {
             | Error::Runtime(_) => exit::INTERNAL,
             Error::Invalid { .. }
             | Error::Setting { .. }
-            | Error::Json { .. }
             | Error::Environment { .. }
             | Error::TooLarge(_) => exit::INVALID,
             Error::Unsolvable { .. } => exit::UNSOLVABLE,

@@ -126,7 +126,7 @@ fn is_zombie(proc_dir: &Path) -> bool {
         .unwrap_or(false)
 }
 
-/// Removes `path` (a folder) on a signal and at exit, unless [`stop_removing`] is called first.
+/// Removes `path` (a folder or a file) on a signal and at exit, unless [`stop_removing`] is called first.
 pub fn remove_at_exit(path: &Path) {
     registry().paths.insert(path.to_path_buf());
     at_exit_and_signals();
@@ -147,7 +147,11 @@ fn clean_up() {
         kill_tree(token);
     }
     for path in &paths {
-        let _ = std::fs::remove_dir_all(path);
+        match std::fs::symlink_metadata(path) {
+            Ok(m) if m.is_dir() => drop(std::fs::remove_dir_all(path)),
+            Ok(_) => drop(std::fs::remove_file(path)),
+            Err(_) => {}
+        }
     }
 }
 
@@ -263,13 +267,15 @@ pub fn ensure_open_files() -> orchestrate_core::error::Result<()> {
 
 /// What a program says when it cannot get memory: Python, C++, glibc, the dynamic loader (a library
 /// it cannot map), the JVM and OpenBLAS.
-const OUT_OF_MEMORY: [&str; 6] = [
+const OUT_OF_MEMORY: [&str; 7] = [
     "MemoryError",
     "std::bad_alloc",
     "Cannot allocate memory",
     "failed to map segment",
     "Could not reserve enough space",
     "Memory allocation still failed",
+    // OpenBLAS, whose threads' stacks do not fit (it then ends by SIGINT).
+    "pthread_create failed",
 ];
 
 /// Whether a program's words say it could not get memory.
@@ -304,7 +310,22 @@ pub fn handle_signals() {
 }
 
 /// Whether a signal is ending orchestrate: what fails meanwhile (a driver killed by the clean-up) is
-/// no error to report, and the exit code is the signal's.
+/// no error to report, and the exit code is the signal's. A write past `ulimit -f` fails (EFBIG) as its
+/// SIGXFSZ arrives: for such an error this waits a moment for the signal's clean-up, so that the exit
+/// is the signal's (153) whichever comes first.
+pub fn stopping_for(error: &orchestrate_core::error::Error) -> bool {
+    let too_large = matches!(error, orchestrate_core::error::Error::Io { source, .. }
+        if source.raw_os_error() == Some(libc::EFBIG) || source.kind() == std::io::ErrorKind::FileTooLarge);
+    let wait = if too_large { 200 } else { 0 };
+    for _ in 0..wait {
+        if stopping() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    stopping()
+}
+
 pub fn stopping() -> bool {
     STOPPING.load(Ordering::SeqCst)
 }

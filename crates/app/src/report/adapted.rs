@@ -2,13 +2,12 @@
 //! the front it was chosen from, and the timeline of what ran until each re-plan followed by that plan.
 
 use super::svg;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::mission::Mission;
 use crate::plan::{Plan, Step};
 use crate::record::{AdaptationLog, Change, Decision, ParetoReport, ReportedSolution};
 use serde::Serialize;
 use std::collections::{BTreeMap, HashMap};
-use std::path::Path;
 
 /// A run's adaptation log, and the re-plan whose plan it deployed last, if an A3's.
 pub struct Adapted {
@@ -50,27 +49,17 @@ pub struct View {
     pub timeline: String,
 }
 
-/// Reads the log's last re-plan folder, where the plan deployed last is an A3's. Only `a3-t<time>/plan.json`
-/// is followed: a log that names another file is refused.
-pub fn read(dir: &Path, log: AdaptationLog) -> Result<Adapted> {
-    let replan = match log.decisions.last().and_then(|d| d.deployed.plan.as_deref()) {
-        None | Some("plan.json") => None,
-        Some(file) => {
-            let folder = file
-                .strip_suffix("/plan.json")
-                .filter(|f| f.starts_with("a3-t") && !f.contains(['/', '\\']) && !f.contains(".."))
-                .ok_or_else(|| {
-                    Error::invalid("adaptation.json deployed.plan", format!("{file} is not an A3's plan"))
-                })?;
-            let at = dir.join(folder);
-            let report = crate::files::read_report(&at.join("pareto.json"))?;
-            let mission = Mission::parse(&report.spec, &crate::files::read_record(&at.join("spec.json"))?)?;
-            let plan: Plan = crate::files::read_json(&at.join("plan.json"))?;
-            plan.replay(&mission)?;
-            Some(Replan { folder: folder.to_string(), mission, plan, report })
-        }
-    };
-    Ok(Adapted { log, replan })
+/// The folder's adaptation log with the re-plan whose plan it deployed last, where that is an A3's
+/// (the reader checked the log and read that plan's folder).
+pub fn of(folder: &crate::run_folder::RunFolder, log: AdaptationLog) -> Adapted {
+    let last = log.decisions.last().and_then(|d| d.deployed.plan.as_deref());
+    let replan = last.and_then(|file| folder.replans.get(file)).map(|r| Replan {
+        folder: r.file.trim_end_matches("/plan.json").to_string(),
+        mission: r.mission.clone(),
+        plan: r.plan.clone(),
+        report: r.report.clone(),
+    });
+    Adapted { log, replan }
 }
 
 /// The view of the plan deployed last; none before the first decision.

@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
 use crate::record::{AdaptationLog, RunRecord};
+use crate::run_folder::{Reading, RunFolder};
 use crate::record::{ParetoReport, ReportedSolution};
 use crate::search::SearchKind;
 use serde::Serialize;
@@ -67,23 +68,23 @@ struct Row {
 /// Writes `dir/pareto.svg` and `dir/report.html` from the folder's pareto.json, plan.json and run.json,
 /// with schedule.json (else the nominal schedule) and adaptation.json where present.
 pub fn write_report(dir: &Path) -> Result<()> {
-    let full = crate::files::read_report(&dir.join("pareto.json"))?;
-    let plan: Plan = crate::files::read_json(&dir.join("plan.json"))?;
-    // A tampered spec or plan is refused, not rendered: the plan must replay against the spec.
-    let spec = crate::files::read_record(&dir.join("spec.json"))?;
-    let mission = crate::mission::Mission::parse(&full.spec, &spec)?;
-    plan.replay(&mission)?;
-    let run: RunRecord = crate::files::read_json(&dir.join("run.json"))?;
-    let schedule_path = dir.join("schedule.json");
-    let schedule = if schedule_path.exists() { Some(crate::files::read_json(&schedule_path)?) } else { None };
-    let adaptation_path = dir.join("adaptation.json");
-    let adaptation = if adaptation_path.exists() {
-        Some(super::adapted::read(dir, crate::files::read_json(&adaptation_path)?)?)
-    } else {
-        None
-    };
-    for (name, text) in render(&mission, &full, &plan, &run, schedule, adaptation.as_ref())? {
-        crate::files::write_new(&dir.join(name), text)?;
+    use crate::files::{FileTarget, Owner};
+    // A tampered record is refused, not rendered (see RunFolder).
+    let mut folder = RunFolder::read(dir, Reading::WithAdaptation)?;
+    let adaptation = folder.adaptation.take().map(|log| super::adapted::of(&folder, log));
+    let RunFolder { run: planned, record, schedule, .. } = &folder;
+    check_targets(dir, &folder.inputs)?;
+    let pages = render(&planned.mission, &planned.report, &planned.plan, record, schedule.clone(), adaptation.as_ref())?;
+    for (name, text) in pages {
+        FileTarget { path: &dir.join(name), owner: Owner::Folder, inputs: &folder.inputs }.write(text)?;
+    }
+    Ok(())
+}
+
+/// Whether the report's files may be written into `dir`, which holds `inputs` (see [`FileTarget`]).
+pub fn check_targets(dir: &Path, inputs: &[std::path::PathBuf]) -> Result<()> {
+    for name in ["pareto.svg", "report.html"] {
+        crate::files::FileTarget { path: &dir.join(name), owner: crate::files::Owner::Folder, inputs }.check()?;
     }
     Ok(())
 }
@@ -166,15 +167,13 @@ fn idle<'a>(mission: &'a crate::mission::Mission, plan: &Plan) -> Vec<&'a str> {
 /// The timeline of solution `n` of a run folder: its plan, nominal, with the retry slots its bounds
 /// allow (what the report draws for the deployed one).
 pub fn solution_timeline(dir: &Path, n: usize) -> Result<String> {
-    let full = crate::files::read_report(&dir.join("pareto.json"))?;
-    let plan: Plan = crate::files::read_json(&dir.join("plan.json"))?;
-    let mission = crate::mission::Mission::parse(&full.spec, &crate::files::read_record(&dir.join("spec.json"))?)?;
-    plan.replay(&mission)?;
+    let folder = RunFolder::read(dir, Reading::Run)?;
+    let (full, plan, mission) = (&folder.run.report, &folder.run.plan, &folder.run.mission);
     let solution = full.solutions.get(n).ok_or_else(|| {
         Error::invalid("solution", format!("{n} is not one of the {} solutions", full.solutions.len()))
     })?;
-    let bounds = action_bounds(&plan, solution)?;
-    svg::gantt_svg(&mission, &plan, &idle(&mission, &plan), &Schedule::nominal(&mission, &plan), Some(&bounds))
+    let bounds = action_bounds(plan, solution)?;
+    svg::gantt_svg(mission, plan, &idle(mission, plan), &Schedule::nominal(mission, plan), Some(&bounds))
 }
 
 /// The most solutions a page plots and lists; an exact front can hold 10^5 points, which would make the

@@ -201,6 +201,7 @@ impl Adaptation {
             ));
         }
         let failures = vec![0; plan.actions.len()];
+        let start = crate::record::Start { solution: deployed, max_attempts: set[deployed].max_attempts.clone() };
         let mut adaptation = Adaptation {
             config,
             mission,
@@ -215,7 +216,7 @@ impl Adaptation {
             deployed,
             time: None,
             received: 0,
-            log: AdaptationLog::default(),
+            log: AdaptationLog { start: Some(start), ..AdaptationLog::default() },
             plan_file: Some("plan.json".to_string()),
         };
         adaptation.share_out(0.0)?;
@@ -1101,7 +1102,7 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
         (Ok(serde_json::Value::Array(set)), Ok(())) if alone => Entry::Set(set),
         (Ok(value), Ok(())) => Entry::One(value),
     };
-    let entries: Vec<Entry> = if text.trim_start().starts_with('[') {
+    let entries: Vec<Entry> = if is_one_array(text) {
         let raw: Vec<Box<serde_json::value::RawValue>> = serde_json::from_str(text).map_err(|e| {
             Error::invalid(format!("events: line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
         })?;
@@ -1166,6 +1167,20 @@ pub fn read_events(text: &str) -> Result<Vec<Result<Vec<Event>>>> {
             }
         })
         .collect())
+}
+
+/// Whether an events file is one JSON array (else JSON lines, whose first line may be an array too):
+/// it opens with `[` and its first JSON value, if it parses, is all it holds. A first value that does
+/// not parse makes it an array that is refused whole, with the place.
+fn is_one_array(text: &str) -> bool {
+    if !text.trim_start().starts_with('[') {
+        return false;
+    }
+    let mut values = serde_json::Deserializer::from_str(text).into_iter::<serde::de::IgnoredAny>();
+    match values.next() {
+        Some(Ok(_)) => text[values.byte_offset()..].trim().is_empty(),
+        _ => true,
+    }
 }
 
 /// The refusal of a change set at a time already decided.

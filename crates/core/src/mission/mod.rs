@@ -685,12 +685,22 @@ fn check_unique<'a>(ids: impl Iterator<Item = (String, &'a str)>) -> Result<()> 
 }
 
 /// Refuses text with a control character (a newline would end a line of a model, a comment or a
-/// message), naming it escaped.
+/// message) or a Unicode noncharacter (U+FFFE and U+FFFF are no XML characters: the behaviour tree
+/// would be ill-formed), naming it escaped.
 pub(crate) fn check_text(place: &str, text: &str) -> Result<()> {
-    match text.chars().find(|c| c.is_control()) {
-        Some(c) => Err(Error::invalid(
+    let noncharacter = |c: char| matches!(u32::from(c), 0xFDD0..=0xFDEF) || u32::from(c) & 0xFFFE == 0xFFFE;
+    match text.chars().find(|&c| c.is_control() || noncharacter(c)) {
+        Some(c) if c.is_control() => Err(Error::invalid(
             place,
             format!("{} holds the control character {c:?}, which no output could show as it is", quoted(text)),
+        )),
+        Some(c) => Err(Error::invalid(
+            place,
+            format!(
+                "{} holds the Unicode noncharacter U+{:04X}, which XML and other outputs cannot hold",
+                quoted(text),
+                u32::from(c)
+            ),
         )),
         None => Ok(()),
     }

@@ -112,6 +112,53 @@ impl Schedule {
     }
 }
 
+impl Schedule {
+    /// A schedule read back (schedule.json), checked against its plan: for each of the plan's actions,
+    /// its agent and between one attempt (a move: exactly one) and as many as the spec allows, at the
+    /// times that the plan's schedule with those attempts gives. Places are the record's.
+    pub fn check(&self, mission: &Mission, plan: &Plan) -> crate::error::Result<()> {
+        use crate::error::Error;
+        if self.actions.len() != plan.actions.len() {
+            let why = format!("{} actions for a plan of {}", self.actions.len(), plan.actions.len());
+            return Err(Error::invalid("actions", why));
+        }
+        let mut counts = Vec::with_capacity(plan.actions.len());
+        for (i, (s, a)) in self.actions.iter().zip(&plan.actions).enumerate() {
+            let place = |field: &str| format!("actions[{i}].{field}");
+            if s.index != i || s.agent != a.agent {
+                let why = format!("is action {} of {}, where the plan's action {i} is {}'s", s.index, s.agent, a.agent);
+                return Err(Error::invalid(place("index"), why));
+            }
+            let allowed = match &a.step {
+                Step::Move { .. } => 1,
+                Step::Do { task, .. } => mission.capability(&a.agent, task).map_or(1, |c| c.max_attempts),
+            };
+            if s.attempts.is_empty() || s.attempts.len() > allowed as usize {
+                let why = format!("{} attempts, where the action allows 1 to {allowed}", s.attempts.len());
+                return Err(Error::invalid(place("attempts"), why));
+            }
+            counts.push(s.attempts.len() as u32);
+        }
+        let expected = Schedule::new(mission, plan, &counts);
+        let near = |x: f64, y: f64| (x - y).abs() <= 1e-9 * y.abs().max(1.0);
+        for (i, (s, e)) in self.actions.iter().zip(&expected.actions).enumerate() {
+            if let Some(k) = (0..s.attempts.len()).find(|&k| !near(s.attempts[k], e.attempts[k])) {
+                let why = format!("{} is not the time the plan's schedule gives ({})", s.attempts[k], e.attempts[k]);
+                return Err(Error::invalid(format!("actions[{i}].attempts[{k}]"), why));
+            }
+            if !near(s.duration, e.duration) {
+                let why = format!("{} is not the mission's duration of the action ({})", s.duration, e.duration);
+                return Err(Error::invalid(format!("actions[{i}].duration"), why));
+            }
+        }
+        if !near(self.makespan, expected.makespan) {
+            let why = format!("{} is not when the last action ends ({})", self.makespan, expected.makespan);
+            return Err(Error::invalid("makespan", why));
+        }
+        Ok(())
+    }
+}
+
 /// How long the deployed plan takes, in the schedule's time units.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Makespan {

@@ -273,7 +273,18 @@ impl From<&Error> for StageError {
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct AdaptationLog {
     pub schema_version: super::SchemaVersion,
+    /// The plan deployed when the session started (the plan deployed until the first decision).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<Start>,
     pub decisions: Vec<Decision>,
+}
+
+/// The plan a session started with: solution `solution` of the run's pareto.json (`adapt --deploy`,
+/// else the run's deployed one), with its bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Start {
+    pub solution: usize,
+    pub max_attempts: BTreeMap<String, BTreeMap<String, u32>>,
 }
 
 impl AdaptationLog {

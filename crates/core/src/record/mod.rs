@@ -14,10 +14,10 @@ pub mod time;
 
 pub use adaptation::{
     AdaptationLog, BoundChange, Change, Decision, DecisionKind, Degraded, Deployed, Event, Executed, Explanation,
-    StageError, Survivors,
+    StageError, Start, Survivors,
 };
 pub use baseline::{BaselinePoint, BaselineResult, BaselineStatus};
-pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of};
+pub use pareto::{ParetoReport, ReportedSolution, attempts_by_agent, attempts_of, check_bounds};
 pub use run::{Origin, Quality, RunConfig, RunRecord, StageRecord};
 pub use simulation::{AdaptiveReport, DurationReport, SimulationReport};
 
@@ -51,15 +51,17 @@ impl Default for SchemaVersion {
 }
 
 impl<'de> serde::Deserialize<'de> for SchemaVersion {
+    /// Exactly the whole number of this orchestrate's layout: `"1"`, `1.0`, `null` or another number
+    /// is refused by what it is, not by a Rust type's name.
     fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
-        let version = <u32 as serde::Deserialize>::deserialize(deserializer)?;
-        if version != SCHEMA_VERSION {
-            return Err(serde::de::Error::custom(format!(
-                "schema_version {version}: this orchestrate reads records of schema_version {SCHEMA_VERSION}; \
-                 write the record again with it"
-            )));
+        let value = <serde_json::Value as serde::Deserialize>::deserialize(deserializer)?;
+        if value.as_u64() == Some(u64::from(SCHEMA_VERSION)) {
+            return Ok(SchemaVersion(SCHEMA_VERSION));
         }
-        Ok(SchemaVersion(version))
+        Err(serde::de::Error::custom(format!(
+            "schema_version {value}: this orchestrate reads records of schema_version {SCHEMA_VERSION}; write the \
+             record again with it"
+        )))
     }
 }
 
@@ -69,9 +71,21 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> crate::error::Result<String> {
 }
 
 /// One of our records' text (of the file `file`) read back: what does not parse is that file's input
-/// error, with serde's place in it.
+/// error, naming the file and the place in it: the line and column of malformed JSON, else the field
+/// (`solutions[0].max_attempts`), with the message in the words a spec's error uses.
 pub fn parse_json<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> crate::error::Result<T> {
-    serde_json::from_str(text).map_err(|source| crate::error::Error::Json { place: file.to_string(), source })
+    let refused = |e: &serde_json::Error, path: String| {
+        let (place, message) = if e.is_syntax() || e.is_eof() {
+            (format!("line {} column {}", e.line(), e.column()), format!("malformed JSON: {e}"))
+        } else {
+            (if path == "." { "the record".to_string() } else { path }, crate::mission::strip_position(&e.to_string()))
+        };
+        crate::error::Error::invalid(format!("{file}: {place}"), message)
+    };
+    let mut json = serde_json::Deserializer::from_str(text);
+    let value = serde_path_to_error::deserialize(&mut json).map_err(|e| refused(e.inner(), e.path().to_string()))?;
+    json.end().map_err(|e| refused(&e, String::new()))?;
+    Ok(value)
 }
 
 #[cfg(test)]

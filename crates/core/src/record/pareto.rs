@@ -50,6 +50,41 @@ pub fn attempts_by_agent(model: &RetryModel, attempts: &[u32]) -> BTreeMap<Strin
     out
 }
 
+/// Bounds read back from a record (`place` names them, e.g. `pareto.json: solutions[3]`), checked
+/// against the model of their plan as strictly as a spec: none for a task its agent does not do in
+/// it, each a number of attempts the spec allows, and with `complete` one for every task of the plan
+/// (a deployment after A2 bounds only the tasks still to do).
+pub fn check_bounds(
+    model: &RetryModel,
+    bounds: &BTreeMap<String, BTreeMap<String, u32>>,
+    place: &str,
+    complete: bool,
+) -> Result<()> {
+    let at = |agent: &str, task: &str| format!("{place}.max_attempts.{agent}.{task}");
+    for g in &model.genes {
+        match bounds.get(&g.agent).and_then(|m| m.get(&g.task)) {
+            None if complete => {
+                return Err(Error::invalid(at(&g.agent, &g.task), "missing bound for a task of the plan"));
+            }
+            None => {}
+            Some(&n) if n < 1 || n > g.max_attempts => {
+                return Err(Error::invalid(
+                    at(&g.agent, &g.task),
+                    format!("{n} is not a number of attempts the spec allows ([1, {}])", g.max_attempts),
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    let of_plan = |agent: &str, task: &str| model.genes.iter().any(|g| g.agent == agent && g.task == task);
+    match bounds.iter().flat_map(|(a, t)| t.keys().map(move |t| (a, t))).find(|(a, t)| !of_plan(a, t)) {
+        Some((agent, task)) => {
+            Err(Error::invalid(at(agent, task), format!("{agent} does not do {task} in the plan these bounds are for")))
+        }
+        None => Ok(()),
+    }
+}
+
 /// The vector of a solution read back from pareto.json, in the model's gene order.
 pub fn attempts_of(model: &RetryModel, solution: &ReportedSolution) -> Result<Vec<u32>> {
     model
