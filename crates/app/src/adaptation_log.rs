@@ -13,7 +13,7 @@ use std::path::Path;
 /// is atomic, so a reader, or a kill at any moment, finds the previous complete log or this one.
 /// (No fsync: the promise is about the process being killed, not about power loss.)
 pub fn save(log: &AdaptationLog, path: &Path) -> Result<()> {
-    files::FileTarget { path, owner: files::Owner::Folder, inputs: &[] }.write(to_json(log)?)
+    files::write_own(path, to_json(log)?)
 }
 
 /// The log as a session grows it (see [`LogFile`]).

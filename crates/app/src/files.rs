@@ -260,6 +260,11 @@ fn head(path: &Path) -> Option<Vec<u8>> {
     Some(bytes)
 }
 
+/// Writes one of orchestrate's own files of a folder it wrote (see [`Owner::Folder`]).
+pub fn write_own(path: &Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    FileTarget { path, owner: Owner::Folder, inputs: &[] }.write(contents)
+}
+
 /// Whether a spec's first bytes are those `orchestrate generate` writes (its second line).
 pub fn generated_spec(bytes: &[u8]) -> bool {
     bytes.split(|&b| b == b'\n').nth(1) == Some(crate::generate::WRITTEN_BY.as_bytes())

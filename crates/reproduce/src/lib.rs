@@ -16,6 +16,7 @@ mod rq3;
 mod table;
 
 use orchestrate::error::{Error, Result};
+use orchestrate::files::{Owner, write_own};
 use orchestrate::progress::Progress;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -70,6 +71,11 @@ pub fn reproduce(config: &ReproduceConfig, progress: &Progress) -> Result<Vec<Pa
         return Err(Error::invalid(out.display().to_string(), "is a link; give the results folder itself"));
     }
     orchestrate::output::make_folders(out, out)?;
+    // Every file it will write is checked before hours of work: no FIFO or device at its name.
+    let names = config.parts.iter().flat_map(|p| [format!("{}.md", p.name()), format!("{}.svg", p.name())]);
+    for name in names.chain(["CLAIMS.md".to_string(), "provenance.json".to_string()]) {
+        orchestrate::files::FileTarget { path: &out.join(name), owner: Owner::Folder, inputs: &[] }.check()?;
+    }
     let stamp = Provenance::now(&config.command, config.quick, out)?;
     let say = common::Say(progress.clone());
     say.line(format!("reproduce: {}", stamp.line()));
@@ -89,20 +95,20 @@ pub fn reproduce(config: &ReproduceConfig, progress: &Progress) -> Result<Vec<Pa
         let took = start.elapsed().as_secs_f64();
         seconds.push((part.name(), took));
         let md = out.join(format!("{}.md", part.name()));
-        orchestrate::files::write_new(&md, format!("{}{}", stamp.header(took), result.text))?;
+        write_own(&md, format!("{}{}", stamp.header(took), result.text))?;
         let svg = out.join(format!("{}.svg", part.name()));
-        orchestrate::files::write_new(&svg, stamp.into_svg(&result.svg))?;
+        write_own(&svg, stamp.into_svg(&result.svg))?;
         facts.merge(result.facts);
         say.line(format!("wrote {} and its figure ({took:.0} s)", md.display()));
         written.extend([md, svg]);
     }
     if config.parts == Part::ALL {
         let path = out.join("CLAIMS.md");
-        orchestrate::files::write_new(&path, format!("{}{}", stamp.header(0.0), claims::render(&facts, config.quick)))?;
+        write_own(&path, format!("{}{}", stamp.header(0.0), claims::render(&facts, config.quick)))?;
         written.push(path);
     }
     let path = out.join("provenance.json");
-    orchestrate::files::write_new(&path, stamp.json(&seconds, all.elapsed().as_secs_f64())?)?;
+    write_own(&path, stamp.json(&seconds, all.elapsed().as_secs_f64())?)?;
     written.push(path);
     say.line(format!("reproduction took {:.0} s", all.elapsed().as_secs_f64()));
     Ok(written)
