@@ -376,7 +376,7 @@ async function save() {
 async function run() {
   const r = await api("/api/run", { text: text() });
   if (!r.ok) {
-    show(r.status === 409 ? { message: await r.text() } : await r.json());
+    show(await r.json());
     return;
   }
   $("result").hidden = false;
@@ -438,13 +438,10 @@ function eventForm() {
 
 async function adapt() {
   const r = await api("/api/adapt", { events });
-  if (!r.ok) {
-    show(r.status === 409 ? { message: await r.text() } : await r.json());
-    return;
-  }
   const body = await r.json();
-  $("decisions").textContent = body.table;
-  show(body.error);
+  // An event refused (422) comes with the decisions before it, and its error at its place.
+  if (body.table !== undefined) $("decisions").textContent = body.table;
+  show(body.table !== undefined ? body.error : body);
 }
 
 // A plan of the front: its bounds, its timeline, and its behaviour tree to download.
