@@ -720,8 +720,23 @@ fn a_run_refuses_a_run_folder_that_is_not_the_editors_to_write_as_orchestrate_ru
     }
     assert_eq!(names(victim.path()), ["precious"], "nothing written through a link");
     assert_eq!(std::fs::read_to_string(out.join("vineyard")).unwrap(), "mine");
+    // The run's folder while a live `orchestrate adapt` session holds it.
     std::fs::remove_file(out.join("vineyard")).unwrap();
     assert!(run()["error"].is_null());
+    let mut session = bin()
+        .args(["adapt", "--run", out.join("vineyard").to_str().unwrap(), "--events", "-"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    while !out.join("vineyard/.orchestrate-adapt.lock/pid").exists() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    refused(run(), "an adapt session");
+    drop(session.stdin.take());
+    assert!(session.wait().unwrap().success());
+    assert!(out.join("vineyard/pareto.json").exists(), "the session's folder is left as it was");
     // The run's folder moved away and a link left in its place: neither read nor adapted through.
     std::fs::rename(out.join("vineyard"), victim.path().join("vineyard")).unwrap();
     let _ = std::fs::remove_file(victim.path().join("vineyard/adaptation.json"));

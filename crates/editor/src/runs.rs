@@ -229,7 +229,7 @@ fn new_lines(file: &std::fs::File, read: &mut u64, partial: &mut Vec<u8>, last: 
 
 /// `out` beside the spec, where the runs go, may be missing or a folder, never a link: through one,
 /// the run's folder would be elsewhere than the page says. (`orchestrate run --out` itself refuses
-/// what is at `out/<name>`: a link, a file, a folder it did not write.)
+/// what is at `out/<name>`: a link, a file, a folder it did not write, one an adapt session holds.)
 fn runs_folder(folder: &Path) -> Result<()> {
     let out = folder.join("out");
     match std::fs::symlink_metadata(&out) {
