@@ -405,25 +405,25 @@ fn too_few_open_files_is_said_before_any_work_not_a_panic() {
     assert!(!out.exists());
 }
 
-/// Under `ulimit -v` the Python worker cannot map its libraries: the limit is named, not setup.sh.
+/// Under `ulimit -v` the Python worker cannot map its libraries, or OpenBLAS its threads (then it ends
+/// by SIGINT): the limit is named, not setup.sh.
 #[test]
 fn an_address_space_limit_is_named_not_blamed_on_the_environment() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let command = format!(
-        "ulimit -v 400000; exec '{}' run --spec '{}' --out '{}' --planner enhsp-opt --checker native",
-        env!("CARGO_BIN_EXE_orchestrate"),
-        spec("m1").display(),
-        out.display()
-    );
-    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
-    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("error: ulimit -v: the address-space limit of 400000 KiB is too small for "),
-        "{}",
-        stderr(&o)
-    );
-    assert!(!stderr(&o).contains("setup.sh") && !stderr(&o).contains("not ready"), "{}", stderr(&o));
+    for (limit, planner) in [(400_000, "enhsp-opt"), (200_000, "cpsat")] {
+        let command = format!(
+            "ulimit -v {limit}; exec '{}' run --spec '{}' --out '{}' --planner {planner} --checker native",
+            env!("CARGO_BIN_EXE_orchestrate"),
+            spec("m1").display(),
+            out.display()
+        );
+        let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+        assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+        let says = format!("error: ulimit -v: the address-space limit of {limit} KiB is too small for ");
+        assert!(stderr(&o).contains(&says), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("setup.sh") && !stderr(&o).contains("not ready"), "{}", stderr(&o));
+    }
 }
 
 #[test]
@@ -909,24 +909,6 @@ fn files_and_folders_are_written_with_the_umasks_modes() {
     }
 }
 
-#[test]
-fn an_address_space_limit_that_starves_openblas_is_named() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("out");
-    let command = format!(
-        "ulimit -v 200000; exec '{}' run --spec '{}' --out '{}' --checker native",
-        env!("CARGO_BIN_EXE_orchestrate"),
-        spec("m1").display(),
-        out.display()
-    );
-    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
-    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
-    assert!(
-        stderr(&o).contains("error: ulimit -v: the address-space limit of 200000 KiB is too small for "),
-        "{}",
-        stderr(&o)
-    );
-}
 
 /// A long mission's records, taken to extremes the reader still accepts (one task allowed and
 /// taking 500,000 attempts of 6 units, so a makespan past 3,000,000): `report` draws within fixed

@@ -174,7 +174,9 @@ fn at_exit_and_signals() {
                 std::thread::spawn(move || {
                     if let Some(signal) = signals.forever().next() {
                         STOPPING.store(true, Ordering::SeqCst);
-                        eprintln!("orchestrate: stopped by signal {signal}; ending the subprocesses");
+                        // A closed stderr must not stop the clean-up (eprintln! would panic).
+                        use std::io::Write;
+                        let _ = writeln!(std::io::stderr(), "orchestrate: stopped by signal {signal}; ending the subprocesses");
                         clean_up();
                         std::process::exit(orchestrate_core::error::exit::SIGNALLED + signal);
                     }
