@@ -534,15 +534,7 @@ fn no_writer_replaces_a_run_folder_that_a_live_adapt_session_holds() {
     let inside = run.join("a3-t1");
     let writers: [Vec<&str>; 3] = [
         vec!["run", "--spec", m1.to_str().unwrap(), "--out", run.to_str().unwrap(), "--force"],
-        vec![
-            "synthesize",
-            "--run",
-            run.to_str().unwrap(),
-            "--out",
-            inside.to_str().unwrap(),
-            "--checker",
-            "native",
-        ],
+        vec!["synthesize", "--run", run.to_str().unwrap(), "--out", inside.to_str().unwrap(), "--checker", "native"],
         vec!["baseline", "--spec", spec.to_str().unwrap(), "--out", inside.to_str().unwrap()],
     ];
     for args in &writers {
@@ -656,7 +648,14 @@ fn every_record_is_read_as_strictly_as_a_spec_by_every_command_that_reads_it() {
         }
         std::fs::write(run.join(file), serde_json::to_string_pretty(original).unwrap()).unwrap();
     }
-    // Malformed JSON names its file, a spec's and a run folder's alike.
+    // Malformed JSON names its file, an A3's spec, a run folder's and a user's spec alike.
+    let a3_spec = run.join(log["decisions"][a3]["deployed"]["plan"].as_str().unwrap()).with_file_name("spec.json");
+    let a3_text = std::fs::read_to_string(&a3_spec).unwrap();
+    std::fs::write(&a3_spec, &a3_text[..a3_text.len() / 2]).unwrap();
+    let o = bin().args(["report", run.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("error: {}: line ", a3_spec.display())), "{}", stderr(&o));
+    std::fs::write(&a3_spec, a3_text).unwrap();
     let spec = run.join("spec.json");
     let text = std::fs::read_to_string(&spec).unwrap();
     std::fs::write(&spec, &text[..text.len() / 2]).unwrap();
@@ -908,7 +907,6 @@ fn files_and_folders_are_written_with_the_umasks_modes() {
         assert_eq!(mode(&out.join(name)), 0o644, "{name}");
     }
 }
-
 
 /// A long mission's records, taken to extremes the reader still accepts (one task allowed and
 /// taking 500,000 attempts of 6 units, so a makespan past 3,000,000): `report` draws within fixed
