@@ -8,6 +8,7 @@ use axum::extract::State;
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use orchestrate::error::{Error, Result};
+use orchestrate::run_folder::{Reading, RunFolder};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -168,13 +169,14 @@ async fn run(
         let message = said.iter().rev().find(|l| !l.starts_with('[')).cloned().unwrap_or_default();
         return Err((status.code().unwrap_or(1), message));
     }
-    let report = orchestrate::files::read_report(&out.join("pareto.json")).map_err(failed)?;
-    let read = |name: &str| orchestrate::files::read_record(&out.join(name)).map_err(failed);
+    // The run folder read back as every command reads it (RunFolder), then its figure.
+    let folder = RunFolder::read(&out, Reading::Run).map_err(failed)?;
+    let svg = orchestrate::files::read_record(&out.join("pareto.svg")).map_err(failed)?;
     let result = serde_json::json!({
-        "summary": orchestrate::report::summary_table(&report),
-        "pareto": report,
-        "plan": serde_json::from_str::<serde_json::Value>(&read("plan.json")?).unwrap_or_default(),
-        "pareto_svg": read("pareto.svg")?,
+        "summary": orchestrate::report::summary_table(&folder.run.report),
+        "pareto": folder.run.report,
+        "plan": folder.run.plan,
+        "pareto_svg": svg,
         "out": out.strip_prefix(&editor.folder).unwrap_or(&out).display().to_string(),
     });
     Ok((out, result))
@@ -308,9 +310,9 @@ pub async fn solution(State(editor): State<Arc<Editor>>, Index(n): Index) -> Res
         Ok(out) => out,
         Err(refused) => return refused,
     };
-    let shown = orchestrate::files::read_report(&out.join("pareto.json")).and_then(|report| {
-        let timeline = orchestrate::report::html::solution_timeline(&out, n)?;
-        Ok(serde_json::json!({ "solution": report.solutions[n], "timeline": timeline }))
+    let shown = RunFolder::read(&out, Reading::Run).and_then(|folder| {
+        let timeline = orchestrate::report::html::solution_timeline(&folder, n)?;
+        Ok(serde_json::json!({ "solution": folder.run.report.solutions[n], "timeline": timeline }))
     });
     match shown {
         Ok(json) => axum::Json(json).into_response(),

@@ -166,8 +166,7 @@ fn idle<'a>(mission: &'a crate::mission::Mission, plan: &Plan) -> Vec<&'a str> {
 
 /// The timeline of solution `n` of a run folder: its plan, nominal, with the retry slots its bounds
 /// allow (what the report draws for the deployed one).
-pub fn solution_timeline(dir: &Path, n: usize) -> Result<String> {
-    let folder = RunFolder::read(dir, Reading::Run)?;
+pub fn solution_timeline(folder: &RunFolder, n: usize) -> Result<String> {
     let (full, plan, mission) = (&folder.run.report, &folder.run.plan, &folder.run.mission);
     let solution = full.solutions.get(n).ok_or_else(|| {
         Error::invalid("solution", format!("{n} is not one of the {} solutions", full.solutions.len()))
