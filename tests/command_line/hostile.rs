@@ -131,18 +131,7 @@ fn adapt_writes_only_into_orchestrates_folders_and_one_session_at_a_time() {
     assert!(stderr(&o).contains(&format!("{}: is not an output folder of orchestrate", theirs.display())));
     assert_eq!(std::fs::read_to_string(theirs.join("adaptation.json")).unwrap(), "my log");
     // A live session holds the folder; a second one is refused, naming the first.
-    let mut first = bin()
-        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-", "--planner", "enhsp"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let lock = run.join(".orchestrate-adapt.lock/pid");
-    let start = std::time::Instant::now();
-    while !lock.exists() && start.elapsed().as_secs() < 30 {
-        std::thread::sleep(std::time::Duration::from_millis(50));
-    }
+    let mut first = live_session(&run, &["--planner", "enhsp"]);
     let o =
         bin().args(["adapt", "--run", run.to_str().unwrap(), "--events", events.to_str().unwrap()]).output().unwrap();
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
@@ -505,10 +494,12 @@ fn export_writes_only_a_new_file_its_own_or_with_force_and_never_a_device_fifo_s
     assert!(stderr(&o).contains("report.html: is a FIFO, not a file"), "{}", stderr(&o));
 }
 
-/// A live `adapt` session on `run` that has taken its lock, reading events from its stdin.
-fn live_session(run: &Path) -> std::process::Child {
+/// A live `adapt` session on `run` (with `extra` flags) that has taken its lock, reading events from
+/// its stdin.
+fn live_session(run: &Path, extra: &[&str]) -> std::process::Child {
     let child = bin()
         .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
+        .args(extra)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -527,7 +518,7 @@ fn live_session(run: &Path) -> std::process::Child {
 fn no_writer_replaces_a_run_folder_that_a_live_adapt_session_holds() {
     let dir = tempfile::tempdir().unwrap();
     let run = native_vineyard_run(dir.path());
-    let mut session = live_session(&run);
+    let mut session = live_session(&run, &[]);
     let log = std::fs::read(run.join("adaptation.json")).unwrap();
     let m1 = spec("m1");
     let spec = run.join("spec.json");
@@ -718,7 +709,7 @@ fn a_reader_never_sees_a_torn_adaptation_log_during_a_long_live_session() {
     use std::io::Read;
     let dir = tempfile::tempdir().unwrap();
     let run = native_vineyard_run(dir.path());
-    let mut session = live_session(&run);
+    let mut session = live_session(&run, &[]);
     let mut stdin = session.stdin.take().unwrap();
     let path = run.join("adaptation.json");
     let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
