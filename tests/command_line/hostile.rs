@@ -152,13 +152,7 @@ fn adapt_writes_only_into_orchestrates_folders_and_one_session_at_a_time() {
 fn the_live_mode_reports_lines_that_are_not_utf8_or_too_long_and_reads_on() {
     let dir = tempfile::tempdir().unwrap();
     let run = native_vineyard_run(dir.path());
-    let mut child = bin()
-        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = live(&run, &[]);
     let mut stdin = child.stdin.take().unwrap();
     stdin.write_all(b"\xEF\xBB\xBF{\"time\": 1, \"change\": \"mission_probability\", \"value\": 0.9}\n").unwrap();
     stdin.write_all(b"{\"time\": 2, \"change\": \"mission_\xFFprobability\"}\n").unwrap();
@@ -355,17 +349,19 @@ fn a_long_solve_says_on_stderr_that_it_goes_on() {
     assert!(out.join("spec.json").exists() && !out.join("plan.json").exists());
 }
 
+/// `run` on m1 with its first agent's id replaced by `id` (a spec in `dir`), its output.
+fn run_m1_with_agent_id(dir: &Path, id: &str) -> std::process::Output {
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m1")).unwrap()).unwrap();
+    v["agents"][0]["id"] = id.into();
+    let path = dir.join("agent-id.json");
+    std::fs::write(&path, v.to_string()).unwrap();
+    bin().args(["run", "--spec", path.to_str().unwrap(), "--out", dir.join("o").to_str().unwrap()]).output().unwrap()
+}
+
 #[test]
 fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
     let dir = tempfile::tempdir().unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m1")).unwrap()).unwrap();
-    v["agents"][0]["id"] = serde_json::json!("r".repeat(2000));
-    let long = dir.path().join("long.json");
-    std::fs::write(&long, v.to_string()).unwrap();
-    let o = bin()
-        .args(["run", "--spec", long.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()])
-        .output()
-        .unwrap();
+    let o = run_m1_with_agent_id(dir.path(), &"r".repeat(2000));
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).contains("agents[0].id: the id is 2000 bytes long, more than 1024"), "{}", stderr(&o));
     let run = native_vineyard_run(dir.path());
@@ -378,17 +374,17 @@ fn an_id_of_megabytes_and_rust_type_names_never_reach_the_user() {
     assert!(!stderr(&o).contains("u32"), "{}", stderr(&o));
 }
 
+/// The binary run by bash under `limit` (a `ulimit` command) with `args`, its output.
+fn limited(limit: &str, args: &str) -> std::process::Output {
+    let line = format!("{limit}; exec '{}' {args}", env!("CARGO_BIN_EXE_orchestrate"));
+    Command::new("bash").args(["-c", &line]).output().unwrap()
+}
+
 #[test]
 fn too_few_open_files_is_said_before_any_work_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let command = format!(
-        "ulimit -n 8; exec '{}' run --spec '{}' --out '{}'",
-        env!("CARGO_BIN_EXE_orchestrate"),
-        spec("m1").display(),
-        out.display()
-    );
-    let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+    let o = limited("ulimit -n 8", &format!("run --spec '{}' --out '{}'", spec("m1").display(), out.display()));
     assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
     assert!(stderr(&o).starts_with("error: ulimit -n: 8 open files are allowed"), "{}", stderr(&o));
     assert!(!out.exists());
@@ -401,13 +397,12 @@ fn an_address_space_limit_is_named_not_blamed_on_the_environment() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     for (limit, planner) in [(400_000, "enhsp-opt"), (200_000, "cpsat")] {
-        let command = format!(
-            "ulimit -v {limit}; exec '{}' run --spec '{}' --out '{}' --planner {planner} --checker native",
-            env!("CARGO_BIN_EXE_orchestrate"),
+        let args = format!(
+            "run --spec '{}' --out '{}' --planner {planner} --checker native",
             spec("m1").display(),
             out.display()
         );
-        let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+        let o = limited(&format!("ulimit -v {limit}"), &args);
         assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
         let says = format!("error: ulimit -v: the address-space limit of {limit} KiB is too small for ");
         assert!(stderr(&o).contains(&says), "{}", stderr(&o));
@@ -494,17 +489,16 @@ fn export_writes_only_a_new_file_its_own_or_with_force_and_never_a_device_fifo_s
     assert!(stderr(&o).contains("report.html: is a FIFO, not a file"), "{}", stderr(&o));
 }
 
-/// A live `adapt` session on `run` (with `extra` flags) that has taken its lock, reading events from
-/// its stdin.
+/// A live `adapt` session on `run` (with `extra` flags), its three streams piped.
+fn live(run: &Path, extra: &[&str]) -> std::process::Child {
+    let mut command = bin();
+    command.args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"]).args(extra);
+    command.stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+/// [`live`], once it has taken its lock.
 fn live_session(run: &Path, extra: &[&str]) -> std::process::Child {
-    let child = bin()
-        .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
-        .args(extra)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let child = live(run, extra);
     let lock = run.join(".orchestrate-adapt.lock/pid");
     let start = std::time::Instant::now();
     while !lock.exists() && start.elapsed().as_secs() < 30 {
@@ -756,15 +750,8 @@ fn a_reader_never_sees_a_torn_adaptation_log_during_a_long_live_session() {
 #[test]
 fn ids_that_xml_or_a_blackboard_would_misread_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
-    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(spec("m1")).unwrap()).unwrap();
     for bad in ["r\u{FFFE}", "r\u{FFFF}", "\u{FDD0}"] {
-        v["agents"][0]["id"] = bad.into();
-        let path = dir.path().join("bad.json");
-        std::fs::write(&path, v.to_string()).unwrap();
-        let o = bin()
-            .args(["run", "--spec", path.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()])
-            .output()
-            .unwrap();
+        let o = run_m1_with_agent_id(dir.path(), bad);
         assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
         assert!(
             stderr(&o).contains("agents[0].id: ") && stderr(&o).contains("holds the Unicode noncharacter U+"),
@@ -840,13 +827,7 @@ fn the_live_summary_counts_the_events_refused_and_applied() {
             "3 of 3 events refused (first: events[1].value: 7 is not in (0, 1]); none was applied",
         ),
     ] {
-        let mut child = bin()
-            .args(["adapt", "--run", run.to_str().unwrap(), "--events", "-"])
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let mut child = live(&run, &[]);
         child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
         let o = child.wait_with_output().unwrap();
         assert_eq!(o.status.code(), Some(exit::INVALID), "{}", stderr(&o));
@@ -860,8 +841,7 @@ fn a_file_size_limit_ends_export_and_report_with_153_and_no_temporary_file() {
     let run = native_vineyard_run(dir.path());
     for _ in 0..3 {
         for command in [format!("export --run '{}'", run.display()), format!("report '{}'", run.display())] {
-            let line = format!("ulimit -f 4; exec '{}' {command}", env!("CARGO_BIN_EXE_orchestrate"));
-            let o = Command::new("bash").args(["-c", &line]).output().unwrap();
+            let o = limited("ulimit -f 4", &command);
             assert_eq!(o.status.code(), Some(exit::SIGNALLED + libc::SIGXFSZ), "{command}: {}", stderr(&o));
             let left: Vec<String> = names(&run)
                 .into_iter()
