@@ -1272,9 +1272,27 @@ pub fn parse_event(text: &str, index: usize) -> Result<Event> {
 }
 
 fn event_from(value: serde_json::Value, index: usize) -> Result<Event> {
+    let field = mistyped_field(&value).map(str::to_string);
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
+        // The change's fields are read through serde's buffer of a tagged enum, which loses their path.
+        let path = match field {
+            Some(field) if path == "." && e.inner().to_string().starts_with("invalid type") => field,
+            _ => path,
+        };
         let place = if path == "." { format!("events[{index}]") } else { format!("events[{index}].{path}") };
         Error::invalid(place, crate::mission::strip_position(&e.inner().to_string()))
     })
+}
+
+/// The first field of a change whose JSON type is not the one its name takes (ids are text, `value` a
+/// number): where serde says "invalid type" without a path.
+fn mistyped_field(value: &serde_json::Value) -> Option<&str> {
+    let fields = value.as_object()?;
+    let mistyped = |(name, v): &(&String, &serde_json::Value)| match name.as_str() {
+        "agent" | "task" | "task_type" => !v.is_string(),
+        "value" => !v.is_number(),
+        _ => false,
+    };
+    fields.iter().find(mistyped).map(|(name, _)| name.as_str())
 }

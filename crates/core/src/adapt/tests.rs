@@ -668,6 +668,20 @@ fn events_of_one_time_form_one_set_in_files_and_a_live_line_holds_one_set() {
     )
     .unwrap();
     assert!(sets[0].as_ref().unwrap_err().to_string().starts_with("events[1]: unknown variant `weather`"));
+    // A field of the wrong type is named, though serde reads a change's fields without their path.
+    for (event, place) in [
+        (r#"{"time": 1, "change": "mission_probability", "value": "x"}"#, "events[0].value: invalid type: string"),
+        (r#"{"time": 1, "change": "task_failure", "agent": 7, "task": "x"}"#, "events[0].agent: invalid type: integer"),
+    ] {
+        let e = read_events(event).unwrap().remove(0).unwrap_err().to_string();
+        assert!(e.starts_with(place), "{e}");
+    }
+    // A JSON-lines file whose first line is an array is JSON lines all the same.
+    let sets = read_events(
+        "[{\"time\": 1, \"change\": \"mission_probability\", \"value\": 0.6}]\n{\"time\": 2, \"change\": \"mission_probability\", \"value\": 0.7}",
+    )
+    .unwrap();
+    assert_eq!(sets.len(), 2);
     // A repeated key is refused, as in a spec, with the set of its time: which value was meant is unknown.
     let sets = read_events(
         r#"[{"time": 1, "change": "task_failure", "agent": "a", "task": "x"},
