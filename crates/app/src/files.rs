@@ -217,9 +217,8 @@ impl FileTarget<'_> {
         if let Some(what) = not_a_file {
             return Err(Error::invalid(place, format!("is {what}, not a file; give the path of a file to write")));
         }
-        let same = |input: &PathBuf| {
-            std::fs::metadata(input).is_ok_and(|i| i.dev() == meta.dev() && i.ino() == meta.ino())
-        };
+        let same =
+            |input: &PathBuf| std::fs::metadata(input).is_ok_and(|i| i.dev() == meta.dev() && i.ino() == meta.ino());
         if kind.is_file()
             && let Some(input) = self.inputs.iter().find(|i| same(i))
         {

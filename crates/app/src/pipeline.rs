@@ -98,8 +98,8 @@ pub fn synthesize(
     let spec = run_dir.join("spec.json");
     let spec_text = read_record(&spec)?;
     let name = previous_mission_name(run_dir);
-    let mission =
-        stages.time(Stage::S0, || Mission::parse(&name, &spec_text).map_err(|e| e.in_file(&spec.display().to_string())))?;
+    let mission = stages
+        .time(Stage::S0, || Mission::parse(&name, &spec_text).map_err(|e| e.in_file(&spec.display().to_string())))?;
     let plan: Plan = read_json(&run_dir.join("plan.json"))?;
     plan.replay(&mission)?;
     let dir = OutputDir::create(&target.out, target.force, &[run_dir])?;

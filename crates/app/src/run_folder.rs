@@ -64,8 +64,15 @@ impl RunFolder {
             false => None,
         };
         let log_path = dir.join("adaptation.json");
-        let mut folder =
-            RunFolder { dir: dir.to_path_buf(), run, record, schedule, adaptation: None, replans: BTreeMap::new(), inputs };
+        let mut folder = RunFolder {
+            dir: dir.to_path_buf(),
+            run,
+            record,
+            schedule,
+            adaptation: None,
+            replans: BTreeMap::new(),
+            inputs,
+        };
         if reading == Reading::WithAdaptation && log_path.exists() {
             // Under a shared lock: a live session may be growing it (see `adaptation_log`).
             let text = crate::files::read_log(&input(log_path.clone(), &mut folder.inputs))?;
@@ -88,7 +95,11 @@ impl RunFolder {
         if let Some(start) = &log.start {
             let at = format!("{place}: start");
             if start.solution >= self.run.report.solutions.len() {
-                let why = format!("{} is not one of the {} solutions of pareto.json", start.solution, self.run.report.solutions.len());
+                let why = format!(
+                    "{} is not one of the {} solutions of pareto.json",
+                    start.solution,
+                    self.run.report.solutions.len()
+                );
                 return Err(Error::invalid(format!("{at}.solution"), why));
             }
             check_bounds(&self.run.model, &start.max_attempts, &at, true)?;
@@ -104,8 +115,11 @@ impl RunFolder {
                     )
                 })?;
                 let at = self.dir.join(folder);
-                if std::fs::symlink_metadata(&at).is_ok_and(|m| m.file_type().is_symlink()) || !crate::output::is_ours(&at) {
-                    let why = "is not a folder orchestrate wrote (a link, or no marker): the log names no A3 of this run";
+                if std::fs::symlink_metadata(&at).is_ok_and(|m| m.file_type().is_symlink())
+                    || !crate::output::is_ours(&at)
+                {
+                    let why =
+                        "is not a folder orchestrate wrote (a link, or no marker): the log names no A3 of this run";
                     return Err(Error::invalid(at.display().to_string(), why));
                 }
                 let replan = Planned::read(&at, "plan.json", &mut self.inputs)?;
@@ -137,7 +151,8 @@ impl Planned {
     fn read(at: &Path, file: &str, inputs: &mut Vec<PathBuf>) -> Result<Planned> {
         let report = read_report(&input(at.join("pareto.json"), inputs))?;
         let spec = input(at.join("spec.json"), inputs);
-        let mission = Mission::parse(&report.spec, &read_record(&spec)?).map_err(|e| e.in_file(&spec.display().to_string()))?;
+        let mission =
+            Mission::parse(&report.spec, &read_record(&spec)?).map_err(|e| e.in_file(&spec.display().to_string()))?;
         let plan_path = input(at.join(file), inputs);
         let plan: Plan = read_json(&plan_path)?;
         plan.replay(&mission).map_err(|e| {

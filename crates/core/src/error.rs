@@ -181,10 +181,9 @@ impl Error {
             | Error::Serialize(_)
             | Error::Template { .. }
             | Error::Runtime(_) => exit::INTERNAL,
-            Error::Invalid { .. }
-            | Error::Setting { .. }
-            | Error::Environment { .. }
-            | Error::TooLarge(_) => exit::INVALID,
+            Error::Invalid { .. } | Error::Setting { .. } | Error::Environment { .. } | Error::TooLarge(_) => {
+                exit::INVALID
+            }
             Error::Unsolvable { .. } => exit::UNSOLVABLE,
             Error::Timeout { .. } | Error::GaveUp { .. } => exit::TIMEOUT,
             Error::NoFeasible(_) => exit::NO_FEASIBLE,

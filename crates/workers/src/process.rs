@@ -176,7 +176,10 @@ fn at_exit_and_signals() {
                         STOPPING.store(true, Ordering::SeqCst);
                         // A closed stderr must not stop the clean-up (eprintln! would panic).
                         use std::io::Write;
-                        let _ = writeln!(std::io::stderr(), "orchestrate: stopped by signal {signal}; ending the subprocesses");
+                        let _ = writeln!(
+                            std::io::stderr(),
+                            "orchestrate: stopped by signal {signal}; ending the subprocesses"
+                        );
                         clean_up();
                         std::process::exit(orchestrate_core::error::exit::SIGNALLED + signal);
                     }

@@ -7,8 +7,8 @@ use crate::error::{Error, Result};
 use crate::plan::schedule::Schedule;
 use crate::plan::{Plan, Step};
 use crate::record::{AdaptationLog, RunRecord};
-use crate::run_folder::{Reading, RunFolder};
 use crate::record::{ParetoReport, ReportedSolution};
+use crate::run_folder::{Reading, RunFolder};
 use crate::search::SearchKind;
 use serde::Serialize;
 use serde_json::Value;
@@ -74,7 +74,8 @@ pub fn write_report(dir: &Path) -> Result<()> {
     let adaptation = folder.adaptation.take().map(|log| super::adapted::of(&folder, log));
     let RunFolder { run: planned, record, schedule, .. } = &folder;
     check_targets(dir, &folder.inputs)?;
-    let pages = render(&planned.mission, &planned.report, &planned.plan, record, schedule.clone(), adaptation.as_ref())?;
+    let pages =
+        render(&planned.mission, &planned.report, &planned.plan, record, schedule.clone(), adaptation.as_ref())?;
     for (name, text) in pages {
         FileTarget { path: &dir.join(name), owner: Owner::Folder, inputs: &folder.inputs }.write(text)?;
     }
