@@ -761,19 +761,14 @@ fn export_command(ExportArgs { run, format, solution, out, force }: ExportArgs) 
         }
         None => (run.join("behaviortree.xml"), Owner::Folder),
     };
-    let stdout = out.as_os_str() == "-";
-    let target = FileTarget { path: &out, owner, inputs: &deployment.inputs };
-    if !stdout {
-        target.check()?;
-    }
     let text = match format {
         ExportFormat::Behaviortree => orchestrate::export::behaviour_tree(&deployment)?,
     };
-    if stdout {
+    if out.as_os_str() == "-" {
         say!("{text}");
         return Ok(());
     }
-    target.write(text)?;
+    FileTarget { path: &out, owner, inputs: &deployment.inputs }.write(text)?;
     sayln!("{}", out.display());
     Ok(())
 }

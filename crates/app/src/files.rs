@@ -199,22 +199,11 @@ pub enum Owner {
 impl FileTarget<'_> {
     /// Whether the path may be written by the rule above, else the user's input error (exit 2).
     pub fn check(&self) -> Result<()> {
-        use std::os::unix::fs::{FileTypeExt, MetadataExt};
+        use std::os::unix::fs::MetadataExt;
         let place = self.path.display().to_string();
         let Ok(meta) = std::fs::symlink_metadata(self.path) else { return Ok(()) };
         let kind = meta.file_type();
-        let not_a_file = if kind.is_dir() {
-            Some("a folder")
-        } else if kind.is_fifo() {
-            Some("a FIFO")
-        } else if kind.is_socket() {
-            Some("a socket")
-        } else if kind.is_block_device() || kind.is_char_device() {
-            Some("a device")
-        } else {
-            None
-        };
-        if let Some(what) = not_a_file {
+        if let Some(what) = not_a_file(kind) {
             return Err(Error::invalid(place, format!("is {what}, not a file; give the path of a file to write")));
         }
         let same =
@@ -248,6 +237,22 @@ impl FileTarget<'_> {
     pub fn write(&self, contents: impl AsRef<[u8]>) -> Result<()> {
         self.check()?;
         write_new(self.path, contents)
+    }
+}
+
+/// What an entry that is neither a file nor a link is, in words ("a FIFO"); none for a file or a link.
+pub fn not_a_file(kind: std::fs::FileType) -> Option<&'static str> {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_dir() {
+        Some("a folder")
+    } else if kind.is_fifo() {
+        Some("a FIFO")
+    } else if kind.is_socket() {
+        Some("a socket")
+    } else if kind.is_block_device() || kind.is_char_device() {
+        Some("a device")
+    } else {
+        None
     }
 }
 

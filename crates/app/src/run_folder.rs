@@ -122,8 +122,8 @@ impl RunFolder {
                         "is not a folder orchestrate wrote (a link, or no marker): the log names no A3 of this run";
                     return Err(Error::invalid(at.display().to_string(), why));
                 }
-                let replan = Planned::read(&at, "plan.json", &mut self.inputs)?;
-                self.replans.insert(file.to_string(), Planned { file: file.to_string(), ..replan });
+                let replan = Planned::read(&at, file, &mut self.inputs)?;
+                self.replans.insert(file.to_string(), replan);
             }
             let planned = self.planned(file).expect("read above");
             check_bounds(&planned.model, &decision.deployed.max_attempts, &at, false)?;
@@ -147,13 +147,14 @@ fn input(path: PathBuf, inputs: &mut Vec<PathBuf>) -> PathBuf {
 }
 
 impl Planned {
-    /// The plan `file` of folder `at` with the spec and the front beside it.
+    /// The plan.json of folder `at` with the spec and the front beside it; `file` is its name in the
+    /// run folder.
     fn read(at: &Path, file: &str, inputs: &mut Vec<PathBuf>) -> Result<Planned> {
         let report = read_report(&input(at.join("pareto.json"), inputs))?;
         let spec = input(at.join("spec.json"), inputs);
         let mission =
             Mission::parse(&report.spec, &read_record(&spec)?).map_err(|e| e.in_file(&spec.display().to_string()))?;
-        let plan_path = input(at.join(file), inputs);
+        let plan_path = input(at.join("plan.json"), inputs);
         let plan: Plan = read_json(&plan_path)?;
         plan.replay(&mission).map_err(|e| {
             Error::invalid(plan_path.display().to_string(), format!("does not replay against {}: {e}", spec.display()))

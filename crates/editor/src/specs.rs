@@ -35,7 +35,6 @@ pub enum Entry {
 }
 
 pub fn entry(folder: &Path, name: &str) -> Result<Entry> {
-    use std::os::unix::fs::FileTypeExt;
     let path = folder.join(name);
     let meta = match std::fs::symlink_metadata(&path) {
         Ok(meta) => meta,
@@ -43,18 +42,10 @@ pub fn entry(folder: &Path, name: &str) -> Result<Entry> {
         Err(e) => return Err(Error::io(&path, e)),
     };
     let kind = meta.file_type();
-    Ok(if kind.is_file() {
-        Entry::File
-    } else if kind.is_symlink() {
-        Entry::Link
-    } else if kind.is_dir() {
-        Entry::Other("a folder")
-    } else if kind.is_fifo() {
-        Entry::Other("a FIFO")
-    } else if kind.is_socket() {
-        Entry::Other("a socket")
-    } else {
-        Entry::Other("a device")
+    Ok(match orchestrate::files::not_a_file(kind) {
+        Some(what) => Entry::Other(what),
+        None if kind.is_symlink() => Entry::Link,
+        None => Entry::File,
     })
 }
 
